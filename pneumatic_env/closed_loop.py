@@ -1,0 +1,263 @@
+"""The fast inner loop: sensors -> (optional base controller) -> valve -> plant, per 100 us.
+
+Framework free and jitted.  One entry point, :func:`step_row`, advances one plant by ``n``
+control periods with the agent's normalised action held, optionally running a classical base
+controller (Design 1 or Design 2) at every control period underneath it (the residual
+setting); it then writes the observation.  :func:`step_batch` does the same for a batch of
+plants in parallel.  The same code serves the single env, the residual env, the vector env
+and the benchmark's rollouts, so they cannot drift apart.
+
+Controller laws (MODEL.md sec. 4 and 6) work only on measured signals: measured pressures,
+measured position, filtered velocity, the reference and its exact derivative.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from . import kernel as K
+from .references import ref_eval
+
+__all__ = ["step_row", "step_batch", "design1_law", "design2_law", "N_CTRL", "N_CSTATE", "N_CFG"]
+
+# ---- controller parameter vector c ------------------------------------------------------
+C_ALPHA_N = 0  # nominal alpha_n [-]
+C_BETA_N = 1  # nominal beta_n [-]
+C_K1 = 2  # gain on int F~ [1/s^2]
+C_K2 = 3  # gain on F~ [1/s]
+C_KAPPA = 4  # nonlinear damping gain kappa [s^2/N^2 ... see baselines.design1]
+C_PI10 = 5  # (P^-1)[1, 0] [-]
+C_PI11 = 6  # (P^-1)[1, 1] [-]
+C_THETA = 7  # Theta of eq. 17 [N/s] (0 for a pure force reference)
+C_HMIN = 8  # floor on h [N/(s m)]
+C_KP = 9  # Design 2 proportional gain [m/N]
+C_KI = 10  # Design 2 integral gain [m/(N s)]
+C_AW = 11  # anti-windup: 1 = conditional integration, 0 = none
+C_UMAX = 12  # controller's spool limit [m]
+N_CTRL = 13
+# ---- controller state cs ------------------------------------------------------------------
+CS_I = 0  # integral of the force error [N s]
+CS_URAW = 1  # last unsaturated command [m]
+CS_SAT = 2  # 1 if the last command saturated
+CS_G = 3  # last g [N/s]
+CS_H = 4  # last h [N/(s m)]
+CS_V = 5  # last outer control v [N/s]
+N_CSTATE = 6
+# ---- per-step configuration vector cfg ----------------------------------------------------
+G_N = 0  # control periods per agent step
+G_KIND = 1  # 0: agent alone, 1: Design 1 + residual, 2: Design 2 + residual
+G_SCALE = 2  # residual authority (fraction of u_max)
+G_FS = 3  # observation force scale [N]
+G_DS = 4  # observation force-rate scale [N/s]
+G_IS = 5  # observation error-integral scale [N s]
+G_PS = 6  # observation pressure scale [Pa]
+G_VS = 7  # observation velocity scale [m/s]
+G_NPREV = 8  # number of preview samples
+G_DTPREV = 9  # preview spacing [s]
+G_OBSCLIP = 10  # observation clip
+G_K0 = 11  # read position in the noise block
+G_BASEOBS = 12  # 1: include the base command in the observation
+N_CFG = 13
+# ---- extra state slots (after the plant's) -------------------------------------------------
+X_FD = K.N_STATE + 0  # reference at the last sample [N]
+X_DFD = K.N_STATE + 1  # its derivative [N/s]
+X_ERR = K.N_STATE + 2  # measured force error [N]
+X_IERR = K.N_STATE + 3  # its integral [N s] (observation)
+X_UBASE = K.N_STATE + 4  # base command [m]
+X_URES = K.N_STATE + 5  # residual command [m]
+X_UAPP = K.N_STATE + 6  # applied command [m]
+X_FM = K.N_STATE + 7  # measured force [N]
+N_ROW = K.N_STATE + 8
+#: columns of an optional trace log
+LOG_COLUMNS = ("t", "force_measured", "force_ref", "command", "p_left", "p_right", "x", "v", "force_true")
+N_LOG = len(LOG_COLUMNS)
+
+
+@njit(cache=True)
+def design1_law(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: float,
+                pn: np.ndarray, c: np.ndarray, cs: np.ndarray, dt: float) -> float:
+    """Design 1 (eqs. 11, 15-17) spool command [m], saturated, with anti-windup.
+
+    ``pn`` is the controller's *nominal* plant model (packed PlantParams), ``c`` the gains.
+    """
+    force = pn[K.P_SL] * plm - pn[K.P_SR] * prm
+    e = force - fd
+    integ = cs[CS_I]
+    g = K.force_g(plm, prm, xm, vf, pn)
+    v1 = dfd - c[C_K1] * integ - c[C_K2] * e
+    ptx = c[C_PI10] * integ + c[C_PI11] * e
+    vnd = -c[C_KAPPA] * (g * g + dfd * dfd + c[C_THETA] * c[C_THETA]) * ptx
+    v = v1 + vnd
+    num = v + c[C_ALPHA_N] * g
+    direction = 1.0 if num >= 0.0 else -1.0
+    h = K.force_h(plm, prm, xm, direction, pn)
+    if h < c[C_HMIN]:
+        h = c[C_HMIN]
+    u = num / (c[C_BETA_N] * h)
+    return _saturate_and_integrate(u, e, c, cs, dt, g, h, v)
+
+
+@njit(cache=True)
+def design2_law(plm: float, prm: float, fd: float, pn: np.ndarray, c: np.ndarray,
+                cs: np.ndarray, dt: float) -> float:
+    """Design 2: u = -K_p F~ - K_i int F~ [m], saturated, with anti-windup."""
+    e = pn[K.P_SL] * plm - pn[K.P_SR] * prm - fd
+    u = -c[C_KP] * e - c[C_KI] * cs[CS_I]
+    return _saturate_and_integrate(u, e, c, cs, dt, 0.0, 0.0, 0.0)
+
+
+@njit(cache=True)
+def _saturate_and_integrate(u: float, e: float, c: np.ndarray, cs: np.ndarray, dt: float,
+                            g: float, h: float, v: float) -> float:
+    umax = c[C_UMAX]
+    if not math.isfinite(u):
+        u = 0.0
+    cs[CS_URAW] = u
+    sat = False
+    if u > umax:
+        u = umax
+        sat = True
+    elif u < -umax:
+        u = -umax
+        sat = True
+    cs[CS_SAT] = 1.0 if sat else 0.0
+    cs[CS_G] = g
+    cs[CS_H] = h
+    cs[CS_V] = v
+    # Conditional integration: while saturated, do not integrate an error that would push
+    # the command further into the limit (u > 0 saturated means the force is too low, e < 0).
+    if not (c[C_AW] > 0.0 and sat and u * e < 0.0):
+        cs[CS_I] += e * dt
+    return u
+
+
+@njit(cache=True)
+def _base_command(s: np.ndarray, r: np.ndarray, kind: int, pn: np.ndarray, c: np.ndarray,
+                  cs: np.ndarray, dt: float) -> float:
+    if kind == 1:
+        return design1_law(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
+                           pn, c, cs, dt)
+    if kind == 2:
+        return design2_law(s[K.S_PLM], s[K.S_PRM], s[X_FD], pn, c, cs, dt)
+    return 0.0
+
+
+@njit(cache=True)
+def _sample(s: np.ndarray, p: np.ndarray, r: np.ndarray) -> None:
+    fd, dfd = ref_eval(r, s[K.S_T])
+    s[X_FD] = fd
+    s[X_DFD] = dfd
+    fm = p[K.P_SL] * s[K.S_PLM] - p[K.P_SR] * s[K.S_PRM]
+    s[X_FM] = fm
+    s[X_ERR] = fm - fd
+
+
+@njit(cache=True)
+def reset_row(s: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, cs: np.ndarray) -> None:
+    """Initial state, first sensor sample and reference; clears the controller state."""
+    K.reset_state(s, p, noise[0], noise[1], noise[2])
+    for i in range(K.N_STATE, N_ROW):
+        s[i] = 0.0
+    for i in range(cs.shape[0]):
+        cs[i] = 0.0
+    _sample(s, p, r)
+
+
+@njit(cache=True)
+def step_row(s: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, action: float,
+             pn: np.ndarray, c: np.ndarray, cs: np.ndarray, cfg: np.ndarray, obs: np.ndarray,
+             log: np.ndarray) -> float:
+    """Advance one plant by ``cfg[G_N]`` control periods; return the sum of squared errors [N^2].
+
+    ``action`` in [-1, 1] is held over the step: the spool command (agent alone) or the
+    residual (scaled by ``cfg[G_SCALE] * u_max`` and added to the base controller's command).
+    ``noise`` is a (B, 3) block of standard normals read from row ``cfg[G_K0]`` on; ``log``
+    (n, N_LOG) receives a trace if it has at least n rows.
+    """
+    n = int(cfg[G_N])
+    kind = int(cfg[G_KIND])
+    umax = p[K.P_UMAX]
+    dt = p[K.P_DT]
+    k0 = int(cfg[G_K0])
+    do_log = log.shape[0] >= n
+    sse = 0.0
+    for i in range(n):
+        if kind == 0:
+            base = 0.0
+            res = action * umax
+        else:
+            base = _base_command(s, r, kind, pn, c, cs, dt)
+            res = cfg[G_SCALE] * action * umax
+        u = base + res
+        if u > umax:
+            u = umax
+        elif u < -umax:
+            u = -umax
+        s[X_UBASE] = base
+        s[X_URES] = res
+        s[X_UAPP] = u
+        K.rk4_period(s, u, p)
+        nz = noise[k0 + i]
+        K.measure(s, p, nz[0], nz[1], nz[2], False)
+        _sample(s, p, r)
+        e = s[X_ERR]
+        s[X_IERR] += e * dt
+        sse += e * e
+        if do_log:
+            log[i, 0] = s[K.S_T]
+            log[i, 1] = s[X_FM]
+            log[i, 2] = s[X_FD]
+            log[i, 3] = u
+            log[i, 4] = s[K.S_PL]
+            log[i, 5] = s[K.S_PR]
+            log[i, 6] = s[K.S_X]
+            log[i, 7] = s[K.S_V]
+            log[i, 8] = p[K.P_SL] * s[K.S_PL] - p[K.P_SR] * s[K.S_PR]
+    cfg[G_K0] = k0 + n
+    fill_obs(s, p, r, cfg, action, obs)
+    return sse
+
+
+@njit(cache=True)
+def fill_obs(s: np.ndarray, p: np.ndarray, r: np.ndarray, cfg: np.ndarray, prev_action: float,
+             obs: np.ndarray) -> None:
+    """Write the scaled observation (layout in ``pneumatic_env.spaces.OBS_TABLE``)."""
+    fs = cfg[G_FS]
+    clip = cfg[G_OBSCLIP]
+    obs[0] = s[X_FM] / fs
+    obs[1] = s[X_FD] / fs
+    obs[2] = s[X_DFD] / cfg[G_DS]
+    obs[3] = s[X_ERR] / fs
+    obs[4] = s[X_IERR] / cfg[G_IS]
+    obs[5] = s[K.S_PLM] / cfg[G_PS]
+    obs[6] = s[K.S_PRM] / cfg[G_PS]
+    obs[7] = 2.0 * s[K.S_XM] / p[K.P_L] - 1.0
+    obs[8] = s[K.S_VF] / cfg[G_VS]
+    obs[9] = prev_action
+    j = 10
+    if cfg[G_BASEOBS] > 0.0:
+        obs[j] = s[X_UBASE] / p[K.P_UMAX]
+        j += 1
+    t = s[K.S_T]
+    for k in range(int(cfg[G_NPREV])):
+        fd, _ = ref_eval(r, t + (k + 1) * cfg[G_DTPREV])
+        obs[j] = fd / fs
+        j += 1
+    for i in range(j):
+        if obs[i] > clip:
+            obs[i] = clip
+        elif obs[i] < -clip:
+            obs[i] = -clip
+
+
+@njit(cache=True, parallel=True)
+def step_batch(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
+               PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
+               SSE: np.ndarray) -> None:
+    """:func:`step_row` over the rows of a batch, in parallel over cores."""
+    nolog = np.empty((0, N_LOG))
+    for i in prange(S.shape[0]):
+        SSE[i] = step_row(S[i], P[i], R[i], NOISE[i], A[i], PN[i], C[i], CS[i], CFG[i], OBS[i], nolog)

@@ -1,0 +1,239 @@
+"""Environment configuration: YAML presets loaded into typed, validated dataclasses.
+
+A preset file (``configs/*.yaml``) is keyed by purpose with a ``default:`` block::
+
+    default:
+      plant:       {PlantParams field: value, ...}        # fixed plant values (SI units)
+      randomize:   {PlantParams field: [low, high], ...}  # uniform at every reset
+                   # (load_mode: [free, spring, ...] -> a uniform choice)
+      reference:   {kinds: [sine], amplitude: [90, 90], frequency: [1, 1], ...}
+      env:         {frame_skip: 1, preview_steps: 0, ...}
+
+Every key is checked: an unknown key, a wrong type or a physically impossible value raises
+:class:`~pneumatic_env.exceptions.ConfigError` naming it.  Nothing is ``eval``-ed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .exceptions import ConfigError
+from .params import LOAD_MODES, PlantParams
+from .references import N_COMP_MAX, REF_KINDS
+
+__all__ = ["EnvConfig", "ReferenceSpec", "load_config", "config_from_dict", "CONFIG_DIR", "preset_path"]
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+
+_Range = tuple[float, float]
+
+
+def _range(name: str, val: Any) -> _Range:
+    if isinstance(val, int | float) and not isinstance(val, bool):
+        val = [val, val]
+    if (
+        not isinstance(val, list | tuple)
+        or len(val) != 2
+        or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in val)
+    ):
+        raise ConfigError(f"{name}={val!r}: must be a number or a [low, high] pair of numbers")
+    lo, hi = float(val[0]), float(val[1])
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ConfigError(f"{name}={val!r}: must be finite")
+    if lo > hi:
+        raise ConfigError(f"{name}={val!r}: low {lo} > high {hi}")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class ReferenceSpec:
+    """How references are chosen at reset: a kind from ``kinds``, uniform amplitude [N],
+    frequency [Hz] and offset [N]; ``random_phase`` draws the phase in [-pi, pi) rad.
+
+    ``chirp_f1`` [Hz] and ``chirp_duration`` [s] shape the chirp; ``step_time`` [s] the step;
+    ``random_components`` and ``random_f_max`` [Hz] the smooth random signal.
+    """
+
+    kinds: tuple[str, ...] = ("sine",)
+    amplitude: _Range = (90.0, 90.0)
+    frequency: _Range = (1.0, 1.0)
+    offset: _Range = (0.0, 0.0)
+    random_phase: bool = False
+    chirp_f1: float = 3.0
+    chirp_duration: float = 2.0
+    step_time: float = 0.1
+    random_components: int = 6
+    random_f_max: float = 3.0
+
+    def __post_init__(self) -> None:
+        if not self.kinds:
+            raise ConfigError("reference.kinds: at least one kind")
+        for k in self.kinds:
+            if k not in REF_KINDS:
+                raise ConfigError(f"reference.kinds: {k!r} unknown, must be in {sorted(REF_KINDS)}")
+        if self.amplitude[0] < 0 or self.frequency[0] < 0:
+            raise ConfigError("reference amplitude [N] and frequency [Hz] must be >= 0")
+        if not 1 <= self.random_components <= N_COMP_MAX:
+            raise ConfigError(f"reference.random_components must be in [1, {N_COMP_MAX}]")
+        if self.chirp_duration <= 0 or self.random_f_max <= 0 or self.chirp_f1 < 0:
+            raise ConfigError("reference chirp_duration, random_f_max must be > 0, chirp_f1 >= 0")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines an environment instance.
+
+    ``plant``: the fixed (nominal) plant.  ``randomize``: per-field uniform ranges drawn at
+    every reset (``load_mode`` takes a tuple of choices).  ``frame_skip``: control periods
+    (100 us each) per agent step.  ``preview_steps``/``preview_dt`` [s]: future reference
+    samples in the observation.  Reward: ``-(e/reward_force_scale)^2`` averaged over the
+    step, minus ``action_rate_penalty * (a - a_prev)^2``.  Observation scales in N, N/s,
+    N s, Pa, m/s.
+    """
+
+    plant: PlantParams = field(default_factory=PlantParams)
+    randomize: dict[str, Any] = field(default_factory=dict)
+    reference: ReferenceSpec = field(default_factory=ReferenceSpec)
+    frame_skip: int = 1
+    preview_steps: int = 0
+    preview_dt: float = 1e-3
+    reward_force_scale: float = 10.0
+    action_rate_penalty: float = 0.0
+    force_scale: float = 250.0
+    force_rate_scale: float = 2000.0
+    integral_scale: float = 10.0
+    pressure_scale: float = 600e3
+    velocity_scale: float = 1.0
+    obs_clip: float = 10.0
+
+    def __post_init__(self) -> None:
+        for name in ("frame_skip", "preview_steps"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise ConfigError(f"env.{name}={v!r}: must be an integer")
+        if self.frame_skip < 1:
+            raise ConfigError(f"env.frame_skip={self.frame_skip}: must be >= 1")
+        if not 0 <= self.preview_steps <= 64:
+            raise ConfigError(f"env.preview_steps={self.preview_steps}: must be in [0, 64]")
+        for name in ("preview_dt", "reward_force_scale", "force_scale", "force_rate_scale",
+                     "integral_scale", "pressure_scale", "velocity_scale", "obs_clip"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0:
+                raise ConfigError(f"env.{name}={v!r}: must be a number > 0")
+        if not self.action_rate_penalty >= 0:
+            raise ConfigError("env.action_rate_penalty must be >= 0")
+        if not isinstance(self.plant, PlantParams):
+            raise ConfigError("plant must be a PlantParams")
+        self._check_randomize()
+
+    def _check_randomize(self) -> None:
+        names = {f.name for f in dataclasses.fields(PlantParams)}
+        checked: dict[str, Any] = {}
+        for key, val in self.randomize.items():
+            if key not in names:
+                raise ConfigError(f"randomize.{key}: unknown plant parameter")
+            if key == "load_mode":
+                choices = tuple(val) if isinstance(val, list | tuple) else (val,)
+                for c in choices:
+                    if c not in LOAD_MODES:
+                        raise ConfigError(f"randomize.load_mode: {c!r} not in {sorted(LOAD_MODES)}")
+                checked[key] = choices
+            elif key in ("valve_order", "substeps"):
+                raise ConfigError(f"randomize.{key}: integer parameters cannot be randomized")
+            else:
+                checked[key] = _range(f"randomize.{key}", val)
+        # the corners of the box must be physically possible plants
+        lo = {k: v[0] for k, v in checked.items() if k != "load_mode"}
+        hi = {k: v[1] for k, v in checked.items() if k != "load_mode"}
+        try:
+            self.plant.replace(**lo)
+            self.plant.replace(**hi)
+        except ConfigError as exc:
+            raise ConfigError(f"randomize: a corner of the ranges is not a valid plant: {exc}") from exc
+        object.__setattr__(self, "randomize", checked)
+
+
+def _reference_spec(d: dict[str, Any]) -> ReferenceSpec:
+    allowed = {f.name for f in dataclasses.fields(ReferenceSpec)}
+    unknown = set(d) - allowed
+    if unknown:
+        raise ConfigError(f"reference: unknown key(s) {sorted(unknown)}; allowed {sorted(allowed)}")
+    kw = dict(d)
+    if "kinds" in kw:
+        k = kw["kinds"]
+        kw["kinds"] = (k,) if isinstance(k, str) else tuple(k)
+    for name in ("amplitude", "frequency", "offset"):
+        if name in kw:
+            kw[name] = _range(f"reference.{name}", kw[name])
+    try:
+        return ReferenceSpec(**kw)
+    except TypeError as exc:
+        raise ConfigError(f"reference: {exc}") from exc
+
+
+def config_from_dict(d: dict[str, Any] | None) -> EnvConfig:
+    """Build an :class:`EnvConfig` from a ``default:``-style block (plant/randomize/reference/env)."""
+    d = dict(d or {})
+    unknown = set(d) - {"plant", "randomize", "reference", "env"}
+    if unknown:
+        raise ConfigError(f"config: unknown section(s) {sorted(unknown)}; allowed plant, randomize, reference, env")
+    plant_d = d.get("plant") or {}
+    if not isinstance(plant_d, dict):
+        raise ConfigError("plant: must be a mapping of parameter: value")
+    names = {f.name for f in dataclasses.fields(PlantParams)}
+    bad = set(plant_d) - names
+    if bad:
+        raise ConfigError(f"plant: unknown parameter(s) {sorted(bad)}")
+    plant_kw = {}
+    for k, v in plant_d.items():
+        if k in ("valve_order", "substeps") and isinstance(v, float) and v.is_integer():
+            v = int(v)
+        plant_kw[k] = v
+    plant = PlantParams(**plant_kw)
+    env_d = d.get("env") or {}
+    if not isinstance(env_d, dict):
+        raise ConfigError("env: must be a mapping")
+    allowed = {f.name for f in dataclasses.fields(EnvConfig)} - {"plant", "randomize", "reference"}
+    bad = set(env_d) - allowed
+    if bad:
+        raise ConfigError(f"env: unknown key(s) {sorted(bad)}; allowed {sorted(allowed)}")
+    rand = d.get("randomize") or {}
+    if not isinstance(rand, dict):
+        raise ConfigError("randomize: must be a mapping of parameter: [low, high]")
+    ref = _reference_spec(d.get("reference") or {})
+    return EnvConfig(plant=plant, randomize=rand, reference=ref, **env_d)
+
+
+def preset_path(name_or_path: str | Path) -> Path:
+    """Resolve a preset name (``paper_rig``) or a path to a YAML file."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") and p.exists():
+        return p
+    cand = CONFIG_DIR / f"{name_or_path}.yaml"
+    if cand.exists():
+        return cand
+    if p.exists():
+        return p
+    avail = sorted(q.stem for q in CONFIG_DIR.glob("*.yaml"))
+    raise ConfigError(f"config {str(name_or_path)!r}: no such file or preset (presets: {avail})")
+
+
+def load_config(name_or_path: str | Path = "paper_rig", block: str = "default") -> EnvConfig:
+    """Load block ``block`` of a YAML preset (by name in ``configs/`` or by path)."""
+    path = preset_path(name_or_path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    if not isinstance(data, dict) or block not in data:
+        raise ConfigError(f"{path}: needs a top-level {block!r} block")
+    try:
+        return config_from_dict(data[block])
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from exc

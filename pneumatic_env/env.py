@@ -1,0 +1,326 @@
+"""PneumaticForce-v0: force tracking with a pneumatic cylinder and a proportional servovalve.
+
+## Description
+A rodless double-acting cylinder (FESTO DGP-25-500, 0.5 m stroke) driven by a 5/3
+proportional servovalve (FESTO MPYE-5) must make its acting force F = S_l P_l - S_r P_r
+follow a force reference F_d(t).  The plant is the model of MODEL.md (two chambers with
+volume variation, choked/subsonic flow with reversal, polytropic alpha(t), lumped beta(t),
+LuGre friction, end stops, load motion, 100 Hz spool dynamics, noisy quantized sensors),
+integrated with RK4 at 25 us inside the paper's 100 us control period.
+
+## Action Space
+``Box(-1, 1, (1,), float32)``: the spool command normalised by u_max = 2 mm (-1 <-> 0 V,
+0 <-> 5 V valve centred, +1 <-> 10 V).  Positive opens the left chamber to supply.
+Out-of-range actions are clipped (``info["action_clipped"]``); a wrong shape or a NaN/inf
+action raises :class:`~pneumatic_env.exceptions.ActionError` (a ``ValueError``) and leaves
+the state untouched.
+
+## Observation Space
+``Box(-10, 10, (10 + preview_steps,), float32)``, every entry clipped to +-10:
+
+| idx | name | unit | scaling |
+|---|---|---|---|
+| 0 | measured force F | N | / force_scale (250 N) |
+| 1 | reference F_d | N | / force_scale |
+| 2 | reference derivative dF_d/dt | N/s | / force_rate_scale (2000 N/s) |
+| 3 | force error F - F_d | N | / force_scale |
+| 4 | integral of the force error | N s | / integral_scale (10 N s) |
+| 5 | measured left pressure P_l (absolute) | Pa | / pressure_scale (600 kPa) |
+| 6 | measured right pressure P_r (absolute) | Pa | / pressure_scale |
+| 7 | measured position x | m | 2 x / L - 1 (in [-1, 1]) |
+| 8 | filtered velocity | m/s | / velocity_scale (1 m/s) |
+| 9 | previous action | - | as applied (after clipping) |
+| 10.. | preview F_d(t + k preview_dt), k = 1..preview_steps | N | / force_scale |
+
+All forces are from the *measured* pressures, as on the rig.
+
+## Rewards
+``r = -mean_over_step((F - F_d)^2) / reward_force_scale^2 - action_rate_penalty (a - a_prev)^2``
+with reward_force_scale = 10 N: -1 per step for a steady 10 N error.
+
+## Starting State
+Piston at rest at ``initial_position`` (0.25 m), valve centred, both chambers at
+``initial_pressure_*`` (354.5 kPa), LuGre state zero; the plant parameters and the reference
+are drawn from the config's ranges with ``self.np_random`` at every reset
+(``info["plant"]``, ``info["reference"]`` report them; ``reset(options=...)`` pins them).
+
+## Episode End
+No termination (the plant is bounded).  Truncation by ``TimeLimit``: the registered
+``max_episode_steps`` is 20000 (2 s at frame_skip = 1); pass ``max_episode_steps`` to
+``gymnasium.make`` when you change ``frame_skip``.
+
+## Arguments
+``gymnasium.make("PneumaticForce-v0", config="paper_rig" | path | EnvConfig | None,
+render_mode=None | "rgb_array", **overrides)``; overrides are ``EnvConfig`` fields
+(``frame_skip=10``) or ``PlantParams`` fields (``mass=1.0``).
+
+## Version History
+* v0: initial release.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections import deque
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from . import closed_loop as CL
+from . import kernel as K
+from .config import EnvConfig, ReferenceSpec, config_from_dict, load_config
+from .exceptions import ActionError, ConfigError
+from .params import PlantParams
+from .references import Reference, random_reference
+
+__all__ = ["PneumaticForceEnv", "make_config", "sample_plant", "sample_reference", "INFO_KEYS"]
+
+#: Per-step ``info`` keys (physical values, SI units) shared by the sim and hardware envs.
+INFO_KEYS: tuple[str, ...] = (
+    "time", "force_true", "force_measured", "force_ref", "force_ref_rate", "force_error",
+    "p_left", "p_right", "p_left_measured", "p_right_measured", "x", "v", "x_measured",
+    "v_filtered", "spool", "spool_command", "u_base", "u_residual", "u_applied", "alpha",
+    "beta", "action_clipped",
+)
+_NOISE_ROWS = 4096
+_PLANT_NAMES = {f.name for f in dataclasses.fields(PlantParams)}
+_ENV_NAMES = {f.name for f in dataclasses.fields(EnvConfig)} - {"plant", "randomize", "reference"}
+
+
+def make_config(config: str | EnvConfig | dict | None = None, **overrides: Any) -> EnvConfig:
+    """Resolve ``config`` (preset name, path, dict block or EnvConfig) and apply overrides."""
+    if config is None:
+        cfg = load_config("paper_rig")
+    elif isinstance(config, EnvConfig):
+        cfg = config
+    elif isinstance(config, dict):
+        cfg = config_from_dict(config)
+    else:
+        cfg = load_config(config)
+    if not overrides:
+        return cfg
+    plant_kw = {k: v for k, v in overrides.items() if k in _PLANT_NAMES}
+    env_kw = {k: v for k, v in overrides.items() if k in _ENV_NAMES or k in ("randomize", "reference")}
+    unknown = set(overrides) - set(plant_kw) - set(env_kw)
+    if unknown:
+        raise ConfigError(f"unknown argument(s) {sorted(unknown)}: not an env or plant parameter")
+    if "reference" in env_kw and isinstance(env_kw["reference"], dict):
+        from .config import _reference_spec
+
+        env_kw["reference"] = _reference_spec(env_kw["reference"])
+    plant = cfg.plant.replace(**plant_kw) if plant_kw else cfg.plant
+    return dataclasses.replace(cfg, plant=plant, **env_kw)
+
+
+def sample_plant(cfg: EnvConfig, rng: np.random.Generator, pinned: dict[str, Any] | None = None) -> PlantParams:
+    """Draw a plant from ``cfg.randomize`` (uniform ranges / choices); ``pinned`` overrides."""
+    kw: dict[str, Any] = {}
+    for name, rg in cfg.randomize.items():
+        if name == "load_mode":
+            kw[name] = rg[int(rng.integers(len(rg)))]
+        else:
+            kw[name] = float(rng.uniform(rg[0], rg[1])) if rg[1] > rg[0] else rg[0]
+    if pinned:
+        kw.update(pinned)
+    plant = cfg.plant.replace(**kw) if kw else cfg.plant
+    if plant.initial_position > plant.stroke:
+        plant = plant.replace(initial_position=plant.stroke / 2)
+    return plant
+
+
+def sample_reference(spec: ReferenceSpec, rng: np.random.Generator) -> Reference:
+    """Draw a reference from ``spec``."""
+    kind = spec.kinds[int(rng.integers(len(spec.kinds)))] if len(spec.kinds) > 1 else spec.kinds[0]
+
+    def u(r: tuple[float, float]) -> float:
+        return float(rng.uniform(r[0], r[1])) if r[1] > r[0] else r[0]
+
+    amp, freq, off = u(spec.amplitude), u(spec.frequency), u(spec.offset)
+    phase = float(rng.uniform(-math.pi, math.pi)) if spec.random_phase else 0.0
+    if kind == "random":
+        return random_reference(rng, amp, spec.random_f_max, spec.random_components, off)
+    return Reference(kind=kind, amplitude=amp, frequency=freq, offset=off, phase=phase,
+                     f1=spec.chirp_f1, duration=spec.chirp_duration, t_step=spec.step_time)
+
+
+class PneumaticForceEnv(gym.Env):
+    """Force tracking with a pneumatic servo actuator (see the module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    #: base controller code of the fast loop (0: none); the residual env sets 1 or 2.
+    _base_kind: int = 0
+
+    def __init__(self, config: str | EnvConfig | dict | None = None,
+                 render_mode: str | None = None, **overrides: Any) -> None:
+        self.config = make_config(config, **overrides)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError(f"render_mode={render_mode!r}: must be None or 'rgb_array'")
+        self.render_mode = render_mode
+        cfg = self.config
+        n_obs = 10 + (1 if self._base_kind else 0) + cfg.preview_steps
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.observation_space = spaces.Box(-cfg.obs_clip, cfg.obs_clip, (n_obs,), np.float32)
+        self._s = np.zeros(CL.N_ROW)
+        self.plant = cfg.plant
+        self._p = self.plant.to_array()
+        self.reference = Reference()
+        self._r = self.reference.to_array()
+        self._noise_rows = max(_NOISE_ROWS, 4 * cfg.frame_skip)
+        self._noise = np.zeros((self._noise_rows, 3))
+        self._cfg = np.zeros(CL.N_CFG)
+        self._cfg[CL.G_N] = cfg.frame_skip
+        self._cfg[CL.G_KIND] = self._base_kind
+        self._cfg[CL.G_FS] = cfg.force_scale
+        self._cfg[CL.G_DS] = cfg.force_rate_scale
+        self._cfg[CL.G_IS] = cfg.integral_scale
+        self._cfg[CL.G_PS] = cfg.pressure_scale
+        self._cfg[CL.G_VS] = cfg.velocity_scale
+        self._cfg[CL.G_NPREV] = cfg.preview_steps
+        self._cfg[CL.G_DTPREV] = cfg.preview_dt
+        self._cfg[CL.G_OBSCLIP] = cfg.obs_clip
+        self._cfg[CL.G_BASEOBS] = 1.0 if self._base_kind else 0.0
+        self._pn = self._p.copy()  # controller's nominal model (residual env)
+        self._c = np.zeros(CL.N_CTRL)
+        self._cs = np.zeros(CL.N_CSTATE)
+        self._obs = np.zeros(n_obs, dtype=np.float32)
+        self._nolog = np.empty((0, CL.N_LOG))
+        self._prev_action = 0.0
+        self._inv_n = 1.0 / cfg.frame_skip
+        self._rw = 1.0 / cfg.reward_force_scale**2
+        self._trace: deque[tuple[float, ...]] = deque(maxlen=2000)
+        self._has_reset = False
+
+    # ------------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Draw a plant and a reference (``options`` pins them), return the first observation.
+
+        ``options`` keys: any PlantParams field (pins it), ``"plant"`` (a PlantParams,
+        replaces the draw), ``"reference"`` (a Reference or a dict of Reference fields).
+        """
+        super().reset(seed=seed)
+        options = dict(options or {})
+        rng = self.np_random
+        plant = options.pop("plant", None)
+        ref = options.pop("reference", None)
+        pinned = {k: options.pop(k) for k in list(options) if k in _PLANT_NAMES}
+        if options:
+            raise ConfigError(f"reset options: unknown key(s) {sorted(options)}")
+        if plant is not None:
+            if not isinstance(plant, PlantParams):
+                raise ConfigError("reset options['plant'] must be a PlantParams")
+            self.plant = plant.replace(**pinned) if pinned else plant
+            sample_plant(self.config, rng)  # keep the random stream aligned with a draw
+        else:
+            self.plant = sample_plant(self.config, rng, pinned)
+        drawn = sample_reference(self.config.reference, rng)
+        if ref is None:
+            self.reference = drawn
+        elif isinstance(ref, Reference):
+            self.reference = ref
+        elif isinstance(ref, dict):
+            try:
+                self.reference = Reference(**ref)
+            except TypeError as exc:
+                raise ConfigError(f"reset options['reference']: {exc}") from exc
+        else:
+            raise ConfigError("reset options['reference'] must be a Reference or a dict")
+        self.plant.fill_array(self._p)
+        self._r[:] = self.reference.to_array()
+        self._refill_noise()
+        self._on_reset()
+        CL.reset_row(self._s, self._p, self._r, self._noise[0], self._cs)
+        self._cfg[CL.G_K0] = 1
+        self._prev_action = 0.0
+        CL.fill_obs(self._s, self._p, self._r, self._cfg, 0.0, self._obs)
+        self._trace.clear()
+        self._has_reset = True
+        info = self._info(False)
+        info["plant"] = self.plant.to_dict()
+        info["reference"] = dataclasses.asdict(self.reference)
+        return self._obs.copy(), info
+
+    def _on_reset(self) -> None:
+        """Hook for subclasses (the residual env sets its controller arrays here)."""
+
+    def _refill_noise(self) -> None:
+        self._noise[:] = self.np_random.standard_normal((self._noise_rows, 3))
+        self._cfg[CL.G_K0] = 0
+
+    # ------------------------------------------------------------------------------------
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Hold ``action`` for ``frame_skip`` control periods of 100 us."""
+        a, clipped = self._check_action(action)
+        if self._cfg[CL.G_K0] + self._cfg[CL.G_N] > self._noise_rows:
+            self._refill_noise()
+        sse = CL.step_row(self._s, self._p, self._r, self._noise, a, self._pn, self._c,
+                          self._cs, self._cfg, self._obs, self._nolog)
+        da = a - self._prev_action
+        reward = -sse * self._inv_n * self._rw - self.config.action_rate_penalty * da * da
+        self._prev_action = a
+        if self.render_mode is not None:
+            s = self._s
+            self._trace.append((s[K.S_T], s[CL.X_FM], s[CL.X_FD], s[CL.X_UAPP], s[K.S_PL], s[K.S_PR]))
+        return self._obs.copy(), reward, False, False, self._info(clipped)
+
+    def _check_action(self, action: Any) -> tuple[float, bool]:
+        if type(action) is np.ndarray and action.shape == (1,):
+            a = float(action[0])
+        else:
+            arr = np.asarray(action, dtype=np.float64)
+            if arr.shape not in ((1,), ()):
+                raise ActionError(f"action shape {arr.shape}: expected (1,) (the normalised spool command)")
+            a = float(arr.reshape(-1)[0])
+        if not math.isfinite(a):
+            raise ActionError(f"action {a!r} is not finite; the state was not advanced")
+        if a > 1.0:
+            return 1.0, True
+        if a < -1.0:
+            return -1.0, True
+        return a, False
+
+    def _info(self, clipped: bool) -> dict[str, Any]:
+        s = self._s
+        p = self._p
+        spool = s[K.S_SP] if p[K.P_VORD] > 0 else s[K.S_UCMD]
+        return {
+            "time": s[K.S_T],
+            "force_true": p[K.P_SL] * s[K.S_PL] - p[K.P_SR] * s[K.S_PR],
+            "force_measured": s[CL.X_FM],
+            "force_ref": s[CL.X_FD],
+            "force_ref_rate": s[CL.X_DFD],
+            "force_error": s[CL.X_ERR],
+            "p_left": s[K.S_PL],
+            "p_right": s[K.S_PR],
+            "p_left_measured": s[K.S_PLM],
+            "p_right_measured": s[K.S_PRM],
+            "x": s[K.S_X],
+            "v": s[K.S_V],
+            "x_measured": s[K.S_XM],
+            "v_filtered": s[K.S_VF],
+            "spool": spool,
+            "spool_command": s[K.S_UCMD],
+            "u_base": s[CL.X_UBASE],
+            "u_residual": s[CL.X_URES],
+            "u_applied": s[CL.X_UAPP],
+            "alpha": s[K.S_ALPHA_T],
+            "beta": s[K.S_BETA_T],
+            "action_clipped": clipped,
+        }
+
+    # ------------------------------------------------------------------------------------
+    def render(self) -> np.ndarray | None:
+        """An RGB picture of the recent trace: force vs reference, spool command, pressures."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode='rgb_array'")
+            return None
+        from .plotting import trace_figure_rgb
+
+        return trace_figure_rgb(np.array(self._trace).reshape(-1, 6), self.plant.spool_max)
+
+    def close(self) -> None:
+        """Nothing to release for the simulation."""

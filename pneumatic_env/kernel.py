@@ -1,0 +1,424 @@
+"""The plant: numba-jitted, framework free, no random numbers drawn here.
+
+Everything is plain float64 arrays and scalars (SI units):
+
+* ``p``: packed :class:`~pneumatic_env.params.PlantParams` (``PlantParams.to_array()``);
+* ``s``: one plant's state row, layout ``S_*`` below (continuous states first, then time,
+  sensor states and the last computed physical values reported in ``info``);
+* noise comes in as standard-normal samples drawn by the caller (the env's ``np_random``).
+
+Model (MODEL.md sec. 2-3): two chambers with volume variation, the choked/subsonic valve
+flow function with flow reversal, polytropic ``alpha(t)`` and lumped ``beta(t)``; LuGre
+friction with a Stribeck curve; end stops as one-sided spring-dampers; load motion cases;
+spool dynamics (0th, 1st or 2nd order) with a hard spool stop at +-u_max; sensors with
+noise, DAQ quantization and a filtered differentiated position.  Integration: classic RK4,
+``substeps`` per control period, command held (zero-order hold) over the period.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .params import N_PARAMS, PARAM_FIELDS
+
+__all__ = [
+    "N_STATE",
+    "N_CONT",
+    "flow",
+    "fbar",
+    "derivatives",
+    "rk4_period",
+    "measure",
+    "force_h",
+    "force_g",
+    "reset_state",
+]
+
+# ---------------------------------------------------------------------------------------
+# parameter indices (compile-time constants for numba)
+_I = {name: i for i, name in enumerate(PARAM_FIELDS)}
+P_L = _I["stroke"]
+P_SL = _I["area_left"]
+P_SR = _I["area_right"]
+P_VDL = _I["dead_volume_left"]
+P_VDR = _I["dead_volume_right"]
+P_PS = _I["supply_pressure"]
+P_PE = _I["exhaust_pressure"]
+P_ZETA = _I["zeta"]
+P_ALPHA = _I["alpha"]
+P_BETA = _I["beta"]
+P_AVAR = _I["alpha_variation"]
+P_BVAR = _I["beta_variation"]
+P_VFREQ = _I["variation_frequency"]
+P_APH = _I["alpha_phase"]
+P_BPH = _I["beta_phase"]
+P_UMAX = _I["spool_max"]
+P_W = _I["port_width"]
+P_VORD = _I["valve_order"]
+P_VF = _I["valve_frequency"]
+P_VZ = _I["valve_damping"]
+P_M = _I["mass"]
+P_FS = _I["static_friction"]
+P_FC = _I["coulomb_friction"]
+P_S2 = _I["viscous_friction"]
+P_S0 = _I["lugre_stiffness"]
+P_S1 = _I["lugre_damping"]
+P_VS = _I["stribeck_velocity"]
+P_KSTOP = _I["stop_stiffness"]
+P_CSTOP = _I["stop_damping"]
+P_LMODE = _I["load_mode"]
+P_LF0 = _I["load_force_offset"]
+P_LFA = _I["load_force_amplitude"]
+P_LFF = _I["load_force_frequency"]
+P_KSP = _I["spring_stiffness"]
+P_CSP = _I["spring_damping"]
+P_XSP = _I["spring_position"]
+P_MC = _I["motion_center"]
+P_MA = _I["motion_amplitude"]
+P_MF = _I["motion_frequency"]
+P_X0 = _I["initial_position"]
+P_PL0 = _I["initial_pressure_left"]
+P_PR0 = _I["initial_pressure_right"]
+P_NP = _I["pressure_noise"]
+P_NX = _I["position_noise"]
+P_QP = _I["pressure_quantum"]
+P_QX = _I["position_quantum"]
+P_FV = _I["velocity_filter_frequency"]
+P_DT = _I["control_period"]
+P_NSUB = _I["substeps"]
+P_C1 = N_PARAMS - 4
+P_C2 = N_PARAMS - 3
+P_PCR = N_PARAMS - 2
+P_SQRT_RT = N_PARAMS - 1
+
+# ---------------------------------------------------------------------------------------
+# state layout
+S_X = 0  # piston position [m]
+S_V = 1  # piston velocity [m/s]
+S_PL = 2  # left chamber absolute pressure [Pa]
+S_PR = 3  # right chamber absolute pressure [Pa]
+S_Z = 4  # LuGre bristle deflection [m]
+S_SP = 5  # spool position [m]
+S_SPR = 6  # spool velocity [m/s]
+N_CONT = 7
+S_T = 7  # time [s]
+S_XM_PREV = 8  # previous measured position [m]
+S_VF = 9  # filtered velocity estimate [m/s]
+S_PLM = 10  # measured left pressure [Pa]
+S_PRM = 11  # measured right pressure [Pa]
+S_XM = 12  # measured position [m]
+S_ALPHA_T = 13  # alpha(t) at the last sample [-]
+S_BETA_T = 14  # beta(t) at the last sample [-]
+S_UCMD = 15  # spool command applied over the last period [m]
+S_FLOAD = 16  # external load force at the last sample [N]
+S_FFR = 17  # friction force at the last sample [N]
+S_FSTOP = 18  # end-stop force at the last sample [N]
+S_NSTOP = 19  # number of samples spent in end-stop contact [-]
+N_STATE = 20
+
+_TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True)
+def fbar(pr: float, p: np.ndarray) -> float:
+    """Dimensionless reduced flow function of the pressure ratio ``pr`` (down/up), [-]."""
+    if pr < 0.0:
+        pr = 0.0
+    elif pr > 1.0:
+        pr = 1.0
+    if pr <= p[P_PCR]:
+        return p[P_C1]
+    z = p[P_ZETA]
+    inner = 1.0 - pr ** ((z - 1.0) / z)
+    if inner < 0.0:
+        inner = 0.0
+    return p[P_C2] * pr ** (1.0 / z) * math.sqrt(inner)
+
+
+@njit(cache=True)
+def flow(pi: float, po: float, p: np.ndarray) -> float:
+    """Signed flow function f_i [Pa] of a chamber at ``pi`` against a port at ``po``.
+
+    Positive into the chamber (``pi <= po``); negative out of it, including back-flow into
+    the supply when the chamber is compressed above it.
+    """
+    if pi < 0.0:
+        pi = 0.0
+    if pi <= po:
+        return po * fbar(pi / po, p)
+    return -pi * fbar(po / pi, p)
+
+
+@njit(cache=True)
+def alpha_beta(t: float, p: np.ndarray) -> tuple[float, float]:
+    """alpha(t) in [1, zeta] and beta(t) > 0 (bounded sinusoidal variation about the mean)."""
+    w = _TWO_PI * p[P_VFREQ] * t
+    a = p[P_ALPHA] + p[P_AVAR] * math.sin(w + p[P_APH])
+    if a < 1.0:
+        a = 1.0
+    elif a > p[P_ZETA]:
+        a = p[P_ZETA]
+    b = p[P_BETA] + p[P_BVAR] * math.sin(w + p[P_BPH])
+    if b < 1e-3:
+        b = 1e-3
+    return a, b
+
+
+@njit(cache=True)
+def volumes(x: float, p: np.ndarray) -> tuple[float, float]:
+    """Chamber volumes V_l, V_r [m^3] (kept above 10 % of the dead volume in a stop)."""
+    vl = p[P_VDL] + p[P_SL] * x
+    vr = p[P_VDR] + p[P_SR] * (p[P_L] - x)
+    if vl < 0.1 * p[P_VDL]:
+        vl = 0.1 * p[P_VDL]
+    if vr < 0.1 * p[P_VDR]:
+        vr = 0.1 * p[P_VDR]
+    return vl, vr
+
+
+@njit(cache=True)
+def chamber_flows(pl: float, pr: float, direction: float, p: np.ndarray) -> tuple[float, float]:
+    """Flow functions (f_l, f_r) [Pa] for the spool direction (>= 0: left to supply)."""
+    if direction >= 0.0:
+        return flow(pl, p[P_PS], p), flow(pr, p[P_PE], p)
+    return flow(pl, p[P_PE], p), flow(pr, p[P_PS], p)
+
+
+@njit(cache=True)
+def force_h(pl: float, pr: float, x: float, direction: float, p: np.ndarray) -> float:
+    """h of eq. 10 [N/(s m)] for the given spool direction, so that dF/dt = -alpha g + beta h u."""
+    vl, vr = volumes(x, p)
+    fl, fr = chamber_flows(pl, pr, direction, p)
+    k = p[P_SQRT_RT] * p[P_W]
+    # h_i u = k |u| f_i / V_i  =>  h u = S_l h_l u - S_r h_r u ; divide by u = sgn * |u|
+    hu_over_absu = p[P_SL] * k * fl / vl - p[P_SR] * k * fr / vr
+    if direction >= 0.0:
+        return hu_over_absu
+    return -hu_over_absu
+
+
+@njit(cache=True)
+def force_g(pl: float, pr: float, x: float, v: float, p: np.ndarray) -> float:
+    """g of eq. 9 [N/s]: S_l P_l dV_l/dt / V_l - S_r P_r dV_r/dt / V_r."""
+    vl, vr = volumes(x, p)
+    return p[P_SL] * pl * p[P_SL] * v / vl + p[P_SR] * pr * p[P_SR] * v / vr
+
+
+@njit(cache=True)
+def load_motion(t: float, p: np.ndarray) -> tuple[float, float, float]:
+    """Imposed position [m], velocity [m/s], acceleration [m/s^2] (load_mode 'motion')."""
+    w = _TWO_PI * p[P_MF]
+    a = p[P_MA]
+    return p[P_MC] + a * math.sin(w * t), a * w * math.cos(w * t), -a * w * w * math.sin(w * t)
+
+
+@njit(cache=True)
+def _forces(y: np.ndarray, t: float, p: np.ndarray) -> tuple[float, float, float, float]:
+    """(friction force, dz/dt, load force, end-stop force) [N, m/s, N, N]."""
+    x = y[S_X]
+    v = y[S_V]
+    z = y[S_Z]
+    fc = p[P_FC]
+    vs = p[P_VS]
+    phi = fc + (p[P_FS] - fc) * math.exp(-(v / vs) * (v / vs))
+    dz = v - p[P_S0] * abs(v) * z / phi
+    ffr = p[P_S0] * z + p[P_S1] * dz + p[P_S2] * v
+    mode = int(p[P_LMODE])
+    fload = 0.0
+    if mode == 1:
+        fload = p[P_LF0] + p[P_LFA] * math.sin(_TWO_PI * p[P_LFF] * t)
+    elif mode == 2:
+        fload = p[P_KSP] * (x - p[P_XSP]) + p[P_CSP] * v
+    elif mode == 3:
+        if x > p[P_XSP]:
+            fload = p[P_KSP] * (x - p[P_XSP]) + p[P_CSP] * v
+            if fload < 0.0:
+                fload = 0.0
+    fstop = 0.0
+    if x < 0.0:
+        fstop = -p[P_KSTOP] * x - p[P_CSTOP] * v
+        if fstop < 0.0:
+            fstop = 0.0
+    elif x > p[P_L]:
+        fstop = -p[P_KSTOP] * (x - p[P_L]) - p[P_CSTOP] * v
+        if fstop > 0.0:
+            fstop = 0.0
+    return ffr, dz, fload, fstop
+
+
+@njit(cache=True)
+def derivatives(y: np.ndarray, t: float, u_cmd: float, p: np.ndarray, dy: np.ndarray) -> None:
+    """Right-hand side of the continuous states ``y[:N_CONT]`` into ``dy`` (SI per second)."""
+    x = y[S_X]
+    v = y[S_V]
+    pl = y[S_PL]
+    pr = y[S_PR]
+    mode = int(p[P_LMODE])
+    # mechanics
+    ffr, dz, fload, fstop = _forces(y, t, p)
+    if mode == 4:
+        _, vm, am = load_motion(t, p)
+        dy[S_X] = vm
+        dy[S_V] = am
+        v = vm
+    else:
+        force = p[P_SL] * pl - p[P_SR] * pr
+        dy[S_X] = v
+        dy[S_V] = (force - ffr - fload + fstop) / p[P_M]
+    dy[S_Z] = dz
+    # valve spool
+    order = int(p[P_VORD])
+    umax = p[P_UMAX]
+    if order == 0:
+        spool = u_cmd
+        dy[S_SP] = 0.0
+        dy[S_SPR] = 0.0
+    else:
+        spool = y[S_SP]
+        wn = _TWO_PI * p[P_VF]
+        if order == 1:
+            dy[S_SP] = wn * (u_cmd - spool)
+            dy[S_SPR] = 0.0
+        else:
+            dy[S_SP] = y[S_SPR]
+            dy[S_SPR] = wn * wn * (u_cmd - spool) - 2.0 * p[P_VZ] * wn * y[S_SPR]
+    if spool > umax:
+        spool = umax
+    elif spool < -umax:
+        spool = -umax
+    # pressures
+    alpha, beta = alpha_beta(t, p)
+    vl, vr = volumes(x, p)
+    fl, fr = chamber_flows(pl, pr, spool, p)
+    k = beta * p[P_SQRT_RT] * p[P_W] * abs(spool)
+    dy[S_PL] = -alpha * pl * p[P_SL] * v / vl + k * fl / vl
+    dy[S_PR] = alpha * pr * p[P_SR] * v / vr + k * fr / vr
+
+
+@njit(cache=True)
+def rk4_period(s: np.ndarray, u_cmd: float, p: np.ndarray) -> None:
+    """Advance the continuous states of row ``s`` by one control period, command held.
+
+    ``u_cmd`` is the spool command [m], already clipped to +-u_max by the caller.
+    """
+    n = int(p[P_NSUB])
+    h = p[P_DT] / n
+    t = s[S_T]
+    y = s[:N_CONT]
+    k1 = np.empty(N_CONT)
+    k2 = np.empty(N_CONT)
+    k3 = np.empty(N_CONT)
+    k4 = np.empty(N_CONT)
+    tmp = np.empty(N_CONT)
+    umax = p[P_UMAX]
+    order = int(p[P_VORD])
+    mode = int(p[P_LMODE])
+    for _ in range(n):
+        derivatives(y, t, u_cmd, p, k1)
+        for i in range(N_CONT):
+            tmp[i] = y[i] + 0.5 * h * k1[i]
+        derivatives(tmp, t + 0.5 * h, u_cmd, p, k2)
+        for i in range(N_CONT):
+            tmp[i] = y[i] + 0.5 * h * k2[i]
+        derivatives(tmp, t + 0.5 * h, u_cmd, p, k3)
+        for i in range(N_CONT):
+            tmp[i] = y[i] + h * k3[i]
+        derivatives(tmp, t + h, u_cmd, p, k4)
+        for i in range(N_CONT):
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        t += h
+        # the spool hits its mechanical stop
+        if order == 0:
+            y[S_SP] = u_cmd
+            y[S_SPR] = 0.0
+        elif y[S_SP] > umax:
+            y[S_SP] = umax
+            if y[S_SPR] > 0.0:
+                y[S_SPR] = 0.0
+        elif y[S_SP] < -umax:
+            y[S_SP] = -umax
+            if y[S_SPR] < 0.0:
+                y[S_SPR] = 0.0
+        if mode == 4:
+            xm, vm, _ = load_motion(t, p)
+            y[S_X] = xm
+            y[S_V] = vm
+        # an RK stage may overshoot below vacuum in a stiff corner; pressure is >= 0
+        if y[S_PL] < 0.0:
+            y[S_PL] = 0.0
+        if y[S_PR] < 0.0:
+            y[S_PR] = 0.0
+    s[S_T] = t
+    s[S_UCMD] = u_cmd
+    ffr, _, fload, fstop = _forces(y, t, p)
+    s[S_FFR] = ffr
+    s[S_FLOAD] = fload
+    s[S_FSTOP] = fstop
+    if fstop != 0.0:
+        s[S_NSTOP] += 1.0
+    a, b = alpha_beta(t, p)
+    s[S_ALPHA_T] = a
+    s[S_BETA_T] = b
+
+
+@njit(cache=True)
+def _quantize(val: float, q: float) -> float:
+    if q > 0.0:
+        return q * math.floor(val / q + 0.5)
+    return val
+
+
+@njit(cache=True)
+def measure(s: np.ndarray, p: np.ndarray, n_pl: float, n_pr: float, n_x: float, first: bool) -> None:
+    """Sample the sensors: noisy, quantized pressures and position, filtered velocity.
+
+    ``n_*`` are standard-normal samples.  ``first`` initialises the differentiator.
+    """
+    s[S_PLM] = _quantize(s[S_PL] + p[P_NP] * n_pl, p[P_QP])
+    s[S_PRM] = _quantize(s[S_PR] + p[P_NP] * n_pr, p[P_QP])
+    xm = _quantize(s[S_X] + p[P_NX] * n_x, p[P_QX])
+    dt = p[P_DT]
+    if first:
+        s[S_XM_PREV] = xm
+        s[S_VF] = s[S_V]
+    else:
+        vraw = (xm - s[S_XM]) / dt
+        a = 1.0 - math.exp(-_TWO_PI * p[P_FV] * dt)
+        s[S_VF] += a * (vraw - s[S_VF])
+        s[S_XM_PREV] = s[S_XM]
+    s[S_XM] = xm
+
+
+@njit(cache=True)
+def reset_state(s: np.ndarray, p: np.ndarray, n_pl: float, n_pr: float, n_x: float) -> None:
+    """Initial state from the parameters (piston at rest, valve centred) and a first sample."""
+    for i in range(N_STATE):
+        s[i] = 0.0
+    s[S_X] = p[P_X0]
+    if int(p[P_LMODE]) == 4:
+        xm, vm, _ = load_motion(0.0, p)
+        s[S_X] = xm
+        s[S_V] = vm
+    s[S_PL] = p[P_PL0]
+    s[S_PR] = p[P_PR0]
+    a, b = alpha_beta(0.0, p)
+    s[S_ALPHA_T] = a
+    s[S_BETA_T] = b
+    measure(s, p, n_pl, n_pr, n_x, True)
+
+
+@njit(cache=True)
+def mass_flows(s: np.ndarray, p: np.ndarray) -> tuple[float, float]:
+    """Mass flows into the left and right chambers [kg/s] at the current state."""
+    spool = s[S_SP] if int(p[P_VORD]) > 0 else s[S_UCMD]
+    umax = p[P_UMAX]
+    spool = min(max(spool, -umax), umax)
+    fl, fr = chamber_flows(s[S_PL], s[S_PR], spool, p)
+    # mdot = C_d W |u| P fbar / sqrt(R T); with beta = alpha C_d sqrt(tau) that is
+    # beta / alpha * W |u| f / sqrt(R T_a)
+    alpha, beta = alpha_beta(s[S_T], p)
+    k = beta / alpha * p[P_W] * abs(spool) / p[P_SQRT_RT]
+    return k * fl, k * fr
