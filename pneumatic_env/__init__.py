@@ -2,7 +2,9 @@
 
 ``import pneumatic_env`` registers the Gymnasium ids:
 
-* ``PneumaticForce-v0``: the simulated plant (:class:`pneumatic_env.env.PneumaticForceEnv`).
+* ``PneumaticForce-v0``: the simulated plant (:class:`pneumatic_env.env.PneumaticForceEnv`);
+* ``PneumaticForceResidual-v0``: Design 1 at 100 us underneath an agent at 1 ms
+  (:class:`agents.residual.ResidualForceEnv`).
 """
 
 from __future__ import annotations
@@ -30,4 +32,10 @@ if "PneumaticForce-v0" not in registry:
         id="PneumaticForce-v0",
         entry_point="pneumatic_env.env:PneumaticForceEnv",
         max_episode_steps=20000,
+    )
+if "PneumaticForceResidual-v0" not in registry:
+    register(
+        id="PneumaticForceResidual-v0",
+        entry_point="agents.residual:ResidualForceEnv",
+        max_episode_steps=2000,
     )

@@ -1,0 +1,59 @@
+"""The ``pneumatic-force`` command line.
+
+Subcommands (each lives in its own module, which provides ``add_arguments(parser)`` and
+``main(args) -> int`` and keeps heavy imports inside ``main``):
+
+* ``simulate``   replay a logged spool-command CSV open loop (:mod:`pneumatic_env.replay`)
+* ``synthesize`` LMI gain synthesis, poles and D-region plots (:mod:`baselines.synthesize_cli`)
+* ``benchmark``  the paper benchmark, tables and figures (:mod:`baselines.benchmark`)
+* ``train``      train a residual policy with stable-baselines3 (:mod:`agents.train`)
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+__all__ = ["main", "SUBCOMMANDS"]
+
+#: name -> (module, one-line help)
+SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    "benchmark": ("baselines.benchmark", "run the paper benchmark (Tables 3 and 4, Figs. 5-9)"),
+    "simulate": ("pneumatic_env.replay", "replay a spool-command CSV open loop through the model"),
+    "synthesize": ("baselines.synthesize_cli", "synthesise LMI gains, print K, P, poles, plot D-region"),
+    "train": ("agents.train", "train a residual policy (stable-baselines3)"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every available subcommand."""
+    parser = argparse.ArgumentParser(prog="pneumatic-force", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name, (modname, help_) in SUBCOMMANDS.items():
+        try:
+            mod = importlib.import_module(modname)
+        except ModuleNotFoundError as exc:
+            if exc.name and modname.startswith(exc.name):
+                continue  # subcommand not installed in this checkout
+            raise
+        sp = sub.add_parser(name, help=help_, description=help_)
+        mod.add_arguments(sp)
+        sp.set_defaults(_main=mod.main)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``pneumatic-force``."""
+    from .exceptions import PneumaticForceError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args._main(args) or 0)
+    except PneumaticForceError as exc:
+        print(f"pneumatic-force {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
