@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Literal, cast, get_args
 
 import cvxpy as cp
@@ -391,7 +391,7 @@ class _SlackProblem:
         cap = 0.5 * (region.lambda_max - region.lambda_min)
         m = margin + self.t
         cons: list[cp.Constraint] = [
-            self.P >> m * _I2,
+            self.P >> margin * _I2,
             cp.trace(self.P) == 1.0,
             self.t <= cap,
         ]

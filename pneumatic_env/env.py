@@ -192,6 +192,7 @@ class PneumaticForceEnv(gym.Env):
         self._inv_n = 1.0 / cfg.frame_skip
         self._rw = 1.0 / cfg.reward_force_scale**2
         self._trace: deque[tuple[float, ...]] = deque(maxlen=2000)
+        self._noise_rng: np.random.Generator = np.random.default_rng(0)
         self._has_reset = False
 
     # ------------------------------------------------------------------------------------
@@ -200,13 +201,17 @@ class PneumaticForceEnv(gym.Env):
         """Draw a plant and a reference (``options`` pins them), return the first observation.
 
         ``options`` keys: any PlantParams field (pins it), ``"plant"`` (a PlantParams,
-        replaces the draw), ``"reference"`` (a Reference or a dict of Reference fields).
+        replaces the draw), ``"reference"`` (a Reference or a dict of Reference fields),
+        ``"noise_seed"`` (an int: sensor noise from ``numpy.random.default_rng(noise_seed)``,
+        the same stream as :func:`baselines.rollout.simulate` with that seed, so a policy
+        and the classical controllers can be compared on identical noise).
         """
         super().reset(seed=seed)
         options = dict(options or {})
         rng = self.np_random
         plant = options.pop("plant", None)
         ref = options.pop("reference", None)
+        noise_seed = options.pop("noise_seed", None)
         pinned = {k: options.pop(k) for k in list(options) if k in _PLANT_NAMES}
         if options:
             raise ConfigError(f"reset options: unknown key(s) {sorted(options)}")
@@ -231,7 +236,13 @@ class PneumaticForceEnv(gym.Env):
             raise ConfigError("reset options['reference'] must be a Reference or a dict")
         self.plant.fill_array(self._p)
         self._r[:] = self.reference.to_array()
-        self._refill_noise()
+        if noise_seed is not None:
+            if isinstance(noise_seed, bool) or not isinstance(noise_seed, int | np.integer):
+                raise ConfigError(f"reset options['noise_seed']={noise_seed!r}: must be an int")
+            self._noise_rng = np.random.default_rng(int(noise_seed))
+        else:
+            self._noise_rng = self.np_random
+        self._noise[:] = self._noise_rng.standard_normal((self._noise_rows, 3))
         self._on_reset()
         CL.reset_row(self._s, self._p, self._r, self._noise[0], self._cs)
         self._cfg[CL.G_K0] = 1
@@ -248,7 +259,11 @@ class PneumaticForceEnv(gym.Env):
         """Hook for subclasses (the residual env sets its controller arrays here)."""
 
     def _refill_noise(self) -> None:
-        self._noise[:] = self.np_random.standard_normal((self._noise_rows, 3))
+        # keep one continuous stream: move the unread rows to the front, draw the rest
+        k0 = int(self._cfg[CL.G_K0])
+        left = self._noise_rows - k0
+        self._noise[:left] = self._noise[k0:]
+        self._noise[left:] = self._noise_rng.standard_normal((self._noise_rows - left, 3))
         self._cfg[CL.G_K0] = 0
 
     # ------------------------------------------------------------------------------------
