@@ -187,7 +187,8 @@ class PneumaticForceEnv(gym.Env):
         self._c = np.zeros(CL.N_CTRL)
         self._cs = np.zeros(CL.N_CSTATE)
         self._obs = np.zeros(n_obs, dtype=np.float32)
-        self._nolog = np.empty((0, CL.N_LOG))
+        self._steplog = np.empty((0, CL.N_LOG))
+        self._tracelog: list[np.ndarray] | None = None
         self._prev_action = 0.0
         self._inv_n = 1.0 / cfg.frame_skip
         self._rw = 1.0 / cfg.reward_force_scale**2
@@ -249,6 +250,8 @@ class PneumaticForceEnv(gym.Env):
         self._prev_action = 0.0
         CL.fill_obs(self._s, self._p, self._r, self._cfg, 0.0, self._obs)
         self._trace.clear()
+        if self._tracelog is not None:
+            self._tracelog = []
         self._has_reset = True
         info = self._info(False)
         info["plant"] = self.plant.to_dict()
@@ -273,7 +276,9 @@ class PneumaticForceEnv(gym.Env):
         if self._cfg[CL.G_K0] + self._cfg[CL.G_N] > self._noise_rows:
             self._refill_noise()
         sse = CL.step_row(self._s, self._p, self._r, self._noise, a, self._pn, self._c,
-                          self._cs, self._cfg, self._obs, self._nolog)
+                          self._cs, self._cfg, self._obs, self._steplog)
+        if self._tracelog is not None:
+            self._tracelog.append(self._steplog.copy())
         da = a - self._prev_action
         reward = -sse * self._inv_n * self._rw - self.config.action_rate_penalty * da * da
         self._prev_action = a
@@ -326,6 +331,26 @@ class PneumaticForceEnv(gym.Env):
             "beta": s[K.S_BETA_T],
             "action_clipped": clipped,
         }
+
+    def set_trace_logging(self, enabled: bool = True) -> None:
+        """Record every 100 us control period (columns ``closed_loop.LOG_COLUMNS``, SI units).
+
+        Costs a copy per step; :meth:`trace_log` returns the record since the last reset.
+        """
+        if enabled:
+            self._steplog = np.zeros((self.config.frame_skip, CL.N_LOG))
+            self._tracelog = []
+        else:
+            self._steplog = np.empty((0, CL.N_LOG))
+            self._tracelog = None
+
+    def trace_log(self) -> np.ndarray:
+        """The recorded control periods, shape (n, len(LOG_COLUMNS))."""
+        if self._tracelog is None:
+            raise RuntimeError("trace logging is off: call set_trace_logging(True) before reset()")
+        if not self._tracelog:
+            return np.zeros((0, CL.N_LOG))
+        return np.concatenate(self._tracelog)
 
     # ------------------------------------------------------------------------------------
     def render(self) -> np.ndarray | None:
