@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal, cast, get_args
@@ -59,6 +60,7 @@ __all__ = [
     "PAPER_KP_DESIGN2",
     "PAPER_KI_DESIGN2",
     "Objective",
+    "DESIGN2_FALLBACK",
     "DRegion",
     "LmiResult",
     "Design2Envelope",
@@ -98,8 +100,10 @@ _FEASIBLE = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
 _INFEASIBLE = (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE)
 
 
-def _readonly(a: ArrayLike, dtype: Any = None) -> np.ndarray:
+def _readonly(a: ArrayLike, dtype: Any = None, shape: tuple[int, ...] | None = None) -> np.ndarray:
     out = np.array(a, dtype=dtype, copy=True)
+    if shape is not None:
+        out = out.reshape(shape)
     out.setflags(write=False)
     return out
 
@@ -170,22 +174,21 @@ class DRegion:
         return np.minimum(np.minimum(d_left, d_right), d_sector)
 
     def contains(self, poles: ArrayLike, tol: float = 0.0) -> bool:
-        """True if every pole lies in the region, allowing ``tol`` rad/s outside the boundary."""
+        """Return True if every pole lies in D, allowing ``tol`` rad/s outside the boundary."""
         d = self.distance(poles)
         return bool(d.size == 0 or np.min(d) >= -tol)
 
     def shrunk(self, fraction: float) -> DRegion:
-        """A region strictly inside this one.
+        """Return a region strictly inside this one (``fraction`` dimensionless, in [0, 1)).
 
-        The strip is narrowed by ``fraction`` of its width on each side and the sector
-        half-angle is reduced by ``fraction`` of itself (``fraction`` dimensionless, in [0, 0.5)).
+        Each bound moves inwards by ``fraction`` of itself: ``lambda_min (1 - fraction)``,
+        ``lambda_max (1 + fraction)``, ``theta (1 - fraction)``.
         """
-        if not 0.0 <= fraction < 0.5:
-            raise ConfigError(f"backoff fraction={fraction}: must lie in [0, 0.5)")
-        width = self.lambda_max - self.lambda_min
+        if not 0.0 <= fraction < 1.0:
+            raise ConfigError(f"backoff fraction={fraction}: must lie in [0, 1)")
         return DRegion(
-            self.lambda_min + fraction * width,
-            self.lambda_max - fraction * width,
+            self.lambda_min * (1.0 - fraction),
+            self.lambda_max * (1.0 + fraction),
             self.theta * (1.0 - fraction),
         )
 
@@ -275,7 +278,7 @@ def dstable_interval(
 # ----------------------------------------------------------------------------------------------
 # Result
 # ----------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LmiResult:
     """Outcome of an LMI synthesis, re-checked by eigenvalues (arrays are read-only copies).
 
@@ -306,8 +309,8 @@ class LmiResult:
     grid: int = 2001
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "K", _readonly(self.K, float).reshape(2))
-        object.__setattr__(self, "P", _readonly(self.P, float).reshape(2, 2))
+        object.__setattr__(self, "K", _readonly(self.K, float, (2,)))
+        object.__setattr__(self, "P", _readonly(self.P, float, (2, 2)))
         object.__setattr__(self, "poles_min", _readonly(self.poles_min, complex))
         object.__setattr__(self, "poles_max", _readonly(self.poles_max, complex))
         lo, hi = self.beta_tilde_range
@@ -364,7 +367,10 @@ def _region_lmis(
 
 def _solve(problem: cp.Problem, solver: str, what: str) -> None:
     try:
-        problem.solve(solver=solver)
+        with warnings.catch_warnings():
+            # "Solution may be inaccurate": the status is checked and every K is re-verified.
+            warnings.simplefilter("ignore", UserWarning)
+            problem.solve(solver=solver)
     except cp.error.SolverError as exc:
         raise SolverError(f"{what}: solver {solver} failed ({exc})") from exc
     if problem.status not in _FEASIBLE and problem.status not in _INFEASIBLE:
@@ -893,7 +899,7 @@ def plot_dregion(
     """PNG of the D-region (strip and sector shaded) with each gain's pole loci over the range.
 
     ``results_or_gains`` maps a label to an :class:`LmiResult` or a gain ``K`` (units of the
-    design); the loci are the poles of ``A - b B K`` for ``grid`` values of ``b`` over
+    design); the loci are the poles of ``A - b B K`` for ``grid`` log-spaced values of ``b`` over
     ``beta_tilde_range`` (x marks ``b_min``, o marks ``b_max``).  Axes in rad/s.  Uses the Agg
     canvas directly (no global backend switch).  Returns the path written.
     """
@@ -902,7 +908,8 @@ def plot_dregion(
     from matplotlib.patches import Polygon
 
     lo, hi = _check_range(beta_tilde_range)
-    bs = _grid(lo, hi, grid)
+    _grid(lo, hi, grid)  # validates grid
+    bs = np.geomspace(lo, hi, int(grid))  # log spacing: Design 2 ranges span decades
     loci = {
         name: closed_loop_poles(r.K if isinstance(r, LmiResult) else r, bs)
         for name, r in results_or_gains.items()
@@ -915,44 +922,55 @@ def plot_dregion(
     im_max = float(np.max(np.abs(all_poles.imag))) if all_poles.size else 0.0
     y1 = max(1.3 * im_max, 0.25 * (x1 - x0), 1.0)
 
-    fig = Figure(figsize=(7.5, 5.0), dpi=110)
+    fig = Figure(figsize=(12.0, 5.0), dpi=110)
     FigureCanvasAgg(fig)
-    ax = fig.add_subplot(1, 1, 1)
     tan = math.tan(region.theta)
-    ax.axvspan(region.lambda_min, region.lambda_max, color="tab:blue", alpha=0.12, label="strip")
-    far = -x0 * 2.0
-    ax.add_patch(
-        Polygon([(0.0, 0.0), (-far, far * tan), (-far, -far * tan)], closed=True,
-                color="tab:green", alpha=0.12, label=f"sector (zeta >= {region.min_damping:.2f})")
-    )
-    ax.add_patch(
-        Polygon(
-            [
-                (region.lambda_max, -region.lambda_max * tan),
-                (region.lambda_min, -region.lambda_min * tan),
-                (region.lambda_min, region.lambda_min * tan),
-                (region.lambda_max, region.lambda_max * tan),
-            ],
-            closed=True, fill=False, edgecolor="k", linewidth=1.0, label="D-region",
-        )
-    )
+    # Right panel: zoom on the slow end, where the sector and lambda_max bind.
+    zx0 = 6.0 * region.lambda_max - 3.0
+    zx1 = 0.5
+    views = [(x0, x1, y1, "full view"), (zx0, zx1, 0.5 * (zx1 - zx0), "zoom near lambda_max")]
     colours = ["tab:red", "tab:purple", "tab:orange", "tab:brown", "tab:pink", "tab:olive"]
-    for i, (name, poles) in enumerate(loci.items()):
-        c = colours[i % len(colours)]
-        margin = float(np.min(region.distance(poles)))
-        ax.plot(poles.real.ravel(), poles.imag.ravel(), ".", ms=2.0, color=c,
-                label=f"{name} (margin {margin:.3g} rad/s)")
-        ax.plot(poles[0].real, poles[0].imag, "x", ms=8, color=c)
-        ax.plot(poles[-1].real, poles[-1].imag, "o", ms=6, mfc="none", color=c)
-    ax.axhline(0.0, color="0.5", linewidth=0.5)
-    ax.axvline(0.0, color="0.5", linewidth=0.5)
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(-y1, y1)
-    ax.set_xlabel("Re s (rad/s)")
-    ax.set_ylabel("Im s (rad/s)")
-    ax.set_title(title or f"closed-loop poles for b in [{lo:.4g}, {hi:.4g}] (x: b_min, o: b_max)")
-    ax.legend(loc="upper left", fontsize=7)
-    fig.tight_layout()
+    for j, (vx0, vx1, vy, sub) in enumerate(views):
+        ax = fig.add_subplot(1, 2, j + 1)
+        ax.axvspan(region.lambda_min, region.lambda_max, color="tab:blue", alpha=0.12,
+                   label="strip")
+        far = -x0 * 2.0
+        ax.add_patch(
+            Polygon([(0.0, 0.0), (-far, far * tan), (-far, -far * tan)], closed=True,
+                    color="tab:green", alpha=0.12,
+                    label=f"sector (zeta >= {region.min_damping:.2f})")
+        )
+        ax.add_patch(
+            Polygon(
+                [
+                    (region.lambda_max, -region.lambda_max * tan),
+                    (region.lambda_min, -region.lambda_min * tan),
+                    (region.lambda_min, region.lambda_min * tan),
+                    (region.lambda_max, region.lambda_max * tan),
+                ],
+                closed=True, fill=False, edgecolor="k", linewidth=1.0, label="D-region",
+            )
+        )
+        for i, (name, poles) in enumerate(loci.items()):
+            c = colours[i % len(colours)]
+            margin = float(np.min(region.distance(poles)))
+            ax.plot(poles.real.ravel(), poles.imag.ravel(), ".", ms=2.0, color=c,
+                    label=f"{name} (margin {margin:.3g} rad/s)")
+            ax.plot(poles[0].real, poles[0].imag, "x", ms=8, color=c)
+            ax.plot(poles[-1].real, poles[-1].imag, "o", ms=6, mfc="none", color=c)
+        ax.axhline(0.0, color="0.5", linewidth=0.5)
+        ax.axvline(0.0, color="0.5", linewidth=0.5)
+        ax.set_xlim(vx0, vx1)
+        ax.set_ylim(-vy, vy)
+        ax.set_xlabel("Re s (rad/s)")
+        ax.set_ylabel("Im s (rad/s)")
+        ax.set_title(sub, fontsize=9)
+        if j == 0:
+            ax.legend(loc="upper left", fontsize=7)
+    fig.suptitle(title or "closed-loop poles", fontsize=10)
+    fig.text(0.5, 0.005, f"b in [{lo:.4g}, {hi:.4g}]; x: poles at b_min, o: poles at b_max",
+             ha="center", fontsize=8)
+    fig.tight_layout(rect=(0.0, 0.03, 1.0, 0.97))
     out = os.fspath(path)
     fig.savefig(out, format="png")
     return out
@@ -1022,6 +1040,7 @@ def run_synthesize(
           f"(LMI limit for this region ~ {ratio_limit:.4g})")
     d2_report: dict[str, Any] = {"envelope": env.to_dict(), "lmi_ratio_limit": ratio_limit}
     d2: LmiResult | None = None
+    d2_title = "the Table 2 envelope"
     try:
         d2 = synthesize_design2(reg, env, objective)
     except InfeasibleRegionError as exc:
@@ -1030,6 +1049,7 @@ def run_synthesize(
         env = design2_envelope(plant, **DESIGN2_FALLBACK)
         print(f"  fallback envelope {DESIGN2_FALLBACK}: b in [{env.b_min:.4g}, "
               f"{env.b_max:.4g}] N/(s m), ratio {env.ratio:.4g}")
+        d2_title = f"the fallback envelope {DESIGN2_FALLBACK} (Table 2 envelope infeasible)"
         d2_report["fallback"] = {"arguments": {k: list(v) for k, v in DESIGN2_FALLBACK.items()},
                                  "envelope": env.to_dict()}
         try:
@@ -1058,7 +1078,7 @@ def run_synthesize(
         gains2 = {"synthesised": d2, **gains2}
     path2 = plot_dregion(
         gains2, reg, env.gain_range, os.path.join(out_dir, "dregion_design2.png"),
-        title="Design 2: poles over b = beta h envelope",
+        title=f"Design 2: poles over b = beta h in {d2_title}",
     )
     report["design2"] = d2_report
     report["figures"] = [path1, path2]
