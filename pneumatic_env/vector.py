@@ -1,0 +1,577 @@
+"""PneumaticForce-v0 as a native batched vector env: one numba kernel steps all N plants.
+
+``gymnasium.make_vec("PneumaticForce-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+builds :class:`PneumaticForceVectorEnv`.  Each sub-env ``i`` is, step for step and bit for
+bit, the single env ``gymnasium.make("PneumaticForce-v0")`` (with its ``TimeLimit``) that a
+:class:`gymnasium.vector.SyncVectorEnv` would hold: its own plant and reference drawn at
+every reset from the config's ranges, its own sensor-noise stream, the same observation,
+reward, truncation and ``info``.  The work per step is one call of a jitted kernel that runs
+:func:`pneumatic_env.closed_loop.step_row` for every plant (``prange``: parallel over cores),
+computes the rewards, counts the steps for truncation and fills the ``info`` arrays; Python
+only draws random numbers (the plant/reference draws at a reset, a block of sensor noise
+every ~4096 control periods).
+
+## Seeding (how sub-env ``i`` maps to a single env)
+``reset(seed=s)`` seeds sub-env ``i`` with ``s + i`` (``reset(seed=[s_0, ..., s_N-1])`` gives
+each its own), exactly like ``SyncVectorEnv``; each sub-env then keeps its own
+``numpy.random.Generator`` (``gymnasium.utils.seeding.np_random(s + i)``, the one
+``Env.reset(seed=s + i)`` makes) across autoresets.  From that generator, in the single env's
+order, a reset draws the plant (:func:`~pneumatic_env.env.sample_plant`), the reference
+(:func:`~pneumatic_env.env.sample_reference`) and a block of sensor noise; later noise blocks
+are drawn from the same stream when the block runs out.  So sub-env ``i`` of
+``reset(seed=s)`` equals ``gymnasium.make("PneumaticForce-v0").reset(seed=s + i)`` followed
+by the same actions, through any number of episodes.  ``reset(seed=None)`` keeps the
+generators (fresh random ones the first time).
+
+## Reset options
+As for the single env, applied to every sub-env being reset: any ``PlantParams`` field (pins
+it), ``"plant"`` (a ``PlantParams``), ``"reference"`` (a ``Reference`` or a dict of its
+fields), ``"noise_seed"`` (int: sensor noise from ``numpy.random.default_rng(noise_seed)``,
+the same in every sub-env, as SyncVectorEnv would pass it).  Each of these may also be a
+list/tuple/array of ``num_envs`` values, one per sub-env (``noise_seed=[k_0, ..., k_N-1]``).
+``"reset_mask"``: a bool array of shape (num_envs,) resets only those sub-envs (Gymnasium's
+partial reset).  Options apply to that reset only; autoresets use none.
+
+## Autoreset
+``autoreset_mode`` (``metadata["autoreset_mode"]``) is Gymnasium's default
+``AutoresetMode.NEXT_STEP``: the step that truncates a sub-env returns its last observation
+with ``truncated[i] = True``; the next ``step`` ignores ``actions[i]``, resets it and returns
+its first observation with reward 0 and ``terminated = truncated = False``.
+``"same_step"`` resets in the step that truncates, with ``info["final_obs"]`` and
+``info["final_info"]`` (what the stable-baselines3 adapter :mod:`agents.sb3_vec` uses);
+``"disabled"`` leaves resets to ``reset(options={"reset_mask": mask})``.
+
+## Info
+Gymnasium's vector convention: a dict of arrays of length N with a boolean mask ``"_key"`` per
+key.  Every step fills the single env's :data:`~pneumatic_env.env.INFO_KEYS` for all
+sub-envs (float64 arrays in SI units, ``action_clipped`` bool), written by the kernel; one
+read-only all-True mask array is shared by the keys of a step.  A sub-env that was (auto)reset
+in the step also reports ``"plant"`` and ``"reference"`` (dicts of arrays, masked to the reset
+sub-envs), as the single env's reset does.  ``step_info=False`` returns ``{}`` instead
+(``final_obs`` is still given in same-step mode) and saves the info arrays.
+
+## Memory
+Each sub-env holds a (4096, 3) float64 noise block (96 KiB, the single env's), so 1024 envs
+take about 100 MB.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.error import ResetNeeded
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from numba import njit, prange
+
+from . import closed_loop as CL
+from . import kernel as K
+from .config import EnvConfig
+from .env import _NOISE_ROWS, _PLANT_NAMES, INFO_KEYS, make_config, sample_plant, sample_reference
+from .exceptions import ActionError, ConfigError
+from .params import N_PARAMS, PlantParams
+from .references import N_REF, Reference
+
+__all__ = ["PneumaticForceVectorEnv", "INFO_FLOAT_KEYS", "PARALLEL_MIN_ENVS"]
+
+#: The float info keys the kernel writes, in row order of the info array (all but the last
+#: of INFO_KEYS, ``action_clipped``, which is computed from the actions).
+INFO_FLOAT_KEYS: tuple[str, ...] = INFO_KEYS[:-1]
+if INFO_KEYS[-1] != "action_clipped":  # pragma: no cover - guards the layout below
+    raise ImportError("pneumatic_env.vector: INFO_KEYS layout changed; update _fill_info")
+N_INFO = len(INFO_FLOAT_KEYS)
+#: Below this many sub-envs the serial kernel is used (a parallel region costs ~10 us).
+PARALLEL_MIN_ENVS = 8
+
+
+# ------------------------------------------------------------------------------------------
+# jitted kernels
+@njit(cache=True)
+def _fill_info(s: np.ndarray, p: np.ndarray, info: np.ndarray, i: int) -> None:
+    """Column ``i`` of the (N_INFO, N) info array, in INFO_FLOAT_KEYS order (as env._info)."""
+    info[0, i] = s[K.S_T]
+    info[1, i] = p[K.P_SL] * s[K.S_PL] - p[K.P_SR] * s[K.S_PR]
+    info[2, i] = s[CL.X_FM]
+    info[3, i] = s[CL.X_FD]
+    info[4, i] = s[CL.X_DFD]
+    info[5, i] = s[CL.X_ERR]
+    info[6, i] = s[K.S_PL]
+    info[7, i] = s[K.S_PR]
+    info[8, i] = s[K.S_PLM]
+    info[9, i] = s[K.S_PRM]
+    info[10, i] = s[K.S_X]
+    info[11, i] = s[K.S_V]
+    info[12, i] = s[K.S_XM]
+    info[13, i] = s[K.S_VF]
+    info[14, i] = s[K.S_SP] if p[K.P_VORD] > 0 else s[K.S_UCMD]
+    info[15, i] = s[K.S_UCMD]
+    info[16, i] = s[CL.X_UBASE]
+    info[17, i] = s[CL.X_URES]
+    info[18, i] = s[CL.X_UAPP]
+    info[19, i] = s[K.S_ALPHA_T]
+    info[20, i] = s[K.S_BETA_T]
+
+
+@njit(cache=True)
+def _step_one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
+              A: np.ndarray, PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray,
+              OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray, max_steps: int,
+              inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
+              INFO: np.ndarray, nolog: np.ndarray) -> None:
+    a = A[i]
+    sse = CL.step_row(S[i], P[i], R[i], NOISE[i], a, PN[i], C[i], CS[i], CFG[i], OBS[i], nolog)
+    da = a - PREV[i]
+    # same expression (and evaluation order) as PneumaticForceEnv.step
+    REW[i] = -sse * inv_n * rw - pen * da * da
+    PREV[i] = a
+    STEPS[i] += 1
+    TRUNC[i] = max_steps > 0 and STEPS[i] >= max_steps
+    if INFO.shape[0] > 0:
+        _fill_info(S[i], P[i], INFO, i)
+
+
+@njit(cache=True, parallel=True)
+def _step_parallel(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
+                   PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
+                   PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
+                   inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
+                   INFO: np.ndarray) -> None:
+    """One agent step of every active sub-env, in parallel over cores."""
+    nolog = np.empty((0, CL.N_LOG))
+    for i in prange(S.shape[0]):
+        if ACTIVE[i]:
+            _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
+                      inv_n, rw, pen, REW, TRUNC, INFO, nolog)
+
+
+@njit(cache=True)
+def _step_serial(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
+                 PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
+                 PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
+                 inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
+                 INFO: np.ndarray) -> None:
+    """:func:`_step_parallel` on one core (no parallel-region cost, for small batches)."""
+    nolog = np.empty((0, CL.N_LOG))
+    for i in range(S.shape[0]):
+        if ACTIVE[i]:
+            _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
+                      inv_n, rw, pen, REW, TRUNC, INFO, nolog)
+
+
+@njit(cache=True)
+def _reset_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, CS: np.ndarray,
+                CFG: np.ndarray, OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray,
+                IDX: np.ndarray, INFO: np.ndarray) -> None:
+    """Set the initial state, first sample and observation of rows ``IDX`` (as env.reset)."""
+    for j in range(IDX.shape[0]):
+        i = IDX[j]
+        CL.reset_row(S[i], P[i], R[i], NOISE[i, 0], CS[i])
+        CFG[i, CL.G_K0] = 1.0
+        PREV[i] = 0.0
+        STEPS[i] = 0
+        CL.fill_obs(S[i], P[i], R[i], CFG[i], 0.0, OBS[i])
+        if INFO.shape[0] > 0:
+            _fill_info(S[i], P[i], INFO, i)
+
+
+# ------------------------------------------------------------------------------------------
+def _per_env(name: str, value: Any, n: int, idx: np.ndarray) -> list[Any]:
+    """``value`` for every reset sub-env: a sequence of length ``n`` gives one per sub-env."""
+    if isinstance(value, list | tuple | np.ndarray):
+        if len(value) != n:
+            raise ConfigError(
+                f"reset options[{name!r}]: a sequence must have one value per sub-env "
+                f"(num_envs={n}), got {len(value)}"
+            )
+        return [value[i] for i in idx]
+    return [value] * len(idx)
+
+
+def _as_reference(ref: Any) -> Reference:
+    if isinstance(ref, Reference):
+        return ref
+    if isinstance(ref, dict):
+        try:
+            return Reference(**ref)
+        except TypeError as exc:
+            raise ConfigError(f"reset options['reference']: {exc}") from exc
+    raise ConfigError("reset options['reference'] must be a Reference or a dict (or one per sub-env)")
+
+
+def _batched_dict(records: list[dict[str, Any]], idx: np.ndarray, n: int, mask: np.ndarray) -> dict[str, Any]:
+    """Gymnasium's vector-info layout for per-env dicts ``records`` of sub-envs ``idx``."""
+    out: dict[str, Any] = {}
+    if not records:
+        return out
+    for key in records[0]:
+        vals = [r[key] for r in records]
+        v0 = vals[0]
+        if type(v0) in (int, float, bool) or isinstance(v0, np.number):
+            arr = np.zeros(n, dtype=type(v0))
+        else:
+            arr = np.full(n, None, dtype=object)
+        for i, v in zip(idx, vals, strict=True):
+            arr[i] = v
+        out[key] = arr
+        out["_" + key] = mask
+    return out
+
+
+class PneumaticForceVectorEnv(VectorEnv):
+    """N independent PneumaticForce-v0 plants stepped by one jitted kernel.
+
+    Arguments: ``num_envs``; ``config`` and ``**overrides`` as for PneumaticForce-v0
+    (:func:`pneumatic_env.env.make_config`); ``max_episode_steps`` (the single env's
+    ``TimeLimit``: 20000 as registered; ``None`` never truncates); ``autoreset_mode``
+    (``"next_step"``, ``"same_step"``, ``"disabled"`` or an ``AutoresetMode``); ``step_info``
+    (fill ``info`` every step); ``parallel`` (``None``: the parallel kernel from
+    :data:`PARALLEL_MIN_ENVS` sub-envs on); ``render_mode`` (only ``None``: render a single
+    env instead).  See the module docstring for seeding, options, autoreset and info.
+
+    Attributes: ``plants`` and ``references`` (lists, the current draw of each sub-env),
+    ``config`` (the :class:`EnvConfig`), ``elapsed_steps`` (int64 array, steps since each
+    sub-env's reset).
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    #: base controller code of the fast loop (0: none); the residual vector env sets 1 or 2.
+    _base_kind: int = 0
+
+    def __init__(self, num_envs: int = 1, config: str | EnvConfig | dict | None = None, *,
+                 max_episode_steps: int | None = 20000,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+                 step_info: bool = True, parallel: bool | None = None,
+                 render_mode: str | None = None, **overrides: Any) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or num_envs < 1:
+            raise ConfigError(f"num_envs={num_envs!r}: must be an integer >= 1")
+        if max_episode_steps is not None and (
+            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, int | np.integer)
+            or max_episode_steps < 1
+        ):
+            raise ConfigError(f"max_episode_steps={max_episode_steps!r}: must be an integer >= 1 or None")
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError as exc:
+            raise ConfigError(
+                f"autoreset_mode={autoreset_mode!r}: must be one of {[m.value for m in AutoresetMode]}"
+            ) from exc
+        if render_mode is not None:
+            raise ConfigError(
+                f"render_mode={render_mode!r}: the vector env does not render; "
+                "use gymnasium.make('PneumaticForce-v0', render_mode='rgb_array') for pictures"
+            )
+        self.config = make_config(config, **overrides)
+        cfg = self.config
+        n = int(num_envs)
+        self.num_envs = n
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.autoreset_mode = mode
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
+        self.render_mode = None
+        self.step_info = bool(step_info)
+        self._parallel = (n >= PARALLEL_MIN_ENVS) if parallel is None else bool(parallel)
+        self._kernel = _step_parallel if self._parallel else _step_serial
+
+        n_obs = 10 + (1 if self._base_kind else 0) + cfg.preview_steps
+        self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.single_observation_space = spaces.Box(-cfg.obs_clip, cfg.obs_clip, (n_obs,), np.float32)
+        self.action_space = batch_space(self.single_action_space, n)
+        self.observation_space = batch_space(self.single_observation_space, n)
+
+        self.plants: list[PlantParams] = [cfg.plant] * n
+        self.references: list[Reference] = [Reference()] * n
+        self._s = np.zeros((n, CL.N_ROW))
+        self._p = np.tile(cfg.plant.to_array(), (n, 1))
+        self._r = np.tile(Reference().to_array(), (n, 1))
+        assert self._p.shape[1] == N_PARAMS and self._r.shape[1] == N_REF
+        # same block size as the single env, so the random streams stay aligned across resets
+        self._noise_rows = max(_NOISE_ROWS, 4 * cfg.frame_skip)
+        self._noise = np.zeros((n, self._noise_rows, 3))
+        row = np.zeros(CL.N_CFG)
+        row[CL.G_N] = cfg.frame_skip
+        row[CL.G_KIND] = self._base_kind
+        row[CL.G_FS] = cfg.force_scale
+        row[CL.G_DS] = cfg.force_rate_scale
+        row[CL.G_IS] = cfg.integral_scale
+        row[CL.G_PS] = cfg.pressure_scale
+        row[CL.G_VS] = cfg.velocity_scale
+        row[CL.G_NPREV] = cfg.preview_steps
+        row[CL.G_DTPREV] = cfg.preview_dt
+        row[CL.G_OBSCLIP] = cfg.obs_clip
+        row[CL.G_BASEOBS] = 1.0 if self._base_kind else 0.0
+        row[CL.G_SCALE] = self._residual_scale()
+        self._cfg = np.tile(row, (n, 1))
+        pn, c = self._controller_arrays()
+        self._pn = np.tile(pn, (n, 1))
+        self._c = np.tile(c, (n, 1))
+        self._cs = np.zeros((n, CL.N_CSTATE))
+        self._obs = np.zeros((n, n_obs), dtype=np.float32)
+        self._prev = np.zeros(n)
+        self.elapsed_steps = np.zeros(n, dtype=np.int64)
+        self._done = np.zeros(n, dtype=np.bool_)
+        self._all = np.ones(n, dtype=np.bool_)
+        self._noinfo = np.zeros((0, n))
+        self._inv_n = 1.0 / cfg.frame_skip
+        self._rw = 1.0 / cfg.reward_force_scale**2
+        self._pen = float(cfg.action_rate_penalty)
+        self._rngs: list[np.random.Generator | None] = [None] * n
+        self._seeds: list[int | None] = [None] * n
+        self._noise_rngs: list[np.random.Generator] = [np.random.default_rng(0)] * n
+        self._has_reset = False
+
+    # ---- hooks for the residual vector env ---------------------------------------------
+    def _controller_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(nominal plant vector, controller vector) of the base controller (none here)."""
+        return self.config.plant.to_array(), np.zeros(CL.N_CTRL)
+
+    def _residual_scale(self) -> float:
+        return 0.0
+
+    # ------------------------------------------------------------------------------------
+    def reset(self, *, seed: int | Sequence[int | None] | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every sub-env (or those of ``options["reset_mask"]``); see the module docstring.
+
+        Returns the (N, obs_dim) float32 observations and the info dict (masked to the reset
+        sub-envs).
+        """
+        n = self.num_envs
+        opts = dict(options or {})
+        mask = opts.pop("reset_mask", None)
+        if mask is None:
+            idx = np.arange(n)
+            rmask = self._all.copy()
+        else:
+            if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (n,):
+                raise ConfigError(
+                    f"reset options['reset_mask'] must be a bool numpy array of shape ({n},)"
+                )
+            if not mask.any():
+                raise ConfigError("reset options['reset_mask'] has no True entry: nothing to reset")
+            idx = np.flatnonzero(mask)
+            rmask = mask.copy()
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            super().reset(seed=int(seed))
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ConfigError(f"reset seed list: one seed per sub-env (num_envs={n}), got {len(seeds)}")
+        info_arr = np.zeros((N_INFO, n)) if self.step_info else self._noinfo
+        records = self._reset_envs(idx, seeds, opts, info_arr)
+        self._done[idx] = False
+        self._has_reset = True
+        rmask.flags.writeable = False
+        info = self._info(info_arr, np.zeros(n, dtype=np.bool_), rmask)
+        self._add_reset_info(info, idx, records, rmask)
+        return self._obs.copy(), info
+
+    def _reset_envs(self, idx: np.ndarray, seeds: list[int | None], opts: dict[str, Any],
+                    info_arr: np.ndarray) -> list[tuple[PlantParams, Reference]]:
+        """Draw plants, references and noise for sub-envs ``idx`` and reset their rows."""
+        n = self.num_envs
+        opts = dict(opts)
+        plant_opt = opts.pop("plant", None)
+        ref_opt = opts.pop("reference", None)
+        ns_opt = opts.pop("noise_seed", None)
+        pinned = {k: opts.pop(k) for k in list(opts) if k in _PLANT_NAMES}
+        if opts:
+            raise ConfigError(f"reset options: unknown key(s) {sorted(opts)}")
+        plants = _per_env("plant", plant_opt, n, idx) if plant_opt is not None else [None] * len(idx)
+        refs = _per_env("reference", ref_opt, n, idx) if ref_opt is not None else [None] * len(idx)
+        nseeds = _per_env("noise_seed", ns_opt, n, idx) if ns_opt is not None else [None] * len(idx)
+        pins = {k: _per_env(k, v, n, idx) for k, v in pinned.items()}
+        for pl in plants:
+            if pl is not None and not isinstance(pl, PlantParams):
+                raise ConfigError("reset options['plant'] must be a PlantParams (or one per sub-env)")
+        refs = [None if r is None else _as_reference(r) for r in refs]
+        for ns in nseeds:
+            if ns is not None and (isinstance(ns, bool) or not isinstance(ns, int | np.integer)):
+                raise ConfigError(f"reset options['noise_seed']={ns!r}: must be an int (or one per sub-env)")
+
+        records: list[tuple[PlantParams, Reference]] = []
+        cfg = self.config
+        for j, i in enumerate(idx):
+            if seeds[i] is not None or self._rngs[i] is None:
+                self._rngs[i], self._seeds[i] = seeding.np_random(seeds[i])
+            rng = self._rngs[i]
+            assert rng is not None
+            pin = {k: v[j] for k, v in pins.items()}
+            # the single env's draw order: plant, reference, noise
+            if plants[j] is not None:
+                plant = plants[j].replace(**pin) if pin else plants[j]
+                sample_plant(cfg, rng)  # keep the random stream aligned with a draw
+            else:
+                plant = sample_plant(cfg, rng, pin)
+            drawn = sample_reference(cfg.reference, rng)
+            ref = drawn if refs[j] is None else refs[j]
+            plant.fill_array(self._p[i])
+            self._r[i] = ref.to_array()
+            nrng = rng if nseeds[j] is None else np.random.default_rng(int(nseeds[j]))
+            nrng.standard_normal(out=self._noise[i])
+            self._noise_rngs[i] = nrng
+            self.plants[i] = plant
+            self.references[i] = ref
+            records.append((plant, ref))
+        _reset_rows(self._s, self._p, self._r, self._noise, self._cs, self._cfg, self._obs,
+                    self._prev, self.elapsed_steps, np.ascontiguousarray(idx, dtype=np.int64), info_arr)
+        return records
+
+    def _refill_noise(self, idx: np.ndarray) -> None:
+        # as PneumaticForceEnv._refill_noise: one continuous stream per sub-env
+        rows = self._noise_rows
+        k0s = self._cfg[idx, CL.G_K0].astype(np.int64)
+        for i, k0 in zip(idx, k0s, strict=True):
+            left = rows - k0
+            block = self._noise[i]
+            block[:left] = block[k0:]
+            self._noise_rngs[i].standard_normal(out=block[left:])
+            self._cfg[i, CL.G_K0] = 0.0
+
+    # ------------------------------------------------------------------------------------
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Hold ``actions[i]`` (shape (N, 1) or (N,), in [-1, 1]) on sub-env ``i`` for one step.
+
+        Returns observations (N, obs_dim) float32, rewards (N,) float64, terminated and
+        truncated (N,) bool, and the info dict.
+        """
+        if not self._has_reset:
+            raise ResetNeeded("PneumaticForceVectorEnv: call reset() before step()")
+        n = self.num_envs
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._done.any():
+            raise ResetNeeded(
+                f"sub-env(s) {np.flatnonzero(self._done).tolist()} finished; with autoreset "
+                "disabled, reset them with reset(options={'reset_mask': mask})"
+            )
+        reset_idx = np.flatnonzero(self._done) if self.autoreset_mode == AutoresetMode.NEXT_STEP else None
+        a, clipped = self._check_actions(actions, reset_idx)
+        rew = np.zeros(n)
+        trunc = np.zeros(n, dtype=np.bool_)
+        term = np.zeros(n, dtype=np.bool_)
+        info_arr = np.empty((N_INFO, n)) if self.step_info else self._noinfo
+        records: list[tuple[PlantParams, Reference]] = []
+        if reset_idx is not None and reset_idx.size:
+            records = self._reset_envs(reset_idx, [None] * n, {}, info_arr)
+            clipped[reset_idx] = False
+            active = ~self._done
+        else:
+            active = self._all
+        k0 = self._cfg[:, CL.G_K0]
+        need = k0 + self._cfg[0, CL.G_N] > self._noise_rows
+        if need.any():
+            self._refill_noise(np.flatnonzero(need & active))
+        self._kernel(self._s, self._p, self._r, self._noise, a, self._pn, self._c, self._cs,
+                     self._cfg, self._obs, self._prev, self.elapsed_steps, active,
+                     self.max_episode_steps or 0, self._inv_n, self._rw, self._pen, rew, trunc,
+                     info_arr)
+        done = trunc  # no termination: the plant is bounded
+        info = self._info(info_arr, clipped, None)
+        if records:
+            self._add_reset_info(info, reset_idx, records, self._readonly_mask(reset_idx))
+        if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
+            didx = np.flatnonzero(done)
+            dmask = self._readonly_mask(didx)
+            final_obs = np.full(n, None, dtype=object)
+            for i in didx:
+                final_obs[i] = self._obs[i].copy()
+            final_info: dict[str, Any] = {}
+            if self.step_info:
+                final_info = {k: (v.copy() if not k.startswith("_") else dmask) for k, v in info.items()
+                              if k in INFO_KEYS or k[1:] in INFO_KEYS}
+            recs = self._reset_envs(didx, [None] * n, {}, info_arr)
+            if self.step_info:
+                info["action_clipped"] = clipped.copy()
+                info["action_clipped"][didx] = False
+            info["final_obs"], info["_final_obs"] = final_obs, dmask
+            info["final_info"], info["_final_info"] = final_info, dmask
+            self._add_reset_info(info, didx, recs, dmask)
+        else:
+            self._done = done.copy()
+        return self._obs.copy(), rew, term, trunc, info
+
+    def _readonly_mask(self, idx: np.ndarray) -> np.ndarray:
+        m = np.zeros(self.num_envs, dtype=np.bool_)
+        m[idx] = True
+        m.flags.writeable = False
+        return m
+
+    def _check_actions(self, actions: Any, skip: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        n = self.num_envs
+        try:
+            arr = actions if type(actions) is np.ndarray else np.asarray(actions, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ActionError(f"actions {actions!r}: not a numeric array ({exc})") from exc
+        if arr.shape == (n, 1):
+            arr = arr[:, 0]
+        elif arr.shape != (n,):
+            raise ActionError(f"actions shape {arr.shape}: expected ({n}, 1) (one normalised spool command per sub-env)")
+        if arr.dtype.kind not in "fiub":
+            raise ActionError(f"actions dtype {arr.dtype}: expected a float array")
+        a = arr.astype(np.float64)  # a copy: the kernel reads it, the caller keeps theirs
+        finite = np.isfinite(a)
+        if not finite.all():
+            bad = ~finite
+            if skip is not None and skip.size:
+                bad[skip] = False  # ignored this step (autoreset), as SyncVectorEnv does
+                a[skip] = 0.0
+            if bad.any():
+                raise ActionError(
+                    f"actions of sub-env(s) {np.flatnonzero(bad).tolist()[:10]} are not finite; "
+                    "the state was not advanced"
+                )
+        clipped = (a > 1.0) | (a < -1.0)
+        np.clip(a, -1.0, 1.0, out=a)
+        return a, clipped
+
+    def _info(self, info_arr: np.ndarray, clipped: np.ndarray, mask: np.ndarray | None) -> dict[str, Any]:
+        if not self.step_info:
+            return {}
+        if mask is None:
+            mask = self._all.copy()
+            mask.flags.writeable = False
+        info: dict[str, Any] = {}
+        for j, key in enumerate(INFO_FLOAT_KEYS):
+            info[key] = info_arr[j]
+            info["_" + key] = mask
+        info["action_clipped"] = clipped
+        info["_action_clipped"] = mask
+        return info
+
+    def _add_reset_info(self, info: dict[str, Any], idx: np.ndarray,
+                        records: list[tuple[PlantParams, Reference]], mask: np.ndarray) -> None:
+        if not self.step_info or not records:
+            return
+        n = self.num_envs
+        plants = [p.to_dict() for p, _ in records]
+        refs = [dataclasses.asdict(r) for _, r in records]
+        for key, recs in (("plant", plants), ("reference", refs)):
+            sub = _batched_dict(recs, idx, n, mask)
+            if key in info:  # same-step mode: a next-step reset cannot coincide, but be safe
+                for k, v in sub.items():
+                    if not k.startswith("_"):
+                        info[key][k][idx] = v[idx]
+                        info[key]["_" + k] = info[key]["_" + k] | mask
+                info["_" + key] = info["_" + key] | mask
+            else:
+                info[key] = sub
+                info["_" + key] = mask
+
+    # ------------------------------------------------------------------------------------
+    @property
+    def np_random_seeds(self) -> list[int | None]:
+        """The seed each sub-env's generator was made from (``None`` before the first reset)."""
+        return list(self._seeds)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """Nothing to release for the simulation."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(num_envs={self.num_envs}, frame_skip={self.config.frame_skip})"
