@@ -36,13 +36,15 @@ COL = {name: i for i, name in enumerate(CL.LOG_COLUMNS)}
 
 
 def sine(amplitude: float = 90.0, frequency: float = 1.0) -> Reference:
-    """The paper's sine reference [N, Hz]."""
+    """Return the paper's sine reference [N, Hz]."""
     return Reference(kind="sine", amplitude=float(amplitude), frequency=float(frequency))
 
 
 def settling_time(run_log: np.ndarray, t0: float, band: float) -> float:
-    """Time [s] after ``t0`` from which |F_measured - F_d| stays within ``band`` [N]
-    (the run's remaining length if it never does)."""
+    """Time [s] after ``t0`` from which |F_measured - F_d| stays within ``band`` [N].
+
+    The run's remaining length if it never does.
+    """
     t = run_log[:, COL["t"]]
     e = run_log[:, COL["force_measured"]] - run_log[:, COL["force_ref"]]
     out = np.nonzero((t >= t0) & (np.abs(e) > band))[0]
@@ -124,8 +126,11 @@ def test_design1_beats_design2_on_paper_tables(table_metrics: dict, amplitude: f
 # ------------------------------------------------------------------- zero / closed valve
 @pytest.mark.parametrize("design", [Design1(), Design2()], ids=["design1", "design2"])
 def test_zero_reference_keeps_force_small(design: object) -> None:
-    """F_d = 0: the true force stays within 1 N (measured 0.16 / 0.09 N), the measured error
-    is the sensor noise (S sqrt(2) 1 kPa = 0.69 N rms), the command is near zero-mean."""
+    """F_d = 0: the force stays small and the command near zero-mean.
+
+    The true force stays within 1 N (measured 0.16 / 0.09 N); the measured error is the
+    sensor noise (S sqrt(2) 1 kPa = 0.69 N rms).
+    """
     run = simulate(NOMINAL, sine(0.0, 1.0), design, duration=3.0, seed=0)
     late = run.column("t") >= 1.0
     assert np.max(np.abs(run.column("force_true")[late])) < 1.0
@@ -147,8 +152,10 @@ def test_closed_valve_at_rest_pressures_constant() -> None:
 
 
 def test_closed_valve_moving_piston_keeps_polytrope() -> None:
-    """Valve closed, unbalanced chambers: the piston moves, each chamber's mass is trapped, so
-    P V^alpha stays constant (dP/dt = -alpha P dV/dt / V with no flow term)."""
+    """Valve closed, unbalanced chambers: the piston moves and P V^alpha stays constant.
+
+    Each chamber's mass is trapped, so dP/dt = -alpha P dV/dt / V with no flow term.
+    """
     plant = NOMINAL.replace(initial_pressure_left=500e3, initial_pressure_right=200e3,
                             initial_position=0.1)
     run = simulate(plant, sine(), ZeroController(), duration=1.0, seed=0)
@@ -164,10 +171,12 @@ def test_closed_valve_moving_piston_keeps_polytrope() -> None:
 # -------------------------------------------------------------- saturation, anti-windup
 @pytest.mark.parametrize("design", [Design1(), Design2()], ids=["design1", "design2"])
 def test_unreachable_step_saturates_within_limits(design: object) -> None:
-    """A 400 N step (beyond S (P_s - P_e) = 248 N): the command reaches +u_max and stays near
-    it, never beyond; the force reaches the physical limit and stays finite.  (Design 1 sits
-    at u_max; Design 2's proportional part alone is 1.7 mm at the final -152 N error, its
-    held integral keeps it at the limit or just under.)"""
+    """A 400 N step (beyond S (P_s - P_e) = 248 N) saturates the command, never beyond u_max.
+
+    The command reaches +u_max and stays near it; the force reaches the physical limit and
+    stays finite.  (Design 1 sits at u_max; Design 2's proportional part alone is 1.7 mm at
+    the final -152 N error, its held integral keeps it at the limit or just under.)
+    """
     run = simulate(NOMINAL, Reference(kind="step", amplitude=400.0, t_step=0.0), design,
                    duration=0.5, seed=0)
     u = run.column("command")
@@ -201,9 +210,12 @@ def _env_loop(design: object, reference: Reference, n: int, plant: PlantParams =
 
 
 def test_antiwindup_holds_integrator_while_saturated() -> None:
-    """400 N step for 0.3 s, Design 1 from Python on the env.  With anti-windup the error
-    integral stays at ~0 (every command is saturated against an error of the same sign);
-    without it, it is exactly the running sum of e dt and winds up past -30 N s."""
+    """Unreachable 400 N step for 0.3 s, Design 1 from Python on the env: AW holds cs[CS_I].
+
+    With anti-windup the error integral stays at ~0 (every command is saturated against an
+    error of the same sign); without it, it is exactly the running sum of e dt and winds up
+    past -30 N s.
+    """
     ref = Reference(kind="step", amplitude=400.0, t_step=0.0)
     n = 3000
     _, _, integ_aw = _env_loop(Design1(anti_windup=True), ref, n)
@@ -227,8 +239,10 @@ def step_down_logs() -> dict[tuple[str, bool], np.ndarray]:
 
 @pytest.mark.parametrize("name", ["design1", "design2"])
 def test_antiwindup_recovers_faster_after_saturation(step_down_logs: dict, name: str) -> None:
-    """After the unreachable step returns to 0 N, the rms error over the remaining 1 s is
-    lower with anti-windup (measured Design 1: 23.9 vs 101 N, Design 2: 24.3 vs 30.0 N)."""
+    """After the unreachable step returns to 0 N, anti-windup gives the lower rms error.
+
+    Over the remaining 1 s, measured Design 1: 23.9 vs 101 N, Design 2: 24.3 vs 30.0 N.
+    """
     on, off = step_down_logs[(name, True)], step_down_logs[(name, False)]
     for log in (on, off):
         assert np.max(np.abs(log[:, COL["command"]])) <= UMAX
@@ -238,8 +252,10 @@ def test_antiwindup_recovers_faster_after_saturation(step_down_logs: dict, name:
 
 
 def test_design1_antiwindup_settles_quickly(step_down_logs: dict) -> None:
-    """Design 1 with anti-windup is within 10 N of the new 0 N reference 0.1 s after the
-    step (measured 0.035 s); the wound-up integrator needs more than 0.5 s."""
+    """Design 1 with anti-windup is within 10 N of the new 0 N reference 0.1 s after the step.
+
+    Measured 0.035 s; the wound-up integrator needs more than 0.5 s.
+    """
     t_on = settling_time(step_down_logs[("design1", True)], 0.5, 10.0)
     t_off = settling_time(step_down_logs[("design1", False)], 0.5, 10.0)
     assert t_on < 0.1, t_on
@@ -250,7 +266,8 @@ def test_conditional_integration_rule() -> None:
     """Known answers through Design 2's ControllerState (S = 4.9e-4 m^2, dt = 100 us).
 
     The integrator holds only when the command is saturated *and* the error pushes it
-    further into the limit (u e < 0); otherwise it integrates, which unwinds it."""
+    further into the limit (u e < 0); otherwise it integrates, which unwinds it.
+    """
     dt = NOMINAL.control_period
     s = NOMINAL.area_left
     pl = pr = 300e3  # F = 0 N
@@ -293,9 +310,11 @@ def test_conditional_integration_rule() -> None:
 @pytest.mark.parametrize("v", [0.0, 0.3])
 def test_design1_h_zero_at_stroke_ends_saturates_finitely(x: float, sign: float,
                                                           v: float) -> None:
-    """The chamber being filled is at supply and the other at exhaust, so h = 0 for the
-    direction the demand asks: the floor h_min takes over and the command saturates at
-    sign * u_max; nothing is NaN or infinite (also at and just past the stroke ends)."""
+    """At and past the stroke ends with h = 0 the command saturates at sign * u_max, finite.
+
+    The chamber being filled is at supply and the other at exhaust, so h = 0 for the
+    direction the demand asks: the floor h_min takes over; nothing is NaN or infinite.
+    """
     ps, pe = NOMINAL.supply_pressure, NOMINAL.exhaust_pressure
     pl, pr = (ps, pe) if sign > 0 else (pe, ps)
     h = KN.force_h(pl, pr, x, sign, NOMINAL.to_array())
@@ -309,8 +328,10 @@ def test_design1_h_zero_at_stroke_ends_saturates_finitely(x: float, sign: float,
 
 
 def test_design1_measured_pressure_past_supply_is_finite() -> None:
-    """Sensor noise can read P_l > P_s: f_l < 0 (back-flow) makes h < 0; the floor keeps the
-    command finite and in the direction of the demand."""
+    """A measured P_l > P_s (noise) gives h < 0; the command stays finite and saturated.
+
+    f_l < 0 (back-flow) makes h < 0; the floor keeps the command in the demand's direction.
+    """
     ps, pe = NOMINAL.supply_pressure, NOMINAL.exhaust_pressure
     ctrl = Design1().controller()
     u = ctrl.command(ps + 3e3, pe - 2e3, 0.0, 0.3, 400.0, 1000.0)
@@ -321,9 +342,11 @@ def test_design1_measured_pressure_past_supply_is_finite() -> None:
                                         (0.25, 245.0), (0.25, -245.0)],
                          ids=["left-stop", "right-stop", "near-max", "near-min"])
 def test_design1_holds_force_at_stroke_end_and_near_limit(x0: float, fd: float) -> None:
-    """Closed loop in the end stops and at 98.6 % of S (P_s - P_e), where h -> 0 as the
-    chambers approach supply/exhaust: finite, and the rms error over 0.5-1.5 s below 2 N
-    (measured 1.19, 1.20, 0.72, 0.73 N)."""
+    """Closed loop in the end stops and at 98.6 % of S (P_s - P_e): finite, rms < 2 N.
+
+    Near the force limit h -> 0 as the chambers approach supply/exhaust.  The rms error over
+    0.5-1.5 s was measured 1.19, 1.20, 0.72, 0.73 N.
+    """
     plant = NOMINAL.replace(initial_position=x0)
     run = simulate(plant, Reference(kind="step", amplitude=fd, t_step=0.0), Design1(),
                    duration=1.5, seed=0)
@@ -380,8 +403,10 @@ def _design1_by_hand(d: Design1, pl: float, pr: float, x: float, v: float, fd: f
 )
 def test_design1_law_known_answer(pl: float, pr: float, x: float, v: float, fd: float,
                                   dfd: float, integ: float) -> None:
-    """The jitted law equals MODEL.md eqs. 11, 16, 17 written out independently, including
-    the choice of h for the direction the command takes."""
+    """The jitted law equals MODEL.md eqs. 11, 16, 17 written out independently.
+
+    Including the choice of h for the direction the command takes.
+    """
     d = Design1()
     ctrl = d.controller()
     ctrl.cs[CL.CS_I] = integ
@@ -395,9 +420,12 @@ def test_design1_law_known_answer(pl: float, pr: float, x: float, v: float, fd: 
 
 
 def test_design1_kappa_and_p() -> None:
-    """kappa = kappa_rel K_2 / ((P^-1)_22 rate_ref^2); the default P solves
+    """Design 1's kappa and default P follow the documented rules.
+
+    kappa = kappa_rel K_2 / ((P^-1)_22 rate_ref^2); the default P solves
     (A - B K) P + P (A - B K)^T = -c I (eq. 18 with Q = I at beta~ = 1, in the LMI's
-    variable P, so V = X^T P^-1 X), scaled to trace 1; kappa_rel = 0 switches v_nd off."""
+    variable P, so V = X^T P^-1 X), scaled to trace 1; kappa_rel = 0 switches v_nd off.
+    """
     d = Design1()
     assert d.K == PAPER_K
     p = np.asarray(d.P)
@@ -493,9 +521,12 @@ def test_paper_gains_are_the_defaults() -> None:
 # ------------------------------------------------------- Python face vs the jitted loop
 @pytest.mark.parametrize("design", [Design1(), Design2()], ids=["design1", "design2"])
 def test_python_face_on_env_matches_jitted_rollout(design: object) -> None:
-    """``ctrl.action(info)`` stepping PneumaticForce-v0 (frame_skip = 1) from Python gives
-    the force traces of ``baselines.rollout.simulate`` on the same plant, reference and noise
-    seed, to float tolerance (the action is float32, hence not bit-identical commands)."""
+    """The Python face on the env reproduces the jitted rollout's force traces.
+
+    ``ctrl.action(info)`` stepping PneumaticForce-v0 (frame_skip = 1) from Python gives the
+    traces of ``baselines.rollout.simulate`` on the same plant, reference and noise seed, to
+    float tolerance (the action is float32, hence not bit-identical commands).
+    """
     n = 5000
     ref = sine(90.0, 1.0)
     _, infos, _ = _env_loop(design, ref, n, noise_seed=11)

@@ -1,0 +1,113 @@
+"""``pneumatic-force synthesize``: LMI gain synthesis, poles and D-region plots.
+
+Runs :func:`baselines.lmi.run_synthesize` on the nominal plant of an env preset and prints
+the synthesised Design 1 gain ``K`` [1/s^2, 1/s], its Lyapunov matrix ``P`` (trace 1), the
+closed-loop poles [rad/s] at both ends of the beta~ range of Table 2, the same for the
+paper's ``K = [177.8, 74.9]``, then the Design 2 envelope and gains.  Writes into ``--out``:
+
+* ``dregion_design1.png``: the D-region with the pole loci of the synthesised and the
+  paper's ``K`` over beta~ in [0.1068, 1.8933],
+* ``dregion_design2.png``: the same for Design 2 over its envelope of ``b = beta h``,
+* ``synthesis.json``: everything printed, machine-readable.
+
+The plant (the ``plant`` of the preset's ``default`` block; its ``randomize`` block is
+ignored) only enters Design 2, whose input gain ``beta h`` depends on the geometry and the
+supply; Design 1's uncertainty is the dimensionless beta~ = beta / beta_n of Table 2.
+
+Example::
+
+    python -m pneumatic_env.cli synthesize --config paper_rig --out synthesis
+    python -m pneumatic_env.cli synthesize --objective fastest_decay --lambda-min -200
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+__all__ = ["add_arguments", "main", "OBJECTIVES", "build_region"]
+
+#: The objectives of :func:`baselines.lmi.synthesize_gains` (kept here so that building the
+#: parser does not import cvxpy; a test checks it equals ``baselines.lmi.Objective``).
+OBJECTIVES: tuple[str, ...] = ("feasibility", "fastest_decay", "min_gain")
+#: Paper Sec. 6 D-region: lambda_min, lambda_max [rad/s], minimum damping ratio [-].
+PAPER_REGION: tuple[float, float, float] = (-120.0, -2.0, 0.7)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``synthesize`` options to ``parser``."""
+    parser.add_argument(
+        "--config", default="paper_rig", metavar="C",
+        help="env preset name (configs/<C>.yaml) or path to a YAML file; the plant of its "
+             "'default' block is the nominal plant (default: paper_rig)",
+    )
+    parser.add_argument(
+        "--out", default="synthesis", metavar="DIR",
+        help="directory for dregion_design1.png, dregion_design2.png and synthesis.json "
+             "(created if missing; default: ./synthesis)",
+    )
+    parser.add_argument(
+        "--objective", default="feasibility", choices=OBJECTIVES,
+        help="feasibility: a gain deep inside the LMI set (largest common slack); "
+             "fastest_decay: the largest guaranteed decay rate over the beta~ range; "
+             "min_gain: the smallest gain norm (default: feasibility)",
+    )
+    parser.add_argument(
+        "--lambda-min", type=float, default=None, metavar="RAD_S",
+        help=f"left edge of the D-region strip, rad/s (default: paper {PAPER_REGION[0]:g})",
+    )
+    parser.add_argument(
+        "--lambda-max", type=float, default=None, metavar="RAD_S",
+        help=f"right edge of the strip, rad/s, < 0 (default: paper {PAPER_REGION[1]:g})",
+    )
+    parser.add_argument(
+        "--min-damping", type=float, default=None, metavar="ZETA",
+        help="smallest damping ratio of the conic sector, in (0, 1); theta = arccos(ZETA) "
+             f"(default: paper {PAPER_REGION[2]:g})",
+    )
+
+
+def build_region(lambda_min: float | None, lambda_max: float | None,
+                 min_damping: float | None) -> Any:
+    """Build the :class:`baselines.lmi.DRegion` of the options (``None``: the paper value).
+
+    Raises :class:`~pneumatic_env.exceptions.ConfigError` for a damping ratio outside (0, 1)
+    and :class:`~pneumatic_env.exceptions.InfeasibleRegionError` for an ill-formed strip.
+    """
+    from pneumatic_env.exceptions import ConfigError
+
+    from .lmi import DRegion
+
+    lo = PAPER_REGION[0] if lambda_min is None else lambda_min
+    hi = PAPER_REGION[1] if lambda_max is None else lambda_max
+    zeta = PAPER_REGION[2] if min_damping is None else min_damping
+    if not (math.isfinite(zeta) and 0.0 < zeta < 1.0):
+        raise ConfigError(f"--min-damping={zeta}: a damping ratio strictly between 0 and 1")
+    return DRegion(lo, hi, math.acos(zeta))
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the synthesis, print the report, write the figures and ``synthesis.json``."""
+    from pneumatic_env.config import load_config
+    from pneumatic_env.exceptions import ConfigError
+
+    from .lmi import run_synthesize
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {str(out)!r} exists and is not a directory")
+    plant = load_config(args.config).plant
+    region = build_region(args.lambda_min, args.lambda_max, args.min_damping)
+    print(f"nominal plant from config {args.config!r}")
+    report = run_synthesize(plant, os.fspath(out), region, args.objective)
+    report["config"] = str(args.config)
+    path = out / "synthesis.json"
+    path.write_text(json.dumps(report, indent=2) + "\n")
+    for fig in report.get("figures", []):
+        print(f"wrote {fig}")
+    print(f"wrote {path}")
+    return 0
