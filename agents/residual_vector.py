@@ -1,0 +1,73 @@
+"""PneumaticForceResidual-v0 as a native vector env: Design 1 at 100 us under N agents at 1 ms.
+
+:class:`ResidualForceVectorEnv` is :class:`pneumatic_env.vector.PneumaticForceVectorEnv` with
+the residual setting of :class:`agents.residual.ResidualForceEnv`: every sub-env runs the
+base controller (Design 1 or Design 2, paper gains, on the config's *nominal* plant) at every
+100 us control period inside the same jitted kernel, under an agent action held for
+``agent_period`` (1 ms: 10 control periods).  Applied command every 100 us:
+``u = clip(u_base + residual_scale * u_max * a, -u_max, u_max)``; the observation carries
+``u_base / u_max`` at index 10; ``info`` has ``u_base``, ``u_residual``, ``u_applied`` [m].
+Sub-env ``i`` of ``reset(seed=s)`` equals ``ResidualForceEnv`` (``gymnasium.make(
+"PneumaticForceResidual-v0")``) reset with ``seed=s + i``, bit for bit (see the seeding
+section of :mod:`pneumatic_env.vector`).  Truncation at ``max_episode_steps`` agent steps
+(2000 as registered: 2 s at 1 ms).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode
+
+from pneumatic_env.env import make_config
+from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.vector import PneumaticForceVectorEnv
+
+__all__ = ["ResidualForceVectorEnv"]
+
+
+class ResidualForceVectorEnv(PneumaticForceVectorEnv):
+    """N residual-setting plants (see the module docstring).
+
+    Arguments: ``num_envs``; ``config`` and plant/env overrides as for PneumaticForce-v0;
+    ``base`` ("design1", "design2" or a Design1/Design2 instance); ``residual_scale`` [-]
+    (residual authority, fraction of u_max, in [0, 2]); ``agent_period`` [s] (a positive
+    multiple of the 100 us control period); ``max_episode_steps`` (agent steps, 2000 as
+    registered); ``autoreset_mode``, ``step_info``, ``parallel``, ``render_mode`` as for
+    :class:`~pneumatic_env.vector.PneumaticForceVectorEnv`.
+    """
+
+    def __init__(self, num_envs: int = 1, config: Any = None, *, base: Any = "design1",
+                 residual_scale: float = 0.2, agent_period: float = 1e-3,
+                 max_episode_steps: int | None = 2000,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+                 step_info: bool = True, parallel: bool | None = None,
+                 render_mode: str | None = None, **overrides: Any) -> None:
+        # imported here so that agents.residual may import this module at its top
+        from agents.residual import make_base_controller
+
+        cfg = make_config(config, **overrides)
+        n = agent_period / cfg.plant.control_period if agent_period > 0 else 0.0
+        if not agent_period > 0 or abs(n - round(n)) > 1e-6 or round(n) < 1:
+            raise ConfigError(
+                f"agent_period={agent_period} s must be a positive multiple of the control period "
+                f"{cfg.plant.control_period} s"
+            )
+        if not 0.0 <= residual_scale <= 2.0:
+            raise ConfigError(f"residual_scale={residual_scale}: must be in [0, 2] (fraction of u_max)")
+        cfg = dataclasses.replace(cfg, frame_skip=int(round(n)))
+        self.base_controller = make_base_controller(base, cfg.plant)
+        self._base_kind = int(self.base_controller.kind)
+        self.residual_scale = float(residual_scale)
+        self.agent_period = float(agent_period)
+        super().__init__(num_envs, cfg, max_episode_steps=max_episode_steps,
+                         autoreset_mode=autoreset_mode, step_info=step_info, parallel=parallel,
+                         render_mode=render_mode)
+
+    def _controller_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.base_controller.arrays()
+
+    def _residual_scale(self) -> float:
+        return self.residual_scale
