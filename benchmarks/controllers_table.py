@@ -7,7 +7,12 @@ for t >= 1 s, and prints a Markdown table with the paper's Table 4 values beside
 scenario is run with ``--seeds`` sensor-noise seeds (both designs see the same noise); the
 table gives the median over seeds and, in brackets, the min-max range.
 
+``--kappa-rel K1 K2 ...`` adds a second table: Design 1's rms error [N] for each relative
+nonlinear damping gain ``kappa_rel`` on plants with beta at Table 2's min, nominal and max,
+at 1 and 3 Hz (median over the seeds).
+
     python benchmarks/controllers_table.py [--freqs 0.5 1 2 3] [--seeds 5]
+    python benchmarks/controllers_table.py --kappa-rel 0 0.5 2 8
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from baselines.rollout import force_metrics, simulate_batch
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 
-__all__ = ["PAPER_TABLE4", "run", "main"]
+__all__ = ["PAPER_TABLE4", "run", "kappa_sweep", "main"]
 
 #: Paper Table 4 (90 N sine): frequency [Hz] -> (D1 peak, D2 peak, D1 rms, D2 rms) [N].
 PAPER_TABLE4: dict[float, tuple[float, float, float, float]] = {
@@ -58,6 +63,23 @@ def run(freqs: list[float], amplitude: float = 90.0, n_seeds: int = 5, duration:
     return out
 
 
+def kappa_sweep(kappa_rels: list[float], betas: tuple[float, ...] = (0.075, 0.7023, 1.3297),
+                freqs: tuple[float, ...] = (1.0, 3.0), amplitude: float = 90.0, n_seeds: int = 5,
+                duration: float = 3.0, t_start: float = 1.0) -> dict[tuple[float, float], np.ndarray]:
+    """{(beta, frequency): array (len(kappa_rels),) of Design 1's median rms error [N]}."""
+    rows = [(b, f, k, s) for b in betas for f in freqs for k in kappa_rels for s in range(n_seeds)]
+    logs = simulate_batch(
+        [PlantParams(beta=b) for b, _, _, _ in rows],
+        [Reference(kind="sine", amplitude=amplitude, frequency=f) for _, f, _, _ in rows],
+        [Design1(kappa_rel=k) for _, _, k, _ in rows],
+        duration=duration, seeds=[s for _, _, _, s in rows],
+    )
+    rms = np.array([force_metrics(log, t_start)[1] for log in logs])
+    rms = rms.reshape(len(betas), len(freqs), len(kappa_rels), n_seeds)
+    return {(b, f): np.median(rms[i, j], axis=-1) for i, b in enumerate(betas)
+            for j, f in enumerate(freqs)}
+
+
 def _cell(x: np.ndarray) -> str:
     if x.size == 1:
         return f"{x[0]:.2f}"
@@ -73,6 +95,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=5, help="noise seeds per scenario")
     ap.add_argument("--duration", type=float, default=3.0, help="run length [s]")
     ap.add_argument("--t-start", type=float, default=1.0, help="metrics window start [s]")
+    ap.add_argument("--kappa-rel", type=float, nargs="+", default=None,
+                    help="also sweep Design 1's kappa_rel over these values")
     a = ap.parse_args(argv)
     if a.seeds < 1 or not 0 <= a.t_start < a.duration:
         ap.error("need --seeds >= 1 and 0 <= --t-start < --duration")
@@ -92,6 +116,17 @@ def main(argv: list[str] | None = None) -> int:
               f"{_cell(m[:, 3])} | {ptxt} |")
     print()
     print(f"({2 * len(a.freqs) * a.seeds} closed-loop runs in {wall:.1f} s, compilation included)")
+    if a.kappa_rel:
+        sweep = kappa_sweep(a.kappa_rel, amplitude=a.amplitude, n_seeds=a.seeds,
+                            duration=a.duration, t_start=a.t_start)
+        print()
+        print(f"Design 1 rms error [N] vs kappa_rel, {a.amplitude:g} N sine, plant beta varied "
+              f"(controller on beta_n = 0.7023), median over {a.seeds} seed(s)")
+        print()
+        print("| beta | f (Hz) | " + " | ".join(f"kappa_rel = {k:g}" for k in a.kappa_rel) + " |")
+        print("|---|---|" + "---|" * len(a.kappa_rel))
+        for (b, f), r in sweep.items():
+            print(f"| {b:g} | {f:g} | " + " | ".join(f"{v:.2f}" for v in r) + " |")
     return 0
 
 
