@@ -1,0 +1,87 @@
+"""Time ``pneumatic-force benchmark``: the default run (paper suite, Design 1 and Design 2, one
+plant of the paper-rig preset) after a JIT warm-up, and the ``--plants 100`` run.
+
+Usage (from the repository root)::
+
+    python benchmarks/bench_paper_suite.py            # default run, median of 5 + 1 x --plants 100
+    python benchmarks/bench_paper_suite.py --repeats 3 --big-plants 0   # skip the big run
+
+Prints the wall-clock medians [s] side by side: the whole command (rollouts, figures,
+results.json/csv, report) and the rollouts alone.  Targets (issue 4): default run <= 5 s
+after warm-up; --plants 100 well under a minute.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from baselines import benchmark as B  # noqa: E402
+
+
+def _args(out: Path, **kw: object) -> argparse.Namespace:
+    parser = argparse.ArgumentParser()
+    B.add_arguments(parser)
+    argv = ["--out", str(out), "--no-progress"]
+    for k, v in kw.items():
+        flag = "--" + k.replace("_", "-")
+        argv += [flag] if v is True else [flag, str(v)]
+    return parser.parse_args(argv)
+
+
+def _time_command(out: Path, repeats: int, **kw: object) -> list[float]:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        B.run(B.prepare(_args(out, **kw)))
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def _time_rollouts(repeats: int, n_plants: int) -> list[float]:
+    cfg = B.load_config("paper_rig")
+    plants = B.draw_plants(cfg, n_plants, 0)
+    seeds = B.noise_seeds(0, n_plants)
+    ctrls = B.make_controllers(["design1", "design2"], cfg.plant)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        B.run_classical(ctrls, B.SCENARIOS, plants, seeds)
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def main() -> None:
+    """Run the timings and print them."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5, help="repeats of the default run (median)")
+    ap.add_argument("--big-plants", type=int, default=100, help="plants of the big run (0 skips it)")
+    a = ap.parse_args()
+    import numba
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp)
+        t0 = time.perf_counter()
+        B.run(B.prepare(_args(out)))  # warm-up: JIT compile or cache load, matplotlib import
+        warm = time.perf_counter() - t0
+        full = _time_command(out, a.repeats)
+        sim = _time_rollouts(a.repeats, 1)
+        print(f"machine: {numba.config.NUMBA_NUM_THREADS} numba threads; warm-up run {warm:.2f} s")
+        print(f"{'run':<44} {'median [s]':>10} {'min [s]':>8} {'max [s]':>8}  repeats")
+        rows = [("default run, whole command (with figures)", full),
+                ("default run, rollouts only (26 rows x 3 s)", sim)]
+        if a.big_plants > 0:
+            big = _time_command(out, 1, plants=a.big_plants, no_figures=True)
+            rows.append((f"--plants {a.big_plants} --no-figures, whole command", big))
+        for name, ts in rows:
+            print(f"{name:<44} {statistics.median(ts):>10.2f} {min(ts):>8.2f} {max(ts):>8.2f}  {len(ts)}")
+
+
+if __name__ == "__main__":
+    main()
