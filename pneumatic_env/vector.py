@@ -222,6 +222,20 @@ def _batched_dict(records: list[dict[str, Any]], idx: np.ndarray, n: int, mask: 
     return out
 
 
+def _autoreset_mode(value: AutoresetMode | str) -> AutoresetMode:
+    """``AutoresetMode`` from an enum member or a name ("next_step", "NextStep", ...)."""
+    if isinstance(value, AutoresetMode):
+        return value
+    if isinstance(value, str):
+        key = value.replace("_", "").replace("-", "").lower()
+        for m in AutoresetMode:
+            if m.value.lower() == key:
+                return m
+    raise ConfigError(
+        f"autoreset_mode={value!r}: must be 'next_step', 'same_step', 'disabled' or an AutoresetMode"
+    )
+
+
 class PneumaticForceVectorEnv(VectorEnv):
     """N independent PneumaticForce-v0 plants stepped by one jitted kernel.
 
@@ -255,12 +269,7 @@ class PneumaticForceVectorEnv(VectorEnv):
             or max_episode_steps < 1
         ):
             raise ConfigError(f"max_episode_steps={max_episode_steps!r}: must be an integer >= 1 or None")
-        try:
-            mode = AutoresetMode(autoreset_mode)
-        except ValueError as exc:
-            raise ConfigError(
-                f"autoreset_mode={autoreset_mode!r}: must be one of {[m.value for m in AutoresetMode]}"
-            ) from exc
+        mode = _autoreset_mode(autoreset_mode)
         if render_mode is not None:
             raise ConfigError(
                 f"render_mode={render_mode!r}: the vector env does not render; "
