@@ -81,9 +81,11 @@ class Design1:
         pm = np.asarray(self.P, dtype=float)
         if pm.shape != (2, 2) or not np.allclose(pm, pm.T) or np.any(np.linalg.eigvalsh(pm) <= 0):
             raise ConfigError("Design1.P must be a symmetric positive definite 2x2 matrix")
-        for name in ("kappa_rel", "rate_ref", "h_min"):
+        for name in ("kappa_rel", "rate_ref"):
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"Design1.{name} must be >= 0")
+        if not self.h_min > 0:
+            raise ConfigError(f"Design1.h_min={self.h_min}: must be > 0 N/(s m) (it floors h in eq. 11)")
         if not 1.0 <= self.alpha_n <= self.nominal.zeta:
             raise ConfigError(f"Design1.alpha_n={self.alpha_n}: must lie in [1, zeta]")
         if not self.beta_n > 0:

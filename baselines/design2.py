@@ -39,7 +39,7 @@ class Design2:
     def __post_init__(self) -> None:
         for name in ("kp", "ki"):
             v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+            if isinstance(v, bool) or not (isinstance(v, int | float | np.floating | np.integer) and math.isfinite(v) and v >= 0):
                 raise ConfigError(f"Design2.{name}={v!r}: a finite gain >= 0")
 
     def replace(self, **kw: object) -> Design2:
