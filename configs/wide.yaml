@@ -13,7 +13,7 @@ default:
     static_friction: [45.0, 75.0]   # N
     coulomb_friction: [30.0, 45.0]  # N
     viscous_friction: [100.0, 200.0]  # N s/m
-    lugre_stiffness: [5.0e4, 2.0e5]   # N/m
+    lugre_stiffness: [5.0e+4, 2.0e+5]   # N/m
     mass: [0.3, 1.0]                # kg
     dead_volume_left: [1.0e-5, 3.0e-5]   # m^3
     dead_volume_right: [1.0e-5, 3.0e-5]  # m^3

@@ -72,6 +72,14 @@ class ReferenceSpec:
     random_f_max: float = 3.0
 
     def __post_init__(self) -> None:
+        if not isinstance(self.random_phase, bool):
+            raise ConfigError(f"reference.random_phase={self.random_phase!r}: must be true or false")
+        if isinstance(self.random_components, bool) or not isinstance(self.random_components, int):
+            raise ConfigError(f"reference.random_components={self.random_components!r}: must be an integer")
+        for name in ("chirp_f1", "chirp_duration", "step_time", "random_f_max"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ConfigError(f"reference.{name}={v!r}: must be a finite number")
         if not self.kinds:
             raise ConfigError("reference.kinds: at least one kind")
         for k in self.kinds:
@@ -126,8 +134,9 @@ class EnvConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0:
                 raise ConfigError(f"env.{name}={v!r}: must be a number > 0")
-        if not self.action_rate_penalty >= 0:
-            raise ConfigError("env.action_rate_penalty must be >= 0")
+        v = self.action_rate_penalty
+        if isinstance(v, bool) or not isinstance(v, int | float) or not v >= 0:
+            raise ConfigError(f"env.action_rate_penalty={v!r}: must be a number >= 0")
         if not isinstance(self.plant, PlantParams):
             raise ConfigError("plant must be a PlantParams")
         self._check_randomize()
