@@ -15,9 +15,10 @@ The suite (:data:`SCENARIOS`):
   experiment as Table 3's 90 N row, simulated once and reported in both tables, as the paper
   prints the same figures in both);
 * Fig. 7's triangle and Fig. 8's tooth (sawtooth): the paper gives neither amplitude nor
-  period; this benchmark uses 90 N (the amplitude of Table 4) and 0.5 Hz (period 2 s, the
-  metric window, as Fig. 6's sine).  The tooth drops by 2 x 90 N once a period, which the
-  valve cannot follow: its peak error is dominated by that jump (about 180 N by definition).
+  period; this benchmark uses 90 N (the amplitude of Table 4) and 1 Hz (Table 3's
+  frequency), the same choice as :data:`agents.evaluate.PAPER_SUITE`.  The tooth drops by
+  2 x 90 N once a period, which no valve follows: its peak error is that jump (about 180 N
+  by definition) and its rms is dominated by the recoveries after the drops.
 
 Metrics (MODEL.md sec. 7): with F from the *measured* pressures, peak = max |F - F_d| and
 rms = sqrt(mean (F - F_d)^2) over the samples t_k = k dt with t_k >= ``window_start``
@@ -161,15 +162,13 @@ class Scenario:
     frequency: float
     tables: tuple[str, ...] = ()
     figure: str | None = None
-    phase: float = 0.0
 
     def reference(self) -> Reference:
-        """The force reference (zero offset; phase [rad] as in :class:`Reference`)."""
-        return Reference(kind=self.kind, amplitude=self.amplitude, frequency=self.frequency,
-                         phase=self.phase)
+        """Return the force reference (zero offset, zero phase: starts at 0 N rising)."""
+        return Reference(kind=self.kind, amplitude=self.amplitude, frequency=self.frequency)
 
     def paper(self) -> PaperRow | None:
-        """The paper's row for this scenario (the same in both tables for 90 N, 1 Hz)."""
+        """Return the paper's row for this scenario (the same in both tables for 90 N, 1 Hz)."""
         if self.kind != "sine":
             return None
         if "3" in self.tables:
@@ -198,10 +197,10 @@ def _build_suite() -> tuple[Scenario, ...]:
             continue  # Table 3's 90 N row
         out.append(Scenario(_sid("sine", _T4_AMP, f), "sine", _T4_AMP, f, ("4",), fig.get((_T4_AMP, f))))
     # Figs. 7 and 8: amplitude and period chosen here (the paper gives neither).
-    out.append(Scenario(_sid("triangle", 90.0, 0.5), "triangle", 90.0, 0.5, (), "7"))
-    # The tooth's phase pi puts its drops at t = 0, 2, 4 s: one drop in the middle of the
-    # default window [1, 3] s and none at its edges, where sample rounding would decide.
-    out.append(Scenario(_sid("tooth", 90.0, 0.5), "tooth", 90.0, 0.5, (), "8", math.pi))
+    # Same choice as agents.evaluate.PAPER_SUITE (90 N, 1 Hz).  The tooth drops at t = 0.5,
+    # 1.5, 2.5 s: two drops inside the default window [1, 3] s, none at its edges.
+    out.append(Scenario(_sid("triangle", 90.0, 1.0), "triangle", 90.0, 1.0, (), "7"))
+    out.append(Scenario(_sid("tooth", 90.0, 1.0), "tooth", 90.0, 1.0, (), "8"))
     return tuple(out)
 
 
@@ -264,9 +263,11 @@ def _resolve_controllers(spec: str | Sequence[str]) -> list[str]:
 
 # ---- plants, noise, controllers ----------------------------------------------------------
 def draw_plants(cfg: EnvConfig, n: int, seed: int) -> list[PlantParams]:
-    """``n`` plants drawn in order by :func:`~pneumatic_env.env.sample_plant` from
-    ``default_rng(seed)``; the first k draws do not depend on ``n``.  Without a ``randomize``
-    block every plant is ``cfg.plant``."""
+    """Draw ``n`` plants in order with :func:`~pneumatic_env.env.sample_plant`.
+
+    The generator is ``numpy.random.default_rng(seed)``; the first k draws do not depend on
+    ``n``.  Without a ``randomize`` block every plant is ``cfg.plant``.
+    """
     from pneumatic_env.env import sample_plant
 
     rng = np.random.default_rng(seed)
@@ -283,7 +284,7 @@ def noise_seeds(seed: int, n: int) -> list[int]:
 
 
 def make_controllers(ids: Sequence[str], nominal: PlantParams) -> dict[str, Any]:
-    """Controller objects by id, with the paper's gains and ``nominal`` as their plant model."""
+    """Build the controllers by id, with the paper's gains and ``nominal`` as their plant model."""
     from .design1 import Design1
     from .design2 import Design2
     from .rollout import ZeroController
@@ -489,9 +490,11 @@ def run_policy(policy: Any, scenarios: Sequence[Scenario], plants: Sequence[Plan
                seeds: Sequence[int], duration: float = DEFAULT_DURATION,
                t_start: float = DEFAULT_WINDOW_START, trace_scenarios: Sequence[str] = (),
                progress: bool = False, chunk_rows: int = _POLICY_CHUNK) -> SuiteResult:
-    """The learned policy's rows, through ``agents.evaluate.policy_logs`` (same plants, same
-    noise seeds, logs at the 100 us control period), reduced by the same rule as the
-    classical rows, ``chunk_rows`` rollouts at a time."""
+    """Run the learned policy's rows through ``agents.evaluate.policy_logs``.
+
+    Same plants and noise seeds as the classical rows, logs at the 100 us control period,
+    reduced by the same rule, ``chunk_rows`` rollouts at a time (bounded memory).
+    """
     from agents.evaluate import policy_logs
 
     ns, npl = len(scenarios), len(plants)
@@ -554,8 +557,10 @@ def build_rows(res: SuiteResult) -> list[dict[str, Any]]:
 
 @dataclass(frozen=True)
 class Check:
-    """One calibration verdict, computed from the numbers: ``passed`` is None when the rows
-    needed are missing (not evaluated)."""
+    """One calibration verdict, computed from the numbers.
+
+    ``passed`` is None when the rows it needs are not in the run (not evaluated).
+    """
 
     name: str
     passed: bool | None
@@ -748,7 +753,7 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
 
 
 def _command(args: argparse.Namespace) -> list[str]:
-    """The canonical command line that reproduces this run."""
+    """Return the canonical command line that reproduces this run."""
     cmd = ["pneumatic-force", "benchmark", "--preset", str(args.preset), "--plants", str(args.plants),
            "--seed", str(args.seed), "--controllers", str(args.controllers), "--scenarios", str(args.scenarios),
            "--duration", f"{float(args.duration):g}", "--window-start", f"{float(args.window_start):g}",
@@ -837,8 +842,7 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
         "control_period_s": plants[0].control_period,
         "controllers": {c: _controller_info(c, o, plan) for c, o in ctrls.items()},
         "scenarios": [{"id": s.id, "kind": s.kind, "amplitude_N": s.amplitude, "frequency_Hz": s.frequency,
-                       "phase_rad": s.phase, "tables": list(s.tables), "figure": s.figure}
-                      for s in plan.scenarios],
+                       "tables": list(s.tables), "figure": s.figure} for s in plan.scenarios],
         "plants": [{"index": i, "noise_seed": sd,
                     "randomized": {k: _jsonable(getattr(p, k)) for k in rand_fields}}
                    for i, (p, sd) in enumerate(zip(plants, seeds, strict=True))],
@@ -1007,6 +1011,7 @@ def _report(plan: BenchmarkPlan, results: dict[str, Any], checks: list[Check],
 
 # ---- figures -----------------------------------------------------------------------------
 _COLORS = {"design1": "C0", "design2": "C3", "policy": "C2", "none": "C7"}
+_PLOT_STEP = 4  # plot traces at 400 us (the logs are at 100 us)
 
 
 def _figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, Any]]) -> list[tuple[str, str]]:
@@ -1035,12 +1040,15 @@ def _figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, Any]]) 
         traces = [(c, res.traces[(sc.id, c)]) for c in res.controllers if (sc.id, c) in res.traces]
         if not traces:
             continue
-        fig = Figure(figsize=(11, 7), layout="constrained")
+        fig = Figure(figsize=(11, 7))
+        fig.subplots_adjust(left=0.07, right=0.98, bottom=0.08, top=0.92, wspace=0.18, hspace=0.18)
         ax = fig.subplots(2, 2, sharex=True).ravel()
-        t0 = traces[0][1][:, 0]
-        ax[0].plot(t0, traces[0][1][:, 2], "k--", lw=1.0, label="reference F_d", zorder=5)
-        for c, log in traces:
+        # every _PLOT_STEP-th sample: the picture is the same, the drawing several times faster
+        ref = traces[0][1][::_PLOT_STEP]
+        ax[0].plot(ref[:, 0], ref[:, 2], "k--", lw=1.0, label="reference F_d", zorder=5)
+        for c, full in traces:
             col = _COLORS.get(c, None)
+            log = full[::_PLOT_STEP]
             t = log[:, 0]
             ax[0].plot(t, log[:, 1], color=col, lw=0.8, label=f"F ({c})")
             ax[1].plot(t, 5.0 + log[:, 3] * vpm, color=col, lw=0.6, label=c)
@@ -1062,8 +1070,8 @@ def _figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, Any]]) 
         save(fig, f"fig{sc.figure}_{sc.id}.png", title)
 
     # Fig. 9: error summary across the references
-    fig = Figure(figsize=(max(8.0, 0.75 * len(res.scenarios) * len(res.controllers) / 2 + 4), 7),
-                 layout="constrained")
+    fig = Figure(figsize=(max(8.0, 0.75 * len(res.scenarios) * len(res.controllers) / 2 + 4), 7))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.2, top=0.93, hspace=0.08)
     axs = fig.subplots(2, 1, sharex=True)
     x = np.arange(len(res.scenarios))
     w = 0.8 / len(res.controllers)
@@ -1092,7 +1100,8 @@ def _figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, Any]]) 
     # Tables 3 and 4 as curves
     have = [t for t in ("3", "4") if any(t in s.tables for s in res.scenarios)]
     if have:
-        fig = Figure(figsize=(11, 3.6 * len(have)), layout="constrained")
+        fig = Figure(figsize=(11, 3.6 * len(have)))
+        fig.subplots_adjust(left=0.07, right=0.98, bottom=0.1, top=0.9, wspace=0.18, hspace=0.35)
         axs = np.atleast_2d(fig.subplots(len(have), 2))
         for i, table in enumerate(have):
             key = "amplitude_N" if table == "3" else "frequency_Hz"

@@ -1,5 +1,7 @@
-"""Time ``pneumatic-force benchmark``: the default run (paper suite, Design 1 and Design 2, one
-plant of the paper-rig preset) after a JIT warm-up, and the ``--plants 100`` run.
+"""Time ``pneumatic-force benchmark``: the default run and the ``--plants 100`` run.
+
+The default run is the paper suite with Design 1 and Design 2 on one plant of the paper-rig
+preset, timed after a JIT warm-up.
 
 Usage (from the repository root)::
 
