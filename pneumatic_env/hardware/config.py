@@ -1,0 +1,318 @@
+"""Hardware configuration: one YAML file per rig, loaded into typed, validated dataclasses.
+
+A file in ``configs/hardware/`` has a ``default:`` block with these sections (every key is
+checked; unknown keys raise :class:`~pneumatic_env.exceptions.ConfigError`)::
+
+    driver: emulated | ni          # which backend
+    control_period: 1.0e-3         # s, period of the hardware loop
+    timer_spin: 1.0e-4             # s, busy-wait at the end of each period (timing accuracy)
+    settle_time: 0.0               # s, valve at neutral at every reset before the first sample
+    plant: {...}                   # the rig's nominal model (PlantParams fields): geometry for
+                                   #   the observation, the base controller's model, the emulator
+    reference: {...}               # as in the simulation presets
+    env: {...}                     # EnvConfig fields (frame_skip, scales, preview, reward)
+    calibration: {p_left: {gain, offset, v_min, v_max, tolerance}, p_right: ..., x: ...,
+                  valve: {v_min, v_max, v_neutral, invert}}
+    safety: {pressure_min, pressure_max, force_max, velocity_max, stroke_margin,
+             watchdog_timeout, watchdog_action, overrun_tolerance, max_overruns}
+    emulator: {mode, seed, reset_plant, integration_period, substeps, reply_timeout,
+               startup_timeout, plant: {PlantParams overrides of the emulated "true" plant}}
+    ni: {p_left, p_right, x, valve, terminal, ai_min, ai_max, read_timeout}
+
+The ``plant``/``reference``/``env`` sections are read by
+:func:`pneumatic_env.config.config_from_dict`, exactly as for the simulation.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..config import CONFIG_DIR, EnvConfig, config_from_dict
+from ..exceptions import ConfigError
+from ..params import PlantParams
+from .driver import Calibration
+from .safety import SafetyLimits
+
+__all__ = [
+    "HardwareConfig",
+    "EmulatorOptions",
+    "NiChannels",
+    "load_hardware_config",
+    "make_hardware_config",
+    "HARDWARE_CONFIG_DIR",
+    "DRIVERS",
+    "EMULATOR_MODES",
+]
+
+HARDWARE_CONFIG_DIR = CONFIG_DIR / "hardware"
+DRIVERS = ("emulated", "ni")
+#: ``realtime``: the emulated plant follows the wall clock; ``lockstep``: it advances exactly
+#: one control period per loop period, whatever the wall clock did.
+EMULATOR_MODES = ("realtime", "lockstep")
+
+
+def _pos(where: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+        raise ConfigError(f"{where}={v!r}: must be a finite number > 0")
+    return float(v)
+
+
+@dataclass(frozen=True)
+class EmulatorOptions:
+    """The emulated rig (``driver: emulated``).
+
+    ``mode``: ``realtime`` or ``lockstep`` (:data:`EMULATOR_MODES`).  ``seed``: sensor-noise
+    seed at start-up (``reset(seed=...)`` reseeds).  ``reset_plant``: every ``env.reset()``
+    puts the emulated piston back to its initial state (a real rig cannot).
+    ``integration_period`` [s] / ``substeps``: the plant's RK4 grid inside the emulator.
+    ``reply_timeout`` [s]: a sensor read not answered in time is a DAQ timeout.
+    ``startup_timeout`` [s]: the emulator process must be ready within it (includes numba's
+    first compilation).  ``plant``: PlantParams overrides that make the emulated "true" plant
+    differ from the nominal model the controllers use.
+    """
+
+    mode: str = "realtime"
+    seed: int = 0
+    reset_plant: bool = True
+    integration_period: float = 1e-4
+    substeps: int = 4
+    reply_timeout: float = 0.5
+    startup_timeout: float = 120.0
+    plant: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.mode not in EMULATOR_MODES:
+            raise ConfigError(f"emulator.mode={self.mode!r}: one of {EMULATOR_MODES}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
+            raise ConfigError(f"emulator.seed={self.seed!r}: must be an integer")
+        if not isinstance(self.reset_plant, bool):
+            raise ConfigError("emulator.reset_plant must be true or false")
+        for name in ("integration_period", "reply_timeout", "startup_timeout"):
+            object.__setattr__(self, name, _pos(f"emulator.{name}", getattr(self, name)))
+        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) or self.substeps < 1:
+            raise ConfigError(f"emulator.substeps={self.substeps!r}: must be an integer >= 1")
+        if not isinstance(self.plant, dict):
+            raise ConfigError("emulator.plant must be a mapping of PlantParams overrides")
+
+
+@dataclass(frozen=True)
+class NiChannels:
+    """NI-DAQmx physical channels and input settings (``driver: ni``).
+
+    ``p_left``, ``p_right``, ``x``: analog inputs (e.g. ``Dev1/ai0``); ``valve``: the analog
+    output to the servovalve (``Dev1/ao0``).  ``terminal``: input terminal configuration, a
+    member name of ``nidaqmx.constants.TerminalConfiguration`` (RSE, NRSE, DIFF,
+    PSEUDO_DIFF, DEFAULT).  ``ai_min``/``ai_max`` [V]: the input range DAQmx picks a gain for
+    (keep it wider than the sensors' range, so a wiring fault reads as implausible instead of
+    saturating silently).  ``read_timeout`` [s]: a read that takes longer is a DAQ timeout.
+    """
+
+    p_left: str = "Dev1/ai0"
+    p_right: str = "Dev1/ai1"
+    x: str = "Dev1/ai2"
+    valve: str = "Dev1/ao0"
+    terminal: str = "RSE"
+    ai_min: float = -10.0
+    ai_max: float = 10.0
+    read_timeout: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("p_left", "p_right", "x", "valve", "terminal"):
+            v = getattr(self, name)
+            if not isinstance(v, str) or not v:
+                raise ConfigError(f"ni.{name}={v!r}: must be a non-empty string")
+        chans = [self.p_left, self.p_right, self.x]
+        if len(set(chans)) != 3:
+            raise ConfigError(f"ni: the three analog inputs must be distinct, got {chans}")
+        if self.terminal not in ("RSE", "NRSE", "DIFF", "PSEUDO_DIFF", "DEFAULT"):
+            raise ConfigError(f"ni.terminal={self.terminal!r}: RSE, NRSE, DIFF, PSEUDO_DIFF or DEFAULT")
+        if not self.ai_min < self.ai_max:
+            raise ConfigError("ni: ai_min must be < ai_max [V]")
+        object.__setattr__(self, "read_timeout", _pos("ni.read_timeout", self.read_timeout))
+
+
+@dataclass(frozen=True)
+class HardwareConfig:
+    """Everything that defines a hardware environment (see the module docstring).
+
+    ``env.plant`` is the rig's nominal model with ``control_period`` set to the hardware
+    loop's; the valve calibration's ``spool_max`` is the plant's.
+    """
+
+    driver: str = "emulated"
+    control_period: float = 1e-3
+    timer_spin: float = 1e-4
+    settle_time: float = 0.0
+    env: EnvConfig = field(default_factory=EnvConfig)
+    calibration: Calibration = field(default_factory=Calibration)
+    safety: SafetyLimits = field(default_factory=SafetyLimits)
+    emulator: EmulatorOptions = field(default_factory=EmulatorOptions)
+    ni: NiChannels = field(default_factory=NiChannels)
+
+    def __post_init__(self) -> None:
+        if self.driver not in DRIVERS:
+            raise ConfigError(f"driver={self.driver!r}: one of {DRIVERS}")
+        object.__setattr__(self, "control_period", _pos("control_period", self.control_period))
+        if isinstance(self.timer_spin, bool) or not isinstance(self.timer_spin, int | float) or not (
+                0 <= self.timer_spin < self.control_period):
+            raise ConfigError(f"timer_spin={self.timer_spin!r}: must be in [0, control_period) s")
+        if isinstance(self.settle_time, bool) or not isinstance(self.settle_time, int | float) or not (
+                0 <= self.settle_time <= 60):
+            raise ConfigError(f"settle_time={self.settle_time!r}: must be in [0, 60] s")
+        if self.env.randomize:
+            raise ConfigError("randomize: a real rig's plant cannot be randomized (leave it empty; "
+                              "use emulator.plant to make the emulated plant differ)")
+        plant = self.env.plant
+        if plant.control_period != self.control_period:
+            object.__setattr__(self, "env", dataclasses.replace(
+                self.env, plant=plant.replace(control_period=self.control_period)))
+        valve = self.calibration.valve
+        if valve.spool_max != self.env.plant.spool_max:
+            object.__setattr__(self, "calibration", dataclasses.replace(
+                self.calibration, valve=dataclasses.replace(valve, spool_max=self.env.plant.spool_max)))
+        n = self.control_period / self.emulator.integration_period
+        if self.driver == "emulated" and abs(n - round(n)) > 1e-6:
+            raise ConfigError(
+                f"emulator.integration_period={self.emulator.integration_period} s must divide "
+                f"control_period={self.control_period} s"
+            )
+
+    @property
+    def plant(self) -> PlantParams:
+        """The rig's nominal plant (control_period = the hardware period)."""
+        return self.env.plant
+
+    def emulated_plant(self) -> PlantParams:
+        """The emulator's "true" plant: nominal + ``emulator.plant`` on the emulator's RK4 grid."""
+        kw = dict(self.emulator.plant)
+        kw.setdefault("control_period", self.emulator.integration_period)
+        kw.setdefault("substeps", self.emulator.substeps)
+        return self.env.plant.replace(**kw)
+
+
+_TOP = {"driver", "control_period", "timer_spin", "settle_time", "plant", "randomize", "reference",
+        "env", "calibration", "safety", "emulator", "ni"}
+
+
+def _section(klass: type, where: str, d: Any) -> Any:
+    if d is None:
+        return klass()
+    if not isinstance(d, dict):
+        raise ConfigError(f"{where}: must be a mapping")
+    allowed = {f.name for f in dataclasses.fields(klass)}
+    bad = set(d) - allowed
+    if bad:
+        raise ConfigError(f"{where}: unknown key(s) {sorted(bad)}; allowed {sorted(allowed)}")
+    return klass(**d)
+
+
+def hardware_config_from_dict(d: dict[str, Any] | None) -> HardwareConfig:
+    """Build a :class:`HardwareConfig` from a ``default:``-style block."""
+    d = dict(d or {})
+    bad = set(d) - _TOP
+    if bad:
+        raise ConfigError(f"hardware config: unknown section(s) {sorted(bad)}; allowed {sorted(_TOP)}")
+    env = config_from_dict({k: d[k] for k in ("plant", "randomize", "reference", "env") if k in d})
+    emu = _section(EmulatorOptions, "emulator", d.get("emulator"))
+    if emu.plant:
+        try:
+            env.plant.replace(**emu.plant)
+        except (ConfigError, TypeError) as exc:
+            raise ConfigError(f"emulator.plant: {exc}") from exc
+    kw: dict[str, Any] = {k: d[k] for k in ("driver", "control_period", "timer_spin", "settle_time") if k in d}
+    cal = d.get("calibration") or {}
+    if isinstance(cal, dict) and isinstance(cal.get("valve"), dict) and "spool_max" in cal["valve"]:
+        raise ConfigError("calibration.valve.spool_max: not settable, it is plant.spool_max")
+    return HardwareConfig(
+        env=env,
+        calibration=Calibration.from_dict(cal),
+        safety=_section(SafetyLimits, "safety", d.get("safety")),
+        emulator=emu,
+        ni=_section(NiChannels, "ni", d.get("ni")),
+        **kw,
+    )
+
+
+def _resolve(name_or_path: str | Path) -> Path:
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") and p.exists():
+        return p
+    cand = HARDWARE_CONFIG_DIR / f"{name_or_path}.yaml"
+    if cand.exists():
+        return cand
+    avail = sorted(q.stem for q in HARDWARE_CONFIG_DIR.glob("*.yaml"))
+    raise ConfigError(f"hardware config {str(name_or_path)!r}: no such file or preset (presets: {avail})")
+
+
+def load_hardware_config(name_or_path: str | Path = "emulated", block: str = "default") -> HardwareConfig:
+    """Load block ``block`` of a hardware preset (name in ``configs/hardware/``) or YAML file."""
+    path = _resolve(name_or_path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    if not isinstance(data, dict) or block not in data:
+        raise ConfigError(f"{path}: needs a top-level {block!r} block")
+    try:
+        return hardware_config_from_dict(data[block])
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from exc
+
+
+_HW_FIELDS = {"driver", "control_period", "timer_spin", "settle_time"}
+_ENV_FIELDS = {f.name for f in dataclasses.fields(EnvConfig)} - {"plant", "randomize", "reference"}
+
+
+def make_hardware_config(config: str | Path | HardwareConfig | dict | None = None,
+                         **overrides: Any) -> HardwareConfig:
+    """Resolve ``config`` (preset name, path, dict block or HardwareConfig), apply overrides.
+
+    Overrides: the top-level fields (``control_period``, ``driver``, ``timer_spin``,
+    ``settle_time``), EnvConfig fields (``frame_skip``, ``preview_steps``, ...), or whole
+    sections as dicts (``safety={...}``, ``emulator={...}``, ``calibration={...}``), which
+    are merged key by key into the loaded ones.
+    """
+    if config is None:
+        config = "emulated"
+    if isinstance(config, HardwareConfig):
+        base = config
+    elif isinstance(config, dict):
+        base = hardware_config_from_dict(config)
+    else:
+        base = load_hardware_config(config)
+    if not overrides:
+        return base
+    hw = {k: v for k, v in overrides.items() if k in _HW_FIELDS}
+    env_kw = {k: v for k, v in overrides.items() if k in _ENV_FIELDS}
+    sections = {k: v for k, v in overrides.items() if k in ("safety", "emulator", "ni", "calibration")}
+    unknown = set(overrides) - set(hw) - set(env_kw) - set(sections)
+    if unknown:
+        raise ConfigError(f"unknown hardware env argument(s) {sorted(unknown)}")
+    kw: dict[str, Any] = dict(hw)
+    if env_kw:
+        kw["env"] = dataclasses.replace(base.env, **env_kw)
+    for name, val in sections.items():
+        if not isinstance(val, dict):
+            raise ConfigError(f"{name}=...: pass a dict of the fields to change")
+        if name == "calibration":
+            cur = {k: dataclasses.asdict(getattr(base.calibration, k)) for k in ("p_left", "p_right", "x", "valve")}
+            cur["valve"].pop("spool_max")
+            for k, v in val.items():
+                if k not in cur or not isinstance(v, dict):
+                    raise ConfigError(f"calibration.{k}: unknown channel or not a mapping")
+                cur[k].update(v)
+            kw[name] = Calibration.from_dict(cur)
+        else:
+            cur_obj = getattr(base, name)
+            allowed = {f.name for f in dataclasses.fields(cur_obj)}
+            bad = set(val) - allowed
+            if bad:
+                raise ConfigError(f"{name}: unknown key(s) {sorted(bad)}; allowed {sorted(allowed)}")
+            kw[name] = dataclasses.replace(cur_obj, **val)
+    return dataclasses.replace(base, **kw)

@@ -1,0 +1,213 @@
+"""PneumaticForceHardware-v0: the force-tracking task on a real or emulated rig.
+
+## Description
+The task of ``PneumaticForce-v0`` (and, with ``base=...``, of ``PneumaticForceResidual-v0``)
+on a rig: a FESTO MPYE-5 servovalve driven 0..10 V (5 V = spool centred), two FESTO SDE-10
+pressure sensors and a potentiometric position sensor on an NI-DAQmx card, or the emulated rig
+(the simulation model in a separate real-time process behind the same driver protocol).
+Observation, action, reward and ``info`` keys are those of the simulation, so Design 1,
+Design 2 and trained policies run unchanged.  Read ``docs/hardware.md`` first: the software
+safety layer is **no substitute for a hardware emergency stop and a relief valve**.
+
+## Action Space
+``Box(-1, 1, (1,), float32)`` as in the simulation: the spool command / u_max (0 V .. 5 V ..
+10 V), or with ``base`` the residual (``u = clip(u_base + residual_scale u_max a)``).
+Out-of-range actions are clipped (``info["action_clipped"]``); a wrong shape or a NaN/inf
+raises :class:`~pneumatic_env.exceptions.ActionError` after driving the valve to neutral.
+
+## Observation Space
+Identical to ``PneumaticForce-v0`` (index 10 = ``u_base / u_max`` when ``base`` is set, as in
+``PneumaticForceResidual-v0``): written by the same ``closed_loop.fill_obs`` from a state row
+filled with the calibrated sensor readings.  Forces come from the measured pressures.
+
+## Rewards
+As in the simulation: ``-mean_over_step((F - F_d)^2) / reward_force_scale^2 -
+action_rate_penalty (a - a_prev)^2``.
+
+## Starting State
+``reset()`` drives the valve to neutral; on the emulated rig with ``emulator.reset_plant``
+the plant returns to its initial state (a real rig stays where it is: the piston must be
+inside the stroke margin or ``reset`` raises :class:`SafetyFault`); waits ``settle_time``;
+restarts the reference clock at t = 0 and takes the first sample.  The reference is drawn from
+the config with ``self.np_random`` as in the simulation (``options={"reference": ...}`` pins
+it, ``options={"noise_seed": k}`` reseeds the emulator's sensor noise; plant parameters
+cannot be set on a rig).
+
+## Episode End
+``terminated=True`` when the loop overran more than ``safety.max_overruns`` periods in the
+episode (valve at neutral; ``info["fault"]`` says why).  A safety limit, the watchdog, a DAQ
+error or a dead emulator raise instead and latch the fault: ``step()``/``reset()`` raise
+:class:`SafetyFault` until ``env.unwrapped.rearm()``.  Truncation by ``TimeLimit``
+(registered ``max_episode_steps=20000``).
+
+## Info
+:data:`pneumatic_env.env.INFO_KEYS` with the same meaning; the *true* plant values
+(``force_true``, ``p_left``, ``p_right``, ``x``, ``v``, ``spool``, ``alpha``, ``beta``) are the
+emulator's ground truth on the emulated rig and NaN on a real rig (a controller must only use
+the measured keys).  Extras: ``period_achieved`` [s] (mean control period over the step),
+``jitter`` [s] (max |achieved - nominal| period in the step), ``overruns`` (in the episode),
+``watchdog_trips``, ``fault`` ('' or the reason), ``valve_volts`` [V] (last set point).
+
+## Arguments
+``gymnasium.make("PneumaticForceHardware-v0", config="emulated" | "paper_rig_ni" | path |
+HardwareConfig | dict, render_mode=None | "rgb_array", driver=None | RigDriver, base=None |
+"design1" | "design2" | Design1 | Design2, residual_scale=0.2, nidaqmx_module=None,
+**overrides)``.  ``driver`` replaces the one the config names (tests pass fakes);
+overrides: see :func:`~pneumatic_env.hardware.config.make_hardware_config`.
+
+## Version History
+* v0: initial release.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import deque
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .. import closed_loop as CL
+from .. import kernel as K
+from ..env import INFO_KEYS, sample_reference
+from ..exceptions import ActionError, ConfigError
+from ..references import Reference
+from . import make_driver
+from .config import HardwareConfig, make_hardware_config
+from .driver import RigDriver
+from .loop import HARDWARE_INFO_EXTRAS, HardwareLoop, check_action
+
+__all__ = ["PneumaticForceHardwareEnv", "HARDWARE_INFO_KEYS"]
+
+#: Every per-step ``info`` key of the hardware env.
+HARDWARE_INFO_KEYS: tuple[str, ...] = INFO_KEYS + HARDWARE_INFO_EXTRAS
+
+
+def _obs_cfg(hw: HardwareConfig, base_obs: bool) -> np.ndarray:
+    cfg = hw.env
+    v = np.zeros(CL.N_CFG)
+    v[CL.G_N] = cfg.frame_skip
+    v[CL.G_KIND] = 0  # the base controller runs in Python, not in the jitted loop
+    v[CL.G_FS] = cfg.force_scale
+    v[CL.G_DS] = cfg.force_rate_scale
+    v[CL.G_IS] = cfg.integral_scale
+    v[CL.G_PS] = cfg.pressure_scale
+    v[CL.G_VS] = cfg.velocity_scale
+    v[CL.G_NPREV] = cfg.preview_steps
+    v[CL.G_DTPREV] = cfg.preview_dt
+    v[CL.G_OBSCLIP] = cfg.obs_clip
+    v[CL.G_BASEOBS] = 1.0 if base_obs else 0.0
+    return v
+
+
+class PneumaticForceHardwareEnv(gym.Env):
+    """Force tracking on a rig (see the module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(self, config: str | HardwareConfig | dict | None = None, render_mode: str | None = None,
+                 driver: RigDriver | None = None, base: Any = None, residual_scale: float = 0.2,
+                 nidaqmx_module: Any = None, **overrides: Any) -> None:
+        self.hw = make_hardware_config(config, **overrides)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError(f"render_mode={render_mode!r}: must be None or 'rgb_array'")
+        self.render_mode = render_mode
+        cfg = self.hw.env
+        self.config = cfg
+        n_obs = 10 + (1 if base is not None else 0) + cfg.preview_steps
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.observation_space = spaces.Box(-cfg.obs_clip, cfg.obs_clip, (n_obs,), np.float32)
+        self.plant = self.hw.plant
+        self.reference = Reference()
+        self.driver = driver if driver is not None else make_driver(self.hw, nidaqmx_module)
+        self.loop = HardwareLoop(self.driver, self.hw, base=base, residual_scale=residual_scale)
+        self._cfg = _obs_cfg(self.hw, base is not None)
+        self._obs = np.zeros(n_obs, dtype=np.float32)
+        self._prev_action = 0.0
+        self._inv_n = 1.0 / cfg.frame_skip
+        self._rw = 1.0 / cfg.reward_force_scale**2
+        self._trace: deque[tuple[float, ...]] = deque(maxlen=2000)
+        self._needs_reset = True
+        try:
+            self.loop.open()
+        except BaseException:
+            self.loop.close()
+            raise
+
+    # ------------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Valve neutral, (emulator) plant to its initial state, first sample; see the docstring."""
+        super().reset(seed=seed)
+        options = dict(options or {})
+        ref = options.pop("reference", None)
+        noise_seed = options.pop("noise_seed", None)
+        if options:
+            raise ConfigError(f"reset options: unknown or rig-impossible key(s) {sorted(options)} "
+                              "(a rig's plant parameters cannot be set)")
+        drawn = sample_reference(self.config.reference, self.np_random)
+        if ref is None:
+            self.reference = drawn
+        elif isinstance(ref, Reference):
+            self.reference = ref
+        elif isinstance(ref, dict):
+            try:
+                self.reference = Reference(**ref)
+            except TypeError as exc:
+                raise ConfigError(f"reset options['reference']: {exc}") from exc
+        else:
+            raise ConfigError("reset options['reference'] must be a Reference or a dict")
+        if noise_seed is None:
+            noise_seed = int(self.np_random.integers(2**31))
+        self.loop.reset(self.reference.to_array(), int(noise_seed))
+        self._prev_action = 0.0
+        self._needs_reset = False
+        CL.fill_obs(self.loop.s, self.loop.p, self.loop.r, self._cfg, 0.0, self._obs)
+        self._trace.clear()
+        info = self.loop.info(False)
+        info["plant"] = self.plant.to_dict()
+        info["reference"] = dataclasses.asdict(self.reference)
+        return self._obs.copy(), info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Hold ``action`` for ``frame_skip`` control periods of the rig."""
+        if self._needs_reset:
+            self.loop.latch.raise_if_tripped("step()")
+            raise gym.error.ResetNeeded("call reset() before step() (and after rearm() or termination)")
+        try:
+            a, clipped = check_action(action)
+        except ActionError:
+            self.loop.neutral()
+            raise
+        sse, terminated = self.loop.run(a, self.config.frame_skip)
+        da = a - self._prev_action
+        reward = -sse * self._inv_n * self._rw - self.config.action_rate_penalty * da * da
+        self._prev_action = a
+        s = self.loop.s
+        CL.fill_obs(s, self.loop.p, self.loop.r, self._cfg, a, self._obs)
+        if self.render_mode is not None:
+            self._trace.append((s[K.S_T], s[CL.X_FM], s[CL.X_FD], s[CL.X_UAPP], s[K.S_PLM], s[K.S_PRM]))
+        if terminated:
+            self._needs_reset = True
+        return self._obs.copy(), float(reward), terminated, False, self.loop.info(clipped)
+
+    def rearm(self) -> None:
+        """Clear a latched safety fault (the sensors must be inside the envelope); then reset()."""
+        self.loop.rearm()
+        self._needs_reset = True
+
+    # ------------------------------------------------------------------------------------
+    def render(self) -> np.ndarray | None:
+        """An RGB picture of the recent trace (measured pressures), as the simulation's."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode='rgb_array'")
+            return None
+        from ..plotting import trace_figure_rgb
+
+        return trace_figure_rgb(np.array(self._trace).reshape(-1, 6), self.plant.spool_max)
+
+    def close(self) -> None:
+        """Valve to neutral, stop the watchdog, release the DAQ / stop the emulator.  Idempotent."""
+        self.loop.close()
