@@ -240,8 +240,8 @@ def read_commands(path: str | Path, plant: PlantParams, strict: bool = False) ->
     if bad.size:
         i = int(bad[0]) + 1
         raise ReplayInputError(
-            f"{path}, line {lines[i]}: {TIME_COLUMN}={t[i]!r} s does not come after the previous "
-            f"row's {t[i - 1]!r} s (time must increase strictly)")
+            f"{path}, line {lines[i]}: {TIME_COLUMN}={float(t[i])!r} s does not come after the previous "
+            f"row's {float(t[i - 1])!r} s (time must increase strictly)")
     dt = plant.control_period
     k = (t - t[0]) / dt
     periods = np.rint(k).astype(np.int64)
@@ -249,7 +249,7 @@ def read_commands(path: str | Path, plant: PlantParams, strict: bool = False) ->
     if np.any(off > GRID_TOLERANCE):
         i = int(np.argmax(off > GRID_TOLERANCE))
         raise ReplayInputError(
-            f"{path}, line {lines[i]}: {TIME_COLUMN}={t[i]!r} s is {off[i]:.3f} control periods off "
+            f"{path}, line {lines[i]}: {TIME_COLUMN}={float(t[i])!r} s is {off[i]:.3f} control periods off "
             f"the grid t_0 + k * {dt} s (tolerance {GRID_TOLERANCE}); resample the log to the "
             f"control period or set plant.control_period to the log's sampling interval")
     same = np.flatnonzero(np.diff(periods) < 1)
@@ -267,7 +267,7 @@ def read_commands(path: str | Path, plant: PlantParams, strict: bool = False) ->
         worst = float(raw[clipped][np.argmax(np.abs(raw[clipped] - (lo + hi) / 2))])
         unit = "V" if has_v else "m"
         msg = (f"{path}: {int(clipped.sum())} command(s) outside the valve range [{lo}, {hi}] {unit} "
-               f"(first at line {lines[i]}: {raw[i]!r}; worst {worst!r})")
+               f"(first at line {lines[i]}: {float(raw[i])!r}; worst {worst!r})")
         if strict:
             raise ReplayInputError(msg)
         warnings.warn(msg + "; clipped to the range", ReplayWarning, stacklevel=2)
@@ -471,5 +471,5 @@ def main(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t0
     print(f"simulate: {len(log.t)} rows, {log.n_periods * plant.control_period:.6g} s of plant time "
           f"({log.n_periods} control periods), {int(log.clipped.sum())} clipped, noise "
-          f"{'on (seed %d)' % args.seed if args.noise else 'off'} -> {outp} in {wall:.2f} s")
+          f"{f'on (seed {args.seed})' if args.noise else 'off'} -> {outp} in {wall:.2f} s")
     return 0

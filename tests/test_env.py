@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 
 import pneumatic_env  # noqa: F401  (registers the ids)
 from pneumatic_env import kernel as K
+from pneumatic_env.config import load_config
 from pneumatic_env.env import INFO_KEYS, PneumaticForceEnv
 from pneumatic_env.exceptions import ActionError, ConfigError
 from pneumatic_env.params import PlantParams
@@ -132,7 +133,7 @@ def test_time_limit_truncates_at_registered_length() -> None:
     env = gym.make("PneumaticForce-v0")
     env.reset(seed=0)
     a = np.zeros(1, np.float32)
-    for k in range(1, 20001):
+    for k in range(1, 20001):  # noqa: B007 (k is the step count after the loop)
         _, _, term, trunc, info = env.step(a)
         assert not term
         if trunc:
@@ -259,7 +260,7 @@ def test_make_without_arguments() -> None:
     env = gym.make("PneumaticForce-v0")
     obs, info = env.reset(seed=0)
     assert obs.shape == (10,)
-    assert env.unwrapped.plant == PlantParams()
+    assert env.unwrapped.plant == load_config("paper_rig").plant
     assert info["reference"]["kind"] == "sine" and info["reference"]["amplitude"] == 90.0
 
 
@@ -294,7 +295,7 @@ def test_make_with_config_file(tmp_path: Path) -> None:
     # a path object and a preset name work too; kwargs override the file
     env2 = gym.make("PneumaticForce-v0", config=path, mass=0.5)
     assert env2.unwrapped.plant.mass == 0.5 and env2.unwrapped.plant.supply_pressure == 7e5
-    assert gym.make("PneumaticForce-v0", config="paper_rig").unwrapped.plant == PlantParams()
+    assert gym.make("PneumaticForce-v0", config="paper_rig").unwrapped.plant == load_config("paper_rig").plant
 
 
 def test_make_with_namespaced_id_without_prior_import() -> None:
