@@ -58,6 +58,7 @@ take about 100 MB.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -122,7 +123,7 @@ def _step_one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.nda
               A: np.ndarray, PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray,
               OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray, max_steps: int,
               inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-              INFO: np.ndarray, nolog: np.ndarray) -> None:
+              INFO: np.ndarray, nolog: np.ndarray) -> int:
     a = A[i]
     sse = CL.step_row(S[i], P[i], R[i], NOISE[i], a, PN[i], C[i], CS[i], CFG[i], OBS[i], nolog)
     da = a - PREV[i]
@@ -133,6 +134,8 @@ def _step_one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.nda
     TRUNC[i] = max_steps > 0 and STEPS[i] >= max_steps
     if INFO.shape[0] > 0:
         _fill_info(S[i], P[i], INFO, i)
+    # 1 if the next step would read past the noise block (the caller refills it first)
+    return 1 if CFG[i, CL.G_K0] + CFG[i, CL.G_N] > NOISE.shape[1] else 0
 
 
 @njit(cache=True, parallel=True)
@@ -140,13 +143,18 @@ def _step_parallel(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarra
                    PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
                    PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
                    inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-                   INFO: np.ndarray) -> None:
-    """One agent step of every active sub-env, in parallel over cores."""
+                   INFO: np.ndarray) -> int:
+    """One agent step of every active sub-env, in parallel over cores.
+
+    Returns how many sub-envs need a noise refill before their next step.
+    """
     nolog = np.empty((0, CL.N_LOG))
+    refill = 0
     for i in prange(S.shape[0]):
         if ACTIVE[i]:
-            _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
-                      inv_n, rw, pen, REW, TRUNC, INFO, nolog)
+            refill += _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
+                                inv_n, rw, pen, REW, TRUNC, INFO, nolog)
+    return refill
 
 
 @njit(cache=True)
@@ -154,13 +162,42 @@ def _step_serial(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
                  PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
                  PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
                  inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-                 INFO: np.ndarray) -> None:
+                 INFO: np.ndarray) -> int:
     """:func:`_step_parallel` on one core (no parallel-region cost, for small batches)."""
     nolog = np.empty((0, CL.N_LOG))
+    refill = 0
     for i in range(S.shape[0]):
         if ACTIVE[i]:
-            _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
-                      inv_n, rw, pen, REW, TRUNC, INFO, nolog)
+            refill += _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
+                                inv_n, rw, pen, REW, TRUNC, INFO, nolog)
+    return refill
+
+
+@njit(cache=True)
+def _prepare_actions(raw: np.ndarray, skip: np.ndarray, a: np.ndarray, clipped: np.ndarray) -> int:
+    """Clip ``raw`` into ``a`` (float64) and flag ``clipped``; return the bad index or -1.
+
+    The bad index is the first non-finite action of a sub-env that is not skipped (skipped:
+    autoreset this step, its action is ignored); ``a`` is only meaningful if -1 is returned.
+    """
+    bad = -1
+    for i in range(raw.shape[0]):
+        x = np.float64(raw[i])
+        if not math.isfinite(x):
+            if skip[i]:
+                x = 0.0
+            elif bad < 0:
+                bad = i
+        if x > 1.0:
+            a[i] = 1.0
+            clipped[i] = True
+        elif x < -1.0:
+            a[i] = -1.0
+            clipped[i] = True
+        else:
+            a[i] = x
+            clipped[i] = False
+    return bad
 
 
 @njit(cache=True)
@@ -325,6 +362,9 @@ class PneumaticForceVectorEnv(VectorEnv):
         self.elapsed_steps = np.zeros(n, dtype=np.int64)
         self._done = np.zeros(n, dtype=np.bool_)
         self._all = np.ones(n, dtype=np.bool_)
+        self._none = np.zeros(n, dtype=np.bool_)
+        self._refill_pending = False
+        self._mask_keys = ["_" + k for k in INFO_KEYS]
         self._noinfo = np.zeros((0, n))
         self._inv_n = 1.0 / cfg.frame_skip
         self._rw = 1.0 / cfg.reward_force_scale**2
@@ -378,6 +418,7 @@ class PneumaticForceVectorEnv(VectorEnv):
         records = self._reset_envs(idx, seeds, opts, info_arr)
         self._done[idx] = False
         self._has_reset = True
+        self._refill_pending = True  # recomputed at the next step
         rmask.flags.writeable = False
         info = self._info(info_arr, np.zeros(n, dtype=np.bool_), rmask)
         self._add_reset_info(info, idx, records, rmask)
@@ -460,27 +501,27 @@ class PneumaticForceVectorEnv(VectorEnv):
                 f"sub-env(s) {np.flatnonzero(self._done).tolist()} finished; with autoreset "
                 "disabled, reset them with reset(options={'reset_mask': mask})"
             )
-        reset_idx = np.flatnonzero(self._done) if self.autoreset_mode == AutoresetMode.NEXT_STEP else None
-        a, clipped = self._check_actions(actions, reset_idx)
+        next_step = self.autoreset_mode == AutoresetMode.NEXT_STEP
+        a, clipped = self._check_actions(actions, self._done if next_step else self._none)
         rew = np.zeros(n)
         trunc = np.zeros(n, dtype=np.bool_)
         term = np.zeros(n, dtype=np.bool_)
         info_arr = np.empty((N_INFO, n)) if self.step_info else self._noinfo
         records: list[tuple[PlantParams, Reference]] = []
-        if reset_idx is not None and reset_idx.size:
+        reset_idx = np.flatnonzero(self._done) if next_step and self._done.any() else None
+        if reset_idx is not None:
             records = self._reset_envs(reset_idx, [None] * n, {}, info_arr)
             clipped[reset_idx] = False
             active = ~self._done
         else:
             active = self._all
-        k0 = self._cfg[:, CL.G_K0]
-        need = k0 + self._cfg[0, CL.G_N] > self._noise_rows
-        if need.any():
+        if self._refill_pending:
+            need = self._cfg[:, CL.G_K0] + self._cfg[:, CL.G_N] > self._noise_rows
             self._refill_noise(np.flatnonzero(need & active))
-        self._kernel(self._s, self._p, self._r, self._noise, a, self._pn, self._c, self._cs,
-                     self._cfg, self._obs, self._prev, self.elapsed_steps, active,
-                     self.max_episode_steps or 0, self._inv_n, self._rw, self._pen, rew, trunc,
-                     info_arr)
+        self._refill_pending = self._kernel(
+            self._s, self._p, self._r, self._noise, a, self._pn, self._c, self._cs, self._cfg,
+            self._obs, self._prev, self.elapsed_steps, active, self.max_episode_steps or 0,
+            self._inv_n, self._rw, self._pen, rew, trunc, info_arr) > 0
         done = trunc  # no termination: the plant is bounded
         info = self._info(info_arr, clipped, None)
         if records:
@@ -512,32 +553,27 @@ class PneumaticForceVectorEnv(VectorEnv):
         m.flags.writeable = False
         return m
 
-    def _check_actions(self, actions: Any, skip: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    def _check_actions(self, actions: Any, skip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n = self.num_envs
-        try:
-            arr = actions if type(actions) is np.ndarray else np.asarray(actions, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ActionError(f"actions {actions!r}: not a numeric array ({exc})") from exc
+        if type(actions) is np.ndarray and actions.dtype.kind == "f":
+            arr = actions
+        else:
+            try:
+                arr = np.asarray(actions, dtype=np.float64)
+            except (TypeError, ValueError) as exc:
+                raise ActionError(f"actions {actions!r}: not a numeric array ({exc})") from exc
         if arr.shape == (n, 1):
             arr = arr[:, 0]
         elif arr.shape != (n,):
             raise ActionError(f"actions shape {arr.shape}: expected ({n}, 1) (one normalised spool command per sub-env)")
-        if arr.dtype.kind not in "fiub":
-            raise ActionError(f"actions dtype {arr.dtype}: expected a float array")
-        a = arr.astype(np.float64)  # a copy: the kernel reads it, the caller keeps theirs
-        finite = np.isfinite(a)
-        if not finite.all():
-            bad = ~finite
-            if skip is not None and skip.size:
-                bad[skip] = False  # ignored this step (autoreset), as SyncVectorEnv does
-                a[skip] = 0.0
-            if bad.any():
-                raise ActionError(
-                    f"actions of sub-env(s) {np.flatnonzero(bad).tolist()[:10]} are not finite; "
-                    "the state was not advanced"
-                )
-        clipped = (a > 1.0) | (a < -1.0)
-        np.clip(a, -1.0, 1.0, out=a)
+        a = np.empty(n)
+        clipped = np.empty(n, dtype=np.bool_)
+        bad = _prepare_actions(arr, skip, a, clipped)
+        if bad >= 0:
+            raise ActionError(
+                f"actions of sub-env(s) {[bad]} (and maybe others) are not finite; the state was not advanced"
+                if n > 1 else f"action {arr[bad]!r} is not finite; the state was not advanced"
+            )
         return a, clipped
 
     def _info(self, info_arr: np.ndarray, clipped: np.ndarray, mask: np.ndarray | None) -> dict[str, Any]:
@@ -546,12 +582,9 @@ class PneumaticForceVectorEnv(VectorEnv):
         if mask is None:
             mask = self._all.copy()
             mask.flags.writeable = False
-        info: dict[str, Any] = {}
-        for j, key in enumerate(INFO_FLOAT_KEYS):
-            info[key] = info_arr[j]
-            info["_" + key] = mask
+        info: dict[str, Any] = dict(zip(INFO_FLOAT_KEYS, info_arr, strict=True))
         info["action_clipped"] = clipped
-        info["_action_clipped"] = mask
+        info.update(dict.fromkeys(self._mask_keys, mask))
         return info
 
     def _add_reset_info(self, info: dict[str, Any], idx: np.ndarray,
