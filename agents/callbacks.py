@@ -1,0 +1,109 @@
+"""stable-baselines3 callbacks of the residual training.
+
+:class:`ValidationCallback` is an ``EvalCallback`` for this problem: every ``every_steps``
+environment steps it exports the current policy to the numpy format of
+:mod:`agents.policy` (so what it measures is exactly what gets shipped), runs it on a fixed
+validation set of (plant, reference, noise seed) rows at the 100 us resolution, and reports
+the paper metrics, the mean peak and rms force errors [N], beside Design 1 alone on the same
+rows.  It logs them (``eval/rms``, ``eval/peak``, ``eval/d1_rms``, ``eval/d1_peak``) to the
+SB3 logger (TensorBoard, CSV), appends them to ``eval.csv`` and keeps the policy with the
+lowest validation rms in ``best_policy/``.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from pneumatic_env.params import PlantParams
+from pneumatic_env.references import Reference
+
+__all__ = ["ValidationCallback", "EVAL_COLUMNS"]
+
+EVAL_COLUMNS = ("timesteps", "wall_time_s", "rms", "peak", "d1_rms", "d1_peak", "rms_ratio")
+
+
+class ValidationCallback(BaseCallback):
+    """Validation on fixed plants with the paper metrics (see the module docstring).
+
+    ``plants``, ``references``, ``seeds``: the rows (one list entry per row); ``duration``
+    [s] and ``t_start`` [s]: the run and the metric window; ``env_kwargs``: the residual
+    env of the policy; ``export``: ``model -> LoadedPolicy`` (binds the VecNormalize
+    statistics); ``out_dir``: where ``eval.csv`` and ``best_policy/`` go.
+    """
+
+    def __init__(self, every_steps: int, plants: Sequence[PlantParams], references: Sequence[Reference],
+                 seeds: Sequence[int], duration: float, t_start: float, env_kwargs: Mapping[str, Any],
+                 export: Callable[[Any], Any], out_dir: str | Path, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.every_steps = int(every_steps)
+        self.plants, self.references, self.seeds = list(plants), list(references), list(seeds)
+        self.duration, self.t_start = float(duration), float(t_start)
+        self.env_kwargs = dict(env_kwargs)
+        self.export = export
+        self.out_dir = Path(out_dir)
+        self.best_rms = np.inf
+        self._next = 0
+        self._t0 = time.time()
+        self.d1: tuple[float, float] | None = None
+        self.history: list[dict[str, float]] = []
+
+    def _init_callback(self) -> None:
+        from agents.evaluate import design1_logs, metrics_from_logs
+        from pneumatic_env.env import make_config
+
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        cfg = make_config(self.env_kwargs["config"])
+        m = metrics_from_logs(design1_logs(self.plants, self.references, self.seeds, self.duration,
+                                           self.env_kwargs.get("base", "design1"), cfg.plant), self.t_start)
+        self.d1 = (float(m[:, 0].mean()), float(m[:, 1].mean()))
+        self._next = (self.num_timesteps // self.every_steps + 1) * self.every_steps
+        path = self.out_dir / "eval.csv"
+        if not path.exists():
+            with path.open("w", newline="") as f:
+                csv.writer(f).writerow(EVAL_COLUMNS)
+        best = self.out_dir / "best_policy" / "policy.json"
+        if best.exists():  # resumed run: keep the best so far
+            import json
+
+            self.best_rms = float(json.loads(best.read_text()).get("validation", {}).get("rms", np.inf))
+
+    def evaluate(self) -> dict[str, float]:
+        """Run the validation now; return and log the metrics."""
+        from agents.evaluate import metrics_from_logs, policy_logs
+        from agents.policy import save_policy
+
+        pol = self.export(self.model)
+        m = metrics_from_logs(policy_logs(pol, self.plants, self.references, self.seeds, self.duration),
+                              self.t_start)
+        assert self.d1 is not None
+        row = {"timesteps": float(self.num_timesteps), "wall_time_s": time.time() - self._t0,
+               "rms": float(m[:, 1].mean()), "peak": float(m[:, 0].mean()),
+               "d1_rms": self.d1[1], "d1_peak": self.d1[0]}
+        row["rms_ratio"] = row["rms"] / row["d1_rms"]
+        self.history.append(row)
+        for k in ("rms", "peak", "d1_rms", "d1_peak", "rms_ratio"):
+            self.logger.record(f"eval/{k}", row[k])
+        with (self.out_dir / "eval.csv").open("a", newline="") as f:
+            csv.writer(f).writerow([row[c] for c in EVAL_COLUMNS])
+        if row["rms"] < self.best_rms:
+            self.best_rms = row["rms"]
+            pol.meta["validation"] = {"timesteps": int(self.num_timesteps), "rms": row["rms"], "peak": row["peak"],
+                                      "d1_rms": row["d1_rms"], "d1_peak": row["d1_peak"]}
+            save_policy(pol, self.out_dir / "best_policy")
+        if self.verbose:
+            print(f"[validation] {self.num_timesteps} steps: rms {row['rms']:.3f} N (Design 1 {row['d1_rms']:.3f}), "
+                  f"peak {row['peak']:.2f} N (Design 1 {row['d1_peak']:.2f})", flush=True)
+        return row
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self._next:
+            self._next += self.every_steps
+            self.evaluate()
+        return True

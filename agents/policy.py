@@ -1,0 +1,405 @@
+"""A trained residual policy in a small, self-describing, numpy-only format.
+
+A saved policy is a folder (or the pair of files inside it)::
+
+    <name>/policy.json   format version, what the env must be (``env_kwargs``), the network
+                         architecture, the training algorithm, provenance (free-form)
+    <name>/policy.npz    the arrays: feature map, observation normalisation, layer weights
+
+Inference needs only numpy: no torch, no stable-baselines3 (the hardware PC need not carry
+them).  The computation, for a batch of raw env observations ``obs`` of shape (B, n_obs):
+
+1. features ``x = obs @ feature_map.T`` (a fixed linear map: the identity, except that each
+   preview sample F_d(t + k dt) is replaced by its difference to the current reference, so
+   the network sees the *change* ahead, see :func:`feature_map`);
+2. normalisation ``x = clip((x - obs_mean) / sqrt(obs_var + eps), -clip_obs, clip_obs)``
+   (the frozen running statistics of stable-baselines3's ``VecNormalize``);
+3. the actor MLP ``h = act(W_i h + b_i)`` then ``mu = W_out h + b_out``;
+4. the action: ``clip(mu, -1, 1)`` (PPO: a Gaussian policy whose samples are clipped to the
+   action space) or ``tanh(mu)`` (SAC: a squashed Gaussian).  ``deterministic=False`` adds
+   the Gaussian exploration noise (PPO: the state-independent ``log_std``; SAC: the
+   ``log_std`` head) before the clip/squash.
+
+The action is the normalised residual in [-1, 1] of
+:class:`agents.residual.ResidualForceEnv`; the applied spool command is
+``clip(u_base + residual_scale * u_max * a, -u_max, u_max)``.
+
+:func:`export_sb3` writes this format from a stable-baselines3 PPO or SAC model (and its
+``VecNormalize``); :func:`load_policy` reads it back and checks it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from pneumatic_env.exceptions import PolicyLoadError
+
+__all__ = [
+    "FORMAT",
+    "FORMAT_VERSION",
+    "LoadedPolicy",
+    "load_policy",
+    "save_policy",
+    "export_sb3",
+    "feature_map",
+    "FeatureObservation",
+    "make_residual_env",
+    "config_block",
+]
+
+FORMAT = "pneumatic-force-residual-policy"
+FORMAT_VERSION = 1
+_ACTIVATIONS = {
+    "tanh": np.tanh,
+    "relu": lambda x: np.maximum(x, 0.0),
+    "elu": lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0.0))),
+    "identity": lambda x: x,
+}
+#: index of the reference F_d in the residual env's observation
+OBS_REF = 1
+#: index of the first preview sample (10 base observations + the base command)
+OBS_PREVIEW0 = 11
+LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # SAC's clamp of its log_std head
+
+
+def feature_map(n_obs: int, preview_steps: int) -> np.ndarray:
+    """The fixed linear feature map (n_obs, n_obs) applied to a residual env observation.
+
+    The identity, except rows ``11 .. 11 + preview_steps - 1``: preview sample minus the
+    current reference (both / force_scale), so a reference about to change (a tooth drop, a
+    triangle's turn) shows as a clear signal instead of a small difference of two large
+    numbers.
+    """
+    if n_obs != OBS_PREVIEW0 + preview_steps:
+        raise PolicyLoadError(
+            f"observation size {n_obs} does not match a residual env with {preview_steps} "
+            f"preview samples (expected {OBS_PREVIEW0 + preview_steps})"
+        )
+    a = np.eye(n_obs)
+    for k in range(preview_steps):
+        a[OBS_PREVIEW0 + k, OBS_REF] = -1.0
+    return a
+
+
+def config_block(cfg: Any) -> dict[str, Any]:
+    """An :class:`~pneumatic_env.config.EnvConfig` as a JSON-able ``default:``-style block
+    (plant / randomize / reference / env) that :func:`pneumatic_env.config.config_from_dict`
+    reads back to an equal config."""
+    import dataclasses
+
+    env = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)
+           if f.name not in ("plant", "randomize", "reference")}
+    ref = dataclasses.asdict(cfg.reference)
+    return {
+        "plant": cfg.plant.to_dict(),
+        "randomize": {k: list(v) for k, v in cfg.randomize.items()},
+        "reference": {k: list(v) if isinstance(v, tuple) else v for k, v in ref.items()},
+        "env": env,
+    }
+
+
+class FeatureObservation(gym.ObservationWrapper):
+    """Applies :func:`feature_map` to the residual env's observation (float32 Box)."""
+
+    def __init__(self, env: gym.Env, preview_steps: int) -> None:
+        super().__init__(env)
+        n = int(env.observation_space.shape[0])
+        self.matrix = feature_map(n, preview_steps).astype(np.float32)
+        bound = float(np.abs(self.matrix).sum(axis=1).max() * np.max(env.observation_space.high))
+        self.observation_space = gym.spaces.Box(-bound, bound, (n,), np.float32)
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        """Feature vector of one observation."""
+        return (self.matrix @ observation).astype(np.float32)
+
+
+def make_residual_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | None = None,
+                      features: bool = False) -> gym.Env:
+    """A :class:`agents.residual.ResidualForceEnv` built from a policy's ``env_kwargs``.
+
+    ``features=True`` wraps it in :class:`FeatureObservation` (what the network was trained
+    on; :meth:`LoadedPolicy.predict` expects the *raw* observation and applies the map itself).
+    """
+    from agents.residual import ResidualForceEnv
+
+    env: gym.Env = ResidualForceEnv(**dict(env_kwargs))
+    if max_episode_steps is not None:
+        env = gym.wrappers.TimeLimit(env, max_episode_steps)
+    if features:
+        env = FeatureObservation(env, int(env_kwargs.get("preview_steps", 0)))
+    return env
+
+
+@dataclass
+class LoadedPolicy:
+    """A residual policy ready for numpy inference (see the module docstring).
+
+    ``env_kwargs``: keyword arguments of :class:`agents.residual.ResidualForceEnv` that
+    reproduce the training env (``config`` is the full env config block, so the policy does
+    not depend on a preset file that may change later); ``layers``: (W, b) per layer, the last
+    one the mean-action head; ``activation``: hidden activation; ``squash``: ``"clip"``
+    (PPO) or ``"tanh"`` (SAC); ``log_std``: PPO's state-independent log standard deviation
+    of the action, or ``log_std_head`` (W, b) for SAC; ``meta``: the rest of policy.json.
+    """
+
+    env_kwargs: dict[str, Any]
+    feature_matrix: np.ndarray
+    obs_mean: np.ndarray
+    obs_var: np.ndarray
+    clip_obs: float
+    epsilon: float
+    layers: list[tuple[np.ndarray, np.ndarray]]
+    activation: str = "tanh"
+    squash: str = "clip"
+    log_std: np.ndarray | None = None
+    log_std_head: tuple[np.ndarray, np.ndarray] | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.activation not in _ACTIVATIONS:
+            raise PolicyLoadError(f"activation {self.activation!r}: must be one of {sorted(_ACTIVATIONS)}")
+        if self.squash not in ("clip", "tanh"):
+            raise PolicyLoadError(f"squash {self.squash!r}: must be 'clip' or 'tanh'")
+        n = self.feature_matrix.shape[1] if self.feature_matrix.ndim == 2 else -1
+        if self.feature_matrix.ndim != 2 or self.obs_mean.shape != (self.feature_matrix.shape[0],) \
+                or self.obs_var.shape != self.obs_mean.shape:
+            raise PolicyLoadError("feature map / normalisation statistics have inconsistent shapes")
+        width = self.feature_matrix.shape[0]
+        if not self.layers:
+            raise PolicyLoadError("the policy has no layers")
+        for i, (w, b) in enumerate(self.layers):
+            if w.ndim != 2 or b.shape != (w.shape[0],) or w.shape[1] != width:
+                raise PolicyLoadError(f"layer {i}: weight {w.shape} / bias {b.shape} do not chain "
+                                      f"from width {width}")
+            width = w.shape[0]
+        if width != 1:
+            raise PolicyLoadError(f"the last layer has {width} outputs; the residual action has 1")
+        for arr in (self.feature_matrix, self.obs_mean, self.obs_var, *(a for lb in self.layers for a in lb)):
+            if not np.all(np.isfinite(arr)):
+                raise PolicyLoadError("the policy holds non-finite numbers")
+        self.n_obs = n
+        self._scale = 1.0 / np.sqrt(self.obs_var + self.epsilon)
+        self._act = _ACTIVATIONS[self.activation]
+
+    @property
+    def agent_period(self) -> float:
+        """Agent period [s] the policy was trained at."""
+        return float(self.env_kwargs.get("agent_period", 1e-3))
+
+    def _mean_and_latent(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x = obs @ self.feature_matrix.T
+        x = np.clip((x - self.obs_mean) * self._scale, -self.clip_obs, self.clip_obs)
+        for w, b in self.layers[:-1]:
+            x = self._act(x @ w.T + b)
+        w, b = self.layers[-1]
+        return x @ w.T + b, x
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True,
+                rng: np.random.Generator | None = None) -> np.ndarray:
+        """Residual actions in [-1, 1], shape (B, 1), for raw observations (B, n_obs) or (n_obs,).
+
+        ``deterministic=False`` samples the Gaussian exploration noise from ``rng``
+        (default: a fresh ``numpy.random.default_rng()``).
+        """
+        arr = np.asarray(obs, dtype=np.float64)
+        single = arr.ndim == 1
+        if single:
+            arr = arr[None, :]
+        if arr.ndim != 2 or arr.shape[1] != self.n_obs:
+            raise PolicyLoadError(f"observation shape {np.shape(obs)}: the policy expects (B, {self.n_obs})")
+        mu, latent = self._mean_and_latent(arr)
+        if not deterministic:
+            rng = rng or np.random.default_rng()
+            if self.squash == "tanh" and self.log_std_head is not None:
+                w, b = self.log_std_head
+                log_std = np.clip(latent @ w.T + b, LOG_STD_MIN, LOG_STD_MAX)
+            elif self.log_std is not None:
+                log_std = np.broadcast_to(self.log_std, mu.shape)
+            else:
+                log_std = np.full(mu.shape, -np.inf)
+            mu = mu + np.exp(log_std) * rng.standard_normal(mu.shape)
+        out = np.tanh(mu) if self.squash == "tanh" else np.clip(mu, -1.0, 1.0)
+        return out[0] if single else out
+
+    def make_env(self, max_episode_steps: int | None = None) -> gym.Env:
+        """A residual env matching the training one (raw observations)."""
+        return make_residual_env(self.env_kwargs, max_episode_steps)
+
+
+# ------------------------------------------------------------------------------------------
+def _paths(path: str | Path) -> tuple[Path, Path]:
+    p = Path(path)
+    if p.is_dir():
+        return p / "policy.json", p / "policy.npz"
+    return p.with_suffix(".json"), p.with_suffix(".npz")
+
+
+def save_policy(policy: LoadedPolicy, path: str | Path) -> Path:
+    """Write ``policy`` to the folder ``path`` (policy.json + policy.npz); return the folder."""
+    folder = Path(path)
+    folder.mkdir(parents=True, exist_ok=True)
+    arrays: dict[str, np.ndarray] = {
+        "feature_matrix": policy.feature_matrix, "obs_mean": policy.obs_mean, "obs_var": policy.obs_var,
+    }
+    for i, (w, b) in enumerate(policy.layers):
+        arrays[f"w{i}"] = w
+        arrays[f"b{i}"] = b
+    if policy.log_std is not None:
+        arrays["log_std"] = np.asarray(policy.log_std)
+    if policy.log_std_head is not None:
+        arrays["log_std_w"], arrays["log_std_b"] = policy.log_std_head
+    np.savez_compressed(folder / "policy.npz", **{k: np.asarray(v, dtype=np.float32) for k, v in arrays.items()})
+    meta = dict(policy.meta)
+    meta.update({
+        "format": FORMAT, "format_version": FORMAT_VERSION, "env_kwargs": policy.env_kwargs,
+        "n_layers": len(policy.layers), "activation": policy.activation, "squash": policy.squash,
+        "clip_obs": policy.clip_obs, "epsilon": policy.epsilon,
+    })
+    (folder / "policy.json").write_text(json.dumps(meta, indent=2, default=_json_default) + "\n")
+    return folder
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, tuple):
+        return list(o)
+    raise TypeError(f"{type(o).__name__} is not JSON serialisable")
+
+
+def load_policy(path: str | Path) -> LoadedPolicy:
+    """Read a saved policy (its folder, or its policy.json / policy.npz path).
+
+    Raises :class:`~pneumatic_env.exceptions.PolicyLoadError` naming the problem for a
+    missing file, a file that is not this format (e.g. a stable-baselines3 zip), a newer
+    format version, inconsistent shapes or an env description the residual env refuses.
+    """
+    if not Path(path).exists():
+        raise PolicyLoadError(f"{path}: no such policy (a saved policy is a folder with policy.json "
+                              "and policy.npz)")
+    jpath, npath = _paths(path)
+    if Path(path).suffix == ".zip":
+        raise PolicyLoadError(f"{path}: a stable-baselines3 zip, not an exported policy; export it with "
+                              "agents.policy.export_sb3 (training does this into <output>/policy/)")
+    for p in (jpath, npath):
+        if not p.exists():
+            raise PolicyLoadError(f"{path}: missing {p.name} (a saved policy is a folder with policy.json and policy.npz)")
+    try:
+        meta = json.loads(jpath.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise PolicyLoadError(f"{jpath}: not valid JSON: {exc}") from exc
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise PolicyLoadError(f"{jpath}: not a {FORMAT} file (format={meta.get('format') if isinstance(meta, dict) else None!r})")
+    version = meta.get("format_version")
+    if not isinstance(version, int) or version > FORMAT_VERSION or version < 1:
+        raise PolicyLoadError(f"{jpath}: format_version {version!r} is not supported (this code reads <= {FORMAT_VERSION})")
+    try:
+        with np.load(npath, allow_pickle=False) as z:
+            arrs = {k: np.asarray(z[k], dtype=np.float64) for k in z.files}
+    except Exception as exc:  # zipfile.BadZipFile, ValueError, OSError, EOFError ...
+        raise PolicyLoadError(f"{npath}: cannot read the weights: {exc}") from exc
+    try:
+        n_layers = int(meta["n_layers"])
+        layers = [(arrs[f"w{i}"], arrs[f"b{i}"]) for i in range(n_layers)]
+        head = (arrs["log_std_w"], arrs["log_std_b"]) if "log_std_w" in arrs else None
+        pol = LoadedPolicy(
+            env_kwargs=dict(meta["env_kwargs"]),
+            feature_matrix=arrs["feature_matrix"], obs_mean=arrs["obs_mean"], obs_var=arrs["obs_var"],
+            clip_obs=float(meta["clip_obs"]), epsilon=float(meta["epsilon"]), layers=layers,
+            activation=str(meta["activation"]), squash=str(meta["squash"]),
+            log_std=arrs.get("log_std"), log_std_head=head,
+            meta={k: v for k, v in meta.items() if k not in ("env_kwargs",)},
+        )
+    except KeyError as exc:
+        raise PolicyLoadError(f"{path}: incomplete policy, missing {exc}") from exc
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, PolicyLoadError):
+            raise
+        raise PolicyLoadError(f"{path}: malformed policy: {exc}") from exc
+    _check_env_fit(pol, path)
+    return pol
+
+
+def _check_env_fit(pol: LoadedPolicy, path: str | Path) -> None:
+    """Build the env once to check that the policy's input size fits its observation."""
+    from pneumatic_env.exceptions import ConfigError
+
+    try:
+        env = pol.make_env()
+    except (ConfigError, TypeError) as exc:
+        raise PolicyLoadError(f"{path}: the residual env refuses the policy's env_kwargs: {exc}") from exc
+    n = int(env.observation_space.shape[0])
+    env.close()
+    if n != pol.n_obs:
+        raise PolicyLoadError(f"{path}: the policy takes {pol.n_obs} observations, its env gives {n}")
+
+
+# ------------------------------------------------------------------------------------------
+def _linear_layers(seq: Any) -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
+    import torch.nn as nn
+
+    layers: list[tuple[np.ndarray, np.ndarray]] = []
+    act = "identity"
+    names = {nn.Tanh: "tanh", nn.ReLU: "relu", nn.ELU: "elu"}
+    for m in seq.modules() if not isinstance(seq, nn.Linear) else [seq]:
+        if isinstance(m, nn.Linear):
+            layers.append((m.weight.detach().cpu().numpy().astype(np.float64),
+                           m.bias.detach().cpu().numpy().astype(np.float64)))
+        elif type(m) in names:
+            if act not in ("identity", names[type(m)]):
+                raise PolicyLoadError("mixed activations are not supported by the export")
+            act = names[type(m)]
+    return layers, act
+
+
+def export_sb3(model: Any, vecnormalize: Any, env_kwargs: Mapping[str, Any],
+               meta: Mapping[str, Any] | None = None) -> LoadedPolicy:
+    """A :class:`LoadedPolicy` from a stable-baselines3 PPO/SAC model (MlpPolicy).
+
+    ``vecnormalize``: the ``VecNormalize`` wrapper used in training (or ``None`` for no
+    normalisation); ``env_kwargs``: what :class:`~agents.residual.ResidualForceEnv` takes.
+    """
+    from stable_baselines3 import PPO, SAC
+
+    n_obs = int(model.observation_space.shape[0])
+    fmap = feature_map(n_obs, int(env_kwargs.get("preview_steps", 0)))
+    if vecnormalize is not None and getattr(vecnormalize, "norm_obs", False):
+        mean = np.asarray(vecnormalize.obs_rms.mean, dtype=np.float64)
+        var = np.asarray(vecnormalize.obs_rms.var, dtype=np.float64)
+        clip_obs, eps = float(vecnormalize.clip_obs), float(vecnormalize.epsilon)
+    else:
+        mean, var, clip_obs, eps = np.zeros(n_obs), np.ones(n_obs), math.inf, 0.0
+    log_std = head = None
+    if isinstance(model, PPO):
+        pol = model.policy
+        hidden, act = _linear_layers(pol.mlp_extractor.policy_net)
+        out, _ = _linear_layers(pol.action_net)
+        squash = "clip"
+        log_std = pol.log_std.detach().cpu().numpy().astype(np.float64)
+        algo = "ppo"
+    elif isinstance(model, SAC):
+        actor = model.policy.actor
+        hidden, act = _linear_layers(actor.latent_pi)
+        out, _ = _linear_layers(actor.mu)
+        hs, _ = _linear_layers(actor.log_std)
+        head = hs[0]
+        squash = "tanh"
+        algo = "sac"
+    else:
+        raise PolicyLoadError(f"cannot export a {type(model).__name__}: PPO or SAC only")
+    m = dict(meta or {})
+    m.setdefault("algo", algo)
+    return LoadedPolicy(env_kwargs=dict(env_kwargs), feature_matrix=fmap, obs_mean=mean, obs_var=var,
+                        clip_obs=clip_obs if math.isfinite(clip_obs) else 1e30, epsilon=eps,
+                        layers=hidden + out, activation=act, squash=squash, log_std=log_std,
+                        log_std_head=head, meta=m)

@@ -1,0 +1,582 @@
+"""``pneumatic-force train``: train a residual policy on top of Design 1 with stable-baselines3.
+
+    pneumatic-force train --config configs/train/residual_ppo.yaml [--output DIR]
+                          [--resume DIR/checkpoints/rl_model_400000_steps.zip]
+                          [--total-timesteps N] [--seed N] [--no-progress]
+
+A training config (``configs/train/<name>.yaml``) is checked key by key (an unknown key or
+a wrong type raises :class:`~pneumatic_env.exceptions.ConfigError` naming it)::
+
+    name: residual_ppo          # run name (default: the file's stem)
+    algo: ppo                   # ppo | sac
+    total_timesteps: 4000000    # agent steps (1 ms each by default)
+    seed: 0                     # model seed; training env i is seeded seed + i
+    n_envs: 8                   # parallel environments
+    vec_env: dummy              # dummy (one process) | subproc (one process per env)
+    torch_threads: 1
+    output_dir: /work/runs/residual_ppo   # default runs/<name> (outside the package)
+    env:
+      config: wide              # env preset (configs/<name>.yaml) or a path
+      base: design1             # design1 | design2
+      residual_scale: 1.0       # residual authority, fraction of u_max [-]
+      agent_period: 0.001       # [s], a multiple of the 100 us control period
+      max_episode_steps: 2000
+      overrides: {preview_steps: 8, preview_dt: 0.005}   # EnvConfig / PlantParams fields
+    normalize: {obs: true, reward: true, clip_obs: 10.0, clip_reward: 10.0}
+    policy: {net_arch: [64, 64], activation: tanh, log_std_init: -2.0, zero_init: true}
+    algo_kwargs: {learning_rate: 3.0e-4, n_steps: 512, ...}   # PPO(...) / SAC(...) arguments
+    validation: {every_steps: 200000, n_plants: 6, plant_seed: 777, noise_seed0: 900000,
+                 duration: 3.0, t_start: 1.0,
+                 references: [{kind: sine, amplitude: 90, frequency: 1}, ...]}
+    checkpoint: {every_steps: 500000}
+    logging: {formats: [csv, tensorboard], progress_bar: true}
+
+Outputs in the run folder: ``checkpoints/`` (SB3 zips + VecNormalize statistics, for
+``--resume``), ``progress.csv`` and ``tb/`` (SB3 logger: CSV and TensorBoard), ``eval.csv``
+(validation metrics), ``policy/`` (the final policy in the numpy format of
+:mod:`agents.policy`), ``best_policy/`` (lowest validation rms), ``model.zip`` +
+``vecnormalize.pkl`` (final SB3 state), ``train_config.yaml`` (the resolved config),
+``training_curve.png`` and ``summary.json`` (steps, wall-clock time).
+
+The actor starts at a zero output (last layer's weights and bias zeroed; for PPO a small
+``log_std``), so training starts from Design 1's behaviour.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import inspect
+import json
+import math
+import re
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from pneumatic_env.exceptions import ConfigError
+
+__all__ = [
+    "TrainConfig",
+    "load_train_config",
+    "train",
+    "add_arguments",
+    "main",
+    "env_kwargs_of",
+    "plot_training_curve",
+    "read_env_preset",
+]
+
+
+# ---- YAML with YAML 1.2 floats ("3e-4", "5.0e4" are numbers, not strings) ------------------
+class _Loader(yaml.SafeLoader):
+    pass
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                |[-+]?\.(?:inf|Inf|INF)
+                |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."),
+)
+
+
+def _load_yaml(path: Path) -> Any:
+    try:
+        return yaml.load(path.read_text(), Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+
+
+# ---- the config ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class EnvSection:
+    """The residual env of the training (see the module docstring)."""
+
+    config: str = "wide"
+    base: str = "design1"
+    residual_scale: float = 1.0
+    agent_period: float = 1e-3
+    max_episode_steps: int = 2000
+    overrides: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class NormalizeSection:
+    """``VecNormalize`` settings (observation and reward running normalisation)."""
+
+    obs: bool = True
+    reward: bool = True
+    clip_obs: float = 10.0
+    clip_reward: float = 10.0
+
+
+@dataclass(frozen=True)
+class PolicySection:
+    """Actor/critic MLP: hidden sizes, activation, initial log std, zero-initialised output."""
+
+    net_arch: list[int] = field(default_factory=lambda: [64, 64])
+    activation: str = "tanh"
+    log_std_init: float = -2.0
+    zero_init: bool = True
+
+
+@dataclass(frozen=True)
+class ValidationSection:
+    """The fixed validation set: plants from ``plant_seed``, noise seeds ``noise_seed0 + i``."""
+
+    every_steps: int = 200_000
+    n_plants: int = 6
+    plant_seed: int = 777
+    noise_seed0: int = 900_000
+    duration: float = 3.0
+    t_start: float = 1.0
+    references: list[dict[str, Any]] = field(default_factory=lambda: [
+        {"kind": "sine", "amplitude": 90.0, "frequency": 1.0},
+        {"kind": "sine", "amplitude": 90.0, "frequency": 3.0},
+        {"kind": "triangle", "amplitude": 90.0, "frequency": 1.0},
+        {"kind": "tooth", "amplitude": 90.0, "frequency": 1.0},
+    ])
+
+
+@dataclass(frozen=True)
+class CheckpointSection:
+    """Save an SB3 checkpoint every ``every_steps`` agent steps."""
+
+    every_steps: int = 500_000
+
+
+@dataclass(frozen=True)
+class LoggingSection:
+    """SB3 logger formats and the progress bar."""
+
+    formats: list[str] = field(default_factory=lambda: ["csv", "tensorboard"])
+    progress_bar: bool = True
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A validated training config (sections as in the module docstring)."""
+
+    name: str = "residual"
+    algo: str = "ppo"
+    total_timesteps: int = 1_000_000
+    seed: int = 0
+    n_envs: int = 8
+    vec_env: str = "dummy"
+    torch_threads: int = 1
+    device: str = "cpu"
+    output_dir: str | None = None
+    env: EnvSection = field(default_factory=EnvSection)
+    normalize: NormalizeSection = field(default_factory=NormalizeSection)
+    policy: PolicySection = field(default_factory=PolicySection)
+    algo_kwargs: dict[str, Any] = field(default_factory=dict)
+    validation: ValidationSection = field(default_factory=ValidationSection)
+    checkpoint: CheckpointSection = field(default_factory=CheckpointSection)
+    logging: LoggingSection = field(default_factory=LoggingSection)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (for YAML/JSON)."""
+        return dataclasses.asdict(self)
+
+
+_SECTIONS = {"env": EnvSection, "normalize": NormalizeSection, "policy": PolicySection,
+             "validation": ValidationSection, "checkpoint": CheckpointSection, "logging": LoggingSection}
+_CHOICES = {"algo": ("ppo", "sac"), "vec_env": ("dummy", "subproc"), "env.base": ("design1", "design2"),
+            "policy.activation": ("tanh", "relu", "elu")}
+_POSITIVE = {"total_timesteps", "n_envs", "torch_threads", "env.residual_scale", "env.agent_period",
+             "env.max_episode_steps", "normalize.clip_obs", "normalize.clip_reward",
+             "validation.every_steps", "validation.n_plants", "validation.duration",
+             "checkpoint.every_steps"}
+_RESERVED_ALGO_KWARGS = {"policy", "env", "seed", "policy_kwargs", "tensorboard_log", "verbose", "device",
+                         "_init_setup_model"}
+
+
+def _type_ok(value: Any, typ: Any) -> bool:
+    if typ is bool:
+        return isinstance(value, bool)
+    if typ is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if typ is float:
+        return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    if typ is str:
+        return isinstance(value, str)
+    return True
+
+
+def _check_fields(cls: type, data: Any, where: str) -> dict[str, Any]:
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: must be a mapping, got {type(data).__name__}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = set(data) - set(fields)
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {sorted(unknown)}; allowed {sorted(fields)}")
+    hints = {k: v for k, v in inspect.get_annotations(cls, eval_str=True).items()}
+    out: dict[str, Any] = {}
+    for key, val in data.items():
+        name = f"{where}.{key}" if where != "config" else key
+        typ = hints[key]
+        base = typ if typ in (bool, int, float, str) else None
+        if typ == (str | None):
+            if val is not None and not isinstance(val, str):
+                raise ConfigError(f"{name}={val!r}: must be a string")
+        elif base is not None and not _type_ok(val, base):
+            raise ConfigError(f"{name}={val!r}: must be {'a number' if base is float else 'an ' + base.__name__ if base is int else 'a ' + base.__name__}")
+        if base is float:
+            val = float(val)
+        if name in _CHOICES and val not in _CHOICES[name]:
+            raise ConfigError(f"{name}={val!r}: must be one of {list(_CHOICES[name])}")
+        if name in _POSITIVE and not val > 0:
+            raise ConfigError(f"{name}={val!r}: must be > 0")
+        out[key] = val
+    return out
+
+
+def config_from_mapping(data: Any, name: str = "residual") -> TrainConfig:
+    """A :class:`TrainConfig` from parsed YAML, every key and type checked."""
+    top = _check_fields(TrainConfig, data if data is not None else {}, "config")
+    kw: dict[str, Any] = {"name": name, **{k: v for k, v in top.items() if k not in _SECTIONS}}
+    for sec, cls in _SECTIONS.items():
+        if sec in top:
+            kw[sec] = cls(**_check_fields(cls, top[sec], sec))
+    cfg = TrainConfig(**kw)
+    _check_details(cfg)
+    return cfg
+
+
+def _check_details(cfg: TrainConfig) -> None:
+    if not isinstance(cfg.env.overrides, dict):
+        raise ConfigError("env.overrides: must be a mapping of EnvConfig / PlantParams fields")
+    arch = cfg.policy.net_arch
+    if not isinstance(arch, list) or not arch or not all(_type_ok(h, int) and h > 0 for h in arch):
+        raise ConfigError(f"policy.net_arch={arch!r}: must be a non-empty list of positive integers")
+    if not isinstance(cfg.algo_kwargs, dict):
+        raise ConfigError("algo_kwargs: must be a mapping of PPO/SAC arguments")
+    from stable_baselines3 import PPO, SAC
+
+    algo_cls = PPO if cfg.algo == "ppo" else SAC
+    params = inspect.signature(algo_cls.__init__).parameters
+    for key, val in cfg.algo_kwargs.items():
+        if key in _RESERVED_ALGO_KWARGS:
+            raise ConfigError(f"algo_kwargs.{key}: set by the trainer, not configurable here")
+        if key not in params:
+            raise ConfigError(f"algo_kwargs.{key}: not an argument of {algo_cls.__name__} "
+                              f"(allowed: {sorted(set(params) - _RESERVED_ALGO_KWARGS - {'self'})})")
+        default = params[key].default
+        is_num = isinstance(val, int | float) and not isinstance(val, bool)
+        if isinstance(default, bool) and not isinstance(val, bool):
+            raise ConfigError(f"algo_kwargs.{key}={val!r}: must be true or false")
+        if isinstance(default, int | float) and not isinstance(default, bool) and not is_num \
+                and not (key == "train_freq" and isinstance(val, list)):
+            raise ConfigError(f"algo_kwargs.{key}={val!r}: must be a number")
+    v = cfg.validation
+    if not isinstance(v.references, list) or not v.references:
+        raise ConfigError("validation.references: a non-empty list of reference mappings")
+    if not 0 <= v.t_start < v.duration:
+        raise ConfigError(f"validation.t_start={v.t_start}: must be in [0, duration={v.duration})")
+    for fmt in cfg.logging.formats if isinstance(cfg.logging.formats, list) else [None]:
+        if fmt not in ("csv", "tensorboard", "stdout", "log", "json"):
+            raise ConfigError(f"logging.formats: {fmt!r} is not an SB3 logger format")
+    from pneumatic_env.references import Reference
+
+    for i, r in enumerate(v.references):
+        if not isinstance(r, dict):
+            raise ConfigError(f"validation.references[{i}]: must be a mapping of Reference fields")
+        try:
+            Reference(**r)
+        except TypeError as exc:
+            raise ConfigError(f"validation.references[{i}]: {exc}") from exc
+
+
+def load_train_config(path: str | Path) -> TrainConfig:
+    """Read and validate a training config file (name defaults to the file's stem)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"training config {str(path)!r}: no such file")
+    data = _load_yaml(p)
+    try:
+        return config_from_mapping(data, name=(data or {}).get("name", p.stem) if isinstance(data, dict) else p.stem)
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: {exc}") from exc
+
+
+# ---- env, model -------------------------------------------------------------------------
+def read_env_preset(name_or_path: str | Path) -> Any:
+    """An env preset (``configs/<name>.yaml`` or a path) as an EnvConfig, read with YAML 1.2
+    floats (``5.0e4`` is a number; PyYAML's YAML 1.1 default reads it as a string)."""
+    from pneumatic_env.config import config_from_dict, preset_path
+
+    path = preset_path(name_or_path)
+    data = _load_yaml(path)
+    if not isinstance(data, dict) or "default" not in data:
+        raise ConfigError(f"{path}: needs a top-level 'default' block")
+    try:
+        return config_from_dict(data["default"])
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from exc
+
+
+def _env_config(cfg: TrainConfig) -> Any:
+    from pneumatic_env.env import make_config
+
+    return make_config(read_env_preset(cfg.env.config), **cfg.env.overrides)
+
+
+def env_kwargs_of(cfg: TrainConfig) -> dict[str, Any]:
+    """The :class:`~agents.residual.ResidualForceEnv` keyword arguments of a training config
+    (the env config fully resolved into a block, so the saved policy is self-contained)."""
+    from agents.policy import config_block
+
+    env_cfg = _env_config(cfg)
+    kw = {"config": config_block(env_cfg), "base": cfg.env.base, "residual_scale": cfg.env.residual_scale,
+          "agent_period": cfg.env.agent_period, "preview_steps": env_cfg.preview_steps,
+          "preview_dt": env_cfg.preview_dt}
+    from agents.policy import make_residual_env
+
+    make_residual_env(kw).close()  # refuse a bad env now, not inside a subprocess
+    return kw
+
+
+def _make_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
+    import gymnasium as gym
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    from agents.policy import make_residual_env
+
+    class _NoInfo(gym.Wrapper):
+        # the vec env deep-copies every step's info dict (22 entries): a third of the
+        # rollout time at 1 ms steps, and training reads none of it
+        def step(self, action: Any) -> Any:
+            obs, r, term, trunc, _ = self.env.step(action)
+            return obs, r, term, trunc, {}
+
+    def factory() -> Any:
+        return Monitor(_NoInfo(make_residual_env(env_kwargs, cfg.env.max_episode_steps, features=True)))
+
+    fns = [factory] * cfg.n_envs
+    if cfg.vec_env == "subproc":
+        return SubprocVecEnv(fns, start_method="fork")
+    return DummyVecEnv(fns)
+
+
+def _zero_init(model: Any, cfg: TrainConfig) -> None:
+    import torch
+
+    with torch.no_grad():
+        if cfg.algo == "ppo":
+            model.policy.action_net.weight.zero_()
+            model.policy.action_net.bias.zero_()
+        else:
+            actor = model.policy.actor
+            actor.mu.weight.zero_()
+            actor.mu.bias.zero_()
+            actor.log_std.weight.zero_()
+            actor.log_std.bias.fill_(cfg.policy.log_std_init)
+
+
+def _build_model(cfg: TrainConfig, venv: Any, tb_dir: str | None) -> Any:
+    import torch.nn as nn
+    from stable_baselines3 import PPO, SAC
+
+    act = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}[cfg.policy.activation]
+    pk: dict[str, Any] = {"net_arch": list(cfg.policy.net_arch), "activation_fn": act}
+    if cfg.algo == "ppo":
+        pk["log_std_init"] = cfg.policy.log_std_init
+        cls = PPO
+    else:
+        cls = SAC
+    try:
+        model = cls("MlpPolicy", venv, seed=cfg.seed, policy_kwargs=pk, tensorboard_log=tb_dir, verbose=0,
+                    device=cfg.device, **cfg.algo_kwargs)
+    except (TypeError, ValueError, AssertionError) as exc:
+        raise ConfigError(f"algo_kwargs: {cls.__name__} refused them: {exc}") from exc
+    if cfg.policy.zero_init:
+        _zero_init(model, cfg)
+    return model
+
+
+def _vecnormalize_of(checkpoint: Path) -> Path:
+    m = re.match(r"^(.*)_(\d+)_steps\.zip$", checkpoint.name)
+    if m:
+        cand = checkpoint.with_name(f"{m.group(1)}_vecnormalize_{m.group(2)}_steps.pkl")
+        if cand.exists():
+            return cand
+    cand = checkpoint.with_name("vecnormalize.pkl")
+    if cand.exists():
+        return cand
+    raise ConfigError(f"--resume {checkpoint}: no VecNormalize statistics beside it "
+                      f"(expected {checkpoint.stem.replace('_steps', '')}... _vecnormalize_N_steps.pkl)")
+
+
+# ---- training ---------------------------------------------------------------------------
+def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | Path | None = None,
+          progress_bar: bool | None = None, verbose: int = 1) -> dict[str, Any]:
+    """Train (or resume) per ``cfg``; return the summary (also in ``summary.json``)."""
+    import torch
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.callbacks import ValidationCallback
+    from agents.evaluate import draw_plants
+    from agents.policy import export_sb3, save_policy
+    from pneumatic_env.references import Reference
+
+    torch.set_num_threads(cfg.torch_threads)
+    out = Path(output_dir or cfg.output_dir or Path("runs") / cfg.name)
+    out.mkdir(parents=True, exist_ok=True)
+    env_kwargs = env_kwargs_of(cfg)
+    (out / "train_config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+    venv = _make_vec_env(cfg, env_kwargs)
+    gamma = float(cfg.algo_kwargs.get("gamma", 0.99))
+    algo_cls = PPO if cfg.algo == "ppo" else SAC
+    if resume is not None:
+        ck = Path(resume)
+        if not ck.is_file():
+            raise ConfigError(f"--resume {ck}: no such checkpoint")
+        venv = VecNormalize.load(str(_vecnormalize_of(ck)), venv)
+        venv.training = True
+        model = algo_cls.load(str(ck), env=venv, device=cfg.device)
+        if cfg.algo == "sac":
+            rb = ck.with_name(ck.name.replace("_steps.zip", "_steps.pkl").replace("rl_model_", "rl_model_replay_buffer_"))
+            if rb.exists():
+                model.load_replay_buffer(str(rb))
+    else:
+        venv = VecNormalize(venv, norm_obs=cfg.normalize.obs, norm_reward=cfg.normalize.reward,
+                            clip_obs=cfg.normalize.clip_obs, clip_reward=cfg.normalize.clip_reward, gamma=gamma)
+        model = _build_model(cfg, venv, None)
+    model.set_logger(configure(str(out), list(cfg.logging.formats)))
+    meta = {"name": cfg.name, "algo": cfg.algo, "train_config": cfg.to_dict()}
+
+    def export(m: Any) -> Any:
+        return export_sb3(m, m.get_vec_normalize_env(), env_kwargs, meta)
+
+    v = cfg.validation
+    val_plants = draw_plants(env_kwargs["config"], v.n_plants, v.plant_seed)
+    refs = [Reference(**r) for r in v.references]
+    rows_p, rows_r, rows_s = [], [], []
+    for ref in refs:
+        for i, pl in enumerate(val_plants):
+            rows_p.append(pl)
+            rows_r.append(ref)
+            rows_s.append(v.noise_seed0 + i)
+    val_cb = ValidationCallback(v.every_steps, rows_p, rows_r, rows_s, v.duration, v.t_start, env_kwargs,
+                                export, out, verbose=verbose)
+    ck_cb = CheckpointCallback(max(cfg.checkpoint.every_steps // cfg.n_envs, 1), str(out / "checkpoints"),
+                               save_vecnormalize=True, save_replay_buffer=cfg.algo == "sac")
+    remaining = cfg.total_timesteps - (model.num_timesteps if resume is not None else 0)
+    t0 = time.time()
+    show_bar = cfg.logging.progress_bar if progress_bar is None else progress_bar
+    if remaining > 0:
+        model.learn(total_timesteps=remaining, callback=CallbackList([ck_cb, val_cb]),
+                    progress_bar=show_bar, reset_num_timesteps=resume is None)
+    wall = time.time() - t0
+    final = val_cb.evaluate() if val_cb.d1 is not None else {}
+    model.save(str(out / "model.zip"))
+    venv.save(str(out / "vecnormalize.pkl"))
+    pol = export(model)
+    pol.meta["validation"] = {k: final.get(k) for k in ("rms", "peak", "d1_rms", "d1_peak")}
+    pol.meta["timesteps"] = int(model.num_timesteps)
+    save_policy(pol, out / "policy")
+    prev = {}
+    if (out / "summary.json").exists():
+        prev = json.loads((out / "summary.json").read_text())
+    summary = {
+        "name": cfg.name, "algo": cfg.algo, "timesteps": int(model.num_timesteps),
+        "wall_time_s": wall + float(prev.get("wall_time_s", 0.0) if resume is not None else 0.0),
+        "steps_per_s": (remaining / wall) if wall > 0 and remaining > 0 else float("nan"),
+        "final_validation": final, "best_validation_rms": float(val_cb.best_rms),
+        "output_dir": str(out), "resumed_from": str(resume) if resume else None,
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    try:
+        plot_training_curve(out, out / "training_curve.png")
+    except Exception as exc:  # a plot must not lose a finished training
+        print(f"training curve not plotted: {exc}")
+    venv.close()
+    return summary
+
+
+def plot_training_curve(run_dir: str | Path, png: str | Path) -> Path:
+    """Plot validation rms/peak error vs steps (Design 1 dashed) and the episode reward."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    run = Path(run_dir)
+    ev = pd.read_csv(run / "eval.csv")
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    ax = axes[0]
+    ax.plot(ev["timesteps"], ev["rms"], "o-", label="Design 1 + residual")
+    ax.axhline(float(ev["d1_rms"].iloc[0]), ls="--", c="k", label="Design 1")
+    ax.set(xlabel="agent steps", ylabel="validation rms error [N]", title="rms force error")
+    ax.legend()
+    ax = axes[1]
+    ax.plot(ev["timesteps"], ev["peak"], "o-")
+    ax.axhline(float(ev["d1_peak"].iloc[0]), ls="--", c="k")
+    ax.set(xlabel="agent steps", ylabel="validation peak error [N]", title="peak force error")
+    ax = axes[2]
+    prog = run / "progress.csv"
+    if prog.exists() and prog.stat().st_size > 0:
+        pr = pd.read_csv(prog)
+        if "rollout/ep_rew_mean" in pr and "time/total_timesteps" in pr:
+            sel = pr[["time/total_timesteps", "rollout/ep_rew_mean"]].dropna()
+            ax.plot(sel["time/total_timesteps"], sel["rollout/ep_rew_mean"])
+    ax.set(xlabel="agent steps", ylabel="mean episode reward [-]", title="training episodes (2 s)")
+    for a in axes:
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
+    return Path(png)
+
+
+# ---- CLI --------------------------------------------------------------------------------
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``pneumatic-force train``."""
+    parser.add_argument("--config", required=True, help="training config YAML (configs/train/<name>.yaml)")
+    parser.add_argument("--output", default=None, help="run folder (default: output_dir of the config, else runs/<name>)")
+    parser.add_argument("--resume", default=None, metavar="CHECKPOINT",
+                        help="continue from an SB3 checkpoint zip (its VecNormalize .pkl beside it)")
+    parser.add_argument("--total-timesteps", type=int, default=None, help="override total_timesteps")
+    parser.add_argument("--seed", type=int, default=None, help="override seed")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _passive_omp() -> None:
+    # numba's parallel loops (the validation's Design 1 runs) leave OpenMP worker threads
+    # spinning, which halves torch's speed on 2 cores; passive waiting must be chosen before
+    # the OpenMP runtime loads (measured: 4.0k -> 7.5k agent steps/s)
+    import os
+    import sys
+
+    if "torch" not in sys.modules:
+        os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Entry point of ``pneumatic-force train``."""
+    _passive_omp()
+    cfg = load_train_config(args.config)
+    changes: dict[str, Any] = {}
+    if args.total_timesteps is not None:
+        if args.total_timesteps <= 0:
+            raise ConfigError(f"--total-timesteps={args.total_timesteps}: must be > 0")
+        changes["total_timesteps"] = args.total_timesteps
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if changes:
+        cfg = dataclasses.replace(cfg, **changes)
+    summary = train(cfg, args.output, args.resume, progress_bar=False if args.no_progress else None)
+    print(json.dumps({k: summary[k] for k in ("name", "timesteps", "wall_time_s", "output_dir")}, default=float))
+    return 0
