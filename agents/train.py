@@ -12,7 +12,8 @@ a wrong type raises :class:`~pneumatic_env.exceptions.ConfigError` naming it)::
     total_timesteps: 4000000    # agent steps (1 ms each by default)
     seed: 0                     # model seed; training env i is seeded seed + i
     n_envs: 8                   # parallel environments
-    vec_env: dummy              # dummy (one process) | subproc (one process per env)
+    vec_env: native             # dummy (one process) | subproc (one process per env) |
+                                # native (agents.residual_vector: one jitted kernel for all)
     torch_threads: 1
     output_dir: /work/runs/residual_ppo   # default runs/<name> (outside the package)
     env:
@@ -188,7 +189,7 @@ class TrainConfig:
 
 _SECTIONS = {"env": EnvSection, "normalize": NormalizeSection, "policy": PolicySection,
              "validation": ValidationSection, "checkpoint": CheckpointSection, "logging": LoggingSection}
-_CHOICES = {"algo": ("ppo", "sac"), "vec_env": ("dummy", "subproc"), "env.base": ("design1", "design2"),
+_CHOICES = {"algo": ("ppo", "sac"), "vec_env": ("dummy", "subproc", "native"), "env.base": ("design1", "design2"),
             "policy.activation": ("tanh", "relu", "elu")}
 _POSITIVE = {"total_timesteps", "n_envs", "torch_threads", "env.residual_scale", "env.agent_period",
              "env.max_episode_steps", "normalize.clip_obs", "normalize.clip_reward",
@@ -360,10 +361,46 @@ def _make_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
     def factory() -> Any:
         return Monitor(_NoInfo(make_residual_env(env_kwargs, cfg.env.max_episode_steps, features=True)))
 
+    if cfg.vec_env == "native":
+        return _native_vec_env(cfg, env_kwargs)
     fns = [factory] * cfg.n_envs
     if cfg.vec_env == "subproc":
         return SubprocVecEnv(fns, start_method="fork")
     return DummyVecEnv(fns)
+
+
+def _native_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
+    """All training plants in one jitted kernel (agents.residual_vector + agents.sb3_vec)."""
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    from agents.policy import feature_map
+    from agents.residual_vector import ResidualForceVectorEnv
+    from agents.sb3_vec import make_sb3_vec_env
+
+    venv = make_sb3_vec_env(ResidualForceVectorEnv, num_envs=cfg.n_envs, monitor=True, step_info=False,
+                            max_episode_steps=cfg.env.max_episode_steps, **env_kwargs)
+    n = int(venv.observation_space.shape[0])
+    mat = feature_map(n, int(env_kwargs.get("preview_steps", 0))).astype(np.float32)
+
+    class _Features(VecEnvWrapper):
+        # the FeatureObservation map of agents.policy, on the whole batch
+        def __init__(self, v: Any) -> None:
+            bound = float(np.abs(mat).sum(axis=1).max() * np.max(v.observation_space.high))
+            super().__init__(v, observation_space=gym.spaces.Box(-bound, bound, (n,), np.float32))
+
+        def reset(self) -> Any:
+            return self.venv.reset() @ mat.T
+
+        def step_wait(self) -> Any:
+            obs, rew, done, infos = self.venv.step_wait()
+            for info in infos:
+                if "terminal_observation" in info:
+                    info["terminal_observation"] = mat @ info["terminal_observation"]
+            return obs @ mat.T, rew, done, infos
+
+    return _Features(venv)
 
 
 def _zero_init(model: Any, cfg: TrainConfig) -> None:

@@ -178,7 +178,7 @@ def test_zero_init_starts_at_design1(tmp_path: Path) -> None:
     from agents.policy import export_sb3
     from agents.train import _build_model, _make_vec_env
 
-    for algo, extra in (("ppo", {"n_steps": 16, "batch_size": 16}), ("sac", {"learning_starts": 10})):
+    for algo, extra in (("ppo", {"n_steps": 16, "batch_size": 16}), ("sac", {"learning_starts": 10, "buffer_size": 1000})):
         cfg = config_from_mapping({"algo": algo, "n_envs": 1, "policy": {"net_arch": [8]}, "algo_kwargs": extra,
                                    "env": {"overrides": {"preview_steps": 1}}})
         kw = env_kwargs_of(cfg)
@@ -189,8 +189,9 @@ def test_zero_init_starts_at_design1(tmp_path: Path) -> None:
         venv.close()
 
 
-def test_training_is_deterministic_under_a_seed(tmp_path: Path) -> None:
-    cfg = dataclasses.replace(load_train_config(TINY), total_timesteps=128)
+@pytest.mark.parametrize("vec_env", ["dummy", "native"])
+def test_training_is_deterministic_under_a_seed(tmp_path: Path, vec_env: str) -> None:
+    cfg = dataclasses.replace(load_train_config(TINY), total_timesteps=128, vec_env=vec_env)
     a = np.load(Path(train(cfg, tmp_path / "a", progress_bar=False, verbose=0)["output_dir"]) / "policy" / "policy.npz")
     b = np.load(Path(train(cfg, tmp_path / "b", progress_bar=False, verbose=0)["output_dir"]) / "policy" / "policy.npz")
     assert a.files == b.files

@@ -1,0 +1,104 @@
+#!/usr/bin/env python
+"""Evaluate a trained residual policy on the paper suite and write its shipped folder.
+
+    python benchmarks/ship_residual.py RUN_DIR policies/residual_ppo [--which best|final]
+                                       [--n-plants 20] [--config wide]
+
+Copies the exported policy (``RUN_DIR/best_policy`` = lowest *validation* rms, or
+``RUN_DIR/policy`` = the last one) with its training config and training curve into DEST,
+runs :func:`agents.evaluate.suite_table` (Design 1 vs Design 1 + residual on ``--n-plants``
+plants drawn from the wide preset with the held-out test seed, identical noise), prints the
+table and writes ``DEST/evaluation.json`` and ``DEST/README.md`` (command, training time on
+this machine, the table).  All figures in the README are the ones measured here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+
+def main() -> int:
+    """Run the evaluation and write DEST."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("run_dir", type=Path)
+    ap.add_argument("dest", type=Path)
+    ap.add_argument("--which", choices=("best", "final"), default="best")
+    ap.add_argument("--n-plants", type=int, default=20)
+    ap.add_argument("--config", default="wide")
+    ap.add_argument("--train-command", default="benchmarks/train_residual.sh /work/runs/residual_ppo")
+    args = ap.parse_args()
+
+    from agents.evaluate import TEST_NOISE_SEED0, TEST_PLANT_SEED, suite_table
+    from agents.policy import load_policy
+
+    src = args.run_dir / ("best_policy" if args.which == "best" else "policy")
+    pol = load_policy(src)
+    args.dest.mkdir(parents=True, exist_ok=True)
+    for name in ("policy.json", "policy.npz"):
+        shutil.copy2(src / name, args.dest / name)
+    shutil.copy2(args.run_dir / "train_config.yaml", args.dest / "train_config.yaml")
+    if (args.run_dir / "training_curve.png").exists():
+        shutil.copy2(args.run_dir / "training_curve.png", args.dest / "training_curve.png")
+    if (args.run_dir / "eval.csv").exists():
+        shutil.copy2(args.run_dir / "eval.csv", args.dest / "validation.csv")
+    summary = json.loads((args.run_dir / "summary.json").read_text())
+
+    t0 = time.time()
+    res = suite_table(pol, n_plants=args.n_plants, config=args.config)
+    t_eval = time.time() - t0
+    table = res.to_markdown()
+    print(table)
+    print(f"evaluation took {t_eval:.0f} s")
+    out = res.to_dict()
+    out.update({"policy": str(src), "which": args.which, "eval_wall_time_s": t_eval})
+    (args.dest / "evaluation.json").write_text(json.dumps(out, indent=2) + "\n")
+
+    d1, pol_rms = res.mean_rms
+    val = pol.meta.get("validation", {})
+    kw = pol.env_kwargs
+    cfg_name = pol.meta.get("name", "residual")
+    readme = f"""# {cfg_name}: a residual policy on top of Design 1
+
+Made by `benchmarks/ship_residual.py {args.run_dir} {args.dest} --which {args.which} --n-plants {args.n_plants}`
+(everything below was measured by that command or by the training run).
+
+* **Policy**: `policy.json` + `policy.npz` (numpy-only format of `agents/policy.py`; load with
+  `agents.policy.load_policy("{args.dest}")`). Algorithm {pol.meta.get('algo', '?').upper()},
+  actor MLP {[w.shape[0] for w, _ in pol.layers[:-1]]} ({pol.activation}), residual authority
+  {kw['residual_scale']} u_max, agent period {kw['agent_period'] * 1e3:g} ms, reference preview
+  {kw['preview_steps']} samples every {kw['preview_dt'] * 1e3:g} ms. This is the
+  `{args.which}` policy of the run ({'lowest validation rms, at ' + str(val.get('timesteps')) + ' steps' if args.which == 'best' else 'last update'}).
+* **Training config**: `train_config.yaml` (resolved copy of `configs/train/{cfg_name}.yaml`).
+* **Training command**: `{args.train_command}`
+  (= `pneumatic-force train --config configs/train/{cfg_name}.yaml --output /work/runs/{cfg_name}`).
+* **Training time on this machine**: {summary['wall_time_s'] / 60:.1f} min wall clock for
+  {summary['timesteps']:,} agent steps ({summary['timesteps'] / summary['wall_time_s']:.0f} steps/s;
+  2 shared cores, {platform.processor() or platform.machine()}, other jobs running).
+* **Training curve**: `training_curve.png` (validation rms and peak error vs steps on the fixed
+  validation plants, Design 1 dashed; mean training episode reward), data in `validation.csv`.
+
+## Paper suite, {res.n_plants} held-out plants of the wide preset
+
+{table}
+
+Mean rms error over the rows: Design 1 {d1:.3f} N, Design 1 + residual {pol_rms:.3f} N
+({100 * res.rms_reduction:.1f}% lower; target >= 25%). No row's mean peak worse than Design 1:
+{res.peak_not_worse}. Evaluation wall time {t_eval:.0f} s.
+"""
+    (args.dest / "README.md").write_text(readme)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
