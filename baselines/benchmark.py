@@ -30,11 +30,12 @@ Plants and noise: ``--plants N`` plants are drawn in order with
 :func:`pneumatic_env.env.sample_plant` from ``numpy.random.default_rng(seed)`` out of the
 preset's ``randomize`` block; the paper-rig preset has none, so every draw is its plant and
 the N rows differ only in their sensor noise (plant 0 is always the preset's plant for
-it).  Plant i's sensor noise is ``numpy.random.default_rng(noise_seed_i)`` with
-``noise_seed_i = SeedSequence([seed, i]).generate_state(1)[0]`` (:func:`noise_seeds`), drawn
-exactly as :func:`baselines.rollout.simulate` draws it, and is shared by every scenario and
-every controller.  ``simulate(plant_i, reference, controller, duration, noise_seed_i)``
-reproduces a row's trace.  The controllers' nominal model is the preset's plant (what the
+it).  Plant i's sensor noise is ``numpy.random.default_rng(seed + i)`` (:func:`noise_seeds`,
+the convention of :mod:`agents.evaluate`), drawn exactly as :func:`baselines.rollout.simulate`
+draws it, and is shared by every scenario and every controller:
+``simulate(plant_i, reference, controller, duration, seed + i)`` reproduces a row's trace, so
+the default run's plant 0 is ``simulate(..., seed=0)``.  Runs whose seeds differ by less than
+N share noise streams: space the seeds by N or more to pool runs.  The controllers' nominal model is the preset's plant (what the
 engineer believes the rig to be), also for the randomized draws.
 
 Rollouts: every (controller, scenario, plant) row runs in parallel over cores inside one
@@ -279,8 +280,8 @@ def draw_plants(cfg: EnvConfig, n: int, seed: int) -> list[PlantParams]:
 
 
 def noise_seeds(seed: int, n: int) -> list[int]:
-    """Sensor-noise seed of plant i: ``SeedSequence([seed, i]).generate_state(1)[0]``."""
-    return [int(np.random.SeedSequence([seed, i]).generate_state(1)[0]) for i in range(n)]
+    """Sensor-noise seed of plant i: ``seed + i`` (``numpy.random.default_rng`` of it)."""
+    return [seed + i for i in range(n)]
 
 
 def make_controllers(ids: Sequence[str], nominal: PlantParams) -> dict[str, Any]:

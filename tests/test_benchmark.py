@@ -205,7 +205,7 @@ def test_plant_draws_and_noise_seeds(random_preset: str) -> None:
     five = B.draw_plants(wide, 5, 11)
     assert B.draw_plants(wide, 3, 11) == five[:3]  # the first draws do not depend on N
     assert B.noise_seeds(11, 3) == B.noise_seeds(11, 5)[:3]
-    assert B.noise_seeds(0, 4) != B.noise_seeds(1, 4)
+    assert B.noise_seeds(5, 3) == [5, 6, 7]  # plant 0 of seed S is simulate(..., seed=S)
     assert len(set(B.noise_seeds(0, 50))) == 50
 
 
