@@ -196,6 +196,39 @@ def test_choked_fill_initial_rate(side: str) -> None:
     assert pp.alpha * r_gas * t_a * mdot / v == pytest.approx(rate, rel=1e-9)
 
 
+@pytest.mark.parametrize("order", [1, 2])
+def test_valve_step_response_and_fill_through_the_moving_spool(order: int) -> None:
+    """Command step to u_c = u_max / 2 at t = 0, piston blocked, left chamber at P_e (choked).
+
+    Spool, by hand: order 1, u_s = u_c (1 - e^(-w t)); order 2 (damping z), the standard
+    step response u_s = u_c [1 - e^(-z w t) (cos w_d t + z / sqrt(1 - z^2) sin w_d t)],
+    w_d = w sqrt(1 - z^2), w = 2 pi 100 Hz.  Choked inflow is proportional to the opening,
+    so P_l(t) - P_e = c * integral of u_s, c = beta sqrt(R T_a) W P_s C1 / V_l, with
+    integral = u_c [t - (1 - e^(-w t)) / w]                                       (order 1)
+    integral = u_c [t - 2z/w + e^(-z w t) (2z/w cos w_d t + (2z^2 - 1)/w_d sin w_d t)] (order 2)
+    """
+    _, p = blocked(valve_order=order, initial_pressure_left=101e3, initial_pressure_right=101e3)
+    uc = 0.5 * UMAX
+    hist = run(p, np.full(200, uc))  # 20 ms: P_l stays below p_cr P_s, still choked
+    t = hist[:, K.S_T]
+    w = 2 * math.pi * 100.0
+    if order == 1:
+        spool = uc * (1 - np.exp(-w * t))
+        integral = uc * (t - (1 - np.exp(-w * t)) / w)
+    else:
+        z = 0.7
+        wd = w * math.sqrt(1 - z * z)
+        e = np.exp(-z * w * t)
+        spool = uc * (1 - e * (np.cos(wd * t) + z / math.sqrt(1 - z * z) * np.sin(wd * t)))
+        integral = uc * (t - 2 * z / w + e * (2 * z / w * np.cos(wd * t) + (2 * z * z - 1) / wd * np.sin(wd * t)))
+    np.testing.assert_allclose(hist[:, K.S_SP], spool, rtol=1e-7, atol=1e-12)
+    c1, _, pcr = hand_constants(1.3997)
+    c = 0.7023 * math.sqrt(287.0 * 295.0) * 0.005 * 608e3 * c1 / (1.5e-5 + 4.9e-4 * 0.25)
+    assert hist[-1, K.S_PL] < pcr * 608e3
+    np.testing.assert_allclose(hist[:, K.S_PL] - 101e3, c * integral, rtol=1e-7, atol=1e-6)
+    np.testing.assert_array_equal(hist[:, K.S_PR], 101e3)
+
+
 # ---------------------------------------------------------------------------------------
 # flow reversal
 
