@@ -239,6 +239,14 @@ def test_same_step_autoreset_matches_next_step() -> None:
     reset_obs, *_ = nxt.step(a)  # next-step mode resets now
     np.testing.assert_array_equal(obs, reset_obs)
     assert info2["_plant"].all() and (info2["time"] == 0).all()
+    # without step info, same-step mode still hands over the final observations (SB3 needs them)
+    lean = PneumaticForceVectorEnv(autoreset_mode="same_step", step_info=False, **kw)
+    lean.reset(seed=2)
+    for _ in range(3):
+        assert lean.step(a)[4] == {}
+    _, _, _, trunc, info = lean.step(a)
+    assert trunc.all() and set(info) == {"final_obs", "_final_obs", "final_info", "_final_info"}
+    np.testing.assert_array_equal(np.stack(info["final_obs"]), last)
 
 
 def test_disabled_autoreset_and_reset_mask() -> None:
