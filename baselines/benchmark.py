@@ -426,7 +426,9 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
     rarr = np.stack([s.reference().to_array() for s in scenarios])
     ctrl = [controllers[c].arrays() for c in ids]
     rows = nc * ns * npl
-    ci, si, pi = (a.ravel() for a in np.meshgrid(np.arange(nc), np.arange(ns), np.arange(npl), indexing="ij"))
+    # row = (scenario, plant, controller) with the controller fastest, so that the threads'
+    # static shares of prange mix the (differently costly) controllers evenly
+    si, pi, ci = (a.ravel() for a in np.meshgrid(np.arange(ns), np.arange(npl), np.arange(nc), indexing="ij"))
     P = parr[pi].copy()
     R = rarr[si].copy()
     PN = np.stack([ctrl[c][0] for c in ci])
@@ -442,7 +444,7 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
     for c in range(nc):
         for s_id in want:
             s = [x.id for x in scenarios].index(s_id)
-            LOGROW[(c * ns + s) * npl] = len(keys)
+            LOGROW[s * npl * nc + c] = len(keys)  # plant 0
             keys.append((s_id, ids[c]))
     LOG = np.zeros((len(keys), n, CL.N_LOG))
     rngs = [np.random.default_rng(int(sd)) for sd in seeds]
@@ -458,7 +460,7 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
             _advance(S, P, R, nz, PIDX, PN, C, CS, CFG, k0, m, k_start, ACC, LOG, LOGROW)
             k0 += m
             bar.update(1)
-    peak, rms, sat = _finish(ACC, (nc, ns, npl))
+    peak, rms, sat = (a.transpose(2, 0, 1) for a in _finish(ACC, (ns, npl, nc)))
     return SuiteResult(ids, list(scenarios), peak, rms, sat, {k: LOG[j] for j, k in enumerate(keys)})
 
 
