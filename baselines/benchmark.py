@@ -801,7 +801,9 @@ def _jsonable(obj: Any) -> Any:
 
 def _controller_info(cid: str, obj: Any, plan: BenchmarkPlan) -> dict[str, Any]:
     if cid == _POLICY_ID:
-        return {"class": type(obj).__name__, "path": str(plan.policy_path), "description": repr(obj)[:500]}
+        # LoadedPolicy.meta: format, algorithm, provenance (its arrays stay out of the JSON)
+        return {"class": type(obj).__name__, "path": str(plan.policy_path),
+                "meta": _jsonable(getattr(obj, "meta", {}))}
     if cid == "none":
         return {"class": "ZeroController", "description": "sanity row: the valve stays centred (u = 0)"}
     params = {f.name: _jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.name != "nominal"}
