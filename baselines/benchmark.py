@@ -1149,7 +1149,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="a saved learned policy (agents.policy.load_policy), row id 'policy'")
     parser.add_argument("--scenarios", default="paper",
                         help=f"comma list of groups ({', '.join(SCENARIO_GROUPS)}) or scenario ids "
-                             "(e.g. sine_90N_2Hz, triangle_90N_0.5Hz); default paper")
+                             "(e.g. sine_90N_2Hz, triangle_90N_1Hz); default paper")
     parser.add_argument("--duration", type=float, default=DEFAULT_DURATION,
                         help=f"simulated time per scenario [s] (default {DEFAULT_DURATION:g})")
     parser.add_argument("--window-start", type=float, default=DEFAULT_WINDOW_START,
