@@ -15,7 +15,10 @@ Rows (all with uniformly random actions in [-1, 1], drawn before the clock start
 
 Every repeat runs each row once, in turn, for about ``--seconds``; the table gives the median
 over ``--repeats`` and the spread (min-max).  Interleaving means background load from other
-processes hits all rows alike; the load average is printed.  Run:
+processes hits all rows alike; the load average is printed.  The CPU column is the process's
+CPU time (all its threads) per unit, which other processes on the machine disturb much less
+than the wall-clock rate; "CPU vs bare" compares work per env-step with work per bare period.
+Run:
 
     PYTHONPATH=. /work/venv/bin/python benchmarks/bench_throughput.py --repeats 7
 """
@@ -42,6 +45,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import pneumatic_env  # noqa: E402,F401  (registers the ids)
 from pneumatic_env import closed_loop as CL  # noqa: E402
 from pneumatic_env import kernel as K  # noqa: E402
+from pneumatic_env import vector as _vector  # noqa: E402,F401  (sets its OMP_WAIT_POLICY default first)
 from pneumatic_env.params import PlantParams  # noqa: E402
 
 __all__ = ["main"]
@@ -178,7 +182,7 @@ def _machine() -> dict[str, str]:
         "cpu": cpu,
         "cores (os.cpu_count)": str(os.cpu_count()),
         "numba threads / layer": f"{numba.config.NUMBA_NUM_THREADS} / {_layer()}",
-        "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "(unset)"),
+        "OMP_WAIT_POLICY (after importing pneumatic_env.vector)": os.environ.get("OMP_WAIT_POLICY", "(unset)"),
         "python": platform.python_version(),
         "numpy": np.__version__,
         "numba": numba.__version__,
@@ -230,13 +234,16 @@ def main(argv: list[str] | None = None) -> int:
     runners = [(name, unit, factory()) for name, unit, factory in rows]
     calls = [_calibrate(run, args.seconds) for _, _, run in runners]
     rates: list[list[float]] = [[] for _ in runners]
+    cpu_ns: list[list[float]] = [[] for _ in runners]  # CPU time (all threads) per unit
     for rep in range(args.repeats):
         for j, (_, _, run) in enumerate(runners):
             count = 0
+            c0 = time.process_time()
             t0 = time.perf_counter()
             for _ in range(calls[j]):
                 count += run()
             rates[j].append(count / (time.perf_counter() - t0))
+            cpu_ns[j].append((time.process_time() - c0) / count * 1e9)
         print(f"repeat {rep + 1}/{args.repeats} done", file=sys.stderr)
     load1 = os.getloadavg()
 
@@ -248,11 +255,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"- {k}: {v}")
     print(f"- load average (1 min) before / after: {load0[0]:.2f} / {load1[0]:.2f}")
     print(f"- {args.repeats} interleaved repeats of ~{args.seconds} s per row; median (min-max)\n")
-    print("| row | unit | median | min - max | vs bare kernel |")
-    print("|---|---|---:|---:|---:|")
+    cpu = {name: statistics.median(c) for (name, _, _), c in zip(runners, cpu_ns, strict=True)}
+    print("| row | unit | median | min - max | vs bare kernel | CPU ns per unit | CPU vs bare |")
+    print("|---|---|---:|---:|---:|---:|---:|")
     for (name, unit, _), r in zip(runners, rates, strict=True):
-        rel = f"{med[name] / bare:.0%}" if unit in ("env-steps/s", "control periods/s") and "CartPole" not in name else ""
-        print(f"| {name} | {unit} | {med[name]:,.0f} | {min(r):,.0f} - {max(r):,.0f} | {rel} |")
+        comparable = unit in ("env-steps/s", "control periods/s") and "CartPole" not in name
+        rel = f"{med[name] / bare:.0%}" if comparable else ""
+        crel = f"{cpu[bare_name] / cpu[name]:.0%}" if comparable else ""
+        print(f"| {name} | {unit} | {med[name]:,.0f} | {min(r):,.0f} - {max(r):,.0f} | {rel} "
+              f"| {cpu[name]:,.0f} | {crel} |")
     print(f"\nbare kernel = {bare:,.0f} control periods/s = {4 * bare:,.0f} RK4 substeps/s "
           "(4 substeps of 25 us per 100 us period)")
 
@@ -274,8 +285,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.json is not None:
         args.json.write_text(json.dumps({
             "machine": _machine(), "load": [load0[0], load1[0]],
-            "rows": {name: {"unit": unit, "median": med[name], "runs": r}
-                     for (name, unit, _), r in zip(runners, rates, strict=True)},
+            "rows": {name: {"unit": unit, "median": med[name], "runs": r, "cpu_ns_per_unit": c}
+                     for (name, unit, _), r, c in zip(runners, rates, cpu_ns, strict=True)},
         }, indent=2))
     return 0
 

@@ -59,6 +59,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from collections.abc import Sequence
 from typing import Any
 
@@ -79,6 +80,14 @@ from .params import N_PARAMS, PlantParams
 from .references import N_REF, Reference
 
 __all__ = ["PneumaticForceVectorEnv", "INFO_FLOAT_KEYS", "PARALLEL_MIN_ENVS"]
+
+# Numba's default threading layer here is OpenMP, whose idle threads spin between parallel
+# regions.  A vector env launches one short region per step, so on a 2-core machine shared
+# with other processes the spinning thread burns the second core (measured: 115 us of CPU
+# per env-step at N = 64 instead of ~3 us, 20x slower than serial).  Sleeping idle threads
+# avoid that.  Only a default: an OMP_WAIT_POLICY you set wins, and it acts only if no
+# OpenMP runtime has started in this process yet.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 #: The float info keys the kernel writes, in row order of the info array (all but the last
 #: of INFO_KEYS, ``action_clipped``, which is computed from the actions).
