@@ -209,8 +209,8 @@ class PlantTruth:
 class SensorSample:
     """One reading of the three analog inputs.
 
-    ``t`` [s]: ``time.perf_counter()`` when the reading was taken (a lock-step emulator: the
-    plant's clock on the same origin); ``volts``: raw (p_left,
+    ``t`` [s]: ``time.perf_counter()`` when the read was issued (the emulator: its plant's
+    clock on the same origin); ``volts``: raw (p_left,
     p_right, x) [V]; ``p_left``/``p_right`` [Pa absolute] and ``x`` [m] calibrated;
     ``truth``: the emulator's ground truth, ``None`` on a real rig.
     """
@@ -346,11 +346,14 @@ class BaseDriver(ABC):
     def _tick(self) -> None:
         """Called once per control period before the wait (the lock-step emulator advances)."""
 
-    def _sample_time(self) -> float:
-        """Time stamp [s] of a reading just taken: the wall clock (a lock-step emulator
-        returns its plant's clock instead).
+    def _sample_time(self, t_before: float, truth: PlantTruth | None) -> float:
+        """Time stamp [s] of the reading whose read call started at ``t_before``.
+
+        An on-demand read converts when it is called, so the default is ``t_before`` (a
+        pre-emption after the call returns then cannot corrupt the velocity estimate).  The
+        emulator stamps readings with its plant clock instead.
         """
-        return time.perf_counter()
+        return t_before
 
     # ---- protocol ------------------------------------------------------------------------
     @property
@@ -389,8 +392,9 @@ class BaseDriver(ABC):
         """Read and calibrate the three inputs; a non-finite reading is a :class:`HardwareError`."""
         with self._lock:
             self._require_open()
+            t_before = time.perf_counter()
             volts, truth = self._read_raw()
-            t = self._sample_time()
+            t = self._sample_time(t_before, truth)
         if len(volts) != 3 or not all(math.isfinite(v) for v in volts):
             raise HardwareError(f"sensor read returned non-finite or malformed volts {volts!r}")
         c = self.calibration

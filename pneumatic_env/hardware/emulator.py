@@ -213,6 +213,7 @@ class EmulatedRig(BaseDriver):
         self.final_stats: dict[str, Any] | None = None
         self._t_clock0 = 0.0
         self._n_ticks = 0
+        self._plant_offset: float | None = None
 
     # ---- lifecycle -----------------------------------------------------------------------
     def _open(self) -> None:
@@ -319,17 +320,24 @@ class EmulatedRig(BaseDriver):
             self._n_ticks += 1
 
     def start_clock(self) -> float:
-        """Anchor the period clock; in lock-step also the virtual sample clock."""
+        """Anchor the period clock (and the mapping of plant time to the parent's clock)."""
         t = super().start_clock()
         self._t_clock0 = t
         self._n_ticks = 0
+        self._plant_offset = None
         return t
 
-    def _sample_time(self) -> float:
+    def _sample_time(self, t_before: float, truth: PlantTruth | None) -> float:
         if self.mode == "lockstep":
             # the plant's clock: exactly one control period per tick, whatever the wall did
             return self._t_clock0 + self._n_ticks * self.period
-        return time.perf_counter()
+        # the state read is exactly the plant's state at t_plant; stamping it with the plant
+        # clock (mapped once onto perf_counter) keeps dt between samples exact even when this
+        # process is pre-empted between the child's answer and the stamp
+        assert truth is not None
+        if self._plant_offset is None:
+            self._plant_offset = t_before - truth.t_plant
+        return truth.t_plant + self._plant_offset
 
     def reset_plant(self, seed: int | None = None) -> bool:
         """Put the emulated plant back to its initial state (and reseed its noise)."""

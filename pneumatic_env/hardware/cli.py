@@ -1,0 +1,141 @@
+"""``pneumatic-force hardware``: sensor read-out for calibration, and a first safe closed-loop run.
+
+* ``read``: valve at neutral, sample the three inputs for ``--seconds`` and print mean and
+  standard deviation in volts and in SI units (the calibration procedure of
+  ``docs/hardware.md`` uses it);
+* ``run``: a short force-tracking run with Design 1 (or Design 2) through
+  ``PneumaticForceHardware-v0``; prints the tracking error and the loop's timing; the valve
+  is at neutral when it returns, whatever happened.
+
+Works on the emulated rig (``--config emulated``, the default) and on a real one
+(``--config paper_rig_ni`` or a YAML path).  Provides ``add_arguments(parser)`` and
+``main(args) -> int`` for :mod:`pneumatic_env.cli`; run alone as
+``python -m pneumatic_env.hardware.cli {read,run} ...``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["add_arguments", "main"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``read`` and ``run`` actions and their options."""
+    parser.add_argument("action", choices=["read", "run"], help="read: sensor read-out; run: first safe run")
+    parser.add_argument("--config", default="emulated",
+                        help="hardware preset in configs/hardware/ or a YAML path (default: emulated)")
+    parser.add_argument("--seconds", type=float, default=None,
+                        help="duration [s] (default: read 2, run 5)")
+    parser.add_argument("--controller", choices=["design1", "design2"], default="design1",
+                        help="run: the classical controller (default: design1)")
+    parser.add_argument("--amplitude", type=float, default=None,
+                        help="run: sine amplitude [N] (default: the config's reference)")
+    parser.add_argument("--frequency", type=float, default=None, help="run: sine frequency [Hz]")
+    parser.add_argument("--offset", type=float, default=0.0, help="run: sine offset [N]")
+    parser.add_argument("--t-start", type=float, default=1.0,
+                        help="run: error metrics from this time on [s] (default: 1)")
+    parser.add_argument("--csv", default=None, help="run: write the trace (SI units) to this CSV file")
+
+
+def _read(env: object, seconds: float) -> int:
+    import numpy as np
+
+    drv = env.driver  # type: ignore[attr-defined]
+    loop = env.loop  # type: ignore[attr-defined]
+    loop.neutral()
+    n = max(1, int(round(seconds / drv.period)))
+    drv.start_clock()
+    rows = []
+    for _ in range(n):
+        drv.wait_period()
+        s = drv.read()
+        rows.append((*s.volts, s.p_left, s.p_right, s.x))
+    a = np.array(rows)
+    print(f"{n} samples at {drv.period * 1e3:.3g} ms, valve at neutral ({drv.calibration.valve.v_neutral} V)")
+    print(f"{'channel':8s} {'mean V':>10s} {'std mV':>9s} {'mean SI':>14s} {'std SI':>10s}")
+    for i, (name, unit, scale) in enumerate((("p_left", "kPa", 1e-3), ("p_right", "kPa", 1e-3), ("x", "mm", 1e3))):
+        print(f"{name:8s} {a[:, i].mean():10.4f} {a[:, i].std() * 1e3:9.2f} "
+              f"{a[:, 3 + i].mean() * scale:10.3f} {unit:3s} {a[:, 3 + i].std() * scale:10.4f}")
+    reason = loop.monitor.check(s, 0.0)
+    print("envelope: " + ("OK" if reason is None else f"VIOLATED: {reason}"))
+    return 0 if reason is None else 1
+
+
+def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
+    import numpy as np
+
+    from baselines.design1 import Design1
+    from baselines.design2 import Design2
+    from pneumatic_env.references import Reference
+
+    cfg = env.config  # type: ignore[attr-defined]
+    spec = cfg.reference
+    amp = args.amplitude if args.amplitude is not None else spec.amplitude[0]
+    freq = args.frequency if args.frequency is not None else spec.frequency[0]
+    ref = Reference(kind="sine", amplitude=amp, frequency=freq, offset=args.offset)
+    plant = env.plant  # type: ignore[attr-defined]
+    design = Design1(nominal=plant) if args.controller == "design1" else Design2(nominal=plant)
+    ctrl = design.controller()
+    _, info = env.reset(seed=0, options={"reference": ref})  # type: ignore[attr-defined]
+    ctrl.reset()
+    n = int(round(seconds / (env.hw.control_period * cfg.frame_skip)))  # type: ignore[attr-defined]
+    trace, periods, jitter = [], [], []
+    term = False
+    for _ in range(n):
+        _, _, term, _, info = env.step(ctrl.action(info))  # type: ignore[attr-defined]
+        trace.append((info["time"], info["force_measured"], info["force_ref"], info["u_applied"],
+                      info["valve_volts"], info["p_left_measured"], info["p_right_measured"],
+                      info["x_measured"]))
+        periods.append(info["period_achieved"])
+        jitter.append(info["jitter"])
+        if term:
+            break
+    env.loop.neutral()  # type: ignore[attr-defined]
+    tr = np.array(trace)
+    sel = tr[:, 0] >= args.t_start
+    print(f"{args.controller}: sine {amp:g} N, {freq:g} Hz, {tr[-1, 0]:.2f} s")
+    if sel.any():
+        e = tr[sel, 1] - tr[sel, 2]
+        print(f"force error for t >= {args.t_start:g} s: peak {np.max(np.abs(e)):.2f} N, "
+              f"rms {np.sqrt(np.mean(e * e)):.2f} N")
+    else:
+        print(f"no samples after t = {args.t_start:g} s: no error metrics")
+    print(f"period: median {np.median(periods) * 1e3:.3f} ms, max {np.max(periods) * 1e3:.3f} ms; "
+          f"jitter max {np.max(jitter) * 1e3:.3f} ms; overruns {info['overruns']}; "
+          f"watchdog trips {info['watchdog_trips']}")
+    print(f"valve set point range: {tr[:, 4].min():.2f} .. {tr[:, 4].max():.2f} V; "
+          f"position range {tr[:, 7].min() * 1e3:.1f} .. {tr[:, 7].max() * 1e3:.1f} mm")
+    if args.csv:
+        header = "t,force_measured,force_ref,u_applied,valve_volts,p_left_measured,p_right_measured,x_measured"
+        np.savetxt(args.csv, tr, delimiter=",", header=header, comments="")
+        print(f"trace written to {args.csv}")
+    if term:
+        print(f"episode terminated: {info['fault']}")
+        return 1
+    return 0
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the chosen action; the environment (and the valve) is closed on every path."""
+    from .env import PneumaticForceHardwareEnv
+
+    seconds = args.seconds if args.seconds is not None else (2.0 if args.action == "read" else 5.0)
+    if not seconds > 0:
+        from ..exceptions import ConfigError
+
+        raise ConfigError(f"--seconds={seconds}: must be > 0")
+    env = PneumaticForceHardwareEnv(args.config)
+    try:
+        if args.action == "read":
+            return _read(env, seconds)
+        return _run(env, args, seconds)
+    finally:
+        env.close()
+
+
+if __name__ == "__main__":
+    p = argparse.ArgumentParser(prog="python -m pneumatic_env.hardware.cli", description=__doc__.splitlines()[0])
+    add_arguments(p)
+    sys.exit(main(p.parse_args()))
