@@ -418,6 +418,68 @@ def test_stops_are_reached_at_speed() -> None:
 
 
 # ---------------------------------------------------------------------------------------
+# sensors
+
+
+def _sampled(p: np.ndarray, n: int, noise: np.ndarray) -> np.ndarray:
+    """States after each of ``n`` closed-valve periods, sensors sampled with ``noise`` rows."""
+    s = np.zeros(K.N_STATE)
+    K.reset_state(s, p, noise[0, 0], noise[0, 1], noise[0, 2])
+    out = np.empty((n + 1, K.N_STATE))
+    out[0] = s
+    for k in range(1, n + 1):
+        K.rk4_period(s, 0.0, p)
+        K.measure(s, p, noise[k, 0], noise[k, 1], noise[k, 2], False)
+        out[k] = s
+    return out
+
+
+def test_sensor_noise_and_quantization() -> None:
+    """Measured = quantum * round((true + sigma n) / quantum): multiples of the quantum, and
+    the error has mean 0 and variance sigma^2 + quantum^2 / 12 (held piston, closed valve)."""
+    pp, p = blocked(pressure_noise=1000.0, position_noise=2e-5)
+    n = 20_000
+    noise = np.random.default_rng(0).standard_normal((n + 1, 3))
+    h = _sampled(p, n, noise)
+    for col, true_col, sigma, q in ((K.S_PLM, K.S_PL, 1000.0, pp.pressure_quantum),
+                                    (K.S_PRM, K.S_PR, 1000.0, pp.pressure_quantum),
+                                    (K.S_XM, K.S_X, 2e-5, pp.position_quantum)):
+        m = h[:, col]
+        np.testing.assert_allclose(m / q, np.round(m / q), atol=1e-6)
+        err = m - h[:, true_col]
+        sd = math.sqrt(sigma**2 + q**2 / 12)
+        assert abs(err.mean()) < 4 * sd / math.sqrt(n)
+        assert err.std() == pytest.approx(sd, rel=0.03)  # 3 % ~ 4 sigma of the estimate
+    # noise-free and unquantized: the sensors read the true values exactly
+    _, p0 = blocked(pressure_noise=0.0, position_noise=0.0, pressure_quantum=0.0, position_quantum=0.0)
+    h0 = _sampled(p0, 10, noise)
+    np.testing.assert_array_equal(h0[:, K.S_PLM], h0[:, K.S_PL])
+    np.testing.assert_array_equal(h0[:, K.S_XM], h0[:, K.S_X])
+
+
+def test_velocity_filter_is_first_order_on_the_position_difference() -> None:
+    """v_f[k] = v_f[k-1] + a ((x_m[k] - x_m[k-1]) / dt - v_f[k-1]), a = 1 - exp(-2 pi f_v dt);
+    on a 2 Hz imposed sine the 50 Hz filter lags by atan(2/50) and keeps the amplitude."""
+    pp, p = plant(load_mode="motion", motion_amplitude=0.1, motion_frequency=2.0, valve_order=0,
+                  pressure_noise=0.0, position_noise=0.0, pressure_quantum=0.0, position_quantum=0.0)
+    n = 10_000
+    h = _sampled(p, n, np.zeros((n + 1, 3)))
+    a = 1 - math.exp(-2 * math.pi * 50.0 * DT)
+    vf = np.empty(n + 1)
+    vf[0] = h[0, K.S_V]
+    for k in range(1, n + 1):
+        vf[k] = vf[k - 1] + a * ((h[k, K.S_XM] - h[k - 1, K.S_XM]) / DT - vf[k - 1])
+    np.testing.assert_allclose(h[:, K.S_VF], vf, rtol=1e-9, atol=1e-12)
+    # steady state (after 0.5 s): amplitude a w / sqrt(1 + (f/f_v)^2), phase lag atan(f/f_v)
+    t = h[:, K.S_T]
+    sel = t > 0.5
+    w = 2 * math.pi * 2.0
+    lag = math.atan(2.0 / 50.0)
+    want = 0.1 * w / math.sqrt(1 + (2.0 / 50.0) ** 2) * np.cos(w * t[sel] - lag)
+    assert np.max(np.abs(h[sel, K.S_VF] - want)) < 0.01 * 0.1 * w  # 1 % of the peak speed
+
+
+# ---------------------------------------------------------------------------------------
 # integration step size
 
 #: tolerances for halving the RK4 step over a 1 s run (stated, see docstring)
