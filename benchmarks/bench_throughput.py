@@ -151,6 +151,25 @@ def _bare_runner(n: int, chunk: int, parallel: bool = True) -> Callable[[], int]
     return run
 
 
+def _step_batch_runner(n: int, chunk: int) -> Callable[[], int]:
+    """closed_loop.step_batch (the closed loop without the env layer) on the vector env's rows."""
+    from pneumatic_env.vector import PneumaticForceVectorEnv
+
+    v = PneumaticForceVectorEnv(num_envs=n)
+    v.reset(seed=0)
+    acts = np.random.default_rng(0).uniform(-1, 1, (chunk, n))
+    sse = np.zeros(n)
+    CL.step_batch(v._s, v._p, v._r, v._noise, acts[0], v._pn, v._c, v._cs, v._cfg, v._obs, sse)
+
+    def run() -> int:
+        v._cfg[:, CL.G_K0] = 1.0  # stay inside the noise block (timing only)
+        for k in range(chunk):
+            CL.step_batch(v._s, v._p, v._r, v._noise, acts[k], v._pn, v._c, v._cs, v._cfg, v._obs, sse)
+        return chunk * n
+
+    return run
+
+
 def _calibrate(run: Callable[[], int], seconds: float) -> int:
     """Return how many calls of ``run`` take about ``seconds`` (after a warm-up call)."""
     run()
@@ -222,6 +241,8 @@ def main(argv: list[str] | None = None) -> int:
                      lambda: _vector_runner("PneumaticForce-v0", 1024, 4, step_info=False)))
         rows.append(("residual vector env, N = 1024", "agent steps/s",
                      lambda: _residual_vector_runner(1024, 2)))
+        rows.append(("closed_loop.step_batch, 1024 plants (closed loop, no env layer)", "env-steps/s",
+                     lambda: _step_batch_runner(1024, 4)))
     rows.append(("Gymnasium CartPole-v1 vector env, N = 1024 (reference)", "env-steps/s",
                  lambda: _cartpole_runner(1024, 50)))
     rows.append(("bare kernel: rk4_period, 1024 plants, one core", "control periods/s",
