@@ -69,7 +69,7 @@ def machine_info() -> dict[str, object]:
 
 def _timed_steps(step: Callable[[np.ndarray], object], reset: Callable[[], object],
                  actions: np.ndarray) -> float:
-    """Steps per second of ``len(actions)`` calls of ``step`` after an untimed ``reset``."""
+    """Return the steps/s of ``len(actions)`` calls of ``step`` after an untimed ``reset``."""
     reset()
     t0 = time.perf_counter()
     for a in actions:

@@ -1,5 +1,8 @@
-"""Configuration: presets load, and every kind of bad value is refused with a ConfigError
-that names it (unknown key, wrong type, physically impossible value)."""
+"""Configuration: presets load, and every kind of bad value is refused.
+
+Each refusal is a ConfigError that names the value: unknown key, wrong type, physically
+impossible value.
+"""
 
 from __future__ import annotations
 

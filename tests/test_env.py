@@ -110,7 +110,7 @@ def test_observations_in_space_and_finite_under_random_plants() -> None:
 
 
 def test_info_keys_and_reward_known_answer() -> None:
-    """info carries every INFO_KEYS entry; at frame_skip 1, r = -(F_meas - F_d)^2 / (10 N)^2."""
+    """Info carries every INFO_KEYS entry; at frame_skip 1, r = -(F_meas - F_d)^2 / (10 N)^2."""
     env = gym.make("PneumaticForce-v0")
     _, rew, infos = rollout(env, 0, n=50)
     for info in infos:

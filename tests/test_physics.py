@@ -31,7 +31,7 @@ UMAX = 0.002  # spool stroke [m]
 
 
 def plant(**kw: object) -> tuple[PlantParams, np.ndarray]:
-    """A plant (paper defaults, noise irrelevant here) and its packed parameter vector."""
+    """Build a plant (paper defaults) and its packed parameter vector."""
     pp = PlantParams(**kw)  # type: ignore[arg-type]
     return pp, pp.to_array()
 
@@ -44,7 +44,7 @@ def blocked(**kw: object) -> tuple[PlantParams, np.ndarray]:
 
 
 def start(p: np.ndarray) -> np.ndarray:
-    """Initial state row (noise-free first sample)."""
+    """Return the initial state row (noise-free first sample)."""
     s = np.zeros(K.N_STATE)
     K.reset_state(s, p, 0.0, 0.0, 0.0)
     return s
@@ -116,7 +116,7 @@ def test_fbar_zero_at_equal_pressures() -> None:
 
 @pytest.mark.parametrize("valve_order", [0, 1, 2])
 def test_closed_valve_blocked_piston_holds_pressure(valve_order: int) -> None:
-    """u = 0 from rest with the piston held: no flow, no volume change, pressures constant."""
+    """Zero command from rest with the piston held: no flow, no volume change, pressures constant."""
     _, p = blocked(valve_order=valve_order, initial_pressure_left=450e3, initial_pressure_right=180e3)
     hist = run(p, np.zeros(10_000))  # 1 s
     for col, p0 in ((K.S_PL, 450e3), (K.S_PR, 180e3)):
@@ -435,8 +435,11 @@ def _sampled(p: np.ndarray, n: int, noise: np.ndarray) -> np.ndarray:
 
 
 def test_sensor_noise_and_quantization() -> None:
-    """Measured = quantum * round((true + sigma n) / quantum): multiples of the quantum, and
-    the error has mean 0 and variance sigma^2 + quantum^2 / 12 (held piston, closed valve)."""
+    """Measured = quantum * round((true + sigma n) / quantum).
+
+    So: multiples of the quantum, and an error of mean 0 and variance sigma^2 + quantum^2 / 12
+    (held piston, closed valve).
+    """
     pp, p = blocked(pressure_noise=1000.0, position_noise=2e-5)
     n = 20_000
     noise = np.random.default_rng(0).standard_normal((n + 1, 3))
@@ -458,8 +461,11 @@ def test_sensor_noise_and_quantization() -> None:
 
 
 def test_velocity_filter_is_first_order_on_the_position_difference() -> None:
-    """v_f[k] = v_f[k-1] + a ((x_m[k] - x_m[k-1]) / dt - v_f[k-1]), a = 1 - exp(-2 pi f_v dt);
-    on a 2 Hz imposed sine the 50 Hz filter lags by atan(2/50) and keeps the amplitude."""
+    """The filter is v_f[k] = v_f[k-1] + a ((x_m[k] - x_m[k-1]) / dt - v_f[k-1]).
+
+    With a = 1 - exp(-2 pi f_v dt); on a 2 Hz imposed sine the 50 Hz filter lags by
+    atan(2/50) and keeps the amplitude.
+    """
     pp, p = plant(load_mode="motion", motion_amplitude=0.1, motion_frequency=2.0, valve_order=0,
                   pressure_noise=0.0, position_noise=0.0, pressure_quantum=0.0, position_quantum=0.0)
     n = 10_000

@@ -34,7 +34,7 @@ def fd_check(ref: Reference, ts: np.ndarray, skip: np.ndarray | None = None) -> 
 
 
 def near(ts: np.ndarray, events: np.ndarray, tol: float = 3 * H) -> np.ndarray:
-    """True where ``ts`` lies within ``tol`` of any event time."""
+    """Mark the ``ts`` that lie within ``tol`` of any event time."""
     if len(events) == 0:
         return np.zeros(len(ts), bool)
     return np.min(np.abs(ts[:, None] - events[None, :]), axis=1) < tol
