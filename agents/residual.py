@@ -20,7 +20,9 @@ from pneumatic_env import closed_loop as CL
 from pneumatic_env.env import PneumaticForceEnv, make_config
 from pneumatic_env.exceptions import ConfigError
 
-__all__ = ["ResidualForceEnv", "make_base_controller"]
+from .residual_vector import ResidualForceVectorEnv  # noqa: F401  (the vector_entry_point)
+
+__all__ = ["ResidualForceEnv", "ResidualForceVectorEnv", "make_base_controller"]
 
 
 def make_base_controller(base: str | Design1 | Design2, nominal: Any = None) -> Design1 | Design2:

@@ -131,11 +131,11 @@ def fbar(pr: float, p: np.ndarray) -> float:
         pr = 1.0
     if pr <= p[P_PCR]:
         return p[P_C1]
-    z = p[P_ZETA]
-    inner = 1.0 - pr ** ((z - 1.0) / z)
+    q = pr ** (1.0 / p[P_ZETA])  # pr^(1/zeta); pr^((zeta-1)/zeta) = pr / q
+    inner = 1.0 - pr / q
     if inner < 0.0:
         inner = 0.0
-    return p[P_C2] * pr ** (1.0 / z) * math.sqrt(inner)
+    return p[P_C2] * q * math.sqrt(inner)
 
 
 @njit(cache=True)
@@ -216,11 +216,8 @@ def load_motion(t: float, p: np.ndarray) -> tuple[float, float, float]:
 
 
 @njit(cache=True)
-def _forces(y: np.ndarray, t: float, p: np.ndarray) -> tuple[float, float, float, float]:
+def _forces_s(x: float, v: float, z: float, t: float, p: np.ndarray) -> tuple[float, float, float, float]:
     """(friction force, dz/dt, load force, end-stop force) [N, m/s, N, N]."""
-    x = y[S_X]
-    v = y[S_V]
-    z = y[S_Z]
     fc = p[P_FC]
     vs = p[P_VS]
     phi = fc + (p[P_FS] - fc) * math.exp(-(v / vs) * (v / vs))
@@ -250,41 +247,45 @@ def _forces(y: np.ndarray, t: float, p: np.ndarray) -> tuple[float, float, float
 
 
 @njit(cache=True)
-def derivatives(y: np.ndarray, t: float, u_cmd: float, p: np.ndarray, dy: np.ndarray) -> None:
-    """Right-hand side of the continuous states ``y[:N_CONT]`` into ``dy`` (SI per second)."""
-    x = y[S_X]
-    v = y[S_V]
-    pl = y[S_PL]
-    pr = y[S_PR]
+def _forces(y: np.ndarray, t: float, p: np.ndarray) -> tuple[float, float, float, float]:
+    """:func:`_forces_s` of a state vector ``y``."""
+    return _forces_s(y[S_X], y[S_V], y[S_Z], t, p)
+
+
+@njit(cache=True)
+def _rhs(x: float, v: float, pl: float, pr: float, z: float, sp: float, spr: float, t: float,
+         u_cmd: float, p: np.ndarray) -> tuple[float, float, float, float, float, float, float]:
+    """Right-hand side of the 7 continuous states, as scalars (no allocation in the hot loop).
+
+    Returns (dx, dv, dP_l, dP_r, dz, dspool, dspool_rate) in SI units per second.
+    """
     mode = int(p[P_LMODE])
     # mechanics
-    ffr, dz, fload, fstop = _forces(y, t, p)
+    ffr, dz, fload, fstop = _forces_s(x, v, z, t, p)
     if mode == 4:
         _, vm, am = load_motion(t, p)
-        dy[S_X] = vm
-        dy[S_V] = am
+        dx = vm
+        dv = am
         v = vm
     else:
         force = p[P_SL] * pl - p[P_SR] * pr
-        dy[S_X] = v
-        dy[S_V] = (force - ffr - fload + fstop) / p[P_M]
-    dy[S_Z] = dz
+        dx = v
+        dv = (force - ffr - fload + fstop) / p[P_M]
     # valve spool
     order = int(p[P_VORD])
     umax = p[P_UMAX]
+    dsp = 0.0
+    dspr = 0.0
     if order == 0:
         spool = u_cmd
-        dy[S_SP] = 0.0
-        dy[S_SPR] = 0.0
     else:
-        spool = y[S_SP]
+        spool = sp
         wn = _TWO_PI * p[P_VF]
         if order == 1:
-            dy[S_SP] = wn * (u_cmd - spool)
-            dy[S_SPR] = 0.0
+            dsp = wn * (u_cmd - spool)
         else:
-            dy[S_SP] = y[S_SPR]
-            dy[S_SPR] = wn * wn * (u_cmd - spool) - 2.0 * p[P_VZ] * wn * y[S_SPR]
+            dsp = spr
+            dspr = wn * wn * (u_cmd - spool) - 2.0 * p[P_VZ] * wn * spr
     if spool > umax:
         spool = umax
     elif spool < -umax:
@@ -294,74 +295,82 @@ def derivatives(y: np.ndarray, t: float, u_cmd: float, p: np.ndarray, dy: np.nda
     vl, vr = volumes(x, p)
     fl, fr = chamber_flows(pl, pr, spool, p)
     k = beta * p[P_SQRT_RT] * p[P_W] * abs(spool)
-    dy[S_PL] = -alpha * pl * p[P_SL] * v / vl + k * fl / vl
-    dy[S_PR] = alpha * pr * p[P_SR] * v / vr + k * fr / vr
+    dpl = -alpha * pl * p[P_SL] * v / vl + k * fl / vl
+    dpr = alpha * pr * p[P_SR] * v / vr + k * fr / vr
+    return dx, dv, dpl, dpr, dz, dsp, dspr
+
+
+@njit(cache=True)
+def derivatives(y: np.ndarray, t: float, u_cmd: float, p: np.ndarray, dy: np.ndarray) -> None:
+    """Right-hand side of the continuous states ``y[:N_CONT]`` into ``dy`` (SI per second)."""
+    d = _rhs(y[S_X], y[S_V], y[S_PL], y[S_PR], y[S_Z], y[S_SP], y[S_SPR], t, u_cmd, p)
+    for i in range(N_CONT):
+        dy[i] = d[i]
 
 
 @njit(cache=True)
 def rk4_period(s: np.ndarray, u_cmd: float, p: np.ndarray) -> None:
     """Advance the continuous states of row ``s`` by one control period, command held.
 
-    ``u_cmd`` is the spool command [m], already clipped to +-u_max by the caller.
+    ``u_cmd`` is the spool command [m], already clipped to +-u_max by the caller.  Classic
+    RK4 with ``substeps`` steps; the state lives in scalars inside the loop.
     """
     n = int(p[P_NSUB])
     h = p[P_DT] / n
+    hh = 0.5 * h
+    h6 = h / 6.0
     t = s[S_T]
-    y = s[:N_CONT]
-    k1 = np.empty(N_CONT)
-    k2 = np.empty(N_CONT)
-    k3 = np.empty(N_CONT)
-    k4 = np.empty(N_CONT)
-    tmp = np.empty(N_CONT)
+    x, v, pl, pr, z, sp, spr = s[S_X], s[S_V], s[S_PL], s[S_PR], s[S_Z], s[S_SP], s[S_SPR]
     umax = p[P_UMAX]
     order = int(p[P_VORD])
     mode = int(p[P_LMODE])
     for _ in range(n):
-        derivatives(y, t, u_cmd, p, k1)
-        for i in range(N_CONT):
-            tmp[i] = y[i] + 0.5 * h * k1[i]
-        derivatives(tmp, t + 0.5 * h, u_cmd, p, k2)
-        for i in range(N_CONT):
-            tmp[i] = y[i] + 0.5 * h * k2[i]
-        derivatives(tmp, t + 0.5 * h, u_cmd, p, k3)
-        for i in range(N_CONT):
-            tmp[i] = y[i] + h * k3[i]
-        derivatives(tmp, t + h, u_cmd, p, k4)
-        for i in range(N_CONT):
-            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        a = _rhs(x, v, pl, pr, z, sp, spr, t, u_cmd, p)
+        b = _rhs(x + hh * a[0], v + hh * a[1], pl + hh * a[2], pr + hh * a[3], z + hh * a[4],
+                 sp + hh * a[5], spr + hh * a[6], t + hh, u_cmd, p)
+        c = _rhs(x + hh * b[0], v + hh * b[1], pl + hh * b[2], pr + hh * b[3], z + hh * b[4],
+                 sp + hh * b[5], spr + hh * b[6], t + hh, u_cmd, p)
+        d = _rhs(x + h * c[0], v + h * c[1], pl + h * c[2], pr + h * c[3], z + h * c[4],
+                 sp + h * c[5], spr + h * c[6], t + h, u_cmd, p)
+        x += h6 * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0])
+        v += h6 * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
+        pl += h6 * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
+        pr += h6 * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3])
+        z += h6 * (a[4] + 2.0 * b[4] + 2.0 * c[4] + d[4])
+        sp += h6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5])
+        spr += h6 * (a[6] + 2.0 * b[6] + 2.0 * c[6] + d[6])
         t += h
         # the spool hits its mechanical stop
         if order == 0:
-            y[S_SP] = u_cmd
-            y[S_SPR] = 0.0
-        elif y[S_SP] > umax:
-            y[S_SP] = umax
-            if y[S_SPR] > 0.0:
-                y[S_SPR] = 0.0
-        elif y[S_SP] < -umax:
-            y[S_SP] = -umax
-            if y[S_SPR] < 0.0:
-                y[S_SPR] = 0.0
+            sp = u_cmd
+            spr = 0.0
+        elif sp > umax:
+            sp = umax
+            if spr > 0.0:
+                spr = 0.0
+        elif sp < -umax:
+            sp = -umax
+            if spr < 0.0:
+                spr = 0.0
         if mode == 4:
-            xm, vm, _ = load_motion(t, p)
-            y[S_X] = xm
-            y[S_V] = vm
+            x, v, _ = load_motion(t, p)
         # an RK stage may overshoot below vacuum in a stiff corner; pressure is >= 0
-        if y[S_PL] < 0.0:
-            y[S_PL] = 0.0
-        if y[S_PR] < 0.0:
-            y[S_PR] = 0.0
+        if pl < 0.0:
+            pl = 0.0
+        if pr < 0.0:
+            pr = 0.0
+    s[S_X], s[S_V], s[S_PL], s[S_PR], s[S_Z], s[S_SP], s[S_SPR] = x, v, pl, pr, z, sp, spr
     s[S_T] = t
     s[S_UCMD] = u_cmd
-    ffr, _, fload, fstop = _forces(y, t, p)
+    ffr, _, fload, fstop = _forces_s(x, v, z, t, p)
     s[S_FFR] = ffr
     s[S_FLOAD] = fload
     s[S_FSTOP] = fstop
     if fstop != 0.0:
         s[S_NSTOP] += 1.0
-    a, b = alpha_beta(t, p)
-    s[S_ALPHA_T] = a
-    s[S_BETA_T] = b
+    al, be = alpha_beta(t, p)
+    s[S_ALPHA_T] = al
+    s[S_BETA_T] = be
 
 
 @njit(cache=True)
