@@ -24,6 +24,7 @@ a wrong type raises :class:`~pneumatic_env.exceptions.ConfigError` naming it)::
       max_episode_steps: 2000
       overrides: {preview_steps: 8, preview_dt: 0.005}   # EnvConfig / PlantParams fields
     normalize: {obs: true, reward: true, clip_obs: 10.0, clip_reward: 10.0}
+    reward: {kind: abs, scale: 10.0, action_rate_penalty: 0.5}   # or kind: env
     policy: {net_arch: [64, 64], activation: tanh, log_std_init: -2.0, zero_init: true}
     algo_kwargs: {learning_rate: 3.0e-4, n_steps: 512, ...}   # PPO(...) / SAC(...) arguments
     validation: {every_steps: 200000, n_plants: 6, plant_seed: 777, noise_seed0: 900000,
@@ -119,6 +120,15 @@ class NormalizeSection:
 
 
 @dataclass(frozen=True)
+class RewardSection:
+    """Training reward: ``env`` (the env's own) or ``abs`` (-|e|/scale - penalty * da^2)."""
+
+    kind: str = "env"
+    scale: float = 10.0
+    action_rate_penalty: float = 0.0
+
+
+@dataclass(frozen=True)
 class PolicySection:
     """Actor/critic MLP: hidden sizes, activation, initial log std, zero-initialised output."""
 
@@ -176,6 +186,7 @@ class TrainConfig:
     output_dir: str | None = None
     env: EnvSection = field(default_factory=EnvSection)
     normalize: NormalizeSection = field(default_factory=NormalizeSection)
+    reward: RewardSection = field(default_factory=RewardSection)
     policy: PolicySection = field(default_factory=PolicySection)
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     validation: ValidationSection = field(default_factory=ValidationSection)
@@ -187,14 +198,14 @@ class TrainConfig:
         return dataclasses.asdict(self)
 
 
-_SECTIONS = {"env": EnvSection, "normalize": NormalizeSection, "policy": PolicySection,
+_SECTIONS = {"env": EnvSection, "normalize": NormalizeSection, "reward": RewardSection, "policy": PolicySection,
              "validation": ValidationSection, "checkpoint": CheckpointSection, "logging": LoggingSection}
 _CHOICES = {"algo": ("ppo", "sac"), "vec_env": ("dummy", "subproc", "native"), "env.base": ("design1", "design2"),
-            "policy.activation": ("tanh", "relu", "elu")}
+            "policy.activation": ("tanh", "relu", "elu"), "reward.kind": ("env", "abs")}
 _POSITIVE = {"total_timesteps", "n_envs", "torch_threads", "env.residual_scale", "env.agent_period",
              "env.max_episode_steps", "normalize.clip_obs", "normalize.clip_reward",
              "validation.every_steps", "validation.n_plants", "validation.duration",
-             "checkpoint.every_steps"}
+             "checkpoint.every_steps", "reward.scale"}
 _RESERVED_ALGO_KWARGS = {"policy", "env", "seed", "policy_kwargs", "tensorboard_log", "verbose", "device",
                          "_init_setup_model"}
 
@@ -276,6 +287,8 @@ def _check_details(cfg: TrainConfig) -> None:
         if isinstance(default, int | float) and not isinstance(default, bool) and not is_num \
                 and not (key == "train_freq" and isinstance(val, list)):
             raise ConfigError(f"algo_kwargs.{key}={val!r}: must be a number")
+    if not cfg.reward.action_rate_penalty >= 0:
+        raise ConfigError(f"reward.action_rate_penalty={cfg.reward.action_rate_penalty}: must be >= 0")
     v = cfg.validation
     if not isinstance(v.references, list) or not v.references:
         raise ConfigError("validation.references: a non-empty list of reference mappings")
@@ -345,6 +358,7 @@ def env_kwargs_of(cfg: TrainConfig) -> dict[str, Any]:
 
 
 def _make_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
+    """The training VecEnv: raw residual envs (``vec_env``), then :class:`_TrainingWrapper`."""
     import gymnasium as gym
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
@@ -359,48 +373,79 @@ def _make_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
             return obs, r, term, trunc, {}
 
     def factory() -> Any:
-        return Monitor(_NoInfo(make_residual_env(env_kwargs, cfg.env.max_episode_steps, features=True)))
+        return Monitor(_NoInfo(make_residual_env(env_kwargs, cfg.env.max_episode_steps)))
 
     if cfg.vec_env == "native":
-        return _native_vec_env(cfg, env_kwargs)
-    fns = [factory] * cfg.n_envs
-    if cfg.vec_env == "subproc":
-        return SubprocVecEnv(fns, start_method="fork")
-    return DummyVecEnv(fns)
+        from agents.residual_vector import ResidualForceVectorEnv
+        from agents.sb3_vec import make_sb3_vec_env
+
+        raw = make_sb3_vec_env(ResidualForceVectorEnv, num_envs=cfg.n_envs, monitor=True, step_info=False,
+                               max_episode_steps=cfg.env.max_episode_steps, **env_kwargs)
+    elif cfg.vec_env == "subproc":
+        raw = SubprocVecEnv([factory] * cfg.n_envs, start_method="fork")
+    else:
+        raw = DummyVecEnv([factory] * cfg.n_envs)
+    force_scale = float(make_residual_env(env_kwargs).unwrapped.config.force_scale)
+    return _TrainingWrapper(raw, int(env_kwargs.get("preview_steps", 0)), cfg.reward, force_scale)
 
 
-def _native_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
-    """All training plants in one jitted kernel (agents.residual_vector + agents.sb3_vec)."""
+def _training_wrapper_class() -> type:
     import gymnasium as gym
     import numpy as np
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
     from agents.policy import feature_map
-    from agents.residual_vector import ResidualForceVectorEnv
-    from agents.sb3_vec import make_sb3_vec_env
 
-    venv = make_sb3_vec_env(ResidualForceVectorEnv, num_envs=cfg.n_envs, monitor=True, step_info=False,
-                            max_episode_steps=cfg.env.max_episode_steps, **env_kwargs)
-    n = int(venv.observation_space.shape[0])
-    mat = feature_map(n, int(env_kwargs.get("preview_steps", 0))).astype(np.float32)
+    class TrainingWrapper(VecEnvWrapper):
+        """Feature map of :mod:`agents.policy` on the batch, and the training reward.
 
-    class _Features(VecEnvWrapper):
-        # the FeatureObservation map of agents.policy, on the whole batch
-        def __init__(self, v: Any) -> None:
-            bound = float(np.abs(mat).sum(axis=1).max() * np.max(v.observation_space.high))
-            super().__init__(v, observation_space=gym.spaces.Box(-bound, bound, (n,), np.float32))
+        ``reward.kind == "env"``: the env's reward (-(e/10 N)^2 averaged over the step, minus
+        its action-rate penalty).  ``"abs"``: ``-|e| / reward.scale - reward.action_rate_penalty
+        * (a - a_prev)^2`` with e [N] the measured force error at the end of the step (from
+        the raw observation), a robust loss under which the rare large transients of a
+        tooth's drop do not drown the ~1 N errors of smooth references.  Monitor statistics
+        (``rollout/ep_rew_mean``) stay the env's reward.
+        """
+
+        def __init__(self, venv: Any, preview_steps: int, reward: RewardSection, force_scale: float) -> None:
+            n = int(venv.observation_space.shape[0])
+            self.matrix = feature_map(n, preview_steps).astype(np.float32)
+            bound = float(np.abs(self.matrix).sum(axis=1).max() * np.max(venv.observation_space.high))
+            super().__init__(venv, observation_space=gym.spaces.Box(-bound, bound, (n,), np.float32))
+            self.reward_cfg = reward
+            self.force_scale = force_scale
+            self._prev_a = np.zeros(venv.num_envs)
+            self._actions = np.zeros(venv.num_envs)
 
         def reset(self) -> Any:
-            return self.venv.reset() @ mat.T
+            obs = self.venv.reset()
+            self._prev_a = obs[:, 9].astype(np.float64)
+            return obs @ self.matrix.T
+
+        def step_async(self, actions: np.ndarray) -> None:
+            self._actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs), -1.0, 1.0)
+            self.venv.step_async(actions)
 
         def step_wait(self) -> Any:
             obs, rew, done, infos = self.venv.step_wait()
+            if self.reward_cfg.kind == "abs":
+                e = np.abs(obs[:, 3].astype(np.float64)) * self.force_scale
+                for i, info in enumerate(infos):
+                    if done[i] and "terminal_observation" in info:
+                        e[i] = abs(float(info["terminal_observation"][3])) * self.force_scale
+                da = self._actions - self._prev_a
+                rew = (-e / self.reward_cfg.scale - self.reward_cfg.action_rate_penalty * da * da).astype(np.float32)
+            self._prev_a = np.where(done, 0.0, self._actions)
             for info in infos:
                 if "terminal_observation" in info:
-                    info["terminal_observation"] = mat @ info["terminal_observation"]
-            return obs @ mat.T, rew, done, infos
+                    info["terminal_observation"] = self.matrix @ info["terminal_observation"]
+            return obs @ self.matrix.T, rew, done, infos
 
-    return _Features(venv)
+    return TrainingWrapper
+
+
+def _TrainingWrapper(venv: Any, preview_steps: int, reward: RewardSection, force_scale: float) -> Any:  # noqa: N802
+    return _training_wrapper_class()(venv, preview_steps, reward, force_scale)
 
 
 def _zero_init(model: Any, cfg: TrainConfig) -> None:

@@ -2,8 +2,8 @@
 algo: ppo
 total_timesteps: 8000000
 seed: 0
-n_envs: 8
-vec_env: dummy
+n_envs: 16
+vec_env: native
 torch_threads: 1
 env:
   config: wide
@@ -13,12 +13,15 @@ env:
   max_episode_steps: 2000    # 2 s episodes
   overrides: {preview_steps: 8, preview_dt: 0.005}   # F_d at t + 5, 10, ..., 40 ms
 normalize: {obs: true, reward: true, clip_obs: 10.0, clip_reward: 10.0}
+# robust training reward: -|e|/10 N - 0.5 (a - a_prev)^2 (the tooth's 180 N drops must not drown
+# the ~1 N errors on smooth references; the squared error made the policy trade the sines away)
+reward: {kind: abs, scale: 10.0, action_rate_penalty: 0.5}
 policy: {net_arch: [64, 64], activation: tanh, log_std_init: -2.0, zero_init: true}
 algo_kwargs:
   learning_rate: 3.0e-4
-  n_steps: 1024
+  n_steps: 512
   batch_size: 512
-  n_epochs: 5
+  n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2

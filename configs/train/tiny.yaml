@@ -11,6 +11,7 @@ env:
   agent_period: 0.001
   max_episode_steps: 100
   overrides: {preview_steps: 2, preview_dt: 0.005}
+reward: {kind: abs, scale: 10.0, action_rate_penalty: 0.1}
 policy: {net_arch: [16], activation: tanh, log_std_init: -2.0, zero_init: true}
 algo_kwargs: {n_steps: 64, batch_size: 32, n_epochs: 2, learning_rate: 1.0e-3}
 validation:
