@@ -300,7 +300,7 @@ def make_controllers(ids: Sequence[str], nominal: PlantParams) -> dict[str, Any]
 _ACC = 4
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _accumulate(buf: np.ndarray, m: int, k0: int, k_start: int, umax: float, acc: np.ndarray) -> None:
     """Fold ``m`` logged control periods (samples k0+1 .. k0+m) into ``acc`` for k >= k_start."""
     lim = umax * (1.0 - 1e-9)
@@ -317,14 +317,14 @@ def _accumulate(buf: np.ndarray, m: int, k0: int, k_start: int, umax: float, acc
             acc[3] += 1.0
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _reset_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NZ0: np.ndarray, PIDX: np.ndarray,
                 CS: np.ndarray) -> None:
     for i in prange(S.shape[0]):
         CL.reset_row(S[i], P[i], R[i], NZ0[PIDX[i]], CS[i])
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _advance(S: np.ndarray, P: np.ndarray, R: np.ndarray, NZ: np.ndarray, PIDX: np.ndarray,
              PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, k0: int, m: int,
              k_start: int, ACC: np.ndarray, LOG: np.ndarray, LOGROW: np.ndarray) -> None:

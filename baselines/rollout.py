@@ -85,7 +85,7 @@ def simulate(plant: PlantParams, reference: Reference, controller: object, durat
     return ClosedLoopRun(log, plant, reference)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _batch(P: np.ndarray, R: np.ndarray, NZ: np.ndarray, PN: np.ndarray, C: np.ndarray,
            CFG: np.ndarray, LOG: np.ndarray) -> None:
     for i in prange(P.shape[0]):

@@ -76,7 +76,7 @@ LOG_COLUMNS = ("t", "force_measured", "force_ref", "command", "p_left", "p_right
 N_LOG = len(LOG_COLUMNS)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def design1_law(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: float,
                 pn: np.ndarray, c: np.ndarray, cs: np.ndarray, dt: float) -> float:
     """Design 1 (eqs. 11, 15-17) spool command [m], saturated, with anti-windup.
@@ -100,7 +100,7 @@ def design1_law(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: fl
     return _saturate_and_integrate(u, e, c, cs, dt, g, h, v)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def design2_law(plm: float, prm: float, fd: float, pn: np.ndarray, c: np.ndarray,
                 cs: np.ndarray, dt: float) -> float:
     """Design 2: u = -K_p F~ - K_i int F~ [m], saturated, with anti-windup."""
@@ -109,7 +109,7 @@ def design2_law(plm: float, prm: float, fd: float, pn: np.ndarray, c: np.ndarray
     return _saturate_and_integrate(u, e, c, cs, dt, 0.0, 0.0, 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _saturate_and_integrate(u: float, e: float, c: np.ndarray, cs: np.ndarray, dt: float,
                             g: float, h: float, v: float) -> float:
     umax = c[C_UMAX]
@@ -134,7 +134,7 @@ def _saturate_and_integrate(u: float, e: float, c: np.ndarray, cs: np.ndarray, d
     return u
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _base_command(s: np.ndarray, r: np.ndarray, kind: int, pn: np.ndarray, c: np.ndarray,
                   cs: np.ndarray, dt: float) -> float:
     if kind == 1:
@@ -145,7 +145,7 @@ def _base_command(s: np.ndarray, r: np.ndarray, kind: int, pn: np.ndarray, c: np
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sample(s: np.ndarray, p: np.ndarray, r: np.ndarray) -> None:
     fd, dfd = ref_eval(r, s[K.S_T])
     s[X_FD] = fd
@@ -155,7 +155,7 @@ def _sample(s: np.ndarray, p: np.ndarray, r: np.ndarray) -> None:
     s[X_ERR] = fm - fd
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def reset_row(s: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, cs: np.ndarray) -> None:
     """Initial state, first sensor sample and reference; clears the controller state."""
     K.reset_state(s, p, noise[0], noise[1], noise[2])
@@ -166,7 +166,7 @@ def reset_row(s: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, cs
     _sample(s, p, r)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def step_row(s: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, action: float,
              pn: np.ndarray, c: np.ndarray, cs: np.ndarray, cfg: np.ndarray, obs: np.ndarray,
              log: np.ndarray) -> float:
@@ -221,7 +221,7 @@ def step_row(s: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, act
     return sse
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def fill_obs(s: np.ndarray, p: np.ndarray, r: np.ndarray, cfg: np.ndarray, prev_action: float,
              obs: np.ndarray) -> None:
     """Write the scaled observation (layout in ``pneumatic_env.spaces.OBS_TABLE``)."""
@@ -253,7 +253,7 @@ def fill_obs(s: np.ndarray, p: np.ndarray, r: np.ndarray, cfg: np.ndarray, prev_
             obs[i] = -clip
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def step_batch(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
                PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
                SSE: np.ndarray) -> None:

@@ -122,7 +122,7 @@ N_STATE = 20
 _TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def fbar(pr: float, p: np.ndarray) -> float:
     """Dimensionless reduced flow function of the pressure ratio ``pr`` (down/up), [-]."""
     if pr < 0.0:
@@ -131,14 +131,17 @@ def fbar(pr: float, p: np.ndarray) -> float:
         pr = 1.0
     if pr <= p[P_PCR]:
         return p[P_C1]
-    q = pr ** (1.0 / p[P_ZETA])  # pr^(1/zeta); pr^((zeta-1)/zeta) = pr / q
-    inner = 1.0 - pr / q
+    # pr^(1/zeta) and 1 - pr^((zeta-1)/zeta) from one log; expm1 keeps the second accurate
+    # as pr -> 1, where the flow (and the sqrt) go to zero
+    z = p[P_ZETA]
+    lp = math.log(pr)
+    inner = -math.expm1(lp * (z - 1.0) / z)
     if inner < 0.0:
         inner = 0.0
-    return p[P_C2] * q * math.sqrt(inner)
+    return p[P_C2] * math.exp(lp / z) * math.sqrt(inner)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def flow(pi: float, po: float, p: np.ndarray) -> float:
     """Signed flow function f_i [Pa] of a chamber at ``pi`` against a port at ``po``.
 
@@ -152,7 +155,7 @@ def flow(pi: float, po: float, p: np.ndarray) -> float:
     return -pi * fbar(po / pi, p)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def alpha_beta(t: float, p: np.ndarray) -> tuple[float, float]:
     """alpha(t) in [1, zeta] and beta(t) > 0 (bounded sinusoidal variation about the mean)."""
     w = _TWO_PI * p[P_VFREQ] * t
@@ -167,7 +170,7 @@ def alpha_beta(t: float, p: np.ndarray) -> tuple[float, float]:
     return a, b
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def volumes(x: float, p: np.ndarray) -> tuple[float, float]:
     """Chamber volumes V_l, V_r [m^3] (kept above 10 % of the dead volume in a stop)."""
     vl = p[P_VDL] + p[P_SL] * x
@@ -179,7 +182,7 @@ def volumes(x: float, p: np.ndarray) -> tuple[float, float]:
     return vl, vr
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chamber_flows(pl: float, pr: float, direction: float, p: np.ndarray) -> tuple[float, float]:
     """Flow functions (f_l, f_r) [Pa] for the spool direction (>= 0: left to supply)."""
     if direction >= 0.0:
@@ -187,7 +190,7 @@ def chamber_flows(pl: float, pr: float, direction: float, p: np.ndarray) -> tupl
     return flow(pl, p[P_PE], p), flow(pr, p[P_PS], p)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def force_h(pl: float, pr: float, x: float, direction: float, p: np.ndarray) -> float:
     """h of eq. 10 [N/(s m)] for the given spool direction, so that dF/dt = -alpha g + beta h u."""
     vl, vr = volumes(x, p)
@@ -200,14 +203,14 @@ def force_h(pl: float, pr: float, x: float, direction: float, p: np.ndarray) -> 
     return -hu_over_absu
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def force_g(pl: float, pr: float, x: float, v: float, p: np.ndarray) -> float:
     """g of eq. 9 [N/s]: S_l P_l dV_l/dt / V_l - S_r P_r dV_r/dt / V_r."""
     vl, vr = volumes(x, p)
     return p[P_SL] * pl * p[P_SL] * v / vl + p[P_SR] * pr * p[P_SR] * v / vr
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def load_motion(t: float, p: np.ndarray) -> tuple[float, float, float]:
     """Imposed position [m], velocity [m/s], acceleration [m/s^2] (load_mode 'motion')."""
     w = _TWO_PI * p[P_MF]
@@ -215,7 +218,7 @@ def load_motion(t: float, p: np.ndarray) -> tuple[float, float, float]:
     return p[P_MC] + a * math.sin(w * t), a * w * math.cos(w * t), -a * w * w * math.sin(w * t)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _forces_s(x: float, v: float, z: float, t: float, p: np.ndarray) -> tuple[float, float, float, float]:
     """(friction force, dz/dt, load force, end-stop force) [N, m/s, N, N]."""
     fc = p[P_FC]
@@ -246,13 +249,13 @@ def _forces_s(x: float, v: float, z: float, t: float, p: np.ndarray) -> tuple[fl
     return ffr, dz, fload, fstop
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _forces(y: np.ndarray, t: float, p: np.ndarray) -> tuple[float, float, float, float]:
     """:func:`_forces_s` of a state vector ``y``."""
     return _forces_s(y[S_X], y[S_V], y[S_Z], t, p)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rhs(x: float, v: float, pl: float, pr: float, z: float, sp: float, spr: float, t: float,
          u_cmd: float, p: np.ndarray) -> tuple[float, float, float, float, float, float, float]:
     """Right-hand side of the 7 continuous states, as scalars (no allocation in the hot loop).
@@ -300,7 +303,7 @@ def _rhs(x: float, v: float, pl: float, pr: float, z: float, sp: float, spr: flo
     return dx, dv, dpl, dpr, dz, dsp, dspr
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def derivatives(y: np.ndarray, t: float, u_cmd: float, p: np.ndarray, dy: np.ndarray) -> None:
     """Right-hand side of the continuous states ``y[:N_CONT]`` into ``dy`` (SI per second)."""
     d = _rhs(y[S_X], y[S_V], y[S_PL], y[S_PR], y[S_Z], y[S_SP], y[S_SPR], t, u_cmd, p)
@@ -308,7 +311,7 @@ def derivatives(y: np.ndarray, t: float, u_cmd: float, p: np.ndarray, dy: np.nda
         dy[i] = d[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rk4_period(s: np.ndarray, u_cmd: float, p: np.ndarray) -> None:
     """Advance the continuous states of row ``s`` by one control period, command held.
 
@@ -373,14 +376,14 @@ def rk4_period(s: np.ndarray, u_cmd: float, p: np.ndarray) -> None:
     s[S_BETA_T] = be
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _quantize(val: float, q: float) -> float:
     if q > 0.0:
         return q * math.floor(val / q + 0.5)
     return val
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def measure(s: np.ndarray, p: np.ndarray, n_pl: float, n_pr: float, n_x: float, first: bool) -> None:
     """Sample the sensors: noisy, quantized pressures and position, filtered velocity.
 
@@ -401,7 +404,7 @@ def measure(s: np.ndarray, p: np.ndarray, n_pl: float, n_pr: float, n_x: float, 
     s[S_XM] = xm
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def reset_state(s: np.ndarray, p: np.ndarray, n_pl: float, n_pr: float, n_x: float) -> None:
     """Initial state from the parameters (piston at rest, valve centred) and a first sample."""
     for i in range(N_STATE):
@@ -419,7 +422,7 @@ def reset_state(s: np.ndarray, p: np.ndarray, n_pl: float, n_pr: float, n_x: flo
     measure(s, p, n_pl, n_pr, n_x, True)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def mass_flows(s: np.ndarray, p: np.ndarray) -> tuple[float, float]:
     """Mass flows into the left and right chambers [kg/s] at the current state."""
     spool = s[S_SP] if int(p[P_VORD]) > 0 else s[S_UCMD]

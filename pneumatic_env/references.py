@@ -46,7 +46,7 @@ N_REF = R_PH + N_COMP_MAX
 _TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def ref_eval(r: np.ndarray, t: float) -> tuple[float, float]:
     """(F_d(t) [N], dF_d/dt [N/s]) of reference vector ``r``."""
     kind = int(r[R_KIND])

@@ -101,7 +101,7 @@ PARALLEL_MIN_ENVS = 8
 
 # ------------------------------------------------------------------------------------------
 # jitted kernels
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _fill_info(s: np.ndarray, p: np.ndarray, info: np.ndarray, i: int) -> None:
     """Column ``i`` of the (N_INFO, N) info array, in INFO_FLOAT_KEYS order (as env._info)."""
     info[0, i] = s[K.S_T]
@@ -127,7 +127,7 @@ def _fill_info(s: np.ndarray, p: np.ndarray, info: np.ndarray, i: int) -> None:
     info[20, i] = s[K.S_BETA_T]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _step_one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
               A: np.ndarray, PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray,
               OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray, max_steps: int,
@@ -147,7 +147,7 @@ def _step_one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.nda
     return 1 if CFG[i, CL.G_K0] + CFG[i, CL.G_N] > NOISE.shape[1] else 0
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _step_parallel(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
                    PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
                    PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
@@ -166,7 +166,7 @@ def _step_parallel(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarra
     return refill
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _step_serial(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
                  PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
                  PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
@@ -182,7 +182,7 @@ def _step_serial(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
     return refill
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _prepare_actions(raw: np.ndarray, skip: np.ndarray, a: np.ndarray, clipped: np.ndarray) -> int:
     """Clip ``raw`` into ``a`` (float64) and flag ``clipped``; return the bad index or -1.
 
@@ -209,7 +209,7 @@ def _prepare_actions(raw: np.ndarray, skip: np.ndarray, a: np.ndarray, clipped: 
     return bad
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _reset_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, CS: np.ndarray,
                 CFG: np.ndarray, OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray,
                 IDX: np.ndarray, INFO: np.ndarray) -> None:

@@ -101,7 +101,9 @@ def test_flow_constants_match_model_md() -> None:
 @given(pr=st.floats(0.0, 1.0), zeta=st.floats(1.05, 1.67))
 def test_fbar_matches_hand_formula(pr: float, zeta: float) -> None:
     _, p = plant(zeta=zeta, alpha=1.0)
-    assert K.fbar(pr, p) == pytest.approx(hand_fbar(pr, zeta), rel=1e-12, abs=1e-15)
+    # absolute 1e-12 on a function of size ~0.7: near pr -> 1 the hand formula's 1 - pr^k
+    # cancels, so a relative tolerance would test the reference's rounding, not the kernel
+    assert K.fbar(pr, p) == pytest.approx(hand_fbar(pr, zeta), rel=1e-12, abs=1e-12)
 
 
 def test_fbar_zero_at_equal_pressures() -> None:
