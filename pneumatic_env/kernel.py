@@ -158,13 +158,16 @@ def flow(pi: float, po: float, p: np.ndarray) -> float:
 @njit(cache=True, error_model="numpy")
 def alpha_beta(t: float, p: np.ndarray) -> tuple[float, float]:
     """alpha(t) in [1, zeta] and beta(t) > 0 (bounded sinusoidal variation about the mean)."""
-    w = _TWO_PI * p[P_VFREQ] * t
-    a = p[P_ALPHA] + p[P_AVAR] * math.sin(w + p[P_APH])
+    a = p[P_ALPHA]
+    b = p[P_BETA]
+    if p[P_AVAR] != 0.0 or p[P_BVAR] != 0.0:  # skip two sines per evaluation when constant
+        w = _TWO_PI * p[P_VFREQ] * t
+        a += p[P_AVAR] * math.sin(w + p[P_APH])
+        b += p[P_BVAR] * math.sin(w + p[P_BPH])
     if a < 1.0:
         a = 1.0
     elif a > p[P_ZETA]:
         a = p[P_ZETA]
-    b = p[P_BETA] + p[P_BVAR] * math.sin(w + p[P_BPH])
     if b < 1e-3:
         b = 1e-3
     return a, b
