@@ -1,6 +1,7 @@
 """The hardware environment: interface parity with the simulation, the emulated rig, the
 NI-DAQmx backend against a fake of the nidaqmx task API, and the safety layer under injected
-faults.  Tests that start the emulator process keep their episodes to about a second."""
+faults.  Tests that start the emulator process keep their episodes to about a second.
+"""
 
 from __future__ import annotations
 
@@ -215,7 +216,8 @@ def _tasks() -> tuple[FakeTask, FakeTask]:
 
 def fake_env(base: Any = None, **overrides: Any) -> tuple[PneumaticForceHardwareEnv, FakeRig]:
     """The hardware env on a :class:`FakeRig`.  The watchdog waits 1 s unless a test sets it:
-    a shared, loaded host can stall a test for more than the preset's 50 ms."""
+    a shared, loaded host can stall a test for more than the preset's 50 ms.
+    """
     safety = {"watchdog_timeout": 1.0, **overrides.pop("safety", {})}
     hw = make_hardware_config("emulated", safety=safety, **overrides)
     drv = FakeRig(hw)
@@ -327,7 +329,10 @@ def test_check_action_matches_the_simulation() -> None:
 
 def test_gymnasium_and_sb3_checkers() -> None:
     from gymnasium.utils import env_checker as C
-    from gymnasium.utils.passive_env_checker import env_reset_passive_checker, env_step_passive_checker
+    from gymnasium.utils.passive_env_checker import (
+        env_reset_passive_checker,
+        env_step_passive_checker,
+    )
     from stable_baselines3.common.env_checker import check_env as sb3_check
 
     env, _ = fake_env()
@@ -720,7 +725,8 @@ def _check_emulator_after(info: dict, drv: EmulatedRig, st: dict) -> None:
 def test_design1_tracks_a_sine_on_the_emulated_rig() -> None:
     """Design 1, unchanged (its ControllerState reads the measured info keys), on the emulated
     rig in lock-step: the loop, volts, calibration and safety run in real time, the plant
-    advances one period per loop period (so a loaded host cannot wreck the trajectory)."""
+    advances one period per loop period (so a loaded host cannot wreck the trajectory).
+    """
     rms, info, drv, st = _track_sine_with_design1("lockstep")
     # Design 1 in simulation at 1 ms: 0.75 N rms; no control at all: ~64 N rms
     assert rms < 1.5, rms
@@ -732,7 +738,8 @@ def test_design1_tracks_a_sine_on_the_emulated_rig() -> None:
 def test_design1_tracks_a_sine_on_the_realtime_emulated_rig() -> None:
     """The same in real time: the plant follows the wall clock.  Marked slow because it needs
     a host that is not overloaded (a stall of hundreds of ms with the valve open is a real
-    runaway, which the safety layer then stops)."""
+    runaway, which the safety layer then stops).
+    """
     rms, info, drv, st = _track_sine_with_design1("realtime")
     assert rms < 5.0, rms
     assert st["t_plant"] == pytest.approx(info["time"], abs=0.2)  # the plant follows the wall clock
@@ -741,7 +748,8 @@ def test_design1_tracks_a_sine_on_the_realtime_emulated_rig() -> None:
 
 def test_lockstep_emulator_reproduces_the_simulation() -> None:
     """The whole hardware stack on a lock-step, noise-free emulator gives the trajectory of
-    ``simulate()`` with the same plant at the same 1 ms period (base Design 1, zero residual)."""
+    ``simulate()`` with the same plant at the same 1 ms period (base Design 1, zero residual).
+    """
     quiet = {"pressure_noise": 0.0, "position_noise": 0.0}
     env = PneumaticForceHardwareEnv("emulated", base="design1",
                                     emulator={"mode": "lockstep", "plant": quiet},
@@ -858,3 +866,60 @@ def test_make_driver_picks_the_backend() -> None:
     emu.close()
     ni.close()
     assert isinstance(Calibration(), Calibration)
+
+
+def test_cli_read_and_first_run_on_the_emulated_rig(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    import argparse
+
+    import yaml
+
+    from pneumatic_env.hardware import cli
+
+    data = yaml.safe_load((ROOT / "configs" / "hardware" / "emulated.yaml").read_text())
+    data["default"]["emulator"]["mode"] = "lockstep"
+    data["default"]["safety"]["watchdog_timeout"] = 1.0
+    data["default"]["safety"]["max_overruns"] = 10**6
+    cfg = tmp_path / "rig.yaml"
+    cfg.write_text(yaml.safe_dump(data))
+    parser = argparse.ArgumentParser()
+    cli.add_arguments(parser)
+    assert cli.main(parser.parse_args(["read", "--config", str(cfg), "--seconds", "0.2"])) == 0
+    out = capsys.readouterr().out
+    assert "200 samples" in out and "envelope: OK" in out and "354." in out  # 354.5 kPa at rest
+    csv = tmp_path / "run.csv"
+    args = parser.parse_args(["run", "--config", str(cfg), "--seconds", "1.2", "--amplitude", "40",
+                              "--t-start", "0.5", "--csv", str(csv)])
+    assert cli.main(args) == 0
+    out = capsys.readouterr().out
+    rms = float(out.split("rms ")[1].split(" N")[0])
+    assert rms < 1.5, out
+    tr = np.loadtxt(csv, delimiter=",", skiprows=1)
+    assert tr.shape == (1200, 8) and np.all((tr[:, 4] >= 0) & (tr[:, 4] <= 10))
+    with pytest.raises(ConfigError, match="seconds"):
+        cli.main(parser.parse_args(["run", "--config", str(cfg), "--seconds", "0"]))
+
+
+def test_frame_skip_reward_and_render() -> None:
+    """An agent step holds its action for ``frame_skip`` periods; the reward is the
+    simulation's formula; ``render`` draws the trace."""
+    env, drv = fake_env(frame_skip=5, action_rate_penalty=0.5)
+    env.render_mode = "rgb_array"
+    try:
+        _, info0 = env.reset(seed=0, options={"reference": SINE})
+        n0 = len(drv.writes)
+        _, r, _, _, info = env.step(np.array([0.2], np.float32))
+        assert info["time"] - info0["time"] == pytest.approx(5e-3, abs=1e-9)  # the fake's clock
+        assert drv.writes[n0:] == [pytest.approx(6.0)] * 5
+        assert r < 0
+        img = env.render()
+        assert img is not None and img.ndim == 3 and img.shape[2] == 3
+    finally:
+        env.close()
+    env, _ = fake_env(action_rate_penalty=0.5)
+    try:
+        env.reset(seed=0, options={"reference": SINE})
+        _, r, _, _, info = env.step(np.array([0.2], np.float32))
+        a = float(np.float32(0.2))
+        assert r == pytest.approx(-(info["force_error"] ** 2) / 10.0**2 - 0.5 * a * a, rel=1e-12)
+    finally:
+        env.close()

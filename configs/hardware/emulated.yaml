@@ -39,6 +39,6 @@ default:
     reset_plant: true         # reset() puts the emulated piston back at its initial state
     integration_period: 1.0e-4  # s, the plant's RK4 grid inside the emulator (4 substeps)
     substeps: 4
-    reply_timeout: 0.5        # s, the emulated DAQ timeout
+    reply_timeout: 2.0        # s: the emulated DAQ timeout (catches a hung child; a loaded host stalls 100s of ms)
     startup_timeout: 120.0    # s (the first start compiles the jitted plant)
     plant: {}                 # overrides of the emulated "true" plant, e.g. {beta: 0.6}

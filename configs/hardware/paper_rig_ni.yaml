@@ -19,7 +19,7 @@ default:
     p_left: Dev1/ai0          # SDE-10 on the left chamber (port 2 of the valve)
     p_right: Dev1/ai1         # SDE-10 on the right chamber (port 4)
     x: Dev1/ai2               # MLD-POT-500 wiper
-    valve: Dev1/ao0           # MPYE-5 set point (pin 4 of its connector)
+    valve: Dev1/ao0           # MPYE-5 set-point input (0..10 V)
     terminal: RSE             # nidaqmx.constants.TerminalConfiguration member name
     ai_min: -10.0             # V: wider than the sensors' 0..10 V, so a fault reads implausible
     ai_max: 10.0

@@ -45,7 +45,7 @@ __all__ = [
 
 
 def make_driver(hw: HardwareConfig, nidaqmx_module: Any = None) -> BaseDriver:
-    """The driver ``hw.driver`` names, configured from ``hw`` (not opened yet)."""
+    """Build the driver ``hw.driver`` names, configured from ``hw`` (not opened yet)."""
     if hw.driver == "emulated":
         from .emulator import EmulatedRig
 

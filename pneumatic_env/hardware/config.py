@@ -82,7 +82,7 @@ class EmulatorOptions:
     reset_plant: bool = True
     integration_period: float = 1e-4
     substeps: int = 4
-    reply_timeout: float = 0.5
+    reply_timeout: float = 2.0
     startup_timeout: float = 120.0
     plant: dict[str, Any] = field(default_factory=dict)
 
@@ -189,7 +189,7 @@ class HardwareConfig:
         return self.env.plant
 
     def emulated_plant(self) -> PlantParams:
-        """The emulator's "true" plant: nominal + ``emulator.plant`` on the emulator's RK4 grid."""
+        """Return the emulator's "true" plant: nominal + ``emulator.plant``, on its RK4 grid."""
         kw = dict(self.emulator.plant)
         kw.setdefault("control_period", self.emulator.integration_period)
         kw.setdefault("substeps", self.emulator.substeps)

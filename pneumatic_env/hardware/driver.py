@@ -85,7 +85,7 @@ class SensorCalibration:
         return self.gain * volts + self.offset
 
     def to_volts(self, value: float) -> float:
-        """The sensor's output [V] for an SI value, saturated to [v_min, v_max] like a real one."""
+        """Return the sensor's output [V] for an SI value, saturated to [v_min, v_max] like a real one."""
         v = (value - self.offset) / self.gain
         return min(max(v, self.v_min), self.v_max)
 
@@ -177,7 +177,7 @@ class Calibration:
         return cls(**kw)
 
     def sensors(self) -> tuple[SensorCalibration, SensorCalibration, SensorCalibration]:
-        """The three sensor calibrations in :data:`SENSOR_CHANNELS` order."""
+        """Return the three sensor calibrations in :data:`SENSOR_CHANNELS` order."""
         return self.p_left, self.p_right, self.x
 
 
@@ -269,9 +269,10 @@ class RigDriver(Protocol):
 
 
 class LoopTimer:
-    """Paces a loop at ``period`` [s] with ``time.perf_counter``: sleep, then spin the last
-    ``spin`` [s] (``time.sleep`` wakes up late by tens of microseconds on a general-purpose
-    OS).  A tick that comes too late does not try to catch up: the schedule re-anchors at the
+    """Pace a loop at ``period`` [s] with ``time.perf_counter``.
+
+    Sleep, then spin the last ``spin`` [s] (``time.sleep`` wakes up late by tens of
+    microseconds on a general-purpose OS).  Small lateness is absorbed on the fixed grid.  A tick that comes too late does not try to catch up: the schedule re-anchors at the
     late tick, so one overrun is reported once instead of as a burst of zero-length periods.
     """
 
@@ -343,8 +344,8 @@ class BaseDriver(ABC):
     def _close(self) -> None:
         """Disconnect (the valve was set to neutral just before)."""
 
-    def _tick(self) -> None:
-        """Called once per control period before the wait (the lock-step emulator advances)."""
+    def _tick(self) -> None:  # noqa: B027 - an optional hook, empty by default
+        """Run once per control period before the wait (the lock-step emulator advances)."""
 
     def _sample_time(self, t_before: float, truth: PlantTruth | None) -> float:
         """Time stamp [s] of the reading whose read call started at ``t_before``.
@@ -402,8 +403,10 @@ class BaseDriver(ABC):
         return SensorSample(t, v, c.p_left.to_si(v[0]), c.p_right.to_si(v[1]), c.x.to_si(v[2]), truth)
 
     def write_volts(self, volts: float) -> float:
-        """Write a set point [V], clamped to the valve range; a non-finite one writes neutral
-        and raises :class:`HardwareError` (it never reaches the valve).
+        """Write a set point [V], clamped to the valve range; return the volts written.
+
+        A non-finite set point never reaches the valve: neutral is written and
+        :class:`HardwareError` raised.
         """
         valve = self.calibration.valve
         with self._lock:
@@ -434,7 +437,7 @@ class BaseDriver(ABC):
             return False
 
     def reset_plant(self, seed: int | None = None) -> bool:
-        """A real rig cannot be reset by software."""
+        """Return False: a real rig cannot be reset by software."""
         return False
 
     def close(self) -> None:

@@ -65,9 +65,7 @@ _AUTH_ENV = "PNEUMATIC_EMULATOR_AUTHKEY"
 
 @njit(cache=True)
 def advance_plant(s: np.ndarray, p: np.ndarray, u: float, n: int) -> None:
-    """Integrate plant row ``s`` over ``n`` periods of ``p``'s control period, spool command
-    ``u`` [m] held.
-    """
+    """Integrate plant row ``s`` over ``n`` control periods of ``p``, spool command ``u`` [m] held."""
     umax = p[K.P_UMAX]
     if u > umax:
         u = umax
@@ -88,7 +86,7 @@ def _calibration_from_dict(d: dict[str, Any]) -> Calibration:
 
 def _emulator_main(conn: Any, plant: dict[str, Any], calib: dict[str, Any], hw_period: float,
                    mode: str, seed: int) -> None:  # pragma: no cover - runs in the child
-    """The child process: serve the pipe until told to close or orphaned."""
+    """Serve the connection in the child process until told to close or orphaned."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     ppid = os.getppid()
     params = PlantParams(**plant)
@@ -191,7 +189,7 @@ class EmulatedRig(BaseDriver):
     """
 
     def __init__(self, plant: PlantParams, calibration: Calibration, period: float,
-                 mode: str = "realtime", seed: int = 0, reply_timeout: float = 0.5,
+                 mode: str = "realtime", seed: int = 0, reply_timeout: float = 2.0,
                  startup_timeout: float = 120.0, spin: float = 1e-4) -> None:
         super().__init__(calibration, period, spin)
         n = period / plant.control_period
@@ -348,8 +346,10 @@ class EmulatedRig(BaseDriver):
         return True
 
     def status(self) -> dict[str, Any]:
-        """The child's counters: writes, reads, non-finite and out-of-range set points received,
-        min/max/last volts received, plant time [s], true state.
+        """Return the child's counters and state.
+
+        Writes, reads, non-finite and out-of-range set points received, min/max/last volts
+        received, plant time [s], true position [m] and pressures [Pa].
         """
         with self._lock:
             self._require_open()

@@ -200,7 +200,7 @@ class PneumaticForceHardwareEnv(gym.Env):
 
     # ------------------------------------------------------------------------------------
     def render(self) -> np.ndarray | None:
-        """An RGB picture of the recent trace (measured pressures), as the simulation's."""
+        """Return an RGB picture of the recent trace (measured pressures), as the simulation's."""
         if self.render_mode is None:
             gym.logger.warn("render() called without render_mode='rgb_array'")
             return None

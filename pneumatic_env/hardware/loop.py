@@ -57,7 +57,7 @@ _TWO_PI = 2.0 * math.pi
 
 
 def check_action(action: Any) -> tuple[float, bool]:
-    """The simulation's action rule: shape (1,) or scalar, finite, clipped to [-1, 1].
+    """Apply the simulation's action rule: shape (1,) or scalar, finite, clipped to [-1, 1].
 
     Returns (action, clipped); raises :class:`ActionError` for a wrong shape or NaN/inf.
     """
@@ -108,8 +108,10 @@ def ingest_sample(s: np.ndarray, p: np.ndarray, r: np.ndarray, plm: float, prm: 
 
 
 def make_base_controller(base: Any, plant: Any) -> Any:
-    """A :class:`baselines.design1.ControllerState` for ``base`` ("design1", "design2" or a
-    Design1/Design2 instance), its nominal model on the hardware period; ``None`` for none.
+    """Build the base controller's :class:`baselines.design1.ControllerState`.
+
+    ``base``: "design1", "design2", a Design1/Design2 instance, or ``None`` (returns None).
+    The controller's nominal model runs on the hardware period.
     """
     if base is None:
         return None
@@ -371,8 +373,9 @@ class HardwareLoop:
         return self.latch.reason or self.terminated_reason
 
     def info(self, clipped: bool) -> dict[str, Any]:
-        """The simulation's ``info`` keys (true values from the emulator, NaN on a real rig)
-        plus :data:`HARDWARE_INFO_EXTRAS`.
+        """Return the simulation's ``info`` keys plus :data:`HARDWARE_INFO_EXTRAS`.
+
+        True plant values come from the emulator; they are NaN on a real rig.
         """
         s = self.s
         p = self.p

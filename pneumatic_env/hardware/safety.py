@@ -191,7 +191,7 @@ class Watchdog:
             self._thread.start()
 
     def kick(self, armed: bool) -> None:
-        """A command was just written; ``armed``: it is not neutral."""
+        """Record that a command was just written; ``armed``: it is not neutral."""
         self._last = time.perf_counter()
         self._armed = armed
 
