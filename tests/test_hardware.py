@@ -778,6 +778,12 @@ def test_killed_emulator_makes_step_raise_and_leaves_no_orphan() -> None:
         env.unwrapped.rearm()
         env.reset()
         env.step(np.zeros(1, np.float32))  # neutral: a host stall cannot trip the watchdog here
+        # a reply to an abandoned request (e.g. a read interrupted by Ctrl-C) is never taken
+        # for the answer to a later one
+        t_now = drv.status()["t_plant"]
+        drv._send(("r", -1))
+        time.sleep(0.1)
+        assert drv.read().truth.t_plant >= t_now + 0.09
         pid = drv.pid
         os.kill(pid, signal.SIGKILL)
         drv._proc.wait(timeout=5)

@@ -147,7 +147,7 @@ def _emulator_main(conn: Any, plant: dict[str, Any], calib: dict[str, Any], hw_p
                 truth = (s[K.S_T], s[K.S_PL], s[K.S_PR], s[K.S_X], s[K.S_V], spool,
                          s[K.S_ALPHA_T], s[K.S_BETA_T],
                          p[K.P_SL] * s[K.S_PL] - p[K.P_SR] * s[K.S_PR])
-                conn.send(("r", volts, truth))
+                conn.send(("r", msg[-1], volts, truth))
             elif op == "t":
                 if mode == "lockstep":
                     advance_plant(s, p, u, n_hw)
@@ -157,17 +157,17 @@ def _emulator_main(conn: Any, plant: dict[str, Any], calib: dict[str, Any], hw_p
                 K.reset_state(s, p, 0.0, 0.0, 0.0)
                 t0 = time.perf_counter()
                 n_done = 0
-                conn.send(("reset",))
+                conn.send(("reset", msg[-1]))
             elif op == "status":
                 out = dict(stats)
                 out.update(t_plant=s[K.S_T], x=s[K.S_X], p_left=s[K.S_PL], p_right=s[K.S_PR],
                            spool_command=u, n_stop_samples=s[K.S_NSTOP])
-                conn.send(("status", out))
+                conn.send(("status", msg[-1], out))
             elif op == "close":
                 volts_in = v_neutral
                 u = cal.valve.spool(v_neutral)
                 stats["last_volts"] = v_neutral
-                conn.send(("closed", dict(stats)))
+                conn.send(("closed", msg[-1], dict(stats)))
                 break
         except (BrokenPipeError, EOFError, OSError):
             break
@@ -209,6 +209,7 @@ class EmulatedRig(BaseDriver):
         self._conn: Any = None
         self.pid: int | None = None
         self.final_stats: dict[str, Any] | None = None
+        self._seq = 0
         self._t_clock0 = 0.0
         self._n_ticks = 0
         self._plant_offset: float | None = None
@@ -291,7 +292,14 @@ class EmulatedRig(BaseDriver):
             raise self._dead("link to the emulator process lost", exc) from exc
 
     def _request(self, msg: tuple, tag: str, timeout: float) -> tuple:
-        self._send(msg)
+        """Send ``msg`` with a sequence number; return the reply that carries it.
+
+        Replies to requests abandoned by an exception (a timeout, Ctrl-C) arrive later and are
+        dropped here, so a read never returns an older sample than the one it asked for.
+        """
+        self._seq += 1
+        seq = self._seq
+        self._send((*msg, seq))
         deadline = time.perf_counter() + timeout
         while True:
             try:
@@ -301,13 +309,12 @@ class EmulatedRig(BaseDriver):
                 rep = self._conn.recv()
             except (EOFError, ConnectionError, OSError) as exc:
                 raise self._dead("link to the emulator process lost", exc) from exc
-            if rep[0] == tag:
+            if rep[0] == tag and rep[1] == seq:
                 return rep
-            # a reply to a request abandoned by an exception: drop it
 
     def _read_raw(self) -> tuple[tuple[float, float, float], PlantTruth | None]:
         rep = self._request(("r",), "r", self.reply_timeout)
-        return tuple(rep[1]), PlantTruth(*rep[2])  # type: ignore[return-value]
+        return tuple(rep[2]), PlantTruth(*rep[3])  # type: ignore[return-value]
 
     def _write_raw(self, volts: float) -> None:
         self._send(("w", float(volts)))
@@ -353,7 +360,7 @@ class EmulatedRig(BaseDriver):
         """
         with self._lock:
             self._require_open()
-            return dict(self._request(("status",), "status", max(self.reply_timeout, 2.0))[1])
+            return dict(self._request(("status",), "status", max(self.reply_timeout, 2.0))[2])
 
     def _close(self) -> None:
         if self._proc is None:
@@ -361,7 +368,7 @@ class EmulatedRig(BaseDriver):
         try:
             if self._conn is not None and self._proc.poll() is None:
                 rep = self._request(("close",), "closed", 2.0)
-                self.final_stats = dict(rep[1])
+                self.final_stats = dict(rep[2])
         except HardwareError:
             pass
         self._reap()
