@@ -233,6 +233,32 @@ def _pid_gone(pid: int) -> bool:
         return True
 
 
+def _emulator_children() -> list[int]:
+    """Pids of live emulator processes whose parent is this test process (Linux /proc)."""
+    out = []
+    for d in Path("/proc").glob("[0-9]*"):
+        try:
+            stat = (d / "stat").read_text()
+            cmd = (d / "cmdline").read_bytes()
+        except OSError:
+            continue
+        fields = stat.rsplit(")", 1)[-1].split()
+        if int(fields[1]) == os.getpid() and b"pneumatic_env.hardware.emulator" in cmd and fields[0] != "Z":
+            out.append(int(d.name))
+    return out
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _no_emulator_left_behind() -> Any:
+    """Every test of this module must leave no emulator process running."""
+    yield
+    if Path("/proc/self/stat").exists():
+        deadline = time.time() + 5.0
+        while _emulator_children() and time.time() < deadline:
+            time.sleep(0.05)
+        assert _emulator_children() == []
+
+
 # ---------------------------------------------------------------------------------------
 # interface parity with the simulation
 def test_spaces_and_info_keys_identical_to_the_simulation() -> None:
