@@ -7,6 +7,7 @@ Units are SI throughout (m, m/s, Pa, s, kg/s).
 
 from __future__ import annotations
 
+import decimal
 import json
 import math
 import os
@@ -16,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from pneumatic_env import kernel as K
@@ -73,11 +74,22 @@ def hand_constants(zeta: float) -> tuple[float, float, float]:
 
 
 def hand_fbar(pr: float, zeta: float) -> float:
-    """Reduced flow function of the down/up pressure ratio, written out by hand."""
+    """Reduced flow function of the down/up pressure ratio, written out by hand.
+
+    Evaluated in 50-digit decimal arithmetic: near pr -> 1 the float form
+    ``1 - pr**((zeta-1)/zeta)`` cancels (an absolute error up to C2 sqrt(eps) ~ 4e-8), so a
+    float reference could not judge the kernel there.
+    """
     c1, c2, pcr = hand_constants(zeta)
     if pr <= pcr:
         return c1
-    return c2 * pr ** (1.0 / zeta) * math.sqrt(1.0 - pr ** ((zeta - 1.0) / zeta))
+    with decimal.localcontext() as ctx:
+        ctx.prec = 50
+        p, z = decimal.Decimal(pr), decimal.Decimal(zeta)
+        ln_p = p.ln()
+        inner = 1 - ((z - 1) / z * ln_p).exp()
+        val = decimal.Decimal(c2) * (ln_p / z).exp() * inner.sqrt()
+    return float(val)
 
 
 # ---------------------------------------------------------------------------------------
@@ -99,6 +111,9 @@ def test_flow_constants_match_model_md() -> None:
 
 @settings(max_examples=200, deadline=None)
 @given(pr=st.floats(0.0, 1.0), zeta=st.floats(1.05, 1.67))
+@example(pr=0.9999999999999999, zeta=1.5)
+@example(pr=1.0 - 1e-12, zeta=1.3997)
+@example(pr=0.5283, zeta=1.3997)
 def test_fbar_matches_hand_formula(pr: float, zeta: float) -> None:
     _, p = plant(zeta=zeta, alpha=1.0)
     # absolute 1e-12 on a function of size ~0.7: near pr -> 1 the hand formula's 1 - pr^k
