@@ -50,7 +50,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from .. import kernel as K
 from ..exceptions import HardwareError
@@ -63,15 +62,16 @@ _IDLE_POLL = 0.002  # s
 _AUTH_ENV = "PNEUMATIC_EMULATOR_AUTHKEY"
 
 
-@njit(cache=True)
 def advance_plant(s: np.ndarray, p: np.ndarray, u: float, n: int) -> None:
-    """Integrate plant row ``s`` over ``n`` control periods of ``p``, spool command ``u`` [m] held."""
+    """Integrate plant row ``s`` over ``n`` control periods of ``p``, spool command ``u`` [m] held.
+
+    A Python loop over the jitted :func:`kernel.rk4_period` (a few us per call), not a cached
+    jitted wrapper: numba's cache does not notice when a *called* function changes, so a
+    cached wrapper could keep running an old plant.
+    """
     umax = p[K.P_UMAX]
-    if u > umax:
-        u = umax
-    elif u < -umax:
-        u = -umax
-    for _ in range(n):
+    u = min(max(float(u), -umax), umax)
+    for _ in range(int(n)):
         K.rk4_period(s, u, p)
 
 

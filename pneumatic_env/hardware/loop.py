@@ -31,7 +31,6 @@ import time
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from .. import closed_loop as CL
 from .. import kernel as K
@@ -74,7 +73,6 @@ def check_action(action: Any) -> tuple[float, bool]:
     return a, False
 
 
-@njit(cache=True)
 def ingest_sample(s: np.ndarray, p: np.ndarray, r: np.ndarray, plm: float, prm: float, xm: float,
                   t: float, dt: float, first: bool) -> None:
     """Write a calibrated sample into state row ``s`` (layout ``closed_loop.N_ROW``).
@@ -83,7 +81,8 @@ def ingest_sample(s: np.ndarray, p: np.ndarray, r: np.ndarray, plm: float, prm: 
     after the previous sample.  The velocity filter is :func:`kernel.measure`'s (raw
     derivative of the position through a 1st-order low-pass at ``velocity_filter_frequency``)
     evaluated with the actual ``dt``; the reference, force and error slots as
-    ``closed_loop._sample``; the error integral as in ``closed_loop.step_row``.
+    ``closed_loop._sample``; the error integral as in ``closed_loop.step_row``.  Plain Python
+    around the jitted ``ref_eval`` (a cached jitted wrapper would not see changes in it).
     """
     s[K.S_T] = t
     s[K.S_PLM] = plm
