@@ -788,7 +788,7 @@ def test_lockstep_emulator_reproduces_the_simulation() -> None:
     plant = env.hw.plant.replace(**quiet, substeps=40)
     run = simulate(plant, SINE, Design1(nominal=env.hw.plant), duration=0.8, noise=False)
     ref = run.column("force_measured")
-    assert np.max(np.abs(np.array(fm) - ref)) < 0.2
+    assert np.max(np.abs(np.array(fm) - ref)) < 1e-6  # measured: identical to the last bit
 
 
 def test_killed_emulator_makes_step_raise_and_leaves_no_orphan() -> None:
