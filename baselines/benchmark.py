@@ -476,6 +476,7 @@ def _load_policy(path: str | Path) -> Any:
     except OSError as exc:
         raise PolicyLoadError(f"--policy {str(path)!r}: cannot be read: {exc}") from exc
     try:
+        from agents.evaluate import policy_logs  # noqa: F401  (needed by run_policy: check now)
         from agents.policy import load_policy
     except ImportError as exc:
         raise PolicyLoadError(
