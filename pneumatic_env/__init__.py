@@ -11,12 +11,43 @@
 
 from __future__ import annotations
 
-from gymnasium.envs.registration import register, registry
+import hashlib as _hashlib
+import os as _os
+import sys as _sys
+from pathlib import Path as _Path
 
-from .config import EnvConfig, load_config
-from .exceptions import ActionError, ConfigError, PneumaticForceError
-from .params import PlantParams
-from .references import Reference
+
+def _set_numba_cache_dir() -> None:
+    """Key numba's on-disk cache by a hash of this project's sources.
+
+    Numba invalidates a cached function only when *its own* file changes, so an edit of
+    ``kernel.py`` would leave callers in ``closed_loop.py`` running stale machine code.  A
+    cache folder per source hash makes every edit recompile everything.  An explicit
+    ``NUMBA_CACHE_DIR`` is respected.
+    """
+    if "NUMBA_CACHE_DIR" in _os.environ:
+        return
+    root = _Path(__file__).resolve().parent.parent
+    h = _hashlib.sha1()
+    for pkg in ("pneumatic_env", "baselines", "agents"):
+        for f in sorted((root / pkg).rglob("*.py")):
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+    base = _Path(_os.environ.get("XDG_CACHE_HOME") or _Path.home() / ".cache")
+    cache = str(base / "pneumatic-force" / f"numba-{h.hexdigest()[:16]}")
+    _os.environ["NUMBA_CACHE_DIR"] = cache
+    if "numba" in _sys.modules:  # already imported: its config was read, update it
+        _sys.modules["numba"].config.CACHE_DIR = cache
+
+
+_set_numba_cache_dir()
+
+from gymnasium.envs.registration import register, registry  # noqa: E402
+
+from .config import EnvConfig, load_config  # noqa: E402
+from .exceptions import ActionError, ConfigError, PneumaticForceError  # noqa: E402
+from .params import PlantParams  # noqa: E402
+from .references import Reference  # noqa: E402
 
 __all__ = [
     "ActionError",

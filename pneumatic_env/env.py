@@ -85,6 +85,16 @@ INFO_KEYS: tuple[str, ...] = (
     "v_filtered", "spool", "spool_command", "u_base", "u_residual", "u_applied", "alpha",
     "beta", "action_clipped",
 )
+#: info keys read straight from the state row, and their slots
+_INFO_SLOTS: dict[str, int] = {
+    "time": K.S_T, "force_measured": CL.X_FM, "force_ref": CL.X_FD, "force_ref_rate": CL.X_DFD,
+    "force_error": CL.X_ERR, "p_left": K.S_PL, "p_right": K.S_PR, "p_left_measured": K.S_PLM,
+    "p_right_measured": K.S_PRM, "x": K.S_X, "v": K.S_V, "x_measured": K.S_XM,
+    "v_filtered": K.S_VF, "spool_command": K.S_UCMD, "u_base": CL.X_UBASE,
+    "u_residual": CL.X_URES, "u_applied": CL.X_UAPP, "alpha": K.S_ALPHA_T, "beta": K.S_BETA_T,
+}
+_INFO_FROM_STATE = tuple(_INFO_SLOTS)
+_INFO_IDX = np.array(list(_INFO_SLOTS.values()), dtype=np.intp)
 _NOISE_ROWS = 4096
 _PLANT_NAMES = {f.name for f in dataclasses.fields(PlantParams)}
 _ENV_NAMES = {f.name for f in dataclasses.fields(EnvConfig)} - {"plant", "randomize", "reference"}
@@ -305,32 +315,12 @@ class PneumaticForceEnv(gym.Env):
 
     def _info(self, clipped: bool) -> dict[str, Any]:
         s = self._s
+        info = dict(zip(_INFO_FROM_STATE, s.take(_INFO_IDX).tolist(), strict=True))
         p = self._p
-        spool = s[K.S_SP] if p[K.P_VORD] > 0 else s[K.S_UCMD]
-        return {
-            "time": s[K.S_T],
-            "force_true": p[K.P_SL] * s[K.S_PL] - p[K.P_SR] * s[K.S_PR],
-            "force_measured": s[CL.X_FM],
-            "force_ref": s[CL.X_FD],
-            "force_ref_rate": s[CL.X_DFD],
-            "force_error": s[CL.X_ERR],
-            "p_left": s[K.S_PL],
-            "p_right": s[K.S_PR],
-            "p_left_measured": s[K.S_PLM],
-            "p_right_measured": s[K.S_PRM],
-            "x": s[K.S_X],
-            "v": s[K.S_V],
-            "x_measured": s[K.S_XM],
-            "v_filtered": s[K.S_VF],
-            "spool": spool,
-            "spool_command": s[K.S_UCMD],
-            "u_base": s[CL.X_UBASE],
-            "u_residual": s[CL.X_URES],
-            "u_applied": s[CL.X_UAPP],
-            "alpha": s[K.S_ALPHA_T],
-            "beta": s[K.S_BETA_T],
-            "action_clipped": clipped,
-        }
+        info["force_true"] = p[K.P_SL] * s[K.S_PL] - p[K.P_SR] * s[K.S_PR]
+        info["spool"] = s[K.S_SP] if p[K.P_VORD] > 0 else s[K.S_UCMD]
+        info["action_clipped"] = clipped
+        return info
 
     def set_trace_logging(self, enabled: bool = True) -> None:
         """Record every 100 us control period (columns ``closed_loop.LOG_COLUMNS``, SI units).
