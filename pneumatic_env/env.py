@@ -6,7 +6,7 @@ proportional servovalve (FESTO MPYE-5) must make its acting force F = S_l P_l - 
 follow a force reference F_d(t).  The plant is the model of MODEL.md (two chambers with
 volume variation, choked/subsonic flow with reversal, polytropic alpha(t), lumped beta(t),
 LuGre friction, end stops, load motion, 100 Hz spool dynamics, noisy quantized sensors),
-integrated with RK4 at 25 us inside the paper's 100 us control period.
+integrated with RK4 at 50 us (2 substeps) inside the paper's 100 us control period.
 
 ## Action Space
 ``Box(-1, 1, (1,), float32)``: the spool command normalised by u_max = 2 mm (-1 <-> 0 V,

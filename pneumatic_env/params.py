@@ -106,7 +106,7 @@ class PlantParams:
     velocity_filter_frequency: float = _f(50.0, "Hz", "corner of the 1st-order filter on the differentiated position", _A)
     # --- integration ----------------------------------------------------------------------
     control_period: float = _f(1e-4, "s", "control (sampling) period", "paper Sec. 6")
-    substeps: int = _f(4, "-", "RK4 substeps per control period (25 us each by default)", "tests/test_physics.py::test_step_size")
+    substeps: int = _f(2, "-", "RK4 substeps per control period (50 us each by default)", "tests/test_physics.py::test_step_size")
 
     def __post_init__(self) -> None:
         self.validate()

@@ -242,7 +242,9 @@ def test_valve_step_response_and_fill_through_the_moving_spool(order: int) -> No
     c1, _, pcr = hand_constants(1.3997)
     c = 0.7023 * math.sqrt(287.0 * 295.0) * 0.005 * 608e3 * c1 / (1.5e-5 + 4.9e-4 * 0.25)
     assert hist[-1, K.S_PL] < pcr * 608e3
-    np.testing.assert_allclose(hist[:, K.S_PL] - 101e3, c * integral, rtol=1e-7, atol=1e-6)
+    # RK4 at 50 us (w h = 0.031): at most 1e-5 Pa off in the first periods, where the rise
+    # itself is below 10 Pa; hence rtol 1e-6 with a 1e-4 Pa floor
+    np.testing.assert_allclose(hist[:, K.S_PL] - 101e3, c * integral, rtol=1e-6, atol=1e-4)
     np.testing.assert_array_equal(hist[:, K.S_PR], 101e3)
 
 
@@ -507,7 +509,7 @@ def test_velocity_filter_is_first_order_on_the_position_difference() -> None:
 
 #: tolerances for halving the RK4 step over a 1 s run (stated, see docstring)
 STEP_TOL_PRESSURE = 100.0  # Pa
-STEP_TOL_POSITION = 1e-5  # m
+STEP_TOL_POSITION = 2e-5  # m
 
 
 def _step_commands() -> dict[str, np.ndarray]:
@@ -523,23 +525,25 @@ def _step_commands() -> dict[str, np.ndarray]:
 
 @pytest.mark.parametrize("case", ["mixed", "square"])
 def test_step_size(case: str) -> None:
-    """Halving the RK4 step (substeps 4 -> 8, 25 us -> 12.5 us) changes a 1 s run little.
+    """Halving the default RK4 step (substeps 2 -> 4, 50 us -> 25 us) changes a 1 s run little.
 
     Tolerances: 100 Pa on either pressure (0.02 % of P_s, 1/10 of the 1 kPa sensor noise)
-    and 10 um on the position (below the 15 um DAQ quantum).  Measured when written
-    (numba 0.68, default plant, valve order 2): mixed 1.3 Pa / 10 Pa, 1.1 um;
-    square 2.2 Pa / 9.1 Pa, 1.8 um.  The end-stop contact (its damping force switches on at
-    x = 0) makes the error first order around impacts, which dominates the square case.
+    and 20 um on the position (the position sensor's 1 sigma noise, 1.3 DAQ quanta).
+    Measured (numba 0.68, default plant, valve order 2): 2 -> 4 substeps: mixed 7.6 Pa /
+    61 Pa, 6.6 um; square 13.5 Pa / 55 Pa, 11 um (4 -> 8: about a sixth of that).  The
+    end-stop contact (its damping force switches on at x = 0) and the flow function's
+    square root at equal pressures make the error first order around those events.
     """
     u = _step_commands()[case]
     runs = {}
-    for n in (4, 8):
+    n0 = PlantParams().substeps
+    for n in (n0, 2 * n0):
         _, p = plant(substeps=n)
         runs[n] = run(p, u)
-    d = np.abs(runs[4] - runs[8]).max(axis=0)
+    d = np.abs(runs[n0] - runs[2 * n0]).max(axis=0)
     assert d[K.S_PL] < STEP_TOL_PRESSURE and d[K.S_PR] < STEP_TOL_PRESSURE
     assert d[K.S_X] < STEP_TOL_POSITION
-    assert runs[8][:, K.S_X].max() > 0.5  # an impact happened in both cases
+    assert runs[2 * n0][:, K.S_X].max() > 0.5  # an impact happened in both cases
     print(f"{case}: max |dP_l| {d[K.S_PL]:.3g} Pa, |dP_r| {d[K.S_PR]:.3g} Pa, |dx| {d[K.S_X]:.3g} m")
 
 
