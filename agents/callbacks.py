@@ -26,7 +26,7 @@ from pneumatic_env.references import Reference
 
 __all__ = ["ValidationCallback", "EVAL_COLUMNS"]
 
-EVAL_COLUMNS = ("timesteps", "wall_time_s", "rms", "peak", "d1_rms", "d1_peak", "rms_ratio")
+EVAL_COLUMNS = ("timesteps", "wall_time_s", "rms", "peak", "d1_rms", "d1_peak", "rms_ratio", "peak_ok")
 
 
 class ValidationCallback(BaseCallback):
@@ -35,13 +35,18 @@ class ValidationCallback(BaseCallback):
     ``plants``, ``references``, ``seeds``: the rows (one list entry per row); ``duration``
     [s] and ``t_start`` [s]: the run and the metric window; ``env_kwargs``: the residual
     env of the policy; ``export``: ``model -> LoadedPolicy`` (binds the VecNormalize
-    statistics); ``out_dir``: where ``eval.csv`` and ``best_policy/`` go.
+    statistics); ``out_dir``: where ``eval.csv`` and ``best_policy/`` go; ``groups``: a
+    label per row (its reference), for the per-reference peak rule (default: one group).
     """
 
     def __init__(self, every_steps: int, plants: Sequence[PlantParams], references: Sequence[Reference],
                  seeds: Sequence[int], duration: float, t_start: float, env_kwargs: Mapping[str, Any],
-                 export: Callable[[Any], Any], out_dir: str | Path, verbose: int = 0) -> None:
+                 export: Callable[[Any], Any], out_dir: str | Path, verbose: int = 0,
+                 groups: Sequence[str] | None = None) -> None:
         super().__init__(verbose)
+        self.groups = list(groups) if groups is not None else ["all"] * len(plants)
+        self.best_ok = False
+        self._d1_rows: np.ndarray | None = None
         self.every_steps = int(every_steps)
         self.plants, self.references, self.seeds = list(plants), list(references), list(seeds)
         self.duration, self.t_start = float(duration), float(t_start)
@@ -63,6 +68,7 @@ class ValidationCallback(BaseCallback):
         m = metrics_from_logs(design1_logs(self.plants, self.references, self.seeds, self.duration,
                                            self.env_kwargs.get("base", "design1"), cfg.plant), self.t_start)
         self.d1 = (float(m[:, 0].mean()), float(m[:, 1].mean()))
+        self._d1_rows = m
         self._next = (self.num_timesteps // self.every_steps + 1) * self.every_steps
         path = self.out_dir / "eval.csv"
         if not path.exists():
@@ -72,7 +78,9 @@ class ValidationCallback(BaseCallback):
         if best.exists():  # resumed run: keep the best so far
             import json
 
-            self.best_rms = float(json.loads(best.read_text()).get("validation", {}).get("rms", np.inf))
+            val = json.loads(best.read_text()).get("validation", {})
+            self.best_rms = float(val.get("rms", np.inf))
+            self.best_ok = bool(val.get("peak_ok", False))
 
     def evaluate(self) -> dict[str, float]:
         """Run the validation now; return and log the metrics."""
@@ -87,15 +95,36 @@ class ValidationCallback(BaseCallback):
                "rms": float(m[:, 1].mean()), "peak": float(m[:, 0].mean()),
                "d1_rms": self.d1[1], "d1_peak": self.d1[0]}
         row["rms_ratio"] = row["rms"] / row["d1_rms"]
+        assert self._d1_rows is not None
+        per_ref = []
+        g = np.array(self.groups)
+        for label in dict.fromkeys(self.groups):
+            sel = g == label
+            per_ref.append((label, float(m[sel, 0].mean()), float(self._d1_rows[sel, 0].mean()),
+                            float(m[sel, 1].mean()), float(self._d1_rows[sel, 1].mean())))
+        ok = all(pk <= d1pk for _, pk, d1pk, _, _ in per_ref)
+        row["peak_ok"] = float(ok)
         self.history.append(row)
-        for k in ("rms", "peak", "d1_rms", "d1_peak", "rms_ratio"):
+        for k in ("rms", "peak", "d1_rms", "d1_peak", "rms_ratio", "peak_ok"):
             self.logger.record(f"eval/{k}", row[k])
         with (self.out_dir / "eval.csv").open("a", newline="") as f:
             csv.writer(f).writerow([row[c] for c in EVAL_COLUMNS])
-        if row["rms"] < self.best_rms:
-            self.best_rms = row["rms"]
+        refs_path = self.out_dir / "eval_refs.csv"
+        new = not refs_path.exists()
+        with refs_path.open("a", newline="") as f:
+            w = csv.writer(f)
+            if new:
+                w.writerow(("timesteps", "reference", "peak", "d1_peak", "rms", "d1_rms"))
+            for label, pk, d1pk, rms, d1rms in per_ref:
+                w.writerow((int(self.num_timesteps), label, pk, d1pk, rms, d1rms))
+        better = (ok and (not self.best_ok or row["rms"] < self.best_rms)) or \
+                 (not ok and not self.best_ok and row["rms"] < self.best_rms)
+        if better:
+            self.best_rms, self.best_ok = row["rms"], ok
             pol.meta["validation"] = {"timesteps": int(self.num_timesteps), "rms": row["rms"], "peak": row["peak"],
-                                      "d1_rms": row["d1_rms"], "d1_peak": row["d1_peak"]}
+                                      "d1_rms": row["d1_rms"], "d1_peak": row["d1_peak"], "peak_ok": ok,
+                                      "per_reference": [dict(zip(("reference", "peak", "d1_peak", "rms", "d1_rms"), r,
+                                                                 strict=True)) for r in per_ref]}
             save_policy(pol, self.out_dir / "best_policy")
         if self.verbose:
             print(f"[validation] {self.num_timesteps} steps: rms {row['rms']:.3f} N (Design 1 {row['d1_rms']:.3f}), "

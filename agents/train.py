@@ -15,6 +15,7 @@ a wrong type raises :class:`~pneumatic_env.exceptions.ConfigError` naming it)::
     vec_env: native             # dummy (one process) | subproc (one process per env) |
                                 # native (agents.residual_vector: one jitted kernel for all)
     torch_threads: 1
+    lr_schedule: constant       # constant | linear (learning_rate -> 0 over the run)
     output_dir: /work/runs/residual_ppo   # default runs/<name> (outside the package)
     env:
       config: wide              # env preset (configs/<name>.yaml) or a path
@@ -183,6 +184,7 @@ class TrainConfig:
     vec_env: str = "dummy"
     torch_threads: int = 1
     device: str = "cpu"
+    lr_schedule: str = "constant"
     output_dir: str | None = None
     env: EnvSection = field(default_factory=EnvSection)
     normalize: NormalizeSection = field(default_factory=NormalizeSection)
@@ -200,7 +202,7 @@ class TrainConfig:
 
 _SECTIONS = {"env": EnvSection, "normalize": NormalizeSection, "reward": RewardSection, "policy": PolicySection,
              "validation": ValidationSection, "checkpoint": CheckpointSection, "logging": LoggingSection}
-_CHOICES = {"algo": ("ppo", "sac"), "vec_env": ("dummy", "subproc", "native"), "env.base": ("design1", "design2"),
+_CHOICES = {"lr_schedule": ("constant", "linear"), "algo": ("ppo", "sac"), "vec_env": ("dummy", "subproc", "native"), "env.base": ("design1", "design2"),
             "policy.activation": ("tanh", "relu", "elu"), "reward.kind": ("env", "abs")}
 _POSITIVE = {"total_timesteps", "n_envs", "torch_threads", "env.residual_scale", "env.agent_period",
              "env.max_episode_steps", "normalize.clip_obs", "normalize.clip_reward",
@@ -474,14 +476,28 @@ def _build_model(cfg: TrainConfig, venv: Any, tb_dir: str | None) -> Any:
         cls = PPO
     else:
         cls = SAC
+    kwargs = dict(cfg.algo_kwargs)
+    if cfg.lr_schedule == "linear":
+        lr0 = float(kwargs.get("learning_rate", 3e-4))
+        kwargs["learning_rate"] = _Linear(lr0)
     try:
         model = cls("MlpPolicy", venv, seed=cfg.seed, policy_kwargs=pk, tensorboard_log=tb_dir, verbose=0,
-                    device=cfg.device, **cfg.algo_kwargs)
+                    device=cfg.device, **kwargs)
     except (TypeError, ValueError, AssertionError) as exc:
         raise ConfigError(f"algo_kwargs: {cls.__name__} refused them: {exc}") from exc
     if cfg.policy.zero_init:
         _zero_init(model, cfg)
     return model
+
+
+class _Linear:
+    """Learning rate falling linearly from ``lr0`` to 0 over the run (SB3 progress 1 -> 0)."""
+
+    def __init__(self, lr0: float) -> None:
+        self.lr0 = lr0
+
+    def __call__(self, progress_remaining: float) -> float:
+        return self.lr0 * progress_remaining
 
 
 def _vecnormalize_of(checkpoint: Path) -> Path:
@@ -550,8 +566,9 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
             rows_p.append(pl)
             rows_r.append(ref)
             rows_s.append(v.noise_seed0 + i)
+    labels = [f"{r.kind} {r.amplitude:g} N {r.frequency:g} Hz" for r in rows_r]
     val_cb = ValidationCallback(v.every_steps, rows_p, rows_r, rows_s, v.duration, v.t_start, env_kwargs,
-                                export, out, verbose=verbose)
+                                export, out, verbose=verbose, groups=labels)
     ck_cb = CheckpointCallback(max(cfg.checkpoint.every_steps // cfg.n_envs, 1), str(out / "checkpoints"),
                                save_vecnormalize=True, save_replay_buffer=cfg.algo == "sac")
     remaining = cfg.total_timesteps - (model.num_timesteps if resume is not None else 0)

@@ -153,6 +153,10 @@ def test_tiny_training_end_to_end(tiny_run: Path) -> None:
     assert list(tiny_run.glob("events.out.tfevents.*")), "no TensorBoard log"
     summary = json.loads((tiny_run / "summary.json").read_text())
     assert summary["timesteps"] == 256
+    refs = (tiny_run / "eval_refs.csv").read_text().splitlines()
+    assert refs[0] == "timesteps,reference,peak,d1_peak,rms,d1_rms" and refs[1].startswith("128,sine 90 N 1 Hz,")
+    best = json.loads((tiny_run / "best_policy" / "policy.json").read_text())["validation"]
+    assert isinstance(best["peak_ok"], bool) and best["per_reference"][0]["reference"] == "sine 90 N 1 Hz"
     pol = load_policy(tiny_run / "policy")
     assert pol.n_obs == 13 and pol.meta["algo"] == "ppo"
     plants = draw_plants(pol.env_kwargs["config"], 2, seed=5)
@@ -254,6 +258,9 @@ def test_sac_tiny_run(tmp_path: Path) -> None:
     ({"validation": {"t_start": 5.0}}, r"validation.t_start=5.0"),
     ({"validation": {"references": [{"kind": "sine", "amp": 3}]}}, r"validation.references\[0\]"),
     ({"logging": {"formats": ["csv", "wandb"]}}, r"logging.formats: 'wandb'"),
+    ({"lr_schedule": "cosine"}, r"lr_schedule='cosine'"),
+    ({"reward": {"kind": "l3"}}, r"reward.kind='l3'"),
+    ({"reward": {"action_rate_penalty": -1.0}}, r"reward.action_rate_penalty=-1.0"),
 ])
 def test_config_errors_are_refused_clearly(data: dict, match: str) -> None:
     with pytest.raises(ConfigError, match=match):

@@ -1,10 +1,11 @@
 # The shipped residual policy: PPO on Design 1, wide randomization, 40 ms reference preview.
 algo: ppo
-total_timesteps: 8000000
+total_timesteps: 6000000
 seed: 0
 n_envs: 16
 vec_env: native
 torch_threads: 1
+lr_schedule: linear         # 3e-4 -> 0 over the run
 env:
   config: wide
   base: design1
@@ -29,7 +30,7 @@ algo_kwargs:
   max_grad_norm: 0.5
 validation:
   every_steps: 500000
-  n_plants: 6
+  n_plants: 20
   plant_seed: 777
   noise_seed0: 900000
   duration: 3.0

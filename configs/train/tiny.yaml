@@ -4,6 +4,7 @@ total_timesteps: 256
 seed: 3
 n_envs: 2
 vec_env: dummy
+lr_schedule: linear
 env:
   config: wide
   base: design1
