@@ -46,7 +46,7 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 # ---- zero residual -----------------------------------------------------------------------
-def test_zero_residual_reproduces_design1() -> None:
+def test_zero_residual_reproduces_design1_bit_for_bit() -> None:
     """A zero residual (through the whole policy path: features, MLP, env) gives Design 1's
     trajectories exactly, on the same plants, references and noise seeds."""
     pol = _zero_policy(hidden=8)
@@ -56,9 +56,7 @@ def test_zero_residual_reproduces_design1() -> None:
     a = policy_logs(pol, plants, refs, seeds, duration=0.6)
     b = design1_logs(plants, refs, seeds, duration=0.6, nominal=read_env_preset("wide").plant)
     assert a.shape == b.shape == (3, 6000, 9)
-    # bit for bit on a fresh checkout; to float tolerance because numba's on-disk cache does
-    # not track callees, so a stale rollout._batch may inline an older (1e-13-equal) kernel
-    np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9)
+    assert np.array_equal(a, b)
 
 
 def test_nonzero_residual_changes_the_trajectory() -> None:
