@@ -27,7 +27,10 @@ from .exceptions import ConfigError
 from .params import LOAD_MODES, PlantParams
 from .references import N_COMP_MAX, REF_KINDS
 
-__all__ = ["EnvConfig", "ReferenceSpec", "load_config", "config_from_dict", "CONFIG_DIR", "preset_path"]
+__all__ = [
+    "EnvConfig", "ReferenceSpec", "load_config", "config_from_dict", "CONFIG_DIR", "preset_path",
+    "read_block",
+]
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 
@@ -219,30 +222,36 @@ def config_from_dict(d: dict[str, Any] | None) -> EnvConfig:
     return EnvConfig(plant=plant, randomize=rand, reference=ref, **env_d)
 
 
-def preset_path(name_or_path: str | Path) -> Path:
-    """Resolve a preset name (``paper_rig``) or a path to a YAML file."""
+def preset_path(name_or_path: str | Path, directory: Path = CONFIG_DIR, what: str = "config") -> Path:
+    """Resolve a preset name (``paper_rig``, looked up in ``directory``) or a path to a YAML file."""
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml") and p.exists():
         return p
-    cand = CONFIG_DIR / f"{name_or_path}.yaml"
+    cand = directory / f"{name_or_path}.yaml"
     if cand.exists():
         return cand
-    if p.exists():
+    if p.is_file():
         return p
-    avail = sorted(q.stem for q in CONFIG_DIR.glob("*.yaml"))
-    raise ConfigError(f"config {str(name_or_path)!r}: no such file or preset (presets: {avail})")
+    avail = sorted(q.stem for q in directory.glob("*.yaml"))
+    raise ConfigError(f"{what} {str(name_or_path)!r}: no such file or preset (presets: {avail})")
 
 
-def load_config(name_or_path: str | Path = "paper_rig", block: str = "default") -> EnvConfig:
-    """Load block ``block`` of a YAML preset (by name in ``configs/`` or by path)."""
-    path = preset_path(name_or_path)
+def read_block(path: Path, block: str = "default") -> Any:
+    """The top-level ``block`` of the YAML file ``path`` (safe_load; errors name the file)."""
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
     if not isinstance(data, dict) or block not in data:
         raise ConfigError(f"{path}: needs a top-level {block!r} block")
+    return data[block]
+
+
+def load_config(name_or_path: str | Path = "paper_rig", block: str = "default") -> EnvConfig:
+    """Load block ``block`` of a YAML preset (by name in ``configs/`` or by path)."""
+    path = preset_path(name_or_path)
+    data = read_block(path, block)
     try:
-        return config_from_dict(data[block])
+        return config_from_dict(data)
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from exc

@@ -76,7 +76,10 @@ from .exceptions import ActionError, ConfigError
 from .params import PlantParams
 from .references import Reference, random_reference
 
-__all__ = ["PneumaticForceEnv", "make_config", "sample_plant", "sample_reference", "INFO_KEYS"]
+__all__ = [
+    "PneumaticForceEnv", "make_config", "sample_plant", "sample_reference", "check_action",
+    "resolve_reference", "INFO_KEYS",
+]
 
 #: Per-step ``info`` keys (physical values, SI units) shared by the sim and hardware envs.
 INFO_KEYS: tuple[str, ...] = (
@@ -156,6 +159,40 @@ def sample_reference(spec: ReferenceSpec, rng: np.random.Generator) -> Reference
                      f1=spec.chirp_f1, duration=spec.chirp_duration, t_step=spec.step_time)
 
 
+def check_action(action: Any) -> tuple[float, bool]:
+    """The action rule shared by the sim and hardware envs: shape (1,) or scalar, finite,
+    clipped to [-1, 1].  Returns (action, clipped); raises ActionError otherwise."""
+    if type(action) is np.ndarray and action.shape == (1,):
+        a = float(action[0])
+    else:
+        arr = np.asarray(action, dtype=np.float64)
+        if arr.shape not in ((1,), ()):
+            raise ActionError(f"action shape {arr.shape}: expected (1,) (the normalised spool command)")
+        a = float(arr.reshape(-1)[0])
+    if not math.isfinite(a):
+        raise ActionError(f"action {a!r} is not finite; the state was not advanced")
+    if a > 1.0:
+        return 1.0, True
+    if a < -1.0:
+        return -1.0, True
+    return a, False
+
+
+def resolve_reference(ref: Reference | dict | None, drawn: Reference) -> Reference:
+    """``reset(options={"reference": ...})``: a Reference, a dict of its fields, or None
+    (take ``drawn``, the config's random draw, which is made either way to keep the stream)."""
+    if ref is None:
+        return drawn
+    if isinstance(ref, Reference):
+        return ref
+    if isinstance(ref, dict):
+        try:
+            return Reference(**ref)
+        except TypeError as exc:
+            raise ConfigError(f"reset options['reference']: {exc}") from exc
+    raise ConfigError("reset options['reference'] must be a Reference or a dict")
+
+
 class PneumaticForceEnv(gym.Env):
     """Force tracking with a pneumatic servo actuator (see the module docstring)."""
 
@@ -233,18 +270,7 @@ class PneumaticForceEnv(gym.Env):
             sample_plant(self.config, rng)  # keep the random stream aligned with a draw
         else:
             self.plant = sample_plant(self.config, rng, pinned)
-        drawn = sample_reference(self.config.reference, rng)
-        if ref is None:
-            self.reference = drawn
-        elif isinstance(ref, Reference):
-            self.reference = ref
-        elif isinstance(ref, dict):
-            try:
-                self.reference = Reference(**ref)
-            except TypeError as exc:
-                raise ConfigError(f"reset options['reference']: {exc}") from exc
-        else:
-            raise ConfigError("reset options['reference'] must be a Reference or a dict")
+        self.reference = resolve_reference(ref, sample_reference(self.config.reference, rng))
         self.plant.fill_array(self._p)
         self._r[:] = self.reference.to_array()
         if noise_seed is not None:
@@ -282,7 +308,7 @@ class PneumaticForceEnv(gym.Env):
     # ------------------------------------------------------------------------------------
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold ``action`` for ``frame_skip`` control periods of 100 us."""
-        a, clipped = self._check_action(action)
+        a, clipped = check_action(action)
         if self._cfg[CL.G_K0] + self._cfg[CL.G_N] > self._noise_rows:
             self._refill_noise()
         sse = CL.step_row(self._s, self._p, self._r, self._noise, a, self._pn, self._c,
@@ -296,22 +322,6 @@ class PneumaticForceEnv(gym.Env):
             s = self._s
             self._trace.append((s[K.S_T], s[CL.X_FM], s[CL.X_FD], s[CL.X_UAPP], s[K.S_PL], s[K.S_PR]))
         return self._obs.copy(), reward, False, False, self._info(clipped)
-
-    def _check_action(self, action: Any) -> tuple[float, bool]:
-        if type(action) is np.ndarray and action.shape == (1,):
-            a = float(action[0])
-        else:
-            arr = np.asarray(action, dtype=np.float64)
-            if arr.shape not in ((1,), ()):
-                raise ActionError(f"action shape {arr.shape}: expected (1,) (the normalised spool command)")
-            a = float(arr.reshape(-1)[0])
-        if not math.isfinite(a):
-            raise ActionError(f"action {a!r} is not finite; the state was not advanced")
-        if a > 1.0:
-            return 1.0, True
-        if a < -1.0:
-            return -1.0, True
-        return a, False
 
     def _info(self, clipped: bool) -> dict[str, Any]:
         s = self._s

@@ -340,17 +340,16 @@ def test_velocity_filter_matches_kernel_measure() -> None:
 
 
 def test_check_action_matches_the_simulation() -> None:
-    sim = PneumaticForceEnv("paper_rig")
-    try:
-        for a in (np.array([0.3], np.float32), 0.5, [2.0], np.array([-3.0]), np.float32(1.0)):
-            assert check_action(a) == sim._check_action(a)
-        for bad in (np.array([np.nan]), [np.inf], np.zeros(2), [[0.1]]):
-            with pytest.raises(ActionError):
-                check_action(bad)
-            with pytest.raises(ActionError):
-                sim._check_action(bad)
-    finally:
-        sim.close()
+    """The hardware loop applies the simulation's one action rule (the same function)."""
+    from pneumatic_env.env import check_action as sim_check_action
+
+    assert check_action is sim_check_action
+    for a, want in ((np.array([0.3], np.float32), (float(np.float32(0.3)), False)), (0.5, (0.5, False)),
+                    ([2.0], (1.0, True)), (np.array([-3.0]), (-1.0, True)), (np.float32(1.0), (1.0, False))):
+        assert check_action(a) == want
+    for bad in (np.array([np.nan]), [np.inf], np.zeros(2), [[0.1]]):
+        with pytest.raises(ActionError):
+            check_action(bad)
 
 
 def test_gymnasium_and_sb3_checkers() -> None:

@@ -31,9 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 
-from ..config import CONFIG_DIR, EnvConfig, config_from_dict
+from ..config import CONFIG_DIR, EnvConfig, config_from_dict, preset_path, read_block
 from ..exceptions import ConfigError
 from ..params import PlantParams
 from .driver import Calibration
@@ -239,28 +238,12 @@ def hardware_config_from_dict(d: dict[str, Any] | None) -> HardwareConfig:
     )
 
 
-def _resolve(name_or_path: str | Path) -> Path:
-    p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") and p.exists():
-        return p
-    cand = HARDWARE_CONFIG_DIR / f"{name_or_path}.yaml"
-    if cand.exists():
-        return cand
-    avail = sorted(q.stem for q in HARDWARE_CONFIG_DIR.glob("*.yaml"))
-    raise ConfigError(f"hardware config {str(name_or_path)!r}: no such file or preset (presets: {avail})")
-
-
 def load_hardware_config(name_or_path: str | Path = "emulated", block: str = "default") -> HardwareConfig:
     """Load block ``block`` of a hardware preset (name in ``configs/hardware/``) or YAML file."""
-    path = _resolve(name_or_path)
+    path = preset_path(name_or_path, HARDWARE_CONFIG_DIR, "hardware config")
+    data = read_block(path, block)
     try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
-    if not isinstance(data, dict) or block not in data:
-        raise ConfigError(f"{path}: needs a top-level {block!r} block")
-    try:
-        return hardware_config_from_dict(data[block])
+        return hardware_config_from_dict(data)
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from exc
 

@@ -71,7 +71,7 @@ from gymnasium import spaces
 
 from .. import closed_loop as CL
 from .. import kernel as K
-from ..env import INFO_KEYS, sample_reference
+from ..env import INFO_KEYS, resolve_reference, sample_reference
 from ..exceptions import ActionError, ConfigError
 from ..references import Reference
 from . import make_driver
@@ -147,18 +147,7 @@ class PneumaticForceHardwareEnv(gym.Env):
         if options:
             raise ConfigError(f"reset options: unknown or rig-impossible key(s) {sorted(options)} "
                               "(a rig's plant parameters cannot be set)")
-        drawn = sample_reference(self.config.reference, self.np_random)
-        if ref is None:
-            self.reference = drawn
-        elif isinstance(ref, Reference):
-            self.reference = ref
-        elif isinstance(ref, dict):
-            try:
-                self.reference = Reference(**ref)
-            except TypeError as exc:
-                raise ConfigError(f"reset options['reference']: {exc}") from exc
-        else:
-            raise ConfigError("reset options['reference'] must be a Reference or a dict")
+        self.reference = resolve_reference(ref, sample_reference(self.config.reference, self.np_random))
         if noise_seed is None:
             noise_seed = int(self.np_random.integers(2**31))
         self.loop.reset(self.reference.to_array(), int(noise_seed))

@@ -34,6 +34,7 @@ import numpy as np
 
 from .. import closed_loop as CL
 from .. import kernel as K
+from ..env import check_action  # noqa: F401  (re-exported: the one action rule)
 from ..exceptions import ActionError, ConfigError, HardwareError, SafetyFault
 from ..references import Reference, ref_eval
 from .config import HardwareConfig
@@ -53,24 +54,6 @@ HARDWARE_INFO_EXTRAS: tuple[str, ...] = (
     "period_achieved", "jitter", "overruns", "watchdog_trips", "fault", "valve_volts",
 )
 _TWO_PI = 2.0 * math.pi
-
-
-def check_action(action: Any) -> tuple[float, bool]:
-    """Apply the simulation's action rule: shape (1,) or scalar, finite, clipped to [-1, 1].
-
-    Returns (action, clipped); raises :class:`ActionError` for a wrong shape or NaN/inf.
-    """
-    arr = np.asarray(action, dtype=np.float64)
-    if arr.shape not in ((1,), ()):
-        raise ActionError(f"action shape {arr.shape}: expected (1,) (the normalised spool command)")
-    a = float(arr.reshape(-1)[0])
-    if not math.isfinite(a):
-        raise ActionError(f"action {a!r} is not finite; nothing was written to the valve but neutral")
-    if a > 1.0:
-        return 1.0, True
-    if a < -1.0:
-        return -1.0, True
-    return a, False
 
 
 def ingest_sample(s: np.ndarray, p: np.ndarray, r: np.ndarray, plm: float, prm: float, xm: float,
