@@ -22,7 +22,7 @@ from pneumatic_env.exceptions import ConfigError
 
 from .residual_vector import ResidualForceVectorEnv  # noqa: F401  (the vector_entry_point)
 
-__all__ = ["ResidualForceEnv", "ResidualForceVectorEnv", "make_base_controller"]
+__all__ = ["ResidualForceEnv", "ResidualForceVectorEnv", "make_base_controller", "residual_config"]
 
 
 def make_base_controller(base: str | Design1 | Design2, nominal: Any = None) -> Design1 | Design2:
@@ -35,6 +35,26 @@ def make_base_controller(base: str | Design1 | Design2, nominal: Any = None) -> 
     if base == "design2":
         return Design2(**kw)
     raise ConfigError(f"base controller {base!r}: must be 'design1', 'design2' or an instance")
+
+
+def residual_config(config: Any, agent_period: float, residual_scale: float, **overrides: Any) -> Any:
+    """The EnvConfig of a residual env: ``frame_skip`` = agent_period / control period.
+
+    Refuses an ``agent_period`` [s] that is not a positive multiple of the control period and a
+    ``residual_scale`` outside [0, 2] (fraction of u_max).
+    """
+    import dataclasses
+
+    cfg = make_config(config, **overrides)
+    n = agent_period / cfg.plant.control_period if agent_period > 0 else 0.0
+    if not agent_period > 0 or abs(n - round(n)) > 1e-6 or round(n) < 1:
+        raise ConfigError(
+            f"agent_period={agent_period} s must be a positive multiple of the control period "
+            f"{cfg.plant.control_period} s"
+        )
+    if not 0.0 <= residual_scale <= 2.0:
+        raise ConfigError(f"residual_scale={residual_scale}: must be in [0, 2] (fraction of u_max)")
+    return dataclasses.replace(cfg, frame_skip=int(round(n)))
 
 
 class ResidualForceEnv(PneumaticForceEnv):
@@ -50,18 +70,7 @@ class ResidualForceEnv(PneumaticForceEnv):
     def __init__(self, config: Any = None, render_mode: str | None = None,
                  base: str | Design1 | Design2 = "design1", residual_scale: float = 0.2,
                  agent_period: float = 1e-3, **overrides: Any) -> None:
-        cfg = make_config(config, **overrides)
-        n = agent_period / cfg.plant.control_period
-        if agent_period <= 0 or abs(n - round(n)) > 1e-6:
-            raise ConfigError(
-                f"agent_period={agent_period} s must be a positive multiple of the control period "
-                f"{cfg.plant.control_period} s"
-            )
-        if not 0.0 <= residual_scale <= 2.0:
-            raise ConfigError(f"residual_scale={residual_scale}: must be in [0, 2] (fraction of u_max)")
-        import dataclasses
-
-        cfg = dataclasses.replace(cfg, frame_skip=int(round(n)))
+        cfg = residual_config(config, agent_period, residual_scale, **overrides)
         self.base_controller = make_base_controller(base, cfg.plant)
         self._base_kind = int(self.base_controller.kind)
         super().__init__(cfg, render_mode=render_mode)

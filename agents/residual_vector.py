@@ -15,14 +15,11 @@ section of :mod:`pneumatic_env.vector`).  Truncation at ``max_episode_steps`` ag
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any
 
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
-from pneumatic_env.env import make_config
-from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.vector import PneumaticForceVectorEnv
 
 __all__ = ["ResidualForceVectorEnv"]
@@ -46,18 +43,9 @@ class ResidualForceVectorEnv(PneumaticForceVectorEnv):
                  step_info: bool = True, parallel: bool | None = None,
                  render_mode: str | None = None, **overrides: Any) -> None:
         # imported here so that agents.residual may import this module at its top
-        from agents.residual import make_base_controller
+        from agents.residual import make_base_controller, residual_config
 
-        cfg = make_config(config, **overrides)
-        n = agent_period / cfg.plant.control_period if agent_period > 0 else 0.0
-        if not agent_period > 0 or abs(n - round(n)) > 1e-6 or round(n) < 1:
-            raise ConfigError(
-                f"agent_period={agent_period} s must be a positive multiple of the control period "
-                f"{cfg.plant.control_period} s"
-            )
-        if not 0.0 <= residual_scale <= 2.0:
-            raise ConfigError(f"residual_scale={residual_scale}: must be in [0, 2] (fraction of u_max)")
-        cfg = dataclasses.replace(cfg, frame_skip=int(round(n)))
+        cfg = residual_config(config, agent_period, residual_scale, **overrides)
         self.base_controller = make_base_controller(base, cfg.plant)
         self._base_kind = int(self.base_controller.kind)
         self.residual_scale = float(residual_scale)
