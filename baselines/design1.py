@@ -91,6 +91,14 @@ class Design1:
         if not self.beta_n > 0:
             raise ConfigError(f"Design1.beta_n={self.beta_n}: must be > 0")
 
+    @classmethod
+    def from_synthesis(cls, result: object, **kw: object) -> Design1:
+        """Design 1 with K and P of an :class:`baselines.lmi.LmiResult` (trace-1 P of the LMIs)."""
+        k = np.asarray(result.K, dtype=float).ravel()  # type: ignore[attr-defined]
+        p = np.asarray(result.P, dtype=float)  # type: ignore[attr-defined]
+        p = 0.5 * (p + p.T)
+        return cls(K=(float(k[0]), float(k[1])), P=tuple(map(tuple, p.tolist())), **kw)  # type: ignore[arg-type]
+
     @property
     def p_inv(self) -> np.ndarray:
         """P^-1 [-]."""

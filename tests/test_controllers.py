@@ -556,3 +556,20 @@ def test_action_is_normalised_float32_and_reset_clears() -> None:
     ctrl.cs[CL.CS_I] = 3.0
     ctrl.reset()
     assert not ctrl.cs.any()
+
+
+def test_design1_from_synthesis_uses_the_lmi_gains_and_p() -> None:
+    """K and P of an LMI result drive Design 1, and it still tracks the paper's sine."""
+    from baselines.lmi import DRegion, synthesize_gains
+
+    res = synthesize_gains(DRegion.paper())
+    d1 = Design1.from_synthesis(res)
+    assert d1.K == pytest.approx(tuple(res.K))
+    np.testing.assert_allclose(np.asarray(d1.P), res.P, atol=1e-12)
+    _, c = d1.arrays()
+    pinv = np.linalg.inv(res.P)
+    assert c[CL.C_PI11] == pytest.approx(pinv[1, 1]) and c[CL.C_PI10] == pytest.approx(pinv[1, 0])
+    ideal = PlantParams(valve_order=0, pressure_noise=0.0, position_noise=0.0,
+                        pressure_quantum=0.0, position_quantum=0.0)
+    _, rms = simulate(ideal, Reference("sine", 90.0, 1.0), d1, 3.0, noise=False).metrics(1.0)
+    assert rms < 1.0
