@@ -39,7 +39,7 @@ def main() -> int:
     ap.add_argument("--train-command", default="benchmarks/train_residual.sh /work/runs/residual_ppo")
     args = ap.parse_args()
 
-    from agents.evaluate import TEST_NOISE_SEED0, TEST_PLANT_SEED, suite_table
+    from agents.evaluate import draw_plants, suite_table
     from agents.policy import load_policy
 
     src = args.run_dir / ("best_policy" if args.which == "best" else "policy")
@@ -61,7 +61,11 @@ def main() -> int:
     print(table)
     print(f"evaluation took {t_eval:.0f} s")
     out = res.to_dict()
-    out.update({"policy": str(src), "which": args.which, "eval_wall_time_s": t_eval})
+    out.update({"policy": str(src), "which": args.which, "eval_wall_time_s": t_eval,
+                "per_plant": {"columns": ["peak", "rms"], "rows": [r.label for r in res.rows],
+                              "plant_beta": [p.beta for p in draw_plants(args.config, args.n_plants)],
+                              "design1": res.raw["design1"].round(4).tolist(),
+                              "policy": res.raw["policy"].round(4).tolist()}})
     (args.dest / "evaluation.json").write_text(json.dumps(out, indent=2) + "\n")
 
     d1, pol_rms = res.mean_rms
@@ -78,7 +82,7 @@ Made by `benchmarks/ship_residual.py {args.run_dir} {args.dest} --which {args.wh
   actor MLP {[w.shape[0] for w, _ in pol.layers[:-1]]} ({pol.activation}), residual authority
   {kw['residual_scale']} u_max, agent period {kw['agent_period'] * 1e3:g} ms, reference preview
   {kw['preview_steps']} samples every {kw['preview_dt'] * 1e3:g} ms. This is the
-  `{args.which}` policy of the run ({'lowest validation rms, at ' + str(val.get('timesteps')) + ' steps' if args.which == 'best' else 'last update'}).
+  `{args.which}` policy of the run ({'chosen by the validation callback at ' + str(val.get('timesteps')) + ' steps: the lowest validation rms among the evaluations where no validation reference has a worse mean peak than Design 1' if args.which == 'best' else 'the last update'}).
 * **Training config**: `train_config.yaml` (resolved copy of `configs/train/{cfg_name}.yaml`).
 * **Training command**: `{args.train_command}`
   (= `pneumatic-force train --config configs/train/{cfg_name}.yaml --output /work/runs/{cfg_name}`).
