@@ -27,7 +27,6 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
@@ -65,9 +64,10 @@ class _Policy(Protocol):
 
 def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequence[Reference],
                 seeds: Sequence[int], duration: float = 3.0, deterministic: bool = True) -> np.ndarray:
-    """Run ``policy`` (a :class:`~agents.policy.LoadedPolicy`) on rows i = (plants[i],
-    references[i], seeds[i]) for ``duration`` [s]; logs (N, n, len(LOG_COLUMNS)) at 100 us.
+    """Run ``policy`` on many rows; return the logs (N, n, len(LOG_COLUMNS)) at 100 us.
 
+    ``policy`` is a :class:`~agents.policy.LoadedPolicy`; row i is (plants[i], references[i],
+    seeds[i]), run for ``duration`` [s].
     One residual env per row, stepped in lockstep so that the policy runs once per agent
     period on the whole batch.  ``seeds[i]`` is the sensor-noise seed (identical noise to
     ``baselines.rollout.simulate_batch(..., seeds=seeds)``).
@@ -100,7 +100,7 @@ def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequ
 
 def design1_logs(plants: Sequence[PlantParams], references: Sequence[Reference], seeds: Sequence[int],
                  duration: float = 3.0, base: Any = "design1", nominal: PlantParams | None = None) -> np.ndarray:
-    """The base controller alone on the same rows (``baselines.rollout.simulate_batch``)."""
+    """Run the base controller alone on the same rows (``baselines.rollout.simulate_batch``)."""
     from agents.residual import make_base_controller
     from baselines.rollout import simulate_batch
 
@@ -184,7 +184,7 @@ class SuiteResult:
         return all(r.pol_peak <= r.d1_peak for r in self.rows)
 
     def to_markdown(self) -> str:
-        """The table in markdown (N, means over plants; +- one standard deviation of the rms)."""
+        """Render the table in markdown (N, means over plants; +- one standard deviation of the rms)."""
         lines = [
             "| table | reference | D1 peak | policy peak | D1 rms | policy rms | rms change |",
             "|---|---|---:|---:|---:|---:|---:|",
@@ -227,7 +227,7 @@ def suite_table(policy: _Policy, n_plants: int = 20, config: Any = "wide",
                 plant_seed: int = TEST_PLANT_SEED, noise_seed0: int = TEST_NOISE_SEED0,
                 duration: float = 3.0, t_start: float = 1.0,
                 suite: Sequence[tuple[str, str, Reference]] = PAPER_SUITE) -> SuiteResult:
-    """The paper-suite table of ``policy`` vs its base controller (Design 1) alone.
+    """Tabulate the paper suite for ``policy`` beside its base controller (Design 1) alone.
 
     Every (reference, plant) pair runs both ways on the same plant, reference and noise.
     ``config`` names the randomization preset the plants are drawn from; the base

@@ -71,7 +71,7 @@ LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # SAC's clamp of its log_std head
 
 
 def feature_map(n_obs: int, preview_steps: int) -> np.ndarray:
-    """The fixed linear feature map (n_obs, n_obs) applied to a residual env observation.
+    """Return the fixed linear feature map (n_obs, n_obs) applied to a residual env observation.
 
     The identity, except rows ``11 .. 11 + preview_steps - 1``: preview sample minus the
     current reference (both / force_scale), so a reference about to change (a tooth drop, a
@@ -90,9 +90,11 @@ def feature_map(n_obs: int, preview_steps: int) -> np.ndarray:
 
 
 def config_block(cfg: Any) -> dict[str, Any]:
-    """An :class:`~pneumatic_env.config.EnvConfig` as a JSON-able ``default:``-style block
-    (plant / randomize / reference / env) that :func:`pneumatic_env.config.config_from_dict`
-    reads back to an equal config."""
+    """Write an :class:`~pneumatic_env.config.EnvConfig` as a JSON-able ``default:`` block.
+
+    The block (plant / randomize / reference / env) is what
+    :func:`pneumatic_env.config.config_from_dict` reads back to an equal config.
+    """
     import dataclasses
 
     env = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)
@@ -123,7 +125,7 @@ class FeatureObservation(gym.ObservationWrapper):
 
 def make_residual_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | None = None,
                       features: bool = False) -> gym.Env:
-    """A :class:`agents.residual.ResidualForceEnv` built from a policy's ``env_kwargs``.
+    """Build a :class:`agents.residual.ResidualForceEnv` from a policy's ``env_kwargs``.
 
     ``features=True`` wraps it in :class:`FeatureObservation` (what the network was trained
     on; :meth:`LoadedPolicy.predict` expects the *raw* observation and applies the map itself).
@@ -230,7 +232,7 @@ class LoadedPolicy:
         return out[0] if single else out
 
     def make_env(self, max_episode_steps: int | None = None) -> gym.Env:
-        """A residual env matching the training one (raw observations)."""
+        """Build a residual env matching the training one (raw observations)."""
         return make_residual_env(self.env_kwargs, max_episode_steps)
 
 
@@ -364,7 +366,7 @@ def _linear_layers(seq: Any) -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
 
 def export_sb3(model: Any, vecnormalize: Any, env_kwargs: Mapping[str, Any],
                meta: Mapping[str, Any] | None = None) -> LoadedPolicy:
-    """A :class:`LoadedPolicy` from a stable-baselines3 PPO/SAC model (MlpPolicy).
+    """Export a stable-baselines3 PPO/SAC model (MlpPolicy) to a :class:`LoadedPolicy`.
 
     ``vecnormalize``: the ``VecNormalize`` wrapper used in training (or ``None`` for no
     normalisation); ``env_kwargs``: what :class:`~agents.residual.ResidualForceEnv` takes.

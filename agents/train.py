@@ -253,7 +253,7 @@ def _check_fields(cls: type, data: Any, where: str) -> dict[str, Any]:
 
 
 def config_from_mapping(data: Any, name: str = "residual") -> TrainConfig:
-    """A :class:`TrainConfig` from parsed YAML, every key and type checked."""
+    """Build a :class:`TrainConfig` from parsed YAML, every key and type checked."""
     top = _check_fields(TrainConfig, data if data is not None else {}, "config")
     kw: dict[str, Any] = {"name": name, **{k: v for k, v in top.items() if k not in _SECTIONS}}
     for sec, cls in _SECTIONS.items():
@@ -324,8 +324,10 @@ def load_train_config(path: str | Path) -> TrainConfig:
 
 # ---- env, model -------------------------------------------------------------------------
 def read_env_preset(name_or_path: str | Path) -> Any:
-    """An env preset (``configs/<name>.yaml`` or a path) as an EnvConfig, read with YAML 1.2
-    floats (``5.0e4`` is a number; PyYAML's YAML 1.1 default reads it as a string)."""
+    """Read an env preset (``configs/<name>.yaml`` or a path) into an EnvConfig.
+
+    With YAML 1.2 floats: ``5.0e4`` is a number (PyYAML's YAML 1.1 default reads a string).
+    """
     from pneumatic_env.config import config_from_dict, preset_path
 
     path = preset_path(name_or_path)
@@ -345,8 +347,10 @@ def _env_config(cfg: TrainConfig) -> Any:
 
 
 def env_kwargs_of(cfg: TrainConfig) -> dict[str, Any]:
-    """The :class:`~agents.residual.ResidualForceEnv` keyword arguments of a training config
-    (the env config fully resolved into a block, so the saved policy is self-contained)."""
+    """Return the :class:`~agents.residual.ResidualForceEnv` keyword arguments of a config.
+
+    The env config is fully resolved into a block, so the saved policy is self-contained.
+    """
     from agents.policy import config_block
 
     env_cfg = _env_config(cfg)
@@ -360,7 +364,7 @@ def env_kwargs_of(cfg: TrainConfig) -> dict[str, Any]:
 
 
 def _make_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
-    """The training VecEnv: raw residual envs (``vec_env``), then :class:`_TrainingWrapper`."""
+    """Build the training VecEnv: raw residual envs (``vec_env``), then the training wrapper."""
     import gymnasium as gym
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv

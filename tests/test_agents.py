@@ -1,5 +1,8 @@
-"""Residual-policy tooling: zero residual = Design 1, tiny training end to end, determinism,
-resume, the policy file format and its errors, config validation."""
+"""Residual-policy tooling.
+
+Zero residual = Design 1, tiny training end to end, determinism, resume, the policy file
+format and its errors, config validation, the shipped policy.
+"""
 
 from __future__ import annotations
 
@@ -12,7 +15,13 @@ import pytest
 
 from agents.evaluate import PAPER_SUITE, design1_logs, draw_plants, policy_logs, suite_table
 from agents.policy import LoadedPolicy, feature_map, load_policy, save_policy
-from agents.train import config_from_mapping, env_kwargs_of, load_train_config, read_env_preset, train
+from agents.train import (
+    config_from_mapping,
+    env_kwargs_of,
+    load_train_config,
+    read_env_preset,
+    train,
+)
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -47,8 +56,11 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 # ---- zero residual -----------------------------------------------------------------------
 def test_zero_residual_reproduces_design1_bit_for_bit() -> None:
-    """A zero residual (through the whole policy path: features, MLP, env) gives Design 1's
-    trajectories exactly, on the same plants, references and noise seeds."""
+    """A zero residual gives Design 1's trajectories exactly.
+
+    Through the whole policy path (features, MLP, env), on the same plants, references and
+    noise seeds.
+    """
     pol = _zero_policy(hidden=8)
     plants = draw_plants("wide", 3, seed=11)
     refs = [PAPER_SUITE[0][2], PAPER_SUITE[9][2], PAPER_SUITE[-1][2]]
@@ -299,3 +311,51 @@ def test_shipped_configs_are_valid() -> None:
     for path in sorted((ROOT / "configs" / "train").glob("*.yaml")):
         cfg = load_train_config(path)
         env_kwargs_of(cfg)
+
+
+# ---- the shipped policy ------------------------------------------------------------------
+SHIPPED = ROOT / "policies" / "residual_ppo"
+
+
+def test_shipped_policy_loads_and_beats_design1_on_held_out_plants() -> None:
+    """A short regression check of the committed policy (the full table is in its README)."""
+    from agents.evaluate import TEST_NOISE_SEED0, TEST_PLANT_SEED
+
+    pol = load_policy(SHIPPED)
+    assert pol.meta["algo"] == "ppo" and pol.env_kwargs["residual_scale"] == 1.0
+    plants = draw_plants("wide", 4, seed=TEST_PLANT_SEED)
+    refs = [PAPER_SUITE[3][2]] * 4  # sine 90 N 1 Hz
+    seeds = [TEST_NOISE_SEED0 + i for i in range(4)]
+    from agents.evaluate import metrics_from_logs
+
+    m_pol = metrics_from_logs(policy_logs(pol, plants, refs, seeds, duration=2.0), t_start=1.0)
+    m_d1 = metrics_from_logs(design1_logs(plants, refs, seeds, duration=2.0,
+                                          nominal=read_env_preset("wide").plant), t_start=1.0)
+    assert m_pol[:, 1].mean() < 0.8 * m_d1[:, 1].mean()
+    assert m_pol[:, 0].mean() < m_d1[:, 0].mean()
+
+
+def test_shipped_policy_runs_on_the_emulated_hardware_env() -> None:
+    """The policy runs unchanged on the hardware env's residual interface.
+
+    Same observation layout; the env applies base + scale * u_max * residual.
+    """
+    import gymnasium as gym
+
+    import pneumatic_env  # noqa: F401  (registers the ids)
+
+    pol = load_policy(SHIPPED)
+    kw = pol.env_kwargs
+    env = gym.make("PneumaticForceHardware-v0", config="emulated", base=kw["base"],
+                   residual_scale=kw["residual_scale"], frame_skip=10, preview_steps=kw["preview_steps"],
+                   preview_dt=kw["preview_dt"], safety={"watchdog_timeout": 1.0})
+    try:
+        assert env.observation_space.shape == (pol.n_obs,)
+        obs, _ = env.reset(seed=0)
+        for _ in range(20):
+            a = pol.predict(obs[None, :])[0].astype(np.float32)
+            obs, _, term, _, info = env.step(a)
+            assert not term and info["fault"] == ""
+            assert info["u_residual"] == pytest.approx(kw["residual_scale"] * 0.002 * float(a[0]), rel=1e-6)
+    finally:
+        env.close()
