@@ -324,20 +324,10 @@ def load_train_config(path: str | Path) -> TrainConfig:
 
 # ---- env, model -------------------------------------------------------------------------
 def read_env_preset(name_or_path: str | Path) -> Any:
-    """Read an env preset (``configs/<name>.yaml`` or a path) into an EnvConfig.
+    """Read an env preset (``configs/<name>.yaml`` or a path) into an EnvConfig."""
+    from pneumatic_env.config import load_config
 
-    With YAML 1.2 floats: ``5.0e4`` is a number (PyYAML's YAML 1.1 default reads a string).
-    """
-    from pneumatic_env.config import config_from_dict, preset_path
-
-    path = preset_path(name_or_path)
-    data = _load_yaml(path)
-    if not isinstance(data, dict) or "default" not in data:
-        raise ConfigError(f"{path}: needs a top-level 'default' block")
-    try:
-        return config_from_dict(data["default"])
-    except ConfigError as exc:
-        raise ConfigError(f"{path}: {exc}") from exc
+    return load_config(name_or_path)
 
 
 def _env_config(cfg: TrainConfig) -> Any:
