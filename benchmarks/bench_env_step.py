@@ -1,7 +1,7 @@
 """Single-env ``step()`` throughput of PneumaticForce-v0, steps/s (target >= 80,000).
 
 Rows, side by side in one run (each step = one 100 us control period at the default
-``frame_skip = 1``, four RK4 substeps inside):
+``frame_skip = 1``, the default RK4 substeps inside):
 
 * ``make``: ``gymnasium.make("PneumaticForce-v0")`` at default settings, with the wrappers
   every user gets (TimeLimit, OrderEnforcing, PassiveEnvChecker); the figure the target is about;

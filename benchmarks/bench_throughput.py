@@ -285,8 +285,11 @@ def main(argv: list[str] | None = None) -> int:
         crel = f"{cpu[bare_name] / cpu[name]:.0%}" if comparable else ""
         print(f"| {name} | {unit} | {med[name]:,.0f} | {min(r):,.0f} - {max(r):,.0f} | {rel} "
               f"| {cpu[name]:,.0f} | {crel} |")
-    print(f"\nbare kernel = {bare:,.0f} control periods/s = {4 * bare:,.0f} RK4 substeps/s "
-          "(4 substeps of 25 us per 100 us period)")
+    from pneumatic_env.params import PlantParams
+
+    nsub = PlantParams().substeps
+    print(f"\nbare kernel = {bare:,.0f} control periods/s = {nsub * bare:,.0f} RK4 substeps/s "
+          f"({nsub} substeps of {100 // nsub} us per 100 us period)")
 
     v1024 = med.get("vector env, N = 1024")
     checks = [
