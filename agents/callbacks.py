@@ -69,7 +69,8 @@ class ValidationCallback(BaseCallback):
                                            self.env_kwargs.get("base", "design1"), cfg.plant), self.t_start)
         self.d1 = (float(m[:, 0].mean()), float(m[:, 1].mean()))
         self._d1_rows = m
-        self._next = (self.num_timesteps // self.every_steps + 1) * self.every_steps
+        # the model's count (the callback's own is only set at the first step): right on resume
+        self._next = (self.model.num_timesteps // self.every_steps + 1) * self.every_steps
         path = self.out_dir / "eval.csv"
         if not path.exists():
             with path.open("w", newline="") as f:
