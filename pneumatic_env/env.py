@@ -178,7 +178,7 @@ def check_action(action: Any) -> tuple[float, bool]:
     return a, False
 
 
-def resolve_reference(ref: Reference | dict | None, drawn: Reference) -> Reference:
+def resolve_reference(ref: Reference | dict | None, drawn: Reference | None = None) -> Reference | None:
     """``reset(options={"reference": ...})``: a Reference, a dict of its fields, or None
     (take ``drawn``, the config's random draw, which is made either way to keep the stream)."""
     if ref is None:

@@ -74,7 +74,15 @@ from numba import njit, prange
 from . import closed_loop as CL
 from . import kernel as K
 from .config import EnvConfig
-from .env import _NOISE_ROWS, _PLANT_NAMES, INFO_KEYS, make_config, sample_plant, sample_reference
+from .env import (
+    _NOISE_ROWS,
+    _PLANT_NAMES,
+    INFO_KEYS,
+    make_config,
+    resolve_reference,
+    sample_plant,
+    sample_reference,
+)
 from .exceptions import ActionError, ConfigError
 from .params import N_PARAMS, PlantParams
 from .references import N_REF, Reference
@@ -236,17 +244,6 @@ def _per_env(name: str, value: Any, n: int, idx: np.ndarray) -> list[Any]:
             )
         return [value[i] for i in idx]
     return [value] * len(idx)
-
-
-def _as_reference(ref: Any) -> Reference:
-    if isinstance(ref, Reference):
-        return ref
-    if isinstance(ref, dict):
-        try:
-            return Reference(**ref)
-        except TypeError as exc:
-            raise ConfigError(f"reset options['reference']: {exc}") from exc
-    raise ConfigError("reset options['reference'] must be a Reference or a dict (or one per sub-env)")
 
 
 def _batched_dict(records: list[dict[str, Any]], idx: np.ndarray, n: int, mask: np.ndarray) -> dict[str, Any]:
@@ -451,7 +448,7 @@ class PneumaticForceVectorEnv(VectorEnv):
         for pl in plants:
             if pl is not None and not isinstance(pl, PlantParams):
                 raise ConfigError("reset options['plant'] must be a PlantParams (or one per sub-env)")
-        refs = [None if r is None else _as_reference(r) for r in refs]
+        refs = [resolve_reference(r) for r in refs]
         for ns in nseeds:
             if ns is not None and (isinstance(ns, bool) or not isinstance(ns, int | np.integer)):
                 raise ConfigError(f"reset options['noise_seed']={ns!r}: must be an int (or one per sub-env)")
