@@ -590,6 +590,7 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
         "output_dir": str(out), "resumed_from": str(resume) if resume else None,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    model.logger.close()  # flush and close progress.csv / TensorBoard before plotting from them
     try:
         plot_training_curve(out, out / "training_curve.png")
     except Exception as exc:  # a plot must not lose a finished training
