@@ -153,7 +153,8 @@ class ControllerState:
     def command(self, p_left: float, p_right: float, x: float, v: float, f_ref: float,
                 f_ref_rate: float) -> float:
         """Spool command [m] from measured pressures [Pa], position [m], filtered velocity
-        [m/s], reference [N] and its derivative [N/s]; advances the integrator by dt."""
+        [m/s], reference [N] and its derivative [N/s]; advances the integrator by dt.
+        """
         vals = (p_left, p_right, x, v, f_ref, f_ref_rate)
         if not all(math.isfinite(float(q)) for q in vals):
             raise ValueError(f"non-finite measurement {vals}")

@@ -161,7 +161,8 @@ def sample_reference(spec: ReferenceSpec, rng: np.random.Generator) -> Reference
 
 def check_action(action: Any) -> tuple[float, bool]:
     """The action rule shared by the sim and hardware envs: shape (1,) or scalar, finite,
-    clipped to [-1, 1].  Returns (action, clipped); raises ActionError otherwise."""
+    clipped to [-1, 1].  Returns (action, clipped); raises ActionError otherwise.
+    """
     if type(action) is np.ndarray and action.shape == (1,):
         a = float(action[0])
     else:
@@ -180,7 +181,8 @@ def check_action(action: Any) -> tuple[float, bool]:
 
 def resolve_reference(ref: Reference | dict | None, drawn: Reference | None = None) -> Reference | None:
     """``reset(options={"reference": ...})``: a Reference, a dict of its fields, or None
-    (take ``drawn``, the config's random draw, which is made either way to keep the stream)."""
+    (take ``drawn``, the config's random draw, which is made either way to keep the stream).
+    """
     if ref is None:
         return drawn
     if isinstance(ref, Reference):

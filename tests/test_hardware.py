@@ -932,7 +932,8 @@ def test_cli_read_and_first_run_on_the_emulated_rig(tmp_path: Path, capsys: pyte
 
 def test_frame_skip_reward_and_render() -> None:
     """An agent step holds its action for ``frame_skip`` periods; the reward is the
-    simulation's formula; ``render`` draws the trace."""
+    simulation's formula; ``render`` draws the trace.
+    """
     env, drv = fake_env(frame_skip=5, action_rate_penalty=0.5)
     env.render_mode = "rgb_array"
     try:

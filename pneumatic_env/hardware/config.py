@@ -31,7 +31,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-
 from ..config import CONFIG_DIR, EnvConfig, config_from_dict, preset_path, read_block
 from ..exceptions import ConfigError
 from ..params import PlantParams
