@@ -43,16 +43,20 @@ __all__ = ["main", "TARGET_STEPS_PER_S"]
 TARGET_STEPS_PER_S = 80_000.0
 
 
-def machine_info() -> dict[str, object]:
-    """CPU, core count, load and library versions, for the record."""
-    cpu = platform.processor() or "unknown"
+def cpu_name() -> str:
+    """The CPU's model name (from /proc/cpuinfo where there is one)."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
+                return line.split(":", 1)[1].strip()
     except OSError:
         pass
+    return platform.processor() or "unknown"
+
+
+def machine_info() -> dict[str, object]:
+    """CPU, core count, load and library versions, for the record."""
+    cpu = cpu_name()
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
     return {
         "cpu": cpu,

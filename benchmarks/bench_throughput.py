@@ -187,15 +187,12 @@ def _layer() -> str:
 
 
 def _machine() -> dict[str, str]:
-    cpu = platform.processor() or "?"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
     import stable_baselines3
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from bench_env_step import cpu_name
+
+    cpu = cpu_name()
 
     return {
         "cpu": cpu,
