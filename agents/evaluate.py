@@ -63,21 +63,27 @@ class _Policy(Protocol):
 
 
 def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequence[Reference],
-                seeds: Sequence[int], duration: float = 3.0, deterministic: bool = True) -> np.ndarray:
+                seeds: Sequence[int], duration: float = 3.0, deterministic: bool = True,
+                nominal: PlantParams | None = None) -> np.ndarray:
     """Run ``policy`` on many rows; return the logs (N, n, len(LOG_COLUMNS)) at 100 us.
 
     ``policy`` is a :class:`~agents.policy.LoadedPolicy`; row i is (plants[i], references[i],
     seeds[i]), run for ``duration`` [s].
     One residual env per row, stepped in lockstep so that the policy runs once per agent
     period on the whole batch.  ``seeds[i]`` is the sensor-noise seed (identical noise to
-    ``baselines.rollout.simulate_batch(..., seeds=seeds)``).
+    ``baselines.rollout.simulate_batch(..., seeds=seeds)``).  ``nominal``: the base
+    controller's model (default: the policy's training preset's plant); give the preset's own
+    nominal plant when the rows come from another rig.  A policy with an observation history
+    is reset before the run.
     """
     from agents.policy import make_residual_env
 
     m = len(plants)
     if not (len(references) == len(seeds) == m) or m == 0:
         raise ConfigError("policy_logs: plants, references and seeds must be non-empty and of one length")
-    envs = [make_residual_env(policy.env_kwargs) for _ in range(m)]
+    envs = [make_residual_env(policy.env_kwargs, nominal=nominal) for _ in range(m)]
+    if hasattr(policy, "reset"):
+        policy.reset()
     period = float(policy.env_kwargs.get("agent_period", 1e-3))
     n_steps = int(round(duration / period))
     if n_steps < 1 or abs(n_steps * period - duration) > 1e-9:

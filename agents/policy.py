@@ -12,6 +12,12 @@ them).  The computation, for a batch of raw env observations ``obs`` of shape (B
 1. features ``x = obs @ feature_map.T`` (a fixed linear map: the identity, except that each
    preview sample F_d(t + k dt) is replaced by its difference to the current reference, so
    the network sees the *change* ahead, see :func:`feature_map`);
+1b. with an observation history (``history: {frames, stride}`` in policy.json, format 2),
+   ``x`` is the stack of the last ``frames`` feature vectors ``stride`` agent steps apart,
+   newest first (:class:`agents.history.History`).  Such a policy is *stateful*: one
+   :meth:`LoadedPolicy.predict` call is one agent step of the batch; call
+   :meth:`LoadedPolicy.reset` at every episode start (or pass ``episode_start``), and a
+   change of batch size starts a fresh history by itself;
 2. normalisation ``x = clip((x - obs_mean) / sqrt(obs_var + eps), -clip_obs, clip_obs)``
    (the frozen running statistics of stable-baselines3's ``VecNormalize``);
 3. the actor MLP ``h = act(W_i h + b_i)`` then ``mu = W_out h + b_out``;
@@ -21,8 +27,10 @@ them).  The computation, for a batch of raw env observations ``obs`` of shape (B
    ``log_std`` head) before the clip/squash.
 
 The action is the normalised residual in [-1, 1] of
-:class:`agents.residual.ResidualForceEnv`; the applied spool command is
-``clip(u_base + residual_scale * u_max * a, -u_max, u_max)``.
+:class:`agents.residual.ResidualForceEnv`, in the residual space that ``env_kwargs`` names
+(``residual_space``: ``"spool"``, the default of files without the key, adds
+``residual_scale * u_max * a`` to the spool command; ``"v"`` adds ``residual_scale * a``
+[N/s] to Design 1's virtual input before its feedback linearization).
 
 :func:`export_sb3` writes this format from a stable-baselines3 PPO or SAC model (and its
 ``VecNormalize``); :func:`load_policy` reads it back and checks it.
@@ -56,7 +64,7 @@ __all__ = [
 ]
 
 FORMAT = "pneumatic-force-residual-policy"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: optional observation history; version 1 files (no history) still load
 _ACTIVATIONS = {
     "tanh": np.tanh,
     "relu": lambda x: np.maximum(x, 0.0),
@@ -124,7 +132,7 @@ class FeatureObservation(gym.ObservationWrapper):
 
 
 def make_residual_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | None = None,
-                      features: bool = False) -> gym.Env:
+                      features: bool = False, nominal: Any = None) -> gym.Env:
     """Build a :class:`agents.residual.ResidualForceEnv` from a policy's ``env_kwargs``.
 
     ``features=True`` wraps it in :class:`FeatureObservation` (what the network was trained
@@ -132,7 +140,7 @@ def make_residual_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | No
     """
     from agents.residual import ResidualForceEnv
 
-    env: gym.Env = ResidualForceEnv(**dict(env_kwargs))
+    env: gym.Env = ResidualForceEnv(**dict(env_kwargs), nominal=nominal)
     if max_episode_steps is not None:
         env = gym.wrappers.TimeLimit(env, max_episode_steps)
     if features:
@@ -164,6 +172,8 @@ class LoadedPolicy:
     log_std: np.ndarray | None = None
     log_std_head: tuple[np.ndarray, np.ndarray] | None = None
     meta: dict[str, Any] = field(default_factory=dict)
+    history_frames: int = 1
+    history_stride: int = 1
 
     def __post_init__(self) -> None:
         if self.activation not in _ACTIVATIONS:
@@ -171,10 +181,18 @@ class LoadedPolicy:
         if self.squash not in ("clip", "tanh"):
             raise PolicyLoadError(f"squash {self.squash!r}: must be 'clip' or 'tanh'")
         n = self.feature_matrix.shape[1] if self.feature_matrix.ndim == 2 else -1
-        if self.feature_matrix.ndim != 2 or self.obs_mean.shape != (self.feature_matrix.shape[0],) \
-                or self.obs_var.shape != self.obs_mean.shape:
+        if self.feature_matrix.ndim != 2 or self.obs_mean.ndim != 1 or self.obs_var.shape != self.obs_mean.shape:
             raise PolicyLoadError("feature map / normalisation statistics have inconsistent shapes")
-        width = self.feature_matrix.shape[0]
+        from agents.history import check_history
+
+        try:
+            self.history_frames, self.history_stride = check_history(self.history_frames, self.history_stride)
+        except Exception as exc:
+            raise PolicyLoadError(str(exc)) from exc
+        width = self.feature_matrix.shape[0] * self.history_frames
+        if self.obs_mean.shape != (width,):
+            raise PolicyLoadError(f"normalisation statistics of length {self.obs_mean.shape[0]}, expected "
+                                  f"{width} ({self.feature_matrix.shape[0]} features x {self.history_frames} frames)")
         if not self.layers:
             raise PolicyLoadError("the policy has no layers")
         for i, (w, b) in enumerate(self.layers):
@@ -190,14 +208,39 @@ class LoadedPolicy:
         self.n_obs = n
         self._scale = 1.0 / np.sqrt(self.obs_var + self.epsilon)
         self._act = _ACTIVATIONS[self.activation]
+        self._history: Any = None
 
     @property
     def agent_period(self) -> float:
         """Agent period [s] the policy was trained at."""
         return float(self.env_kwargs.get("agent_period", 1e-3))
 
-    def _mean_and_latent(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        x = obs @ self.feature_matrix.T
+    @property
+    def stateful(self) -> bool:
+        """True for a policy with an observation history (call :meth:`reset` per episode)."""
+        return self.history_frames > 1
+
+    def _stack(self, x: np.ndarray, episode_start: np.ndarray | None) -> np.ndarray:
+        if self.history_frames == 1:
+            return x
+        from agents.history import History
+
+        h = self._history
+        if h is None or h.n_envs != x.shape[0]:
+            h = self._history = History(x.shape[0], x.shape[1], self.history_frames, self.history_stride)
+            return h.reset(x)
+        out = h.push(x)
+        if episode_start is not None:
+            m = np.asarray(episode_start, dtype=bool).reshape(-1)
+            if m.shape != (x.shape[0],):
+                raise PolicyLoadError(f"episode_start of shape {np.shape(episode_start)}: expected ({x.shape[0]},)")
+            if m.any():
+                out = h.reset(x, m)
+        return out
+
+    def _mean_and_latent(self, obs: np.ndarray, episode_start: np.ndarray | None = None
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        x = self._stack(obs @ self.feature_matrix.T, episode_start)
         x = np.clip((x - self.obs_mean) * self._scale, -self.clip_obs, self.clip_obs)
         for w, b in self.layers[:-1]:
             x = self._act(x @ w.T + b)
@@ -205,11 +248,14 @@ class LoadedPolicy:
         return x @ w.T + b, x
 
     def predict(self, obs: np.ndarray, deterministic: bool = True,
-                rng: np.random.Generator | None = None) -> np.ndarray:
+                rng: np.random.Generator | None = None,
+                episode_start: np.ndarray | None = None) -> np.ndarray:
         """Residual actions in [-1, 1], shape (B, 1), for raw observations (B, n_obs) or (n_obs,).
 
         ``deterministic=False`` samples the Gaussian exploration noise from ``rng``
-        (default: a fresh ``numpy.random.default_rng()``).
+        (default: a fresh ``numpy.random.default_rng()``).  With a history (:attr:`stateful`)
+        every call is one agent step; ``episode_start`` (B,) bools restart the history of
+        the rows whose episode begins with this observation.
         """
         arr = np.asarray(obs, dtype=np.float64)
         single = arr.ndim == 1
@@ -217,7 +263,7 @@ class LoadedPolicy:
             arr = arr[None, :]
         if arr.ndim != 2 or arr.shape[1] != self.n_obs:
             raise PolicyLoadError(f"observation shape {np.shape(obs)}: the policy expects (B, {self.n_obs})")
-        mu, latent = self._mean_and_latent(arr)
+        mu, latent = self._mean_and_latent(arr, episode_start)
         if not deterministic:
             rng = rng or np.random.default_rng()
             if self.squash == "tanh" and self.log_std_head is not None:
@@ -231,9 +277,37 @@ class LoadedPolicy:
         out = np.tanh(mu) if self.squash == "tanh" else np.clip(mu, -1.0, 1.0)
         return out[0] if single else out
 
-    def make_env(self, max_episode_steps: int | None = None) -> gym.Env:
-        """Build a residual env matching the training one (raw observations)."""
-        return make_residual_env(self.env_kwargs, max_episode_steps)
+    def make_env(self, max_episode_steps: int | None = None, nominal: Any = None) -> gym.Env:
+        """Build a residual env matching the training one (raw observations).
+
+        ``nominal`` (a PlantParams): the base controller's model, when the policy runs on a
+        rig other than its training preset's nominal plant.
+        """
+        return make_residual_env(self.env_kwargs, max_episode_steps, nominal=nominal)
+
+    def make_vector_env(self, num_envs: int, nominal: Any = None, **kwargs: Any) -> gym.vector.VectorEnv:
+        """Build the native vector env of the policy's residual env (``num_envs`` plants).
+
+        ``kwargs`` go to :class:`agents.residual_vector.ResidualForceVectorEnv`
+        (``max_episode_steps``, ``autoreset_mode``, ...).
+        """
+        from agents.residual_vector import ResidualForceVectorEnv
+
+        return ResidualForceVectorEnv(num_envs, nominal=nominal, **{**self.env_kwargs, **kwargs})
+
+    def hardware_env_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ``PneumaticForceHardware-v0`` that apply the residual as trained.
+
+        (``base``, ``residual_scale``, ``residual_space``; the rig's own config gives the
+        plant, whose nominal model the base controller then uses.)
+        """
+        kw = self.env_kwargs
+        return {"base": kw.get("base", "design1"), "residual_scale": float(kw["residual_scale"]),
+                "residual_space": kw.get("residual_space", "spool")}
+
+    def reset(self) -> None:
+        """Forget the observation history: the next :meth:`predict` starts a new episode."""
+        self._history = None
 
 
 # ------------------------------------------------------------------------------------------
@@ -260,6 +334,8 @@ def save_policy(policy: LoadedPolicy, path: str | Path) -> Path:
         arrays["log_std_w"], arrays["log_std_b"] = policy.log_std_head
     np.savez_compressed(folder / "policy.npz", **{k: np.asarray(v, dtype=np.float32) for k, v in arrays.items()})
     meta = dict(policy.meta)
+    if policy.history_frames > 1:
+        meta["history"] = {"frames": policy.history_frames, "stride": policy.history_stride}
     meta.update({
         "format": FORMAT, "format_version": FORMAT_VERSION, "env_kwargs": policy.env_kwargs,
         "n_layers": len(policy.layers), "activation": policy.activation, "squash": policy.squash,
@@ -314,6 +390,9 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         n_layers = int(meta["n_layers"])
         layers = [(arrs[f"w{i}"], arrs[f"b{i}"]) for i in range(n_layers)]
         head = (arrs["log_std_w"], arrs["log_std_b"]) if "log_std_w" in arrs else None
+        hist = meta.get("history") or {}
+        if not isinstance(hist, dict):
+            raise PolicyLoadError(f"{jpath}: 'history' must be a mapping {{frames, stride}}")
         pol = LoadedPolicy(
             env_kwargs=dict(meta["env_kwargs"]),
             feature_matrix=arrs["feature_matrix"], obs_mean=arrs["obs_mean"], obs_var=arrs["obs_var"],
@@ -321,6 +400,7 @@ def load_policy(path: str | Path) -> LoadedPolicy:
             activation=str(meta["activation"]), squash=str(meta["squash"]),
             log_std=arrs.get("log_std"), log_std_head=head,
             meta={k: v for k, v in meta.items() if k not in ("env_kwargs",)},
+            history_frames=hist.get("frames", 1), history_stride=hist.get("stride", 1),
         )
     except KeyError as exc:
         raise PolicyLoadError(f"{path}: incomplete policy, missing {exc}") from exc
@@ -365,22 +445,27 @@ def _linear_layers(seq: Any) -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
 
 
 def export_sb3(model: Any, vecnormalize: Any, env_kwargs: Mapping[str, Any],
-               meta: Mapping[str, Any] | None = None) -> LoadedPolicy:
+               meta: Mapping[str, Any] | None = None, history: tuple[int, int] = (1, 1)) -> LoadedPolicy:
     """Export a stable-baselines3 PPO/SAC model (MlpPolicy) to a :class:`LoadedPolicy`.
 
     ``vecnormalize``: the ``VecNormalize`` wrapper used in training (or ``None`` for no
-    normalisation); ``env_kwargs``: what :class:`~agents.residual.ResidualForceEnv` takes.
+    normalisation); ``env_kwargs``: what :class:`~agents.residual.ResidualForceEnv` takes;
+    ``history``: (frames, stride) of the observation history the model was trained on.
     """
     from stable_baselines3 import PPO, SAC
 
-    n_obs = int(model.observation_space.shape[0])
+    frames, stride = history
+    n_in = int(model.observation_space.shape[0])
+    if n_in % frames:
+        raise PolicyLoadError(f"model input of {n_in} features is not {frames} history frames")
+    n_obs = n_in // frames
     fmap = feature_map(n_obs, int(env_kwargs.get("preview_steps", 0)))
     if vecnormalize is not None and getattr(vecnormalize, "norm_obs", False):
         mean = np.asarray(vecnormalize.obs_rms.mean, dtype=np.float64)
         var = np.asarray(vecnormalize.obs_rms.var, dtype=np.float64)
         clip_obs, eps = float(vecnormalize.clip_obs), float(vecnormalize.epsilon)
     else:
-        mean, var, clip_obs, eps = np.zeros(n_obs), np.ones(n_obs), math.inf, 0.0
+        mean, var, clip_obs, eps = np.zeros(n_in), np.ones(n_in), math.inf, 0.0
     log_std = head = None
     if isinstance(model, PPO):
         pol = model.policy
@@ -404,4 +489,4 @@ def export_sb3(model: Any, vecnormalize: Any, env_kwargs: Mapping[str, Any],
     return LoadedPolicy(env_kwargs=dict(env_kwargs), feature_matrix=fmap, obs_mean=mean, obs_var=var,
                         clip_obs=clip_obs if math.isfinite(clip_obs) else 1e30, epsilon=eps,
                         layers=hidden + out, activation=act, squash=squash, log_std=log_std,
-                        log_std_head=head, meta=m)
+                        log_std_head=head, meta=m, history_frames=frames, history_stride=stride)

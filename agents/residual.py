@@ -1,8 +1,17 @@
 """The residual setting: an agent acting every ``agent_period`` on top of a classical base
 controller that keeps running at every 100 us control period inside the jitted loop.
 
-Applied command (every 100 us): ``u = clip(u_base + residual_scale * u_max * a, -u_max, u_max)``
-with ``a`` in [-1, 1] the agent's action, held over the agent period.  The observation is
+The agent's action ``a`` in [-1, 1] is held over the agent period and enters, every 100 us, in
+one of two residual spaces (``residual_space``):
+
+* ``"spool"`` (the default, and what policy files without the key were trained in):
+  ``u = clip(u_base + residual_scale * u_max * a, -u_max, u_max)``, ``residual_scale`` a
+  fraction of u_max.  Its effect on dF/dt is ``beta h residual_scale u_max a``: it grows with
+  h, about 3x at 20 mm from an end stop and 5-7x in contact (``docs/residual.md``).
+* ``"v"`` (Design 1 only): ``residual_scale * a`` [N/s] is added to Design 1's virtual input
+  v *before* the feedback linearization ``u = (v + alpha_n g) / (beta_n h)``, so on the
+  nominal plant it changes dF/dt by ``residual_scale * a`` at every position, supply
+  pressure and piston area (``pneumatic_env.closed_loop.control_command``).  The observation is
 PneumaticForce-v0's with the base command ``u_base / u_max`` inserted at index 10 (the value of
 the last control period of the step); ``info`` carries ``u_base``, ``u_residual`` and
 ``u_applied`` [m].  A zero residual reproduces the base controller exactly.
@@ -25,25 +34,52 @@ from .residual_vector import ResidualForceVectorEnv  # noqa: F401  (the vector_e
 __all__ = ["ResidualForceEnv", "ResidualForceVectorEnv", "make_base_controller", "residual_config"]
 
 
-def make_base_controller(base: str | Design1 | Design2, nominal: Any = None) -> Design1 | Design2:
-    """``"design1"``/``"design2"`` (paper gains, ``nominal`` plant model) or an instance."""
+def make_base_controller(base: Any, nominal: Any = None) -> Design1 | Design2:
+    """The base controller: ``"design1"``/``"design2"`` (paper gains), an instance, or a mapping.
+
+    A mapping ``{"kind": "design1", "K": [K_1, K_2], ...}`` gives other gains (any
+    Design1/Design2 field except the model: ``nominal``, ``alpha_n``, ``beta_n`` come from
+    ``nominal``, a PlantParams, with Table 2's alpha_n, beta_n as Design1's defaults); this
+    is how a policy file stores a retuned base controller in JSON.
+    """
+    from collections.abc import Mapping
+
     if isinstance(base, Design1 | Design2):
         return base
-    kw = {} if nominal is None else {"nominal": nominal}
+    kw: dict[str, Any] = {} if nominal is None else {"nominal": nominal}
     if base == "design1":
         return Design1(**kw)
     if base == "design2":
         return Design2(**kw)
-    raise ConfigError(f"base controller {base!r}: must be 'design1', 'design2' or an instance")
+    if isinstance(base, Mapping):
+        spec = dict(base)
+        kind = spec.pop("kind", "design1")
+        bad = sorted(set(spec) & {"nominal", "alpha_n", "beta_n"})
+        if bad or kind not in ("design1", "design2"):
+            raise ConfigError(f"base controller {base!r}: kind must be 'design1' or 'design2' and the "
+                              f"mapping holds gains only (not {bad})")
+        if "K" in spec:
+            spec["K"] = tuple(spec["K"])
+        if spec.get("P") is not None:
+            spec["P"] = tuple(tuple(r) for r in spec["P"])
+        try:
+            return (Design1 if kind == "design1" else Design2)(**kw, **spec)
+        except TypeError as exc:
+            raise ConfigError(f"base controller {base!r}: {exc}") from exc
+    raise ConfigError(f"base controller {base!r}: must be 'design1', 'design2', a mapping of gains or an instance")
 
 
-def residual_config(config: Any, agent_period: float, residual_scale: float, **overrides: Any) -> Any:
+def residual_config(config: Any, agent_period: float, residual_scale: float,
+                    residual_space: str = "spool", **overrides: Any) -> Any:
     """The EnvConfig of a residual env: ``frame_skip`` = agent_period / control period.
 
-    Refuses an ``agent_period`` [s] that is not a positive multiple of the control period and a
-    ``residual_scale`` outside [0, 2] (fraction of u_max).
+    Refuses an ``agent_period`` [s] that is not a positive multiple of the control period, an
+    unknown ``residual_space`` and a ``residual_scale`` outside its range ([0, 2] fraction of
+    u_max in the spool space, [0, 1e6] N/s in the v space).
     """
     import dataclasses
+
+    CL.residual_space_code(residual_space, residual_scale)
 
     cfg = make_config(config, **overrides)
     n = agent_period / cfg.plant.control_period if agent_period > 0 else 0.0
@@ -52,8 +88,6 @@ def residual_config(config: Any, agent_period: float, residual_scale: float, **o
             f"agent_period={agent_period} s must be a positive multiple of the control period "
             f"{cfg.plant.control_period} s"
         )
-    if not 0.0 <= residual_scale <= 2.0:
-        raise ConfigError(f"residual_scale={residual_scale}: must be in [0, 2] (fraction of u_max)")
     return dataclasses.replace(cfg, frame_skip=int(round(n)))
 
 
@@ -63,18 +97,25 @@ class ResidualForceEnv(PneumaticForceEnv):
     Arguments: ``config`` and plant/env overrides as for PneumaticForce-v0; ``base``
     ("design1", "design2" or a Design1/Design2 instance; its ``nominal`` plant is the
     controller's model, by default the config's plant, *not* the randomized draw);
-    ``residual_scale`` [-] the residual authority as a fraction of u_max; ``agent_period``
-    [s] (a multiple of the 100 us control period).
+    ``residual_scale`` the residual authority (spool space: fraction of u_max [-]; v space:
+    [N/s]); ``residual_space`` ``"spool"`` or ``"v"`` (module docstring); ``agent_period``
+    [s] (a multiple of the 100 us control period); ``nominal`` (a PlantParams, optional):
+    the base controller's model instead of the config's plant (a policy run on another
+    rig's preset uses that rig's nominal model).
     """
 
     def __init__(self, config: Any = None, render_mode: str | None = None,
                  base: str | Design1 | Design2 = "design1", residual_scale: float = 0.2,
-                 agent_period: float = 1e-3, **overrides: Any) -> None:
-        cfg = residual_config(config, agent_period, residual_scale, **overrides)
-        self.base_controller = make_base_controller(base, cfg.plant)
+                 agent_period: float = 1e-3, residual_space: str = "spool", nominal: Any = None,
+                 **overrides: Any) -> None:
+        cfg = residual_config(config, agent_period, residual_scale, residual_space, **overrides)
+        self.base_controller = make_base_controller(base, cfg.plant if nominal is None else nominal)
         self._base_kind = int(self.base_controller.kind)
+        space = CL.residual_space_code(residual_space, residual_scale, self._base_kind)
         super().__init__(cfg, render_mode=render_mode)
         self.residual_scale = float(residual_scale)
+        self.residual_space = residual_space
         self.agent_period = float(agent_period)
         self._pn, self._c = self.base_controller.arrays()
         self._cfg[CL.G_SCALE] = self.residual_scale
+        self._cfg[CL.G_RSPACE] = space

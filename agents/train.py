@@ -20,16 +20,19 @@ a wrong type raises :class:`~pneumatic_env.exceptions.ConfigError` naming it)::
     env:
       config: wide              # env preset (configs/<name>.yaml) or a path
       base: design1             # design1 | design2
-      residual_scale: 1.0       # residual authority, fraction of u_max [-]
+      residual_space: spool     # spool (added to the spool command) | v (added to Design 1's
+                                # virtual input before the feedback linearization)
+      residual_scale: 1.0       # residual authority: fraction of u_max [-] (spool) or N/s (v)
       agent_period: 0.001       # [s], a multiple of the 100 us control period
       max_episode_steps: 2000
       overrides: {preview_steps: 8, preview_dt: 0.005}   # EnvConfig / PlantParams fields
     normalize: {obs: true, reward: true, clip_obs: 10.0, clip_reward: 10.0}
     reward: {kind: abs, scale: 10.0, action_rate_penalty: 0.5}   # or kind: env
-    policy: {net_arch: [64, 64], activation: tanh, log_std_init: -2.0, zero_init: true}
+    policy: {net_arch: [64, 64], activation: tanh, log_std_init: -2.0, zero_init: true,
+             history_frames: 1, history_stride: 1}   # observation history (agents.history)
     algo_kwargs: {learning_rate: 3.0e-4, n_steps: 512, ...}   # PPO(...) / SAC(...) arguments
     validation: {every_steps: 200000, n_plants: 6, plant_seed: 777, noise_seed0: 900000,
-                 duration: 3.0, t_start: 1.0,
+                 duration: 3.0, t_start: 1.0, selection: mean,   # or worst_row
                  references: [{kind: sine, amplitude: 90, frequency: 1}, ...]}
     checkpoint: {every_steps: 500000}
     logging: {formats: [csv, tensorboard], progress_bar: true}
@@ -104,6 +107,7 @@ class EnvSection:
 
     config: str = "wide"
     base: str = "design1"
+    residual_space: str = "spool"
     residual_scale: float = 1.0
     agent_period: float = 1e-3
     max_episode_steps: int = 2000
@@ -137,11 +141,18 @@ class PolicySection:
     activation: str = "tanh"
     log_std_init: float = -2.0
     zero_init: bool = True
+    history_frames: int = 1
+    history_stride: int = 1
 
 
 @dataclass(frozen=True)
 class ValidationSection:
-    """The fixed validation set: plants from ``plant_seed``, noise seeds ``noise_seed0 + i``."""
+    """The fixed validation set: plants from ``plant_seed``, noise seeds ``noise_seed0 + i``.
+
+    ``selection``: how ``best_policy/`` is chosen, ``mean`` (lowest mean rms among the
+    evaluations whose every reference keeps its mean peak at or below Design 1's) or
+    ``worst_row`` (lowest worst-row score, see :class:`agents.callbacks.ValidationCallback`).
+    """
 
     every_steps: int = 200_000
     n_plants: int = 6
@@ -149,6 +160,7 @@ class ValidationSection:
     noise_seed0: int = 900_000
     duration: float = 3.0
     t_start: float = 1.0
+    selection: str = "mean"
     references: list[dict[str, Any]] = field(default_factory=lambda: [
         {"kind": "sine", "amplitude": 90.0, "frequency": 1.0},
         {"kind": "sine", "amplitude": 90.0, "frequency": 3.0},
@@ -203,6 +215,7 @@ class TrainConfig:
 _SECTIONS = {"env": EnvSection, "normalize": NormalizeSection, "reward": RewardSection, "policy": PolicySection,
              "validation": ValidationSection, "checkpoint": CheckpointSection, "logging": LoggingSection}
 _CHOICES = {"lr_schedule": ("constant", "linear"), "algo": ("ppo", "sac"), "vec_env": ("dummy", "subproc", "native"), "env.base": ("design1", "design2"),
+            "env.residual_space": ("spool", "v"), "validation.selection": ("mean", "worst_row"),
             "policy.activation": ("tanh", "relu", "elu"), "reward.kind": ("env", "abs")}
 _POSITIVE = {"total_timesteps", "n_envs", "torch_threads", "env.residual_scale", "env.agent_period",
              "env.max_episode_steps", "normalize.clip_obs", "normalize.clip_reward",
@@ -289,6 +302,12 @@ def _check_details(cfg: TrainConfig) -> None:
         if isinstance(default, int | float) and not isinstance(default, bool) and not is_num \
                 and not (key == "train_freq" and isinstance(val, list)):
             raise ConfigError(f"algo_kwargs.{key}={val!r}: must be a number")
+    from agents.history import check_history
+
+    try:
+        check_history(cfg.policy.history_frames, cfg.policy.history_stride)
+    except ConfigError as exc:
+        raise ConfigError(f"policy.history_frames/history_stride: {exc}") from exc
     if not cfg.reward.action_rate_penalty >= 0:
         raise ConfigError(f"reward.action_rate_penalty={cfg.reward.action_rate_penalty}: must be >= 0")
     v = cfg.validation
@@ -347,9 +366,14 @@ def env_kwargs_of(cfg: TrainConfig) -> dict[str, Any]:
     kw = {"config": config_block(env_cfg), "base": cfg.env.base, "residual_scale": cfg.env.residual_scale,
           "agent_period": cfg.env.agent_period, "preview_steps": env_cfg.preview_steps,
           "preview_dt": env_cfg.preview_dt}
+    if cfg.env.residual_space != "spool":  # policy files without the key are spool-space ones
+        kw["residual_space"] = cfg.env.residual_space
     from agents.policy import make_residual_env
 
-    make_residual_env(kw).close()  # refuse a bad env now, not inside a subprocess
+    try:
+        make_residual_env(kw).close()  # refuse a bad env now, not inside a subprocess
+    except ConfigError as exc:
+        raise ConfigError(f"env: {exc}") from exc
     return kw
 
 
@@ -382,7 +406,8 @@ def _make_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
     else:
         raw = DummyVecEnv([factory] * cfg.n_envs)
     force_scale = float(make_residual_env(env_kwargs).unwrapped.config.force_scale)
-    return _TrainingWrapper(raw, int(env_kwargs.get("preview_steps", 0)), cfg.reward, force_scale)
+    return _TrainingWrapper(raw, int(env_kwargs.get("preview_steps", 0)), cfg.reward, force_scale,
+                            (cfg.policy.history_frames, cfg.policy.history_stride))
 
 
 def _training_wrapper_class() -> type:
@@ -390,6 +415,7 @@ def _training_wrapper_class() -> type:
     import numpy as np
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
+    from agents.history import History
     from agents.policy import feature_map
 
     class TrainingWrapper(VecEnvWrapper):
@@ -400,14 +426,20 @@ def _training_wrapper_class() -> type:
         * (a - a_prev)^2`` with e [N] the measured force error at the end of the step (from
         the raw observation), a robust loss under which the rare large transients of a
         tooth's drop do not drown the ~1 N errors of smooth references.  Monitor statistics
-        (``rollout/ep_rew_mean``) stay the env's reward.
+        (``rollout/ep_rew_mean``) stay the env's reward.  ``history`` (frames, stride): the
+        observation history of :mod:`agents.history`, stacked after the feature map (a
+        finished sub-env's ``terminal_observation`` is stacked on its old history, its new
+        episode starts a fresh one), exactly as :class:`agents.policy.LoadedPolicy` does.
         """
 
-        def __init__(self, venv: Any, preview_steps: int, reward: RewardSection, force_scale: float) -> None:
+        def __init__(self, venv: Any, preview_steps: int, reward: RewardSection, force_scale: float,
+                     history: tuple[int, int] = (1, 1)) -> None:
             n = int(venv.observation_space.shape[0])
             self.matrix = feature_map(n, preview_steps).astype(np.float32)
             bound = float(np.abs(self.matrix).sum(axis=1).max() * np.max(venv.observation_space.high))
-            super().__init__(venv, observation_space=gym.spaces.Box(-bound, bound, (n,), np.float32))
+            self.history = History(venv.num_envs, n, *history)
+            w = self.history.width
+            super().__init__(venv, observation_space=gym.spaces.Box(-bound, bound, (w,), np.float32))
             self.reward_cfg = reward
             self.force_scale = force_scale
             self._prev_a = np.zeros(venv.num_envs)
@@ -416,7 +448,7 @@ def _training_wrapper_class() -> type:
         def reset(self) -> Any:
             obs = self.venv.reset()
             self._prev_a = obs[:, 9].astype(np.float64)
-            return obs @ self.matrix.T
+            return self.history.reset(obs @ self.matrix.T).astype(np.float32)
 
         def step_async(self, actions: np.ndarray) -> None:
             self._actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs), -1.0, 1.0)
@@ -432,16 +464,31 @@ def _training_wrapper_class() -> type:
                 da = self._actions - self._prev_a
                 rew = (-e / self.reward_cfg.scale - self.reward_cfg.action_rate_penalty * da * da).astype(np.float32)
             self._prev_a = np.where(done, 0.0, self._actions)
-            for info in infos:
-                if "terminal_observation" in info:
-                    info["terminal_observation"] = self.matrix @ info["terminal_observation"]
-            return obs @ self.matrix.T, rew, done, infos
+            feats = obs @ self.matrix.T
+            if self.history.frames == 1:
+                for info in infos:
+                    if "terminal_observation" in info:
+                        info["terminal_observation"] = self.matrix @ info["terminal_observation"]
+                return feats, rew, done, infos
+            ends = [i for i, info in enumerate(infos) if "terminal_observation" in info]
+            x = feats.astype(np.float64)
+            for i in ends:  # a finished episode's last observation goes on its own history
+                x[i] = self.matrix @ infos[i]["terminal_observation"]
+            stacked = self.history.push(x)
+            for i in ends:
+                infos[i]["terminal_observation"] = stacked[i].astype(np.float32)
+            if ends:
+                mask = np.zeros(self.num_envs, dtype=bool)
+                mask[ends] = True
+                stacked = self.history.reset(feats, mask)
+            return stacked.astype(np.float32), rew, done, infos
 
     return TrainingWrapper
 
 
-def _TrainingWrapper(venv: Any, preview_steps: int, reward: RewardSection, force_scale: float) -> Any:  # noqa: N802
-    return _training_wrapper_class()(venv, preview_steps, reward, force_scale)
+def _TrainingWrapper(venv: Any, preview_steps: int, reward: RewardSection, force_scale: float,  # noqa: N802
+                     history: tuple[int, int] = (1, 1)) -> Any:
+    return _training_wrapper_class()(venv, preview_steps, reward, force_scale, history)
 
 
 def _zero_init(model: Any, cfg: TrainConfig) -> None:
@@ -549,7 +596,8 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
     meta = {"name": cfg.name, "algo": cfg.algo, "train_config": cfg.to_dict()}
 
     def export(m: Any) -> Any:
-        return export_sb3(m, m.get_vec_normalize_env(), env_kwargs, meta)
+        return export_sb3(m, m.get_vec_normalize_env(), env_kwargs, meta,
+                          (cfg.policy.history_frames, cfg.policy.history_stride))
 
     v = cfg.validation
     val_plants = draw_plants(env_kwargs["config"], v.n_plants, v.plant_seed)
@@ -560,9 +608,10 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
             rows_p.append(pl)
             rows_r.append(ref)
             rows_s.append(v.noise_seed0 + i)
-    labels = [f"{r.kind} {r.amplitude:g} N {r.frequency:g} Hz" for r in rows_r]
+    labels = [f"{r.kind} {r.amplitude:g} N {r.frequency:g} Hz" + (f" offset {r.offset:g} N" if r.offset else "")
+              for r in rows_r]
     val_cb = ValidationCallback(v.every_steps, rows_p, rows_r, rows_s, v.duration, v.t_start, env_kwargs,
-                                export, out, verbose=verbose, groups=labels)
+                                export, out, verbose=verbose, groups=labels, selection=v.selection)
     ck_cb = CheckpointCallback(max(cfg.checkpoint.every_steps // cfg.n_envs, 1), str(out / "checkpoints"),
                                save_vecnormalize=True, save_replay_buffer=cfg.algo == "sac")
     remaining = cfg.total_timesteps - (model.num_timesteps if resume is not None else 0)

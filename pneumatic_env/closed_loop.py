@@ -21,7 +21,8 @@ from numba import njit, prange
 from . import kernel as K
 from .references import ref_eval
 
-__all__ = ["step_row", "step_batch", "design1_law", "design2_law", "N_CTRL", "N_CSTATE", "N_CFG"]
+__all__ = ["step_row", "step_batch", "design1_law", "design2_law", "control_command", "residual_space_code",
+           "RESIDUAL_SPACES", "N_CTRL", "N_CSTATE", "N_CFG"]
 
 # ---- controller parameter vector c ------------------------------------------------------
 C_ALPHA_N = 0  # nominal alpha_n [-]
@@ -49,7 +50,7 @@ N_CSTATE = 6
 # ---- per-step configuration vector cfg ----------------------------------------------------
 G_N = 0  # control periods per agent step
 G_KIND = 1  # 0: agent alone, 1: Design 1 + residual, 2: Design 2 + residual
-G_SCALE = 2  # residual authority (fraction of u_max)
+G_SCALE = 2  # residual authority: fraction of u_max (spool space) or N/s (v space)
 G_FS = 3  # observation force scale [N]
 G_DS = 4  # observation force-rate scale [N/s]
 G_IS = 5  # observation error-integral scale [N s]
@@ -60,7 +61,10 @@ G_DTPREV = 9  # preview spacing [s]
 G_OBSCLIP = 10  # observation clip
 G_K0 = 11  # read position in the noise block
 G_BASEOBS = 12  # 1: include the base command in the observation
-N_CFG = 13
+G_RSPACE = 13  # residual space: 0 spool command, 1 Design 1's virtual input v (see control_command)
+N_CFG = 14
+#: residual spaces by name -> code of cfg[G_RSPACE]
+RESIDUAL_SPACES = {"spool": 0, "v": 1}
 # ---- extra state slots (after the plant's) -------------------------------------------------
 X_FD = K.N_STATE + 0  # reference at the last sample [N]
 X_DFD = K.N_STATE + 1  # its derivative [N/s]
@@ -83,6 +87,18 @@ def design1_law(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: fl
 
     ``pn`` is the controller's *nominal* plant model (packed PlantParams), ``c`` the gains.
     """
+    return design1_law_dv(plm, prm, xm, vf, fd, dfd, pn, c, cs, dt, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def design1_law_dv(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: float,
+                   pn: np.ndarray, c: np.ndarray, cs: np.ndarray, dt: float, dv: float) -> float:
+    """:func:`design1_law` with ``dv`` [N/s] added to the virtual input v before eq. 11.
+
+    u = (v + dv + alpha_n g) / (beta_n h): on the nominal plant dF/dt = v + dv, so ``dv`` acts
+    on the force rate with the same gain at every position, supply pressure and piston area.
+    ``dv == 0`` is Design 1 exactly (the same floating-point operations).
+    """
     force = pn[K.P_SL] * plm - pn[K.P_SR] * prm
     e = force - fd
     integ = cs[CS_I]
@@ -91,6 +107,8 @@ def design1_law(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: fl
     ptx = c[C_PI10] * integ + c[C_PI11] * e
     vnd = -c[C_KAPPA] * (g * g + dfd * dfd + c[C_THETA] * c[C_THETA]) * ptx
     v = v1 + vnd
+    if dv != 0.0:
+        v = v + dv
     num = v + c[C_ALPHA_N] * g
     direction = 1.0 if num >= 0.0 else -1.0
     h = K.force_h(plm, prm, xm, direction, pn)
@@ -146,6 +164,81 @@ def _base_command(s: np.ndarray, r: np.ndarray, kind: int, pn: np.ndarray, c: np
 
 
 @njit(cache=True, error_model="numpy")
+def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, space: int, scale: float,
+                    pn: np.ndarray, c: np.ndarray, cs: np.ndarray, dt: float, umax: float) -> float:
+    """The command [m] applied for one control period; writes X_UBASE, X_URES, X_UAPP of ``s``.
+
+    ``kind`` 0 (no base controller): ``u = action * umax``.  Otherwise the base controller
+    (1: Design 1, 2: Design 2) runs on the measured signals of ``s`` and the residual
+    ``action`` in [-1, 1] enters in the residual space ``space``:
+
+    * 0, spool: ``u = u_base + scale * umax * action`` (``scale`` a fraction of u_max);
+    * 1, v (Design 1 only): ``dv = scale * action`` [N/s] is added to Design 1's virtual
+      input before the division by ``beta_n h`` (see :func:`design1_law_dv`); ``u_base`` is
+      then Design 1's command without ``dv`` at the same h, ``u_res = u - u_base``.
+
+    The sum is clipped to +-``umax`` (the plant's spool limit).  A zero action gives exactly
+    the base controller's command in both spaces.
+    """
+    if kind == 0:
+        base = 0.0
+        res = action * umax
+        u = base + res
+    elif space == 1 and kind == 1:
+        dv = scale * action
+        tot = design1_law_dv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
+                             pn, c, cs, dt, dv)
+        base = tot
+        if dv != 0.0:
+            cu = c[C_UMAX]
+            base = cs[CS_URAW] - dv / (c[C_BETA_N] * cs[CS_H])
+            if not math.isfinite(base):
+                base = 0.0
+            elif base > cu:
+                base = cu
+            elif base < -cu:
+                base = -cu
+        res = tot - base
+        u = tot
+    else:
+        base = _base_command(s, r, kind, pn, c, cs, dt)
+        res = scale * action * umax
+        u = base + res
+    if u > umax:
+        u = umax
+    elif u < -umax:
+        u = -umax
+    s[X_UBASE] = base
+    s[X_URES] = res
+    s[X_UAPP] = u
+    return u
+
+
+def residual_space_code(space: str, scale: float, kind: int = 1) -> int:
+    """Check a residual space name and its authority ``scale``; return the code of cfg[G_RSPACE].
+
+    ``"spool"``: ``scale`` a fraction of u_max in [0, 2]; ``"v"``: ``scale`` [N/s] in
+    [0, 1e6], only on Design 1 (``kind`` 1: Design 2 has no virtual input).
+    """
+    from .exceptions import ConfigError
+
+    if space not in RESIDUAL_SPACES:
+        raise ConfigError(f"residual_space={space!r}: must be one of {sorted(RESIDUAL_SPACES)}")
+    if isinstance(scale, bool) or not isinstance(scale, int | float | np.floating | np.integer) \
+            or not math.isfinite(float(scale)):
+        raise ConfigError(f"residual_scale={scale!r}: must be a finite number")
+    if space == "spool" and not 0.0 <= scale <= 2.0:
+        raise ConfigError(f"residual_scale={scale}: must be in [0, 2] (fraction of u_max) in the spool space")
+    if space == "v":
+        if not 0.0 <= scale <= 1e6:
+            raise ConfigError(f"residual_scale={scale}: must be in [0, 1e6] N/s in the v space")
+        if kind != 1:
+            raise ConfigError("residual_space='v' needs the Design 1 base controller (Design 2 has no "
+                              "virtual input v)")
+    return RESIDUAL_SPACES[space]
+
+
+@njit(cache=True, error_model="numpy")
 def _sample(s: np.ndarray, p: np.ndarray, r: np.ndarray) -> None:
     fd, dfd = ref_eval(r, s[K.S_T])
     s[X_FD] = fd
@@ -173,7 +266,8 @@ def step_row(s: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, act
     """Advance one plant by ``cfg[G_N]`` control periods; return the sum of squared errors [N^2].
 
     ``action`` in [-1, 1] is held over the step: the spool command (agent alone) or the
-    residual (scaled by ``cfg[G_SCALE] * u_max`` and added to the base controller's command).
+    residual of the base controller in the space ``cfg[G_RSPACE]`` with authority
+    ``cfg[G_SCALE]`` (:func:`control_command`).
     ``noise`` is a (B, 3) block of standard normals read from row ``cfg[G_K0]`` on; ``log``
     (n, N_LOG) receives a trace if it has at least n rows.
     """
@@ -184,21 +278,10 @@ def step_row(s: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, act
     k0 = int(cfg[G_K0])
     do_log = log.shape[0] >= n
     sse = 0.0
+    space = int(cfg[G_RSPACE])
+    scale = cfg[G_SCALE]
     for i in range(n):
-        if kind == 0:
-            base = 0.0
-            res = action * umax
-        else:
-            base = _base_command(s, r, kind, pn, c, cs, dt)
-            res = cfg[G_SCALE] * action * umax
-        u = base + res
-        if u > umax:
-            u = umax
-        elif u < -umax:
-            u = -umax
-        s[X_UBASE] = base
-        s[X_URES] = res
-        s[X_UAPP] = u
+        u = control_command(s, r, action, kind, space, scale, pn, c, cs, dt, umax)
         K.rk4_period(s, u, p)
         nz = noise[k0 + i]
         K.measure(s, p, nz[0], nz[1], nz[2], False)

@@ -51,7 +51,8 @@ the measured keys).  Extras: ``period_achieved`` [s] (mean control period over t
 ## Arguments
 ``gymnasium.make("PneumaticForceHardware-v0", config="emulated" | "paper_rig_ni" | path |
 HardwareConfig | dict, render_mode=None | "rgb_array", driver=None | RigDriver, base=None |
-"design1" | "design2" | Design1 | Design2, residual_scale=0.2, nidaqmx_module=None,
+"design1" | "design2" | Design1 | Design2, residual_scale=0.2, residual_space="spool" | "v",
+nidaqmx_module=None,
 **overrides)``.  ``driver`` replaces the one the config names (tests pass fakes);
 overrides: see :func:`~pneumatic_env.hardware.config.make_hardware_config`.
 
@@ -109,7 +110,7 @@ class PneumaticForceHardwareEnv(gym.Env):
 
     def __init__(self, config: str | HardwareConfig | dict | None = None, render_mode: str | None = None,
                  driver: RigDriver | None = None, base: Any = None, residual_scale: float = 0.2,
-                 nidaqmx_module: Any = None, **overrides: Any) -> None:
+                 nidaqmx_module: Any = None, residual_space: str = "spool", **overrides: Any) -> None:
         self.hw = make_hardware_config(config, **overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(f"render_mode={render_mode!r}: must be None or 'rgb_array'")
@@ -122,7 +123,8 @@ class PneumaticForceHardwareEnv(gym.Env):
         self.plant = self.hw.plant
         self.reference = Reference()
         self.driver = driver if driver is not None else make_driver(self.hw, nidaqmx_module)
-        self.loop = HardwareLoop(self.driver, self.hw, base=base, residual_scale=residual_scale)
+        self.loop = HardwareLoop(self.driver, self.hw, base=base, residual_scale=residual_scale,
+                                 residual_space=residual_space)
         self._cfg = _obs_cfg(self.hw, base is not None)
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._prev_action = 0.0

@@ -9,7 +9,8 @@ controller is the very same jitted law (through
 One control period (``period`` [s]):
 
 1. check the fault latch; compute the command from the latest sample: base controller (if
-   any) + residual, or the agent's action alone, clipped to +-u_max;
+   any) + residual, or the agent's action alone, clipped to +-u_max, by the simulation's
+   jitted rule :func:`closed_loop.control_command` (spool or v residual space);
 2. write it (volts through the valve calibration, clamped by the driver), kick the watchdog;
 3. wait for the next period tick (overrun if late by more than ``overrun_tolerance``
    periods; not counted for the first period after ``reset()``, whose length is the
@@ -112,13 +113,14 @@ class HardwareLoop:
     ``driver``: an open-able :class:`~pneumatic_env.hardware.driver.RigDriver`; ``hw``: the
     :class:`~pneumatic_env.hardware.config.HardwareConfig`; ``base``: ``None`` (the agent's
     action is the spool command) or a base controller spec (the residual setting:
-    ``u = clip(u_base + residual_scale * u_max * a)``).
+    ``u = clip(u_base + residual_scale * u_max * a)`` in the ``"spool"`` residual space, or
+    ``residual_scale * a`` [N/s] added to Design 1's virtual input in the ``"v"`` space; the
+    rule of :func:`closed_loop.control_command`, as in the simulation).
     """
 
     def __init__(self, driver: RigDriver, hw: HardwareConfig, base: Any = None,
-                 residual_scale: float = 0.2) -> None:
-        if not 0.0 <= residual_scale <= 2.0:
-            raise ConfigError(f"residual_scale={residual_scale}: must be in [0, 2] (fraction of u_max)")
+                 residual_scale: float = 0.2, residual_space: str = "spool") -> None:
+        CL.residual_space_code(residual_space, residual_scale)
         if abs(driver.period - hw.control_period) > 1e-12:
             raise ConfigError(f"driver period {driver.period} s != control_period {hw.control_period} s")
         self.driver = driver
@@ -133,7 +135,13 @@ class HardwareLoop:
         self.latch = FaultLatch()
         self.watchdog = Watchdog(hw.safety.watchdog_timeout, self._on_watchdog)
         self.controller = make_base_controller(base, self.plant)
+        self._kind = 0 if self.controller is None else int(self.controller.kind)
+        self._space = CL.residual_space_code(residual_space, residual_scale, self._kind or 1)
+        self._pn0 = self.p.copy()
+        self._c0 = np.zeros(CL.N_CTRL)
+        self._cs0 = np.zeros(CL.N_CSTATE)
         self.residual_scale = float(residual_scale)
+        self.residual_space = residual_space
         self.s = np.full(CL.N_ROW, 0.0)
         self.r = np.zeros(1)
         self.umax = self.plant.spool_max
@@ -159,6 +167,7 @@ class HardwareLoop:
         if self.controller is not None:
             self.controller.command(3e5, 3e5, 0.25, 0.0, 0.0, 0.0)
             self.controller.reset()
+        CL.control_command(s, r, 0.0, 0, 0, 0.0, self._pn0, self._c0, self._cs0, self.period, self.umax)
 
     # ---- lifecycle -----------------------------------------------------------------------
     def open(self) -> None:
@@ -298,18 +307,16 @@ class HardwareLoop:
                 self.latch.raise_if_tripped("step()")  # the watchdog thread may have tripped it
                 ctrl = self.controller
                 if ctrl is None:
-                    base = 0.0
-                    res = action * umax
+                    u = CL.control_command(s, self.r, action, 0, 0, 0.0, self._pn0, self._c0, self._cs0,
+                                           self.period, umax)
                 else:
-                    base = ctrl.command(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[CL.X_FD], s[CL.X_DFD])
-                    res = self.residual_scale * action * umax
-                u = base + res
-                if not math.isfinite(u):
+                    meas = (s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[CL.X_FD], s[CL.X_DFD])
+                    if not all(math.isfinite(q) for q in meas):
+                        raise ValueError(f"non-finite measurement {meas}")
+                    u = CL.control_command(s, self.r, action, self._kind, self._space, self.residual_scale,
+                                           ctrl.pn, ctrl.c, ctrl.cs, ctrl.dt, umax)
+                if not math.isfinite(u) or not math.isfinite(s[CL.X_UBASE]):
                     raise HardwareError(f"base controller returned a non-finite command {u!r} m")
-                u = min(max(u, -umax), umax)
-                s[CL.X_UBASE] = base
-                s[CL.X_URES] = res
-                s[CL.X_UAPP] = u
                 self._write(u)
                 t_tick, late = self.driver.wait_period()
                 dt_tick = t_tick - self._t_last_tick

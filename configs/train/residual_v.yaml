@@ -1,0 +1,54 @@
+# The shipped residual policy's recipe: PPO on Design 1 (paper gains), the residual in Design 1's
+# linearized coordinates (added to the virtual input v [N/s] before the division by beta_n h, so
+# its effect on dF/dt does not depend on the piston's position), Table 2's full uncertainty
+# (configs/wide_full.yaml), an 8-frame observation history over 14 ms, 3 s episodes, and the
+# best checkpoint chosen on the worst validation row.
+algo: ppo
+total_timesteps: 6000000
+seed: 0
+n_envs: 16
+vec_env: native
+torch_threads: 1
+lr_schedule: linear         # 3e-4 -> 0 over the run
+env:
+  config: wide_full
+  base: design1
+  residual_space: v
+  residual_scale: 5000.0     # N/s: a = 1 adds 5 kN/s to dF/dt (Design 1's full spool stroke
+                             # gives about 5 kN/s at mid-stroke on the nominal plant)
+  agent_period: 0.001        # s
+  max_episode_steps: 3000    # 3 s episodes
+  overrides: {preview_steps: 8, preview_dt: 0.005}   # F_d at t + 5, 10, ..., 40 ms
+normalize: {obs: true, reward: true, clip_obs: 10.0, clip_reward: 10.0}
+# robust training reward: -|e|/10 N - 0.5 (a - a_prev)^2
+reward: {kind: abs, scale: 10.0, action_rate_penalty: 0.5}
+policy: {net_arch: [64, 64], activation: tanh, log_std_init: -2.0, zero_init: true,
+         history_frames: 8, history_stride: 2}    # x(t), x(t - 2 ms), ..., x(t - 14 ms)
+algo_kwargs:
+  learning_rate: 3.0e-4
+  n_steps: 512
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+validation:
+  every_steps: 500000
+  n_plants: 12
+  plant_seed: 777             # validation plants: neither training (env seeds) nor test plants
+  noise_seed0: 900000
+  duration: 3.0
+  t_start: 1.0
+  selection: worst_row
+  references:
+    - {kind: sine, amplitude: 90, frequency: 0.5}
+    - {kind: sine, amplitude: 90, frequency: 1}
+    - {kind: sine, amplitude: 90, frequency: 3}
+    - {kind: sine, amplitude: 60, frequency: 5}
+    - {kind: sine, amplitude: 40, frequency: 0.5, offset: 80}
+    - {kind: triangle, amplitude: 90, frequency: 1}
+    - {kind: tooth, amplitude: 90, frequency: 1}
+checkpoint: {every_steps: 1000000}
+logging: {formats: [csv, tensorboard], progress_bar: true}
