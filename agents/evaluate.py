@@ -26,7 +26,9 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
+from numba import njit, prange
 
+from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
@@ -88,20 +90,45 @@ def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequ
     n_steps = int(round(duration / period))
     if n_steps < 1 or abs(n_steps * period - duration) > 1e-9:
         raise ConfigError(f"duration={duration} s must be a positive multiple of the agent period {period} s")
-    obs = []
     for env, pl, rf, sd in zip(envs, plants, references, seeds, strict=True):
-        env.unwrapped.set_trace_logging(True)
-        o, _ = env.reset(options={"noise_seed": int(sd), "plant": pl, "reference": rf})
-        obs.append(o)
-    batch = np.stack(obs)
-    for _ in range(n_steps):
-        act = np.asarray(policy.predict(batch, deterministic=deterministic), dtype=np.float32).reshape(m, 1)
-        for i, env in enumerate(envs):
-            batch[i] = env.step(act[i])[0]
-    logs = np.stack([env.unwrapped.trace_log() for env in envs])
+        env.reset(options={"noise_seed": int(sd), "plant": pl, "reference": rf})
+    # The envs' own arrays, stacked, stepped by one jitted call per agent step (the same
+    # closed_loop.step_row as env.step, so the logs equal env.step + trace_log bit for bit).
+    u = [env.unwrapped for env in envs]
+    S, P, R, PN, C, CS, CFG = (np.stack([getattr(e, k) for e in u]) for k in
+                               ("_s", "_p", "_r", "_pn", "_c", "_cs", "_cfg"))
+    NOISE = np.stack([e._noise for e in u])
+    OBS = np.stack([e._obs for e in u])
+    n = int(CFG[0, CL.G_N])
+    if np.any(CFG[:, CL.G_N] != n):
+        raise ConfigError("policy_logs: every row must have the same frame_skip")
+    LOG = np.zeros((m, n_steps * n, CL.N_LOG))
+    A = np.zeros(m)
+    for k in range(n_steps):
+        act = np.asarray(policy.predict(OBS, deterministic=deterministic), dtype=np.float32).reshape(m)
+        A[:] = np.clip(act.astype(np.float64), -1.0, 1.0)
+        if not np.all(np.isfinite(A)):
+            raise ConfigError("policy_logs: the policy returned a non-finite action")
+        for i in np.flatnonzero(CFG[:, CL.G_K0] + n > NOISE.shape[1]):  # as PneumaticForceEnv._refill_noise
+            k0 = int(CFG[i, CL.G_K0])
+            left = NOISE.shape[1] - k0
+            NOISE[i, :left] = NOISE[i, k0:]
+            NOISE[i, left:] = u[i]._noise_rng.standard_normal((NOISE.shape[1] - left, 3))
+            CFG[i, CL.G_K0] = 0
+        _step_logged(S, P, R, NOISE, A, PN, C, CS, CFG, OBS, LOG, k * n)
     for env in envs:
         env.close()
-    return logs
+    return LOG
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _step_logged(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
+                 PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
+                 LOG: np.ndarray, j0: int) -> None:
+    """One agent step of every row, its control periods logged into LOG[i, j0:j0 + n]."""
+    n = int(CFG[0, CL.G_N])
+    for i in prange(S.shape[0]):
+        CL.step_row(S[i], P[i], R[i], NOISE[i], A[i], PN[i], C[i], CS[i], CFG[i], OBS[i], LOG[i, j0:j0 + n])
 
 
 def design1_logs(plants: Sequence[PlantParams], references: Sequence[Reference], seeds: Sequence[int],

@@ -20,6 +20,8 @@ a wrong type raises :class:`~pneumatic_env.exceptions.ConfigError` naming it)::
     env:
       config: wide              # env preset (configs/<name>.yaml) or a path
       base: design1             # design1 | design2
+      base_gains: {}            # other gains of the base controller, e.g. {K: [K_1, K_2]}
+                                # (Design1/Design2 fields; stored in the policy file)
       residual_space: spool     # spool (added to the spool command) | v (added to Design 1's
                                 # virtual input before the feedback linearization)
       residual_scale: 1.0       # residual authority: fraction of u_max [-] (spool) or N/s (v)
@@ -107,6 +109,7 @@ class EnvSection:
 
     config: str = "wide"
     base: str = "design1"
+    base_gains: dict[str, Any] = field(default_factory=dict)
     residual_space: str = "spool"
     residual_scale: float = 1.0
     agent_period: float = 1e-3
@@ -363,7 +366,10 @@ def env_kwargs_of(cfg: TrainConfig) -> dict[str, Any]:
     from agents.policy import config_block
 
     env_cfg = _env_config(cfg)
-    kw = {"config": config_block(env_cfg), "base": cfg.env.base, "residual_scale": cfg.env.residual_scale,
+    if not isinstance(cfg.env.base_gains, dict):
+        raise ConfigError("env.base_gains: must be a mapping of Design1/Design2 gain fields")
+    base: Any = {"kind": cfg.env.base, **cfg.env.base_gains} if cfg.env.base_gains else cfg.env.base
+    kw = {"config": config_block(env_cfg), "base": base, "residual_scale": cfg.env.residual_scale,
           "agent_period": cfg.env.agent_period, "preview_steps": env_cfg.preview_steps,
           "preview_dt": env_cfg.preview_dt}
     if cfg.env.residual_space != "spool":  # policy files without the key are spool-space ones

@@ -322,7 +322,7 @@ def test_shipped_policy_loads_and_beats_design1_on_held_out_plants() -> None:
     from agents.evaluate import TEST_NOISE_SEED0, TEST_PLANT_SEED
 
     pol = load_policy(SHIPPED)
-    assert pol.meta["algo"] == "ppo" and pol.env_kwargs["residual_scale"] == 1.0
+    assert pol.meta["algo"] == "ppo" and pol.env_kwargs.get("residual_space") == "v"
     plants = draw_plants("wide", 4, seed=TEST_PLANT_SEED)
     refs = [PAPER_SUITE[3][2]] * 4  # sine 90 N 1 Hz
     seeds = [TEST_NOISE_SEED0 + i for i in range(4)]
@@ -338,7 +338,8 @@ def test_shipped_policy_loads_and_beats_design1_on_held_out_plants() -> None:
 def test_shipped_policy_runs_on_the_emulated_hardware_env() -> None:
     """The policy runs unchanged on the hardware env's residual interface.
 
-    Same observation layout; the env applies base + scale * u_max * residual.
+    Same observation layout and residual rule (``LoadedPolicy.hardware_env_kwargs``: base,
+    residual space and scale); the stateful history is reset at the episode start.
     """
     import gymnasium as gym
 
@@ -346,16 +347,17 @@ def test_shipped_policy_runs_on_the_emulated_hardware_env() -> None:
 
     pol = load_policy(SHIPPED)
     kw = pol.env_kwargs
-    env = gym.make("PneumaticForceHardware-v0", config="emulated", base=kw["base"],
-                   residual_scale=kw["residual_scale"], frame_skip=10, preview_steps=kw["preview_steps"],
-                   preview_dt=kw["preview_dt"], safety={"watchdog_timeout": 1.0})
+    env = gym.make("PneumaticForceHardware-v0", config="emulated", **pol.hardware_env_kwargs(), frame_skip=10,
+                   preview_steps=kw["preview_steps"], preview_dt=kw["preview_dt"], safety={"watchdog_timeout": 1.0})
     try:
         assert env.observation_space.shape == (pol.n_obs,)
         obs, _ = env.reset(seed=0)
+        pol.reset()
         for _ in range(20):
             a = pol.predict(obs[None, :])[0].astype(np.float32)
             obs, _, term, _, info = env.step(a)
             assert not term and info["fault"] == ""
-            assert info["u_residual"] == pytest.approx(kw["residual_scale"] * 0.002 * float(a[0]), rel=1e-6)
+            assert info["u_applied"] == pytest.approx(np.clip(info["u_base"] + info["u_residual"], -2e-3, 2e-3),
+                                                      rel=1e-9, abs=1e-12)
     finally:
         env.close()

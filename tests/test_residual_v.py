@@ -307,3 +307,39 @@ def test_training_wrapper_history_matches_inference() -> None:
                 want = hist.reset(obs @ fm.T, mask)
         assert np.allclose(got[t][0], want, atol=1e-5), t
     assert n_ends == 2  # both sub-envs finished their 7-step episode once
+
+
+def test_tiny_training_with_v_space_and_history_exports_a_loadable_policy(tmp_path: Path) -> None:
+    """train(): v space + history + worst-row selection -> best_policy/ loads and runs."""
+    import yaml
+
+    from agents.train import load_train_config, train
+
+    cfg = {
+        "algo": "ppo", "total_timesteps": 128, "seed": 1, "n_envs": 2, "vec_env": "native",
+        "env": {"config": "wide_full", "base": "design1", "residual_space": "v", "residual_scale": 3000.0,
+                "max_episode_steps": 40, "overrides": {"preview_steps": 2, "preview_dt": 0.005}},
+        "reward": {"kind": "abs", "scale": 10.0, "action_rate_penalty": 0.1},
+        "policy": {"net_arch": [8], "history_frames": 3, "history_stride": 2},
+        "algo_kwargs": {"n_steps": 32, "batch_size": 32, "n_epochs": 1},
+        "validation": {"every_steps": 64, "n_plants": 1, "duration": 0.1, "t_start": 0.05,
+                       "selection": "worst_row", "references": [{"kind": "sine", "amplitude": 50, "frequency": 2}]},
+        "checkpoint": {"every_steps": 64}, "logging": {"formats": ["csv"], "progress_bar": False},
+    }
+    path = tmp_path / "tiny_v.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    summary = train(load_train_config(path), tmp_path / "run", verbose=0)
+    assert summary["timesteps"] >= 128
+    pol = load_policy(tmp_path / "run" / "best_policy")
+    assert pol.history_frames == 3 and pol.env_kwargs["residual_space"] == "v"
+    assert pol.meta["validation"]["selection"] == "worst_row" and "worst_row" in pol.meta["validation"]
+    logs = policy_logs(pol, draw_plants("wide_full", 1, seed=5), [Reference("sine", 50.0, 2.0)], [3], duration=0.05)
+    assert np.all(np.isfinite(logs))
+    bad = dict(cfg, policy={"history_frames": 0})
+    path.write_text(yaml.safe_dump(bad))
+    with pytest.raises(ConfigError, match="history"):
+        load_train_config(path)
+    bad = dict(cfg, env=dict(cfg["env"], residual_space="force"))
+    path.write_text(yaml.safe_dump(bad))
+    with pytest.raises(ConfigError, match="residual_space"):
+        load_train_config(path)

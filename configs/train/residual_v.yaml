@@ -4,7 +4,7 @@
 # (configs/wide_full.yaml), an 8-frame observation history over 14 ms, 3 s episodes, and the
 # best checkpoint chosen on the worst validation row.
 algo: ppo
-total_timesteps: 6000000
+total_timesteps: 3000000
 seed: 0
 n_envs: 16
 vec_env: native
