@@ -264,7 +264,8 @@ def suite_table(policy: _Policy, n_plants: int = 20, config: Any = "wide",
 
     Every (reference, plant) pair runs both ways on the same plant, reference and noise.
     ``config`` names the randomization preset the plants are drawn from; the base
-    controller's nominal model is that config's fixed plant (as in the residual env).
+    controller's nominal model is that config's fixed plant, for Design 1 alone and under the
+    policy alike (as in the residual env).
     """
     if n_plants < 1:
         raise ConfigError(f"n_plants={n_plants}: must be >= 1")
@@ -278,7 +279,7 @@ def suite_table(policy: _Policy, n_plants: int = 20, config: Any = "wide",
             S.append(noise_seed0 + i)
     base = policy.env_kwargs.get("base", "design1")
     m_d1 = metrics_from_logs(design1_logs(P, R, S, duration, base, cfg.plant), t_start)
-    m_pol = metrics_from_logs(policy_logs(policy, P, R, S, duration), t_start)
+    m_pol = metrics_from_logs(policy_logs(policy, P, R, S, duration, nominal=cfg.plant), t_start)
     shape = (len(suite), n_plants, 2)
     m_d1, m_pol = m_d1.reshape(shape), m_pol.reshape(shape)
     rows = tuple(

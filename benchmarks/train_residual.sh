@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
-# The exact long training of the shipped residual policy (policies/residual_ppo/), two phases.
-# Usage: benchmarks/train_residual.sh [RUN_DIR]   (default /work/runs/residual_ppo; outside the repo)
-# Then:  benchmarks/ship_residual.py RUN_DIR_stops DEST  (evaluation table, see docs/residual.md)
+# The exact training of the shipped residual policy (policies/residual_ppo/): the recipe
+# configs/train/residual_v.yaml with three seeds, one after the other (or give one seed).
+# Usage: benchmarks/train_residual.sh [RUN_PREFIX] [SEED ...]
+#        (default RUN_PREFIX runs/residual_v, seeds 0 1 2; run folders RUN_PREFIX_seedN)
+# Then:  python benchmarks/residual_seeds.py RUN_PREFIX_seed0 RUN_PREFIX_seed1 RUN_PREFIX_seed2
+#        (held-out comparison of the seeds, see docs/residual.md)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-RUN_DIR="${1:-/work/runs/residual_ppo}"
+PREFIX="${1:-runs/residual_v}"
+shift || true
+SEEDS=("$@")
+if [ ${#SEEDS[@]} -eq 0 ]; then SEEDS=(0 1 2); fi
 export PYTHONPATH="$PWD${PYTHONPATH:+:$PYTHONPATH}"
-# phase 1: 6 M agent steps on configs/wide.yaml
-python -m pneumatic_env.cli train --config configs/train/residual_ppo.yaml --output "$RUN_DIR"
-# phase 2: 2 M more on configs/wide_stops.yaml (end stops visited), resumed from phase 1
-exec python -m pneumatic_env.cli train --config configs/train/residual_ppo_stops.yaml \
-    --output "${RUN_DIR}_stops" --resume "$RUN_DIR/checkpoints/rl_model_6000000_steps.zip"
+for s in "${SEEDS[@]}"; do
+    python -m pneumatic_env.cli train --config configs/train/residual_v.yaml --output "${PREFIX}_seed${s}" --seed "$s"
+done

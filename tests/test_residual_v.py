@@ -343,3 +343,18 @@ def test_tiny_training_with_v_space_and_history_exports_a_loadable_policy(tmp_pa
     path.write_text(yaml.safe_dump(bad))
     with pytest.raises(ConfigError, match="residual_space"):
         load_train_config(path)
+
+
+def test_history_policy_on_the_vector_env_matches_policy_logs() -> None:
+    """A stateful policy driven over the native vector env gives policy_logs' trajectories."""
+    pol = _policy(frames=3, stride=2)
+    pol.layers[-1] = (np.random.default_rng(4).standard_normal((1, 8)) * 0.2, np.array([0.02]))
+    plants = draw_plants("wide", 2, seed=9)
+    refs = [Reference("sine", 60.0, 2.0), Reference("triangle", 80.0, 1.0)]
+    logs = policy_logs(pol, plants, refs, [11, 12], duration=0.03)
+    venv = pol.make_vector_env(2, max_episode_steps=None)
+    obs, _ = venv.reset(options={"plant": plants, "reference": refs, "noise_seed": [11, 12]})
+    pol.reset()
+    for _ in range(30):
+        obs, _, _, _, info = venv.step(pol.predict(obs).astype(np.float32))
+    assert np.array_equal(info["force_measured"], logs[:, -1, 1])
