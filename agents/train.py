@@ -681,7 +681,7 @@ def plot_training_curve(run_dir: str | Path, png: str | Path) -> Path:
         if "rollout/ep_rew_mean" in pr and "time/total_timesteps" in pr:
             sel = pr[["time/total_timesteps", "rollout/ep_rew_mean"]].dropna()
             ax.plot(sel["time/total_timesteps"], sel["rollout/ep_rew_mean"])
-    ax.set(xlabel="agent steps", ylabel="mean episode reward [-]", title="training episodes (2 s)")
+    ax.set(xlabel="agent steps", ylabel="mean episode reward [-]", title="training episodes")
     for a in axes:
         a.grid(alpha=0.3)
     fig.tight_layout()
