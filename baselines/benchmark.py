@@ -20,6 +20,10 @@ The suite (:data:`SCENARIOS`):
   2 x 90 N once a period, which no valve follows: its peak error is that jump (about 180 N
   by definition) and its rms is dominated by the recoveries after the drops.
 
+Beyond the paper, ``--scenarios robustness`` (``all`` = paper + robustness) runs the
+robustness suite of :mod:`baselines.scenarios`: references and load cases (end stops,
+external loads, springs, contacts, imposed motion) applied on top of each plant.
+
 Metrics (MODEL.md sec. 7): with F from the *measured* pressures, peak = max |F - F_d| and
 rms = sqrt(mean (F - F_d)^2) over the samples t_k = k dt with t_k >= ``window_start``
 (default 1.0 s) up to the end of the run (default 3.0 s): a 2 s window holding a whole
@@ -68,7 +72,16 @@ from pneumatic_env.config import EnvConfig, load_config, preset_path
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.kernel import P_UMAX
 from pneumatic_env.params import PlantParams
-from pneumatic_env.references import Reference
+
+from .scenarios import (
+    ALL_SCENARIOS,
+    PAPER_SCENARIOS,
+    PAPER_TABLE3,
+    PAPER_TABLE4,
+    ROBUSTNESS_SCENARIOS,
+    PaperRow,
+    Scenario,
+)
 
 __all__ = [
     "PAPER_TABLE3",
@@ -111,109 +124,18 @@ _CHUNK = 1000
 _POLICY_CHUNK = 16
 
 
-# ---- the paper's numbers (MODEL.md sec. 7; paper Tables 3 and 4) ----------------------------
-@dataclass(frozen=True)
-class PaperRow:
-    """One row of Table 3 or 4, in the paper's column order [N]."""
-
-    design1_peak: float
-    design2_peak: float
-    design1_rms: float
-    design2_rms: float
-
-    def get(self, controller: str) -> tuple[float, float] | None:
-        """(peak, rms) [N] of ``controller`` ("design1"/"design2"), None for the others."""
-        if controller == "design1":
-            return self.design1_peak, self.design1_rms
-        if controller == "design2":
-            return self.design2_peak, self.design2_rms
-        return None
-
-
-#: Table 3: sine at 1.0 Hz, amplitude [N] -> errors [N].
-PAPER_TABLE3: dict[float, PaperRow] = {
-    75.0: PaperRow(9.04, 22.28, 4.21, 16.83),
-    80.0: PaperRow(10.74, 22.77, 5.25, 17.24),
-    85.0: PaperRow(9.63, 23.26, 3.94, 17.66),
-    90.0: PaperRow(10.35, 23.85, 4.21, 18.25),
-    95.0: PaperRow(9.53, 26.11, 3.82, 19.15),
-    100.0: PaperRow(9.91, 26.71, 3.93, 20.29),
-}
-#: Table 4: sine of 90 N, frequency [Hz] -> errors [N].
-PAPER_TABLE4: dict[float, PaperRow] = {
-    0.5: PaperRow(9.54, 19.70, 4.33, 14.50),
-    1.0: PaperRow(10.35, 23.85, 4.21, 18.25),
-    1.5: PaperRow(9.35, 28.50, 3.46, 20.23),
-    2.0: PaperRow(9.74, 32.99, 3.35, 23.07),
-    2.5: PaperRow(10.42, 37.63, 4.23, 25.32),
-    3.0: PaperRow(10.50, 42.47, 4.84, 28.30),
-}
-_T3_FREQ = 1.0  # Hz
-_T4_AMP = 90.0  # N
-
-
-# ---- the suite ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Scenario:
-    """One reference of the suite: kind, amplitude [N], frequency [Hz], where the paper has it."""
-
-    id: str
-    kind: str
-    amplitude: float
-    frequency: float
-    tables: tuple[str, ...] = ()
-    figure: str | None = None
-
-    def reference(self) -> Reference:
-        """Return the force reference (zero offset, zero phase: starts at 0 N rising)."""
-        return Reference(kind=self.kind, amplitude=self.amplitude, frequency=self.frequency)
-
-    def paper(self) -> PaperRow | None:
-        """Return the paper's row for this scenario (the same in both tables for 90 N, 1 Hz)."""
-        if self.kind != "sine":
-            return None
-        if "3" in self.tables:
-            return PAPER_TABLE3[self.amplitude]
-        if "4" in self.tables:
-            return PAPER_TABLE4[self.frequency]
-        return None
-
-    def describe(self) -> str:
-        """Human label, e.g. ``sine 90 N 0.5 Hz``."""
-        return f"{self.kind} {self.amplitude:g} N {self.frequency:g} Hz"
-
-
-def _sid(kind: str, amp: float, freq: float) -> str:
-    return f"{kind}_{amp:g}N_{freq:g}Hz"
-
-
-def _build_suite() -> tuple[Scenario, ...]:
-    out: list[Scenario] = []
-    fig = {(75.0, 1.0): "5", (90.0, 0.5): "6"}
-    for a in PAPER_TABLE3:
-        tables = ("3", "4") if a == _T4_AMP else ("3",)
-        out.append(Scenario(_sid("sine", a, _T3_FREQ), "sine", a, _T3_FREQ, tables, fig.get((a, _T3_FREQ))))
-    for f in PAPER_TABLE4:
-        if f == _T3_FREQ:
-            continue  # Table 3's 90 N row
-        out.append(Scenario(_sid("sine", _T4_AMP, f), "sine", _T4_AMP, f, ("4",), fig.get((_T4_AMP, f))))
-    # Figs. 7 and 8: amplitude and period chosen here (the paper gives neither).
-    # Same choice as agents.evaluate.PAPER_SUITE (90 N, 1 Hz).  The tooth drops at t = 0.5,
-    # 1.5, 2.5 s: two drops inside the default window [1, 3] s, none at its edges.
-    out.append(Scenario(_sid("triangle", 90.0, 1.0), "triangle", 90.0, 1.0, (), "7"))
-    out.append(Scenario(_sid("tooth", 90.0, 1.0), "tooth", 90.0, 1.0, (), "8"))
-    return tuple(out)
-
-
+# ---- the suite (baselines.scenarios) ---------------------------------------------------
 #: Every scenario of the paper suite, in report order.
-SCENARIOS: tuple[Scenario, ...] = _build_suite()
-_BY_ID = {s.id: s for s in SCENARIOS}
+SCENARIOS: tuple[Scenario, ...] = PAPER_SCENARIOS
+_BY_ID = {s.id: s for s in ALL_SCENARIOS}
 #: Named groups accepted by ``--scenarios`` besides the scenario ids.
 SCENARIO_GROUPS: dict[str, tuple[str, ...]] = {
     "paper": tuple(s.id for s in SCENARIOS),
     "table3": tuple(s.id for s in SCENARIOS if "3" in s.tables),
     "table4": tuple(s.id for s in SCENARIOS if "4" in s.tables),
     "figures": tuple(s.id for s in SCENARIOS if s.figure),
+    "robustness": tuple(s.id for s in ROBUSTNESS_SCENARIOS),
+    "all": tuple(s.id for s in ALL_SCENARIOS),
 }
 #: Controller ids of ``--controllers``; "none" is the sanity row (valve held centred).
 #: A learned policy enters with ``--policy PATH`` under the id "policy".
@@ -244,9 +166,9 @@ def resolve_scenarios(spec: str | Sequence[str]) -> list[Scenario]:
         else:
             raise ConfigError(
                 f"--scenarios: unknown scenario {name!r}; groups {sorted(SCENARIO_GROUPS)}, "
-                f"ids {[s.id for s in SCENARIOS]}"
+                f"ids {[s.id for s in ALL_SCENARIOS]}"
             )
-    return [s for s in SCENARIOS if s.id in want]
+    return [s for s in ALL_SCENARIOS if s.id in want]
 
 
 def _resolve_controllers(spec: str | Sequence[str]) -> list[str]:
@@ -422,14 +344,15 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
         raise ValueError("one noise seed per plant")
     dt = plants[0].control_period
     n, k_start = _steps(duration, t_start, dt)
-    parr = np.stack([p.to_array() for p in plants])
+    # plant of row (scenario, plant): the scenario's overrides on top of plant i
+    parr = np.stack([np.stack([s.plant_for(p).to_array() for p in plants]) for s in scenarios])
     rarr = np.stack([s.reference().to_array() for s in scenarios])
     ctrl = [controllers[c].arrays() for c in ids]
     rows = nc * ns * npl
     # row = (scenario, plant, controller) with the controller fastest, so that the threads'
     # static shares of prange mix the (differently costly) controllers evenly
     si, pi, ci = (a.ravel() for a in np.meshgrid(np.arange(ns), np.arange(npl), np.arange(nc), indexing="ij"))
-    P = parr[pi].copy()
+    P = parr[si, pi].copy()
     R = rarr[si].copy()
     PN = np.stack([ctrl[c][0] for c in ci])
     C = np.stack([ctrl[c][1] for c in ci])
@@ -512,7 +435,7 @@ def run_policy(policy: Any, scenarios: Sequence[Scenario], plants: Sequence[Plan
     with bar:
         for j0 in range(0, len(jobs), chunk_rows):
             part = jobs[j0:j0 + chunk_rows]
-            logs = np.asarray(policy_logs(policy, [plants[p] for _, p in part],
+            logs = np.asarray(policy_logs(policy, [scenarios[s].plant_for(plants[p]) for s, p in part],
                                           [scenarios[s].reference() for s, _ in part],
                                           [int(seeds[p]) for _, p in part], duration))
             if logs.shape != (len(part), n, CL.N_LOG):
@@ -545,7 +468,7 @@ def build_rows(res: SuiteResult) -> list[dict[str, Any]]:
             row: dict[str, Any] = {
                 "scenario": sc.id, "controller": cid, "kind": sc.kind,
                 "amplitude_N": sc.amplitude, "frequency_Hz": sc.frequency,
-                "tables": list(sc.tables), "figure": sc.figure, "n_plants": int(pk.size),
+                "tables": list(sc.tables), "figure": sc.figure, "suite": sc.suite, "n_plants": int(pk.size),
                 "peak_mean": float(pk.mean()), "peak_std": float(pk.std()), "peak_worst": float(pk.max()),
                 "rms_mean": float(rm.mean()), "rms_std": float(rm.std()), "rms_worst": float(rm.max()),
                 "worst_plant_peak": int(np.argmax(pk)), "worst_plant_rms": int(np.argmax(rm)),
@@ -848,7 +771,9 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
         "control_period_s": plants[0].control_period,
         "controllers": {c: _controller_info(c, o, plan) for c, o in ctrls.items()},
         "scenarios": [{"id": s.id, "kind": s.kind, "amplitude_N": s.amplitude, "frequency_Hz": s.frequency,
-                       "tables": list(s.tables), "figure": s.figure} for s in plan.scenarios],
+                       "tables": list(s.tables), "figure": s.figure, "suite": s.suite,
+                       "description": s.describe(), "reference": _jsonable(s.reference()),
+                       "plant_overrides": s.overrides()} for s in plan.scenarios],
         "plants": [{"index": i, "noise_seed": sd,
                     "randomized": {k: _jsonable(getattr(p, k)) for k in rand_fields}}
                    for i, (p, sd) in enumerate(zip(plants, seeds, strict=True))],
@@ -890,7 +815,9 @@ def _table_rows(rows: list[dict[str, Any]], table: str | None) -> list[tuple[str
     by: dict[str, dict[str, dict[str, Any]]] = {}
     order: list[str] = []
     for r in rows:
-        if (table is None and not r["tables"]) or (table is not None and table in r["tables"]):
+        rob = r.get("suite") == "robustness"
+        if (table == "R" and rob) or (table is None and not r["tables"] and not rob) or (
+                table not in (None, "R") and table in r["tables"]):
             if r["scenario"] not in by:
                 by[r["scenario"]] = {}
                 order.append(r["scenario"])
@@ -905,6 +832,8 @@ def _label(row: dict[str, Any], table: str | None) -> str:
         return f"{row['amplitude_N']:g} N"
     if table == "4":
         return f"{row['frequency_Hz']:g} Hz"
+    if table == "R":
+        return str(row["scenario"])
     return f"{row['kind']} {row['amplitude_N']:g} N {row['frequency_Hz']:g} Hz"
 
 
@@ -912,6 +841,7 @@ _TITLES = {
     "3": "Table 3: sine 1.0 Hz, amplitude varied",
     "4": "Table 4: sine 90 N, frequency varied",
     None: "Figs. 7-8: triangle and tooth (amplitude and period chosen here; no paper numbers)",
+    "R": "Robustness suite (baselines/scenarios.py; ids in docs/benchmark.md)",
 }
 
 
@@ -920,7 +850,7 @@ def format_tables(results: dict[str, Any], markdown: bool = False) -> str:
     rows, npl = results["rows"], results["n_plants"]
     ctrls = list(results["controllers"])
     out: list[str] = []
-    for table in ("3", "4", None):
+    for table in ("3", "4", None, "R"):
         body = _table_rows(rows, table)
         if not body:
             continue
@@ -928,7 +858,7 @@ def format_tables(results: dict[str, Any], markdown: bool = False) -> str:
         for stat in ("peak", "rms"):
             for c in ctrls:
                 cols.append(f"{stat} {c}")
-                if c in ("design1", "design2") and table is not None:
+                if c in ("design1", "design2") and table in ("3", "4"):
                     cols.append("paper")
         lines = []
         for _, by in body:
@@ -938,7 +868,7 @@ def format_tables(results: dict[str, Any], markdown: bool = False) -> str:
                 for c in ctrls:
                     r = by.get(c)
                     cells.append(_stat(r, stat, npl) if r else "-")
-                    if c in ("design1", "design2") and table is not None:
+                    if c in ("design1", "design2") and table in ("3", "4"):
                         cells.append(f"{r['paper_' + stat]:.2f}" if r and r.get("paper_" + stat) is not None else "-")
             lines.append(cells)
         head = ["reference"] + cols
