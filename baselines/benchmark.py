@@ -139,7 +139,7 @@ SCENARIO_GROUPS: dict[str, tuple[str, ...]] = {
 }
 #: Controller ids of ``--controllers``; "none" is the sanity row (valve held centred).
 #: A learned policy enters with ``--policy PATH`` under the id "policy".
-CONTROLLER_IDS: tuple[str, ...] = ("design1", "design2", "none")
+CONTROLLER_IDS: tuple[str, ...] = ("design1", "design2", "none", "design1_tuned")
 _POLICY_ID = "policy"
 
 
@@ -206,14 +206,21 @@ def noise_seeds(seed: int, n: int) -> list[int]:
     return [seed + i for i in range(n)]
 
 
-def make_controllers(ids: Sequence[str], nominal: PlantParams) -> dict[str, Any]:
-    """Build the controllers by id, with the paper's gains and ``nominal`` as their plant model."""
-    from .design1 import Design1
-    from .design2 import Design2
-    from .rollout import ZeroController
+def make_controllers(ids: Sequence[str], nominal: Any, preset: str | None = None) -> dict[str, Any]:
+    """Build the controllers by id on the nominal model ``nominal``.
 
-    make = {"design1": lambda: Design1(nominal=nominal), "design2": lambda: Design2(nominal=nominal),
-            "none": ZeroController}
+    ``nominal``: a :class:`baselines.nominal.NominalModel` (or a PlantParams, taken with Table
+    2's alpha_n, beta_n).  ``design1``/``design2`` have the paper's gains, ``design1_tuned``
+    the gains tuned for ``preset`` (``configs/tuned/design1_<preset>.yaml``).
+    """
+    from .nominal import nominal_from_config
+    from .rollout import ZeroController
+    from .tuning import tuned_design1
+
+    if isinstance(nominal, PlantParams):
+        nominal = nominal_from_config(EnvConfig(plant=nominal))
+    make = {"design1": nominal.design1, "design2": nominal.design2, "none": ZeroController,
+            "design1_tuned": lambda: tuned_design1(preset or "", nominal)}
     return {i: make[i]() for i in ids}
 
 

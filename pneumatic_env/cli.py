@@ -6,6 +6,7 @@ Subcommands (each lives in its own module, which provides ``add_arguments(parser
 * ``simulate``   replay a logged spool-command CSV open loop (:mod:`pneumatic_env.replay`)
 * ``synthesize`` LMI gain synthesis, poles and D-region plots (:mod:`baselines.synthesize_cli`)
 * ``benchmark``  the paper benchmark, tables and figures (:mod:`baselines.benchmark`)
+* ``tune``       retune Design 1's gains for a preset (:mod:`baselines.tuning`)
 * ``train``      train a residual policy with stable-baselines3 (:mod:`agents.train`)
 * ``hardware``   sensor read-out and a first safe run on a rig (:mod:`pneumatic_env.hardware.cli`)
 """
@@ -23,6 +24,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "benchmark": ("baselines.benchmark", "run the paper benchmark (Tables 3 and 4, Figs. 5-9)"),
     "simulate": ("pneumatic_env.replay", "replay a spool-command CSV open loop through the model"),
     "synthesize": ("baselines.synthesize_cli", "synthesise LMI gains, print K, P, poles, plot D-region"),
+    "tune": ("baselines.tuning", "retune Design 1's gains for a preset (the benchmark's design1_tuned)"),
     "train": ("agents.train", "train a residual policy (stable-baselines3)"),
     "hardware": ("pneumatic_env.hardware.cli", "sensor read-out and a first safe run on a rig (emulated or NI-DAQmx)"),
 }

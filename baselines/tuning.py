@@ -1,0 +1,286 @@
+"""``design1_tuned``: Design 1 with its gains retuned for a preset, and ``pneumatic-force tune``.
+
+Design 1's paper gains (K = [177.8, 74.9], the project's kappa_rel = 0.5) were chosen for the
+paper's rig. A learned residual must be compared with the best Design 1 an engineer could get
+by tuning its gains on the same plant distribution, not only with the paper's. The procedure
+(``pneumatic-force tune --preset P``), reproducible from the stored command and seed:
+
+1. **Plants**: ``--plants N`` plants drawn from the preset with the tuning seed
+   (:data:`pneumatic_env.seeds.TUNE_SEED`, benchmark convention: plants from
+   ``default_rng(seed)``, plant i's noise from ``default_rng(seed + i)``): *training-side*
+   plants, never the held-out test plants (:data:`pneumatic_env.seeds.TEST_SEED`).
+2. **Scenarios**: ``--scenarios`` (default ``all``: the paper suite and the robustness suite),
+   each scenario's overrides applied on top of each plant, the benchmark's 3 s runs and
+   t >= 1 s window, on the preset's nominal model (:mod:`baselines.nominal`).
+3. **Candidates**: stage 1 is a grid of K_1 = 177.8 x {0.5, 1, 2, 4, 8, 16} 1/s^2,
+   K_2 = 74.9 x {0.5, 1, 2, 3} 1/s and kappa_rel in {0, 0.5, 1.5} (72 candidates, the paper's
+   gains among them; P from eq. 18 for each K, h_min = 1e3 N/(s m) as Design 1's default);
+   stage 2 refines around the stage-1 winner: K_1 x {0.7, 1, 1.4}, K_2 x {0.8, 1, 1.25},
+   kappa_rel x {0.5, 1, 2} (or {0, 0.25} around 0).
+4. **Score**, relative to Design 1 with the paper's gains on the same rows: for each
+   scenario, the ratios of the candidate's mean (over plants) rms and mean peak to Design 1's.
+   ``worst`` = the largest of those ratios over every scenario (the criterion: a tuned
+   controller must not trade one row for another); ``mean`` = the mean rms ratio (the
+   tie-break). Candidates within :data:`WORST_TOLERANCE` of the lowest ``worst`` form the
+   shortlist; the one with the lowest ``mean`` wins.
+
+The result goes to ``configs/tuned/design1_<preset>.yaml`` (the gains, the command, seed, plant
+count, scenarios, both scores and the best candidates), which the benchmark's
+``design1_tuned`` controller reads.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from pneumatic_env.config import CONFIG_DIR, load_config, preset_path
+from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.seeds import TUNE_SEED
+
+from .design1 import PAPER_K, Design1
+
+__all__ = ["TUNED_DIR", "WORST_TOLERANCE", "Candidate", "tuned_path", "load_tuned", "tuned_design1",
+           "stage1_grid", "stage2_grid", "score", "select", "tune", "add_arguments", "main"]
+
+#: Folder of the tuned-gains files.
+TUNED_DIR = CONFIG_DIR / "tuned"
+#: Shortlist: candidates whose worst-row ratio is within this of the best one [-].
+WORST_TOLERANCE = 0.02
+_PAPER_KAPPA_REL = 0.5
+_FORMAT = "pneumatic-force design1_tuned gains"
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """Design 1 gains: K_1 [1/s^2], K_2 [1/s], kappa_rel [-], h_min [N/(s m)]."""
+
+    k1: float
+    k2: float
+    kappa_rel: float
+    h_min: float = 1e3
+
+    @property
+    def name(self) -> str:
+        """Short id, e.g. ``K711.2_149.8_k0.5``."""
+        return f"K{self.k1:.1f}_{self.k2:.1f}_k{self.kappa_rel:g}"
+
+    def gains(self) -> dict[str, Any]:
+        """Design1 keyword arguments."""
+        return {"K": (self.k1, self.k2), "kappa_rel": self.kappa_rel, "h_min": self.h_min}
+
+
+def stage1_grid() -> list[Candidate]:
+    """Stage 1: 6 x 4 x 3 candidates around the paper's gains (module docstring)."""
+    return [Candidate(PAPER_K[0] * a, PAPER_K[1] * b, k)
+            for a, b, k in itertools.product((0.5, 1.0, 2.0, 4.0, 8.0, 16.0), (0.5, 1.0, 2.0, 3.0), (0.0, 0.5, 1.5))]
+
+
+def stage2_grid(best: Candidate) -> list[Candidate]:
+    """Stage 2: 3 x 3 x 3 candidates around ``best`` (its own point included)."""
+    kappas = (0.0, 0.25, 0.5) if best.kappa_rel == 0 else tuple(best.kappa_rel * f for f in (0.5, 1.0, 2.0))
+    return [Candidate(best.k1 * a, best.k2 * b, k, best.h_min)
+            for a, b, k in itertools.product((0.7, 1.0, 1.4), (0.8, 1.0, 1.25), kappas)]
+
+
+def score(rms: np.ndarray, peak: np.ndarray, base_rms: np.ndarray, base_peak: np.ndarray) -> tuple[float, float]:
+    """(worst, mean) of one candidate from its per-scenario mean rms and peak [N] and Design 1's.
+
+    worst = max over scenarios of max(rms / base_rms, peak / base_peak); mean = mean of
+    rms / base_rms.  Pure function of its inputs.
+    """
+    r = np.asarray(rms, float) / np.asarray(base_rms, float)
+    p = np.asarray(peak, float) / np.asarray(base_peak, float)
+    if r.shape != p.shape or r.ndim != 1 or r.size == 0:
+        raise ValueError("score: one mean rms and one mean peak per scenario, same length")
+    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(p))):
+        return math.inf, math.inf
+    return float(max(r.max(), p.max())), float(r.mean())
+
+
+def select(scores: Sequence[tuple[float, float]], tolerance: float = WORST_TOLERANCE) -> int:
+    """Index of the winner: lowest mean among the candidates within ``tolerance`` of the best worst."""
+    if not scores:
+        raise ValueError("select: no candidates")
+    best_worst = min(w for w, _ in scores)
+    short = [i for i, (w, _) in enumerate(scores) if w <= best_worst + tolerance]
+    return min(short, key=lambda i: (scores[i][1], scores[i][0], i))
+
+
+def tuned_path(preset: str | Path) -> Path:
+    """``configs/tuned/design1_<preset stem>.yaml``."""
+    return TUNED_DIR / f"design1_{Path(str(preset)).stem}.yaml"
+
+
+def load_tuned(preset: str | Path) -> dict[str, Any]:
+    """The tuned-gains file of ``preset`` as a dict; a clear error naming the command if absent."""
+    path = tuned_path(preset)
+    stem = Path(str(preset)).stem
+    if not path.exists():
+        raise ConfigError(f"design1_tuned: no tuned gains for preset {stem!r} ({path} does not exist); "
+                          f"make them with `pneumatic-force tune --preset {preset}` (about a quarter of an "
+                          "hour on two cores for a randomized preset)")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    if not isinstance(data, dict) or data.get("format") != _FORMAT or not isinstance(data.get("gains"), dict):
+        raise ConfigError(f"{path}: not a design1_tuned gains file (format {_FORMAT!r} with a gains block)")
+    g = data["gains"]
+    bad = set(g) - {"K", "kappa_rel", "h_min"}
+    if bad:
+        raise ConfigError(f"{path}: gains: unknown key(s) {sorted(bad)}; allowed K, kappa_rel, h_min")
+    return data
+
+
+def tuned_design1(preset: str | Path, nominal: Any) -> Design1:
+    """Design 1 with ``preset``'s tuned gains on the nominal model ``nominal`` (a NominalModel)."""
+    g = dict(load_tuned(preset)["gains"])
+    if "K" in g:
+        k = g["K"]
+        if not (isinstance(k, list | tuple) and len(k) == 2):
+            raise ConfigError(f"{tuned_path(preset)}: gains.K must be [K_1, K_2]")
+        g["K"] = (float(k[0]), float(k[1]))
+    return nominal.design1(**g)
+
+
+# ---- the search ------------------------------------------------------------------------------
+def _evaluate(cands: Sequence[Candidate], nominal: Any, scenarios: Sequence[Any], plants: Sequence[Any],
+              seeds: Sequence[int], progress: bool, base: tuple[np.ndarray, np.ndarray] | None
+              ) -> tuple[list[tuple[float, float]], tuple[np.ndarray, np.ndarray], np.ndarray]:
+    from .benchmark import run_classical
+
+    ctrls: dict[str, Design1] = {}
+    if base is None:
+        ctrls["design1"] = nominal.design1()
+    for c in cands:
+        ctrls[c.name] = nominal.design1(**c.gains())
+    res = run_classical(ctrls, scenarios, plants, seeds, progress=progress)
+    rms = res.rms.mean(axis=2)  # [controller, scenario]
+    peak = res.peak.mean(axis=2)
+    off = 0
+    if base is None:
+        base = (rms[0], peak[0])
+        off = 1
+    out = [score(rms[off + i], peak[off + i], base[0], base[1]) for i in range(len(cands))]
+    return out, base, rms[off:]
+
+
+def tune(preset: str, n_plants: int, seed: int, scenarios: str = "all", progress: bool = True,
+         log: Any = print) -> dict[str, Any]:
+    """Run the two-stage search (module docstring); return the file's content (not written)."""
+    from pneumatic_env.seeds import seed_role
+
+    from .benchmark import draw_plants, noise_seeds, resolve_scenarios
+    from .nominal import nominal_model
+
+    path = preset_path(preset)
+    cfg = load_config(path)
+    nominal = nominal_model(path)
+    scs = resolve_scenarios(scenarios)
+    plants = draw_plants(cfg, n_plants, seed)
+    seeds = noise_seeds(seed, n_plants)
+    log(f"tune: preset {path.stem}, {n_plants} plant(s), seed {seed} ({seed_role(seed, n_plants)}), "
+        f"{len(scs)} scenarios; nominal model {nominal.summary()}")
+    t0 = time.time()
+    c1 = stage1_grid()
+    s1, base, _ = _evaluate(c1, nominal, scs, plants, seeds, progress, None)
+    w1 = select(s1)
+    log(f"stage 1: {len(c1)} candidates, best {c1[w1].name}: worst {s1[w1][0]:.3f}, mean {s1[w1][1]:.3f} "
+        f"({time.time() - t0:.0f} s)")
+    c2 = [c for c in stage2_grid(c1[w1]) if c not in c1]
+    s2, _, _ = _evaluate(c2, nominal, scs, plants, seeds, progress, base)
+    cands, scores = c1 + c2, s1 + s2
+    win = select(scores)
+    best = cands[win]
+    paper = next(i for i, c in enumerate(cands) if c == Candidate(PAPER_K[0], PAPER_K[1], _PAPER_KAPPA_REL))
+    log(f"stage 2: {len(c2)} candidates, winner {best.name}: worst {scores[win][0]:.3f}, mean {scores[win][1]:.3f}"
+        f" ({time.time() - t0:.0f} s)")
+    order = sorted(range(len(cands)), key=lambda i: (scores[i][0] > min(w for w, _ in scores) + WORST_TOLERANCE,
+                                                      scores[i][1]))
+    return {
+        "format": _FORMAT,
+        "preset": path.stem,
+        "command": ["pneumatic-force", "tune", "--preset", str(preset), "--plants", str(n_plants), "--seed",
+                    str(seed), "--scenarios", scenarios],
+        "seed": seed, "n_plants": n_plants, "scenarios": scenarios, "n_scenarios": len(scs),
+        "nominal": nominal.summary(),
+        "procedure": "baselines/tuning.py (docs/benchmark.md, design1_tuned): two-stage grid, worst-row "
+                     f"criterion with tolerance {WORST_TOLERANCE}, mean rms ratio as tie-break",
+        "gains": {"K": [round(best.k1, 4), round(best.k2, 4)], "kappa_rel": float(best.kappa_rel),
+                  "h_min": float(best.h_min)},
+        "score": {"worst_ratio": round(scores[win][0], 4), "mean_rms_ratio": round(scores[win][1], 4)},
+        "paper_gains_score": {"worst_ratio": round(scores[paper][0], 4),
+                              "mean_rms_ratio": round(scores[paper][1], 4)},
+        "design1_mean_rms_N": round(float(np.mean(base[0])), 4),
+        "candidates_evaluated": len(cands),
+        "best_candidates": [{"name": cands[i].name, "worst_ratio": round(scores[i][0], 4),
+                             "mean_rms_ratio": round(scores[i][1], 4)} for i in order[:8]],
+        "wall_time_s": round(time.time() - t0, 1),
+        "code_commit": _commit(),
+    }
+
+
+def _commit() -> str | None:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent, capture_output=True,
+                              text=True, timeout=5, check=True).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def write_tuned(data: dict[str, Any], path: Path) -> Path:
+    """Write a tuned-gains file (atomic: a temporary file renamed into place)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    head = (f"# Design 1 gains tuned for preset {data['preset']!r} by `{' '.join(data['command'])}`\n"
+            "# (procedure: baselines/tuning.py, docs/benchmark.md). Read by the benchmark's design1_tuned.\n")
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(head + yaml.safe_dump(data, sort_keys=False, width=110))
+    tmp.replace(path)
+    return path
+
+
+# ---- command line ----------------------------------------------------------------------------
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``pneumatic-force tune``."""
+    parser.add_argument("--preset", default="wide_full", help="preset name in configs/ or a YAML path")
+    parser.add_argument("--plants", type=int, default=12,
+                        help="plants drawn from the preset (default 12; a fixed rig's plants differ only in noise)")
+    parser.add_argument("--seed", type=int, default=TUNE_SEED,
+                        help=f"plant and noise seed (default {TUNE_SEED}, the tuning stream)")
+    parser.add_argument("--scenarios", default="all", help="benchmark scenario groups or ids (default all)")
+    parser.add_argument("--output", "-o", default=None,
+                        help="output YAML (default configs/tuned/design1_<preset>.yaml)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Validate, search, write the gains file, print the winner; 0 on success."""
+    if isinstance(args.plants, bool) or args.plants < 1:
+        raise ConfigError(f"--plants={args.plants}: must be an integer >= 1")
+    if args.seed < 0:
+        raise ConfigError(f"--seed={args.seed}: must be >= 0")
+    from .benchmark import resolve_scenarios
+
+    resolve_scenarios(args.scenarios)
+    preset_path(args.preset)
+    out = Path(args.output) if args.output else tuned_path(args.preset)
+    if out.exists() and out.is_dir():
+        raise ConfigError(f"--output {out}: is a directory")
+    data = tune(args.preset, args.plants, args.seed, args.scenarios, progress=not args.no_progress,
+                log=lambda m: print(m, file=sys.stderr))
+    write_tuned(data, out)
+    print(yaml.safe_dump({k: data[k] for k in ("preset", "gains", "score", "paper_gains_score")}, sort_keys=False))
+    print(f"Wrote {out}")
+    return 0
