@@ -72,6 +72,7 @@ from pneumatic_env.config import EnvConfig, load_config, preset_path
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.kernel import P_UMAX
 from pneumatic_env.params import PlantParams
+from pneumatic_env.seeds import seed_role
 
 from .scenarios import (
     ALL_SCENARIOS,
@@ -650,6 +651,7 @@ class BenchmarkPlan:
     figures: bool
     progress: bool
     command: list[str]
+    nominal: Any = None  # baselines.nominal.NominalModel of the preset
 
 
 def _positive_int(name: str, v: Any, lo: int = 1) -> int:
@@ -661,6 +663,8 @@ def _positive_int(name: str, v: Any, lo: int = 1) -> int:
 def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     """Validate every argument (and load the policy) before any rollout; typed errors."""
     scenarios = resolve_scenarios(args.scenarios)
+    if getattr(args, "controllers", None) is None:
+        args.controllers = _default_controllers(args)
     ids = _resolve_controllers(args.controllers)
     n_plants = _positive_int("--plants", args.plants)
     seed = _positive_int("--seed", args.seed, lo=0)
@@ -676,14 +680,34 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {str(out)!r}: exists and is not a directory")
     policy = _load_policy(args.policy) if args.policy else None
+    from .nominal import nominal_model
+
+    nominal = nominal_model(path)
+    if "design1_tuned" in ids:
+        from .tuning import tuned_design1
+
+        tuned_design1(path, nominal)  # a missing or broken gains file fails here, before any work
     if not ids and policy is None:
         raise ConfigError("nothing to run: give --controllers and/or --policy")
     return BenchmarkPlan(
         preset=str(args.preset), preset_path=path, config=cfg, scenarios=scenarios, controller_ids=ids,
         policy_path=Path(args.policy) if args.policy else None, policy=policy, n_plants=n_plants,
         seed=seed, duration=duration, window_start=t_start, out=out, figures=not args.no_figures,
-        progress=not args.no_progress, command=_command(args),
+        progress=not args.no_progress, command=_command(args), nominal=nominal,
     )
+
+
+def _default_controllers(args: argparse.Namespace) -> str:
+    """``design1,design2``; with ``--policy`` also ``design1_tuned`` when the preset has tuned gains."""
+    if getattr(args, "policy", None):
+        from .tuning import tuned_path
+
+        try:
+            if tuned_path(preset_path(args.preset)).exists():
+                return "design1,design1_tuned,design2"
+        except ConfigError:
+            pass  # an unknown preset is reported by prepare()
+    return "design1,design2"
 
 
 def _command(args: argparse.Namespace) -> list[str]:
@@ -734,12 +758,49 @@ def _controller_info(cid: str, obj: Any, plan: BenchmarkPlan) -> dict[str, Any]:
     if cid == _POLICY_ID:
         # LoadedPolicy.meta: format, algorithm, provenance (its arrays stay out of the JSON)
         return {"class": type(obj).__name__, "path": str(plan.policy_path),
-                "meta": _jsonable(getattr(obj, "meta", {}))}
+                "meta": _jsonable(getattr(obj, "meta", {})), "base_controller": _policy_base_info(obj, plan)}
     if cid == "none":
         return {"class": "ZeroController", "description": "sanity row: the valve stays centred (u = 0)"}
     params = {f.name: _jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.name != "nominal"}
-    params["nominal"] = "the preset's plant (config.plant)"
+    params["nominal"] = plan.nominal.to_json(plan.config.plant) if plan.nominal is not None else None
+    if cid == "design1_tuned":
+        from .tuning import load_tuned, tuned_path
+
+        t = load_tuned(plan.preset_path)
+        params["tuned_from"] = {"file": str(tuned_path(plan.preset_path)),
+                                **{k: t.get(k) for k in ("command", "seed", "n_plants", "scenarios", "score",
+                                                         "paper_gains_score")}}
     return {"class": type(obj).__name__, "params": params}
+
+
+def _policy_base_info(policy: Any, plan: BenchmarkPlan) -> dict[str, Any]:
+    """What the policy's base controller ran on: the preset's nominal model, and how the policy's
+    training rig's nominal model differs from it (never used here).
+    """
+    from .nominal import base_on_nominal, nominal_from_config
+
+    base = base_on_nominal(policy.env_kwargs.get("base", "design1"), plan.nominal)
+    info: dict[str, Any] = {
+        "class": type(base).__name__,
+        "params": {f.name: _jsonable(getattr(base, f.name)) for f in dataclasses.fields(base) if f.name != "nominal"},
+        "nominal": plan.nominal.to_json(),
+    }
+    try:
+        block = policy.env_kwargs.get("config")
+        train_cfg = block if isinstance(block, EnvConfig) else load_config_block(block)
+        train_nom = nominal_from_config(train_cfg)
+        info["training_nominal_differs"] = {k: {"preset": a, "training": b}
+                                            for k, (a, b) in plan.nominal.differences(train_nom.plant).items()}
+    except (ConfigError, TypeError, AttributeError) as exc:
+        info["training_nominal_differs"] = f"unknown ({exc})"
+    return info
+
+
+def load_config_block(block: Any) -> EnvConfig:
+    """EnvConfig of a config block (a policy's ``env_kwargs["config"]``)."""
+    from pneumatic_env.config import config_from_dict
+
+    return config_from_dict(block)
 
 
 def run(plan: BenchmarkPlan) -> dict[str, Any]:
@@ -748,19 +809,35 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
     plants = draw_plants(cfg, plan.n_plants, plan.seed)
     seeds = noise_seeds(plan.seed, plan.n_plants)
     traced = [s.id for s in plan.scenarios if s.figure] if plan.figures else []
-    ctrls = make_controllers(plan.controller_ids, cfg.plant)
+    if plan.nominal is None:
+        from .nominal import nominal_model
+
+        plan.nominal = nominal_model(plan.preset_path)
+    ctrls = make_controllers(plan.controller_ids, plan.nominal, str(plan.preset_path))
     res: SuiteResult | None = None
     if ctrls:
         res = run_classical(ctrls, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
                             traced, plan.progress)
     if plan.policy is not None:
-        pres = run_policy(plan.policy, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
+        from .nominal import policy_on_nominal
+
+        # the policy's base controller keeps its gains but runs on the preset's nominal model
+        pres = run_policy(policy_on_nominal(plan.policy, plan.nominal), plan.scenarios, plants, seeds,
+                          plan.duration, plan.window_start,
                           traced, plan.progress)
         res = pres if res is None else res.merge(pres)
         ctrls[_POLICY_ID] = plan.policy
     assert res is not None
     rows = build_rows(res)
     checks = calibration_checks(rows)
+    verdict = None
+    if plan.policy is not None:
+        from .verdict import Rules, policy_verdict
+
+        rules = Rules() if cfg.randomize else Rules.for_rig()
+        verdict = policy_verdict(rows, rules)
+        verdict["rule_set"] = ("held-out plants (randomized preset): issue 10's five rules" if cfg.randomize else
+                               "one rig (no randomize block): no row worse than design1, reduction reported")
     plan.out.mkdir(parents=True, exist_ok=True)
     figures = _figures(plan, res, rows) if plan.figures else []
     rand_fields = sorted(cfg.randomize)
@@ -793,6 +870,9 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
             "checks": [dataclasses.asdict(c) for c in checks],
         },
         "figures": [f for _, f in figures],
+        "nominal_model": plan.nominal.to_json(cfg.plant),
+        "seed_role": seed_role(plan.seed, plan.n_plants) if cfg.randomize else "fixed rig (plants differ in noise only)",
+        "verdict": verdict,
         "versions": _versions(),
     }
     check_results_schema(results)
@@ -941,6 +1021,13 @@ def _report(plan: BenchmarkPlan, results: dict[str, Any], checks: list[Check],
             v = "n/a" if c.passed is None else ("pass" if c.passed else "FAIL")
             lines.append(f"| {c.name} | {v} | {c.detail} |")
         lines.append("\n</details>")
+    if results.get("verdict") is not None:
+        from .verdict import format_verdict
+
+        lines += ["", "## Verdict on the policy (issue 10's rules; baselines/verdict.py)", "",
+                  f"Rule set: {results['verdict']['rule_set']}. Plants: {results['seed_role']}.", "",
+                  format_verdict(results["verdict"], markdown=True)]
+    lines += ["", f"Nominal model of the controllers (and of the policy's base): {plan.nominal.summary()}."]
     lines += ["", "## Figures", ""]
     if not figures:
         lines.append("(figures not written: --no-figures, or no figure scenario in the run)")
@@ -1080,9 +1167,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plants", type=int, default=1,
                         help="number of plants drawn from the preset's randomize block (default 1)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the plant draws and the sensor noise")
-    parser.add_argument("--controllers", default="design1,design2",
+    parser.add_argument("--controllers", default=None,
                         help=f"comma list from {', '.join(CONTROLLER_IDS)} ('none' = valve centred, a "
-                             "sanity row); default design1,design2")
+                             "sanity row; design1_tuned = Design 1 with the preset's tuned gains, "
+                             "configs/tuned/); default design1,design2, with --policy also design1_tuned "
+                             "if the preset has tuned gains")
     parser.add_argument("--policy", default=None, metavar="PATH",
                         help="a saved learned policy (agents.policy.load_policy), row id 'policy'")
     parser.add_argument("--scenarios", default="paper",
@@ -1102,6 +1191,14 @@ def main(args: argparse.Namespace) -> int:
     plan = prepare(args)
     results = run(plan)
     print(format_tables(results))
+    print(f"\nNominal model of the controllers: {plan.nominal.summary()}")
+    print(f"Plants: {results['seed_role']}")
+    pinfo = results["controllers"].get(_POLICY_ID)
+    if pinfo:
+        diff = pinfo["base_controller"]["training_nominal_differs"]
+        what = (", ".join(diff) if isinstance(diff, dict) and diff else "nothing") if isinstance(diff, dict) else diff
+        print(f"The policy's base {pinfo['base_controller']['class']} runs on that model (its own gains); the "
+              f"policy's training rig's nominal model differs in: {what}")
     cal = results["calibration"]
     checks = [c for c in cal["checks"] if c["passed"] is not None]
     if checks:
@@ -1110,6 +1207,10 @@ def main(args: argparse.Namespace) -> int:
         for c in checks:
             if not c["passed"]:
                 print(f"  FAIL {c['name']}: {c['detail']}")
+    if results.get("verdict") is not None:
+        from .verdict import format_verdict
+
+        print("\n" + format_verdict(results["verdict"]))
     print(f"\nWrote {plan.out / 'results.json'}, results.csv, report.md"
           + (f" and {len(results['figures'])} figures" if results["figures"] else ""))
     return 0

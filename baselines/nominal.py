@@ -39,19 +39,26 @@ from pneumatic_env.params import PlantParams
 from .design1 import Design1
 from .design2 import Design2
 
-__all__ = ["TABLE2_ALPHA_N", "TABLE2_BETA_N", "NominalModel", "nominal_model", "nominal_from_config",
+__all__ = ["TABLE2_ALPHA_N", "TABLE2_BETA_N", "COMPENSATOR_FIELDS", "NominalModel", "nominal_model", "nominal_from_config",
            "base_on_nominal", "policy_on_nominal"]
 
 #: Table 2's nominal alpha_n and beta_n [-] (the Design1 defaults).
 TABLE2_ALPHA_N = 1.1999
 TABLE2_BETA_N = 0.7023
 _NAMES = {f.name for f in dataclasses.fields(PlantParams)}
+#: The PlantParams fields Design 1's compensator reads (eq. 11: g, h, the force, saturation).
+COMPENSATOR_FIELDS: tuple[str, ...] = (
+    "alpha", "beta", "area_left", "area_right", "stroke", "dead_volume_left", "dead_volume_right",
+    "supply_pressure", "exhaust_pressure", "ambient_temperature", "gas_constant", "zeta", "port_width",
+    "spool_max", "control_period",
+)
 
 
 @dataclass(frozen=True)
 class NominalModel:
     """The controllers' model: ``plant`` (its ``alpha``/``beta`` are alpha_n/beta_n) and where
-    it came from (``source``, a sentence for reports)."""
+    it came from (``source``, a sentence for reports).
+    """
 
     plant: PlantParams
     source: str
@@ -74,9 +81,14 @@ class NominalModel:
         """Design 2 on this model (it uses the areas and u_max)."""
         return Design2(nominal=self.plant, **gains)
 
-    def differences(self, other: PlantParams) -> dict[str, tuple[Any, Any]]:
-        """Fields where ``other`` differs from this model: name -> (nominal, other)."""
-        return {f: (getattr(self.plant, f), getattr(other, f)) for f in sorted(_NAMES)
+    def differences(self, other: PlantParams, compensator_only: bool = True) -> dict[str, tuple[Any, Any]]:
+        """Fields where ``other`` differs from this model: name -> (nominal, other).
+
+        ``compensator_only``: only the fields Design 1's compensator reads
+        (:data:`COMPENSATOR_FIELDS`; ``alpha``/``beta`` stand for alpha_n/beta_n).
+        """
+        names = COMPENSATOR_FIELDS if compensator_only else tuple(sorted(_NAMES))
+        return {f: (getattr(self.plant, f), getattr(other, f)) for f in names
                 if getattr(self.plant, f) != getattr(other, f)}
 
     def summary(self) -> str:
@@ -93,7 +105,7 @@ class NominalModel:
                                "plant": self.plant.to_dict()}
         if true_plant is not None:
             out["true_plant_differs"] = {k: {"nominal": a, "plant": b}
-                                         for k, (a, b) in self.differences(true_plant).items()}
+                                         for k, (a, b) in self.differences(true_plant, False).items()}
         return out
 
 

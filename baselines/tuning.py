@@ -12,11 +12,13 @@ by tuning its gains on the same plant distribution, not only with the paper's. T
 2. **Scenarios**: ``--scenarios`` (default ``all``: the paper suite and the robustness suite),
    each scenario's overrides applied on top of each plant, the benchmark's 3 s runs and
    t >= 1 s window, on the preset's nominal model (:mod:`baselines.nominal`).
-3. **Candidates**: stage 1 is a grid of K_1 = 177.8 x {0.5, 1, 2, 4, 8, 16} 1/s^2,
-   K_2 = 74.9 x {0.5, 1, 2, 3} 1/s and kappa_rel in {0, 0.5, 1.5} (72 candidates, the paper's
-   gains among them; P from eq. 18 for each K, h_min = 1e3 N/(s m) as Design 1's default);
-   stage 2 refines around the stage-1 winner: K_1 x {0.7, 1, 1.4}, K_2 x {0.8, 1, 1.25},
-   kappa_rel x {0.5, 1, 2} (or {0, 0.25} around 0).
+3. **Candidates**: stage 1 is a grid of K_1 = 177.8 x {1, 2, 4, 8, 16} 1/s^2,
+   K_2 = 74.9 x {1, 2, 3} 1/s and kappa_rel in {0.5, 1.5} (30 candidates, the paper's gains
+   among them as the grid's lower corner; P from eq. 18 for each K, h_min = 1e3 N/(s m) as
+   Design 1's default). Gains below the paper's are not searched (issue 10 found raising
+   them is what helps; a limitation, kept to bound the cost on two shared cores); stage 2
+   refines around the stage-1 winner: K_1 x {0.7, 1, 1.4}, K_2 x {0.8, 1, 1.25},
+   kappa_rel x {0.5, 1, 2}.
 4. **Score**, relative to Design 1 with the paper's gains on the same rows: for each
    scenario, the ratios of the candidate's mean (over plants) rms and mean peak to Design 1's.
    ``worst`` = the largest of those ratios over every scenario (the criterion: a tuned
@@ -52,13 +54,17 @@ from pneumatic_env.seeds import TUNE_SEED
 from .design1 import PAPER_K, Design1
 
 __all__ = ["TUNED_DIR", "WORST_TOLERANCE", "Candidate", "tuned_path", "load_tuned", "tuned_design1",
-           "stage1_grid", "stage2_grid", "score", "select", "tune", "add_arguments", "main"]
+           "STAGE1_K1", "STAGE1_K2", "STAGE1_KAPPA", "stage1_grid", "stage2_grid", "score", "select", "tune", "add_arguments", "main"]
 
 #: Folder of the tuned-gains files.
 TUNED_DIR = CONFIG_DIR / "tuned"
 #: Shortlist: candidates whose worst-row ratio is within this of the best one [-].
 WORST_TOLERANCE = 0.02
 _PAPER_KAPPA_REL = 0.5
+#: Stage-1 grid: factors on the paper's K_1 and K_2 [-], and kappa_rel values [-].
+STAGE1_K1 = (1.0, 2.0, 4.0, 8.0, 16.0)
+STAGE1_K2 = (1.0, 2.0, 3.0)
+STAGE1_KAPPA = (0.5, 1.5)
 _FORMAT = "pneumatic-force design1_tuned gains"
 
 
@@ -82,9 +88,9 @@ class Candidate:
 
 
 def stage1_grid() -> list[Candidate]:
-    """Stage 1: 6 x 4 x 3 candidates around the paper's gains (module docstring)."""
+    """Stage 1: 5 x 3 x 2 candidates from the paper's gains up (module docstring)."""
     return [Candidate(PAPER_K[0] * a, PAPER_K[1] * b, k)
-            for a, b, k in itertools.product((0.5, 1.0, 2.0, 4.0, 8.0, 16.0), (0.5, 1.0, 2.0, 3.0), (0.0, 0.5, 1.5))]
+            for a, b, k in itertools.product(STAGE1_K1, STAGE1_K2, STAGE1_KAPPA)]
 
 
 def stage2_grid(best: Candidate) -> list[Candidate]:
@@ -255,8 +261,8 @@ def write_tuned(data: dict[str, Any], path: Path) -> Path:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``pneumatic-force tune``."""
     parser.add_argument("--preset", default="wide_full", help="preset name in configs/ or a YAML path")
-    parser.add_argument("--plants", type=int, default=12,
-                        help="plants drawn from the preset (default 12; a fixed rig's plants differ only in noise)")
+    parser.add_argument("--plants", type=int, default=6,
+                        help="plants drawn from the preset (default 6; a fixed rig's plants differ only in noise)")
     parser.add_argument("--seed", type=int, default=TUNE_SEED,
                         help=f"plant and noise seed (default {TUNE_SEED}, the tuning stream)")
     parser.add_argument("--scenarios", default="all", help="benchmark scenario groups or ids (default all)")
