@@ -30,6 +30,7 @@ import numpy as np
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
+from pneumatic_env.seeds import TEST_SEED
 
 __all__ = [
     "PAPER_SUITE",
@@ -52,7 +53,7 @@ PAPER_SUITE: tuple[tuple[str, str, Reference], ...] = (
     ("Fig. 8", "tooth 90 N 1 Hz", Reference("tooth", 90.0, 1.0)),
 )
 #: held-out seeds of the shipped evaluation (training never draws from these streams)
-TEST_PLANT_SEED = 20_240_917
+TEST_PLANT_SEED = TEST_SEED  # pneumatic_env.seeds.TEST_SEED (20 240 917)
 TEST_NOISE_SEED0 = 7_000_000
 
 

@@ -61,6 +61,7 @@ from typing import Any
 import yaml
 
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.seeds import VALIDATION_NOISE_SEED0, VALIDATION_PLANT_SEED
 
 __all__ = [
     "TrainConfig",
@@ -145,8 +146,8 @@ class ValidationSection:
 
     every_steps: int = 200_000
     n_plants: int = 6
-    plant_seed: int = 777
-    noise_seed0: int = 900_000
+    plant_seed: int = VALIDATION_PLANT_SEED  # pneumatic_env.seeds: disjoint from training/tuning/test
+    noise_seed0: int = VALIDATION_NOISE_SEED0
     duration: float = 3.0
     t_start: float = 1.0
     references: list[dict[str, Any]] = field(default_factory=lambda: [
