@@ -20,11 +20,11 @@ by tuning its gains on the same plant distribution, not only with the paper's. T
    refines around the stage-1 winner: K_1 x {0.7, 1, 1.4}, K_2 x {0.8, 1, 1.25},
    kappa_rel x {0.5, 1, 2}.
 4. **Score**, relative to Design 1 with the paper's gains on the same rows: for each
-   scenario, the ratios of the candidate's mean (over plants) rms and mean peak to Design 1's.
-   ``worst`` = the largest of those ratios over every scenario (the criterion: a tuned
-   controller must not trade one row for another); ``mean`` = the mean rms ratio (the
-   tie-break). Candidates within :data:`WORST_TOLERANCE` of the lowest ``worst`` form the
-   shortlist; the one with the lowest ``mean`` wins.
+   scenario, the ratio of the candidate's mean (over plants) rms to Design 1's. ``worst`` =
+   the largest ratio over every scenario (the criterion: a tuned controller must not trade
+   one row for another); ``mean`` = the mean ratio (the tie-break). Candidates within
+   :data:`WORST_TOLERANCE` of the lowest ``worst`` form the shortlist; the one with the
+   lowest ``mean`` wins. Peaks are reported, not scored (see :func:`score`).
 
 The result goes to ``configs/tuned/design1_<preset>.yaml`` (the gains, the command, seed, plant
 count, scenarios, both scores and the best candidates), which the benchmark's
@@ -100,19 +100,21 @@ def stage2_grid(best: Candidate) -> list[Candidate]:
             for a, b, k in itertools.product((0.7, 1.0, 1.4), (0.8, 1.0, 1.25), kappas)]
 
 
-def score(rms: np.ndarray, peak: np.ndarray, base_rms: np.ndarray, base_peak: np.ndarray) -> tuple[float, float]:
-    """(worst, mean) of one candidate from its per-scenario mean rms and peak [N] and Design 1's.
+def score(rms: np.ndarray, base_rms: np.ndarray) -> tuple[float, float]:
+    """(worst, mean) of one candidate from its per-scenario mean rms [N] and Design 1's.
 
-    worst = max over scenarios of max(rms / base_rms, peak / base_peak); mean = mean of
-    rms / base_rms.  Pure function of its inputs.
+    worst = max over scenarios of rms / base_rms; mean = the mean of rms / base_rms.  Peaks
+    are not scored: on most rows the peak of 20 001 noisy samples is mostly sensor noise
+    (docs/benchmark.md, "Metrics"), so a higher gain raises some row's peak by a few percent
+    and a peak criterion keeps the paper's gains whatever the rms gains (measured: the first
+    wide_full search scored on peaks and rms kept the paper's gains).  Pure function.
     """
     r = np.asarray(rms, float) / np.asarray(base_rms, float)
-    p = np.asarray(peak, float) / np.asarray(base_peak, float)
-    if r.shape != p.shape or r.ndim != 1 or r.size == 0:
-        raise ValueError("score: one mean rms and one mean peak per scenario, same length")
-    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(p))):
+    if r.ndim != 1 or r.size == 0 or np.shape(base_rms) != r.shape:
+        raise ValueError("score: one mean rms per scenario for the candidate and for design1")
+    if not np.all(np.isfinite(r)):
         return math.inf, math.inf
-    return float(max(r.max(), p.max())), float(r.mean())
+    return float(r.max()), float(r.mean())
 
 
 def select(scores: Sequence[tuple[float, float]], tolerance: float = WORST_TOLERANCE) -> int:
@@ -179,8 +181,8 @@ def _evaluate(cands: Sequence[Candidate], nominal: Any, scenarios: Sequence[Any]
     if base is None:
         base = (rms[0], peak[0])
         off = 1
-    out = [score(rms[off + i], peak[off + i], base[0], base[1]) for i in range(len(cands))]
-    return out, base, rms[off:]
+    out = [score(rms[off + i], base[0]) for i in range(len(cands))]
+    return out, base, np.stack([rms[off:], peak[off:]], axis=-1)
 
 
 def tune(preset: str, n_plants: int, seed: int, scenarios: str = "all", progress: bool = True,
@@ -201,13 +203,14 @@ def tune(preset: str, n_plants: int, seed: int, scenarios: str = "all", progress
         f"{len(scs)} scenarios; nominal model {nominal.summary()}")
     t0 = time.time()
     c1 = stage1_grid()
-    s1, base, _ = _evaluate(c1, nominal, scs, plants, seeds, progress, None)
+    s1, base, raw1 = _evaluate(c1, nominal, scs, plants, seeds, progress, None)
     w1 = select(s1)
     log(f"stage 1: {len(c1)} candidates, best {c1[w1].name}: worst {s1[w1][0]:.3f}, mean {s1[w1][1]:.3f} "
         f"({time.time() - t0:.0f} s)")
     c2 = [c for c in stage2_grid(c1[w1]) if c not in c1]
-    s2, _, _ = _evaluate(c2, nominal, scs, plants, seeds, progress, base)
+    s2, _, raw2 = _evaluate(c2, nominal, scs, plants, seeds, progress, base)
     cands, scores = c1 + c2, s1 + s2
+    raw = np.concatenate([raw1, raw2]) if len(c2) else raw1
     win = select(scores)
     best = cands[win]
     paper = next(i for i, c in enumerate(cands) if c == Candidate(PAPER_K[0], PAPER_K[1], _PAPER_KAPPA_REL))
@@ -233,6 +236,9 @@ def tune(preset: str, n_plants: int, seed: int, scenarios: str = "all", progress
         "candidates_evaluated": len(cands),
         "best_candidates": [{"name": cands[i].name, "worst_ratio": round(scores[i][0], 4),
                              "mean_rms_ratio": round(scores[i][1], 4)} for i in order[:8]],
+        "winner_rows": {sc.id: {"rms_N": round(float(raw[win, j, 0]), 4), "peak_N": round(float(raw[win, j, 1]), 4),
+                                "design1_rms_N": round(float(base[0][j]), 4),
+                                "design1_peak_N": round(float(base[1][j]), 4)} for j, sc in enumerate(scs)},
         "wall_time_s": round(time.time() - t0, 1),
         "code_commit": _commit(),
     }

@@ -247,16 +247,15 @@ def test_hardware_base_uses_the_hardware_plant() -> None:
 
 # ---- design1_tuned -------------------------------------------------------------------------
 def test_tuning_score_and_select_on_crafted_numbers() -> None:
-    """worst = largest rms or peak ratio; shortlist within the tolerance; lowest mean wins."""
-    base_r, base_p = np.array([2.0, 4.0]), np.array([10.0, 20.0])
-    assert T.score(np.array([1.0, 4.0]), np.array([10.0, 22.0]), base_r, base_p) == (pytest.approx(1.1),
-                                                                                    pytest.approx(0.75))
-    assert T.score(np.array([np.nan, 1.0]), base_p, base_r, base_p)[0] == np.inf
+    """worst = largest rms ratio; shortlist within the tolerance; lowest mean wins."""
+    base_r = np.array([2.0, 4.0])
+    assert T.score(np.array([1.0, 4.4]), base_r) == (pytest.approx(1.1), pytest.approx(0.8))
+    assert T.score(np.array([np.nan, 1.0]), base_r)[0] == np.inf
     scores = [(1.0, 1.0), (1.05, 0.5), (1.01, 0.8), (1.015, 0.9)]
     assert T.select(scores, 0.02) == 2  # 1.05 is out of the shortlist despite its mean
     assert T.select(scores, 0.1) == 1
     with pytest.raises(ValueError):
-        T.score(np.ones(2), np.ones(3), np.ones(2), np.ones(2))
+        T.score(np.ones(2), np.ones(3))
     assert T.Candidate(177.8, 74.9, 0.5) in T.stage1_grid()  # the paper's gains are a candidate
 
 
