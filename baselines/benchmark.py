@@ -20,6 +20,10 @@ The suite (:data:`SCENARIOS`):
   2 x 90 N once a period, which no valve follows: its peak error is that jump (about 180 N
   by definition) and its rms is dominated by the recoveries after the drops.
 
+Beyond the paper, ``--scenarios robustness`` (``all`` = paper + robustness) runs the
+robustness suite of :mod:`baselines.scenarios`: references and load cases (end stops,
+external loads, springs, contacts, imposed motion) applied on top of each plant.
+
 Metrics (MODEL.md sec. 7): with F from the *measured* pressures, peak = max |F - F_d| and
 rms = sqrt(mean (F - F_d)^2) over the samples t_k = k dt with t_k >= ``window_start``
 (default 1.0 s) up to the end of the run (default 3.0 s): a 2 s window holding a whole
@@ -68,7 +72,17 @@ from pneumatic_env.config import EnvConfig, load_config, preset_path
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.kernel import P_UMAX
 from pneumatic_env.params import PlantParams
-from pneumatic_env.references import Reference
+from pneumatic_env.seeds import seed_role
+
+from .scenarios import (
+    ALL_SCENARIOS,
+    PAPER_SCENARIOS,
+    PAPER_TABLE3,
+    PAPER_TABLE4,
+    ROBUSTNESS_SCENARIOS,
+    PaperRow,
+    Scenario,
+)
 
 __all__ = [
     "PAPER_TABLE3",
@@ -111,113 +125,22 @@ _CHUNK = 1000
 _POLICY_CHUNK = 16
 
 
-# ---- the paper's numbers (MODEL.md sec. 7; paper Tables 3 and 4) ----------------------------
-@dataclass(frozen=True)
-class PaperRow:
-    """One row of Table 3 or 4, in the paper's column order [N]."""
-
-    design1_peak: float
-    design2_peak: float
-    design1_rms: float
-    design2_rms: float
-
-    def get(self, controller: str) -> tuple[float, float] | None:
-        """(peak, rms) [N] of ``controller`` ("design1"/"design2"), None for the others."""
-        if controller == "design1":
-            return self.design1_peak, self.design1_rms
-        if controller == "design2":
-            return self.design2_peak, self.design2_rms
-        return None
-
-
-#: Table 3: sine at 1.0 Hz, amplitude [N] -> errors [N].
-PAPER_TABLE3: dict[float, PaperRow] = {
-    75.0: PaperRow(9.04, 22.28, 4.21, 16.83),
-    80.0: PaperRow(10.74, 22.77, 5.25, 17.24),
-    85.0: PaperRow(9.63, 23.26, 3.94, 17.66),
-    90.0: PaperRow(10.35, 23.85, 4.21, 18.25),
-    95.0: PaperRow(9.53, 26.11, 3.82, 19.15),
-    100.0: PaperRow(9.91, 26.71, 3.93, 20.29),
-}
-#: Table 4: sine of 90 N, frequency [Hz] -> errors [N].
-PAPER_TABLE4: dict[float, PaperRow] = {
-    0.5: PaperRow(9.54, 19.70, 4.33, 14.50),
-    1.0: PaperRow(10.35, 23.85, 4.21, 18.25),
-    1.5: PaperRow(9.35, 28.50, 3.46, 20.23),
-    2.0: PaperRow(9.74, 32.99, 3.35, 23.07),
-    2.5: PaperRow(10.42, 37.63, 4.23, 25.32),
-    3.0: PaperRow(10.50, 42.47, 4.84, 28.30),
-}
-_T3_FREQ = 1.0  # Hz
-_T4_AMP = 90.0  # N
-
-
-# ---- the suite ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Scenario:
-    """One reference of the suite: kind, amplitude [N], frequency [Hz], where the paper has it."""
-
-    id: str
-    kind: str
-    amplitude: float
-    frequency: float
-    tables: tuple[str, ...] = ()
-    figure: str | None = None
-
-    def reference(self) -> Reference:
-        """Return the force reference (zero offset, zero phase: starts at 0 N rising)."""
-        return Reference(kind=self.kind, amplitude=self.amplitude, frequency=self.frequency)
-
-    def paper(self) -> PaperRow | None:
-        """Return the paper's row for this scenario (the same in both tables for 90 N, 1 Hz)."""
-        if self.kind != "sine":
-            return None
-        if "3" in self.tables:
-            return PAPER_TABLE3[self.amplitude]
-        if "4" in self.tables:
-            return PAPER_TABLE4[self.frequency]
-        return None
-
-    def describe(self) -> str:
-        """Human label, e.g. ``sine 90 N 0.5 Hz``."""
-        return f"{self.kind} {self.amplitude:g} N {self.frequency:g} Hz"
-
-
-def _sid(kind: str, amp: float, freq: float) -> str:
-    return f"{kind}_{amp:g}N_{freq:g}Hz"
-
-
-def _build_suite() -> tuple[Scenario, ...]:
-    out: list[Scenario] = []
-    fig = {(75.0, 1.0): "5", (90.0, 0.5): "6"}
-    for a in PAPER_TABLE3:
-        tables = ("3", "4") if a == _T4_AMP else ("3",)
-        out.append(Scenario(_sid("sine", a, _T3_FREQ), "sine", a, _T3_FREQ, tables, fig.get((a, _T3_FREQ))))
-    for f in PAPER_TABLE4:
-        if f == _T3_FREQ:
-            continue  # Table 3's 90 N row
-        out.append(Scenario(_sid("sine", _T4_AMP, f), "sine", _T4_AMP, f, ("4",), fig.get((_T4_AMP, f))))
-    # Figs. 7 and 8: amplitude and period chosen here (the paper gives neither).
-    # Same choice as agents.evaluate.PAPER_SUITE (90 N, 1 Hz).  The tooth drops at t = 0.5,
-    # 1.5, 2.5 s: two drops inside the default window [1, 3] s, none at its edges.
-    out.append(Scenario(_sid("triangle", 90.0, 1.0), "triangle", 90.0, 1.0, (), "7"))
-    out.append(Scenario(_sid("tooth", 90.0, 1.0), "tooth", 90.0, 1.0, (), "8"))
-    return tuple(out)
-
-
+# ---- the suite (baselines.scenarios) ---------------------------------------------------
 #: Every scenario of the paper suite, in report order.
-SCENARIOS: tuple[Scenario, ...] = _build_suite()
-_BY_ID = {s.id: s for s in SCENARIOS}
+SCENARIOS: tuple[Scenario, ...] = PAPER_SCENARIOS
+_BY_ID = {s.id: s for s in ALL_SCENARIOS}
 #: Named groups accepted by ``--scenarios`` besides the scenario ids.
 SCENARIO_GROUPS: dict[str, tuple[str, ...]] = {
     "paper": tuple(s.id for s in SCENARIOS),
     "table3": tuple(s.id for s in SCENARIOS if "3" in s.tables),
     "table4": tuple(s.id for s in SCENARIOS if "4" in s.tables),
     "figures": tuple(s.id for s in SCENARIOS if s.figure),
+    "robustness": tuple(s.id for s in ROBUSTNESS_SCENARIOS),
+    "all": tuple(s.id for s in ALL_SCENARIOS),
 }
 #: Controller ids of ``--controllers``; "none" is the sanity row (valve held centred).
 #: A learned policy enters with ``--policy PATH`` under the id "policy".
-CONTROLLER_IDS: tuple[str, ...] = ("design1", "design2", "none")
+CONTROLLER_IDS: tuple[str, ...] = ("design1", "design2", "none", "design1_tuned")
 _POLICY_ID = "policy"
 
 
@@ -244,9 +167,9 @@ def resolve_scenarios(spec: str | Sequence[str]) -> list[Scenario]:
         else:
             raise ConfigError(
                 f"--scenarios: unknown scenario {name!r}; groups {sorted(SCENARIO_GROUPS)}, "
-                f"ids {[s.id for s in SCENARIOS]}"
+                f"ids {[s.id for s in ALL_SCENARIOS]}"
             )
-    return [s for s in SCENARIOS if s.id in want]
+    return [s for s in ALL_SCENARIOS if s.id in want]
 
 
 def _resolve_controllers(spec: str | Sequence[str]) -> list[str]:
@@ -284,14 +207,21 @@ def noise_seeds(seed: int, n: int) -> list[int]:
     return [seed + i for i in range(n)]
 
 
-def make_controllers(ids: Sequence[str], nominal: PlantParams) -> dict[str, Any]:
-    """Build the controllers by id, with the paper's gains and ``nominal`` as their plant model."""
-    from .design1 import Design1
-    from .design2 import Design2
-    from .rollout import ZeroController
+def make_controllers(ids: Sequence[str], nominal: Any, preset: str | None = None) -> dict[str, Any]:
+    """Build the controllers by id on the nominal model ``nominal``.
 
-    make = {"design1": lambda: Design1(nominal=nominal), "design2": lambda: Design2(nominal=nominal),
-            "none": ZeroController}
+    ``nominal``: a :class:`baselines.nominal.NominalModel` (or a PlantParams, taken with Table
+    2's alpha_n, beta_n).  ``design1``/``design2`` have the paper's gains, ``design1_tuned``
+    the gains tuned for ``preset`` (``configs/tuned/design1_<preset>.yaml``).
+    """
+    from .nominal import nominal_from_config
+    from .rollout import ZeroController
+    from .tuning import tuned_design1
+
+    if isinstance(nominal, PlantParams):
+        nominal = nominal_from_config(EnvConfig(plant=nominal))
+    make = {"design1": nominal.design1, "design2": nominal.design2, "none": ZeroController,
+            "design1_tuned": lambda: tuned_design1(preset or "", nominal)}
     return {i: make[i]() for i in ids}
 
 
@@ -422,14 +352,15 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
         raise ValueError("one noise seed per plant")
     dt = plants[0].control_period
     n, k_start = _steps(duration, t_start, dt)
-    parr = np.stack([p.to_array() for p in plants])
+    # plant of row (scenario, plant): the scenario's overrides on top of plant i
+    parr = np.stack([np.stack([s.plant_for(p).to_array() for p in plants]) for s in scenarios])
     rarr = np.stack([s.reference().to_array() for s in scenarios])
     ctrl = [controllers[c].arrays() for c in ids]
     rows = nc * ns * npl
     # row = (scenario, plant, controller) with the controller fastest, so that the threads'
     # static shares of prange mix the (differently costly) controllers evenly
     si, pi, ci = (a.ravel() for a in np.meshgrid(np.arange(ns), np.arange(npl), np.arange(nc), indexing="ij"))
-    P = parr[pi].copy()
+    P = parr[si, pi].copy()
     R = rarr[si].copy()
     PN = np.stack([ctrl[c][0] for c in ci])
     C = np.stack([ctrl[c][1] for c in ci])
@@ -512,7 +443,7 @@ def run_policy(policy: Any, scenarios: Sequence[Scenario], plants: Sequence[Plan
     with bar:
         for j0 in range(0, len(jobs), chunk_rows):
             part = jobs[j0:j0 + chunk_rows]
-            logs = np.asarray(policy_logs(policy, [plants[p] for _, p in part],
+            logs = np.asarray(policy_logs(policy, [scenarios[s].plant_for(plants[p]) for s, p in part],
                                           [scenarios[s].reference() for s, _ in part],
                                           [int(seeds[p]) for _, p in part], duration))
             if logs.shape != (len(part), n, CL.N_LOG):
@@ -545,7 +476,7 @@ def build_rows(res: SuiteResult) -> list[dict[str, Any]]:
             row: dict[str, Any] = {
                 "scenario": sc.id, "controller": cid, "kind": sc.kind,
                 "amplitude_N": sc.amplitude, "frequency_Hz": sc.frequency,
-                "tables": list(sc.tables), "figure": sc.figure, "n_plants": int(pk.size),
+                "tables": list(sc.tables), "figure": sc.figure, "suite": sc.suite, "n_plants": int(pk.size),
                 "peak_mean": float(pk.mean()), "peak_std": float(pk.std()), "peak_worst": float(pk.max()),
                 "rms_mean": float(rm.mean()), "rms_std": float(rm.std()), "rms_worst": float(rm.max()),
                 "worst_plant_peak": int(np.argmax(pk)), "worst_plant_rms": int(np.argmax(rm)),
@@ -720,6 +651,7 @@ class BenchmarkPlan:
     figures: bool
     progress: bool
     command: list[str]
+    nominal: Any = None  # baselines.nominal.NominalModel of the preset
 
 
 def _positive_int(name: str, v: Any, lo: int = 1) -> int:
@@ -731,6 +663,8 @@ def _positive_int(name: str, v: Any, lo: int = 1) -> int:
 def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     """Validate every argument (and load the policy) before any rollout; typed errors."""
     scenarios = resolve_scenarios(args.scenarios)
+    if getattr(args, "controllers", None) is None:
+        args.controllers = _default_controllers(args)
     ids = _resolve_controllers(args.controllers)
     n_plants = _positive_int("--plants", args.plants)
     seed = _positive_int("--seed", args.seed, lo=0)
@@ -746,14 +680,34 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {str(out)!r}: exists and is not a directory")
     policy = _load_policy(args.policy) if args.policy else None
+    from .nominal import nominal_model
+
+    nominal = nominal_model(path)
+    if "design1_tuned" in ids:
+        from .tuning import tuned_design1
+
+        tuned_design1(path, nominal)  # a missing or broken gains file fails here, before any work
     if not ids and policy is None:
         raise ConfigError("nothing to run: give --controllers and/or --policy")
     return BenchmarkPlan(
         preset=str(args.preset), preset_path=path, config=cfg, scenarios=scenarios, controller_ids=ids,
         policy_path=Path(args.policy) if args.policy else None, policy=policy, n_plants=n_plants,
         seed=seed, duration=duration, window_start=t_start, out=out, figures=not args.no_figures,
-        progress=not args.no_progress, command=_command(args),
+        progress=not args.no_progress, command=_command(args), nominal=nominal,
     )
+
+
+def _default_controllers(args: argparse.Namespace) -> str:
+    """``design1,design2``; with ``--policy`` also ``design1_tuned`` when the preset has tuned gains."""
+    if getattr(args, "policy", None):
+        from .tuning import tuned_path
+
+        try:
+            if tuned_path(preset_path(args.preset)).exists():
+                return "design1,design1_tuned,design2"
+        except ConfigError:
+            pass  # an unknown preset is reported by prepare()
+    return "design1,design2"
 
 
 def _command(args: argparse.Namespace) -> list[str]:
@@ -804,12 +758,49 @@ def _controller_info(cid: str, obj: Any, plan: BenchmarkPlan) -> dict[str, Any]:
     if cid == _POLICY_ID:
         # LoadedPolicy.meta: format, algorithm, provenance (its arrays stay out of the JSON)
         return {"class": type(obj).__name__, "path": str(plan.policy_path),
-                "meta": _jsonable(getattr(obj, "meta", {}))}
+                "meta": _jsonable(getattr(obj, "meta", {})), "base_controller": _policy_base_info(obj, plan)}
     if cid == "none":
         return {"class": "ZeroController", "description": "sanity row: the valve stays centred (u = 0)"}
     params = {f.name: _jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.name != "nominal"}
-    params["nominal"] = "the preset's plant (config.plant)"
+    params["nominal"] = plan.nominal.to_json(plan.config.plant) if plan.nominal is not None else None
+    if cid == "design1_tuned":
+        from .tuning import load_tuned, tuned_path
+
+        t = load_tuned(plan.preset_path)
+        params["tuned_from"] = {"file": str(tuned_path(plan.preset_path)),
+                                **{k: t.get(k) for k in ("command", "seed", "n_plants", "scenarios", "score",
+                                                         "paper_gains_score")}}
     return {"class": type(obj).__name__, "params": params}
+
+
+def _policy_base_info(policy: Any, plan: BenchmarkPlan) -> dict[str, Any]:
+    """What the policy's base controller ran on: the preset's nominal model, and how the policy's
+    training rig's nominal model differs from it (never used here).
+    """
+    from .nominal import base_on_nominal, nominal_from_config
+
+    base = base_on_nominal(policy.env_kwargs.get("base", "design1"), plan.nominal)
+    info: dict[str, Any] = {
+        "class": type(base).__name__,
+        "params": {f.name: _jsonable(getattr(base, f.name)) for f in dataclasses.fields(base) if f.name != "nominal"},
+        "nominal": plan.nominal.to_json(),
+    }
+    try:
+        block = policy.env_kwargs.get("config")
+        train_cfg = block if isinstance(block, EnvConfig) else load_config_block(block)
+        train_nom = nominal_from_config(train_cfg)
+        info["training_nominal_differs"] = {k: {"preset": a, "training": b}
+                                            for k, (a, b) in plan.nominal.differences(train_nom.plant).items()}
+    except (ConfigError, TypeError, AttributeError) as exc:
+        info["training_nominal_differs"] = f"unknown ({exc})"
+    return info
+
+
+def load_config_block(block: Any) -> EnvConfig:
+    """EnvConfig of a config block (a policy's ``env_kwargs["config"]``)."""
+    from pneumatic_env.config import config_from_dict
+
+    return config_from_dict(block)
 
 
 def run(plan: BenchmarkPlan) -> dict[str, Any]:
@@ -818,19 +809,35 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
     plants = draw_plants(cfg, plan.n_plants, plan.seed)
     seeds = noise_seeds(plan.seed, plan.n_plants)
     traced = [s.id for s in plan.scenarios if s.figure] if plan.figures else []
-    ctrls = make_controllers(plan.controller_ids, cfg.plant)
+    if plan.nominal is None:
+        from .nominal import nominal_model
+
+        plan.nominal = nominal_model(plan.preset_path)
+    ctrls = make_controllers(plan.controller_ids, plan.nominal, str(plan.preset_path))
     res: SuiteResult | None = None
     if ctrls:
         res = run_classical(ctrls, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
                             traced, plan.progress)
     if plan.policy is not None:
-        pres = run_policy(plan.policy, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
+        from .nominal import policy_on_nominal
+
+        # the policy's base controller keeps its gains but runs on the preset's nominal model
+        pres = run_policy(policy_on_nominal(plan.policy, plan.nominal), plan.scenarios, plants, seeds,
+                          plan.duration, plan.window_start,
                           traced, plan.progress)
         res = pres if res is None else res.merge(pres)
         ctrls[_POLICY_ID] = plan.policy
     assert res is not None
     rows = build_rows(res)
     checks = calibration_checks(rows)
+    verdict = None
+    if plan.policy is not None:
+        from .verdict import Rules, policy_verdict
+
+        rules = Rules() if cfg.randomize else Rules.for_rig()
+        verdict = policy_verdict(rows, rules)
+        verdict["rule_set"] = ("held-out plants (randomized preset): issue 10's five rules" if cfg.randomize else
+                               "one rig (no randomize block): no row worse than design1, reduction reported")
     plan.out.mkdir(parents=True, exist_ok=True)
     figures = _figures(plan, res, rows) if plan.figures else []
     rand_fields = sorted(cfg.randomize)
@@ -848,7 +855,9 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
         "control_period_s": plants[0].control_period,
         "controllers": {c: _controller_info(c, o, plan) for c, o in ctrls.items()},
         "scenarios": [{"id": s.id, "kind": s.kind, "amplitude_N": s.amplitude, "frequency_Hz": s.frequency,
-                       "tables": list(s.tables), "figure": s.figure} for s in plan.scenarios],
+                       "tables": list(s.tables), "figure": s.figure, "suite": s.suite,
+                       "description": s.describe(), "reference": _jsonable(s.reference()),
+                       "plant_overrides": s.overrides()} for s in plan.scenarios],
         "plants": [{"index": i, "noise_seed": sd,
                     "randomized": {k: _jsonable(getattr(p, k)) for k in rand_fields}}
                    for i, (p, sd) in enumerate(zip(plants, seeds, strict=True))],
@@ -861,6 +870,9 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
             "checks": [dataclasses.asdict(c) for c in checks],
         },
         "figures": [f for _, f in figures],
+        "nominal_model": plan.nominal.to_json(cfg.plant),
+        "seed_role": seed_role(plan.seed, plan.n_plants) if cfg.randomize else "fixed rig (plants differ in noise only)",
+        "verdict": verdict,
         "versions": _versions(),
     }
     check_results_schema(results)
@@ -890,7 +902,9 @@ def _table_rows(rows: list[dict[str, Any]], table: str | None) -> list[tuple[str
     by: dict[str, dict[str, dict[str, Any]]] = {}
     order: list[str] = []
     for r in rows:
-        if (table is None and not r["tables"]) or (table is not None and table in r["tables"]):
+        rob = r.get("suite") == "robustness"
+        if (table == "R" and rob) or (table is None and not r["tables"] and not rob) or (
+                table not in (None, "R") and table in r["tables"]):
             if r["scenario"] not in by:
                 by[r["scenario"]] = {}
                 order.append(r["scenario"])
@@ -905,6 +919,8 @@ def _label(row: dict[str, Any], table: str | None) -> str:
         return f"{row['amplitude_N']:g} N"
     if table == "4":
         return f"{row['frequency_Hz']:g} Hz"
+    if table == "R":
+        return str(row["scenario"])
     return f"{row['kind']} {row['amplitude_N']:g} N {row['frequency_Hz']:g} Hz"
 
 
@@ -912,6 +928,7 @@ _TITLES = {
     "3": "Table 3: sine 1.0 Hz, amplitude varied",
     "4": "Table 4: sine 90 N, frequency varied",
     None: "Figs. 7-8: triangle and tooth (amplitude and period chosen here; no paper numbers)",
+    "R": "Robustness suite (baselines/scenarios.py; ids in docs/benchmark.md)",
 }
 
 
@@ -920,7 +937,7 @@ def format_tables(results: dict[str, Any], markdown: bool = False) -> str:
     rows, npl = results["rows"], results["n_plants"]
     ctrls = list(results["controllers"])
     out: list[str] = []
-    for table in ("3", "4", None):
+    for table in ("3", "4", None, "R"):
         body = _table_rows(rows, table)
         if not body:
             continue
@@ -928,7 +945,7 @@ def format_tables(results: dict[str, Any], markdown: bool = False) -> str:
         for stat in ("peak", "rms"):
             for c in ctrls:
                 cols.append(f"{stat} {c}")
-                if c in ("design1", "design2") and table is not None:
+                if c in ("design1", "design2") and table in ("3", "4"):
                     cols.append("paper")
         lines = []
         for _, by in body:
@@ -938,7 +955,7 @@ def format_tables(results: dict[str, Any], markdown: bool = False) -> str:
                 for c in ctrls:
                     r = by.get(c)
                     cells.append(_stat(r, stat, npl) if r else "-")
-                    if c in ("design1", "design2") and table is not None:
+                    if c in ("design1", "design2") and table in ("3", "4"):
                         cells.append(f"{r['paper_' + stat]:.2f}" if r and r.get("paper_" + stat) is not None else "-")
             lines.append(cells)
         head = ["reference"] + cols
@@ -1004,6 +1021,13 @@ def _report(plan: BenchmarkPlan, results: dict[str, Any], checks: list[Check],
             v = "n/a" if c.passed is None else ("pass" if c.passed else "FAIL")
             lines.append(f"| {c.name} | {v} | {c.detail} |")
         lines.append("\n</details>")
+    if results.get("verdict") is not None:
+        from .verdict import format_verdict
+
+        lines += ["", "## Verdict on the policy (issue 10's rules; baselines/verdict.py)", "",
+                  f"Rule set: {results['verdict']['rule_set']}. Plants: {results['seed_role']}.", "",
+                  format_verdict(results["verdict"], markdown=True)]
+    lines += ["", f"Nominal model of the controllers (and of the policy's base): {plan.nominal.summary()}."]
     lines += ["", "## Figures", ""]
     if not figures:
         lines.append("(figures not written: --no-figures, or no figure scenario in the run)")
@@ -1143,9 +1167,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plants", type=int, default=1,
                         help="number of plants drawn from the preset's randomize block (default 1)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the plant draws and the sensor noise")
-    parser.add_argument("--controllers", default="design1,design2",
+    parser.add_argument("--controllers", default=None,
                         help=f"comma list from {', '.join(CONTROLLER_IDS)} ('none' = valve centred, a "
-                             "sanity row); default design1,design2")
+                             "sanity row; design1_tuned = Design 1 with the preset's tuned gains, "
+                             "configs/tuned/); default design1,design2, with --policy also design1_tuned "
+                             "if the preset has tuned gains")
     parser.add_argument("--policy", default=None, metavar="PATH",
                         help="a saved learned policy (agents.policy.load_policy), row id 'policy'")
     parser.add_argument("--scenarios", default="paper",
@@ -1165,6 +1191,14 @@ def main(args: argparse.Namespace) -> int:
     plan = prepare(args)
     results = run(plan)
     print(format_tables(results))
+    print(f"\nNominal model of the controllers: {plan.nominal.summary()}")
+    print(f"Plants: {results['seed_role']}")
+    pinfo = results["controllers"].get(_POLICY_ID)
+    if pinfo:
+        diff = pinfo["base_controller"]["training_nominal_differs"]
+        what = (", ".join(diff) if isinstance(diff, dict) and diff else "nothing") if isinstance(diff, dict) else diff
+        print(f"The policy's base {pinfo['base_controller']['class']} runs on that model (its own gains); the "
+              f"policy's training rig's nominal model differs in: {what}")
     cal = results["calibration"]
     checks = [c for c in cal["checks"] if c["passed"] is not None]
     if checks:
@@ -1173,6 +1207,10 @@ def main(args: argparse.Namespace) -> int:
         for c in checks:
             if not c["passed"]:
                 print(f"  FAIL {c['name']}: {c['detail']}")
+    if results.get("verdict") is not None:
+        from .verdict import format_verdict
+
+        print("\n" + format_verdict(results["verdict"]))
     print(f"\nWrote {plan.out / 'results.json'}, results.csv, report.md"
           + (f" and {len(results['figures'])} figures" if results["figures"] else ""))
     return 0
