@@ -112,7 +112,7 @@ class Cascade:
     """
 
     inner: Design1 = field(default_factory=Design1)
-    bandwidth_ratio: float = 0.5
+    bandwidth_ratio: float = 1.0
     kp: float | None = None
     kd: float | None = None
     ki: float | None = None
@@ -188,7 +188,7 @@ class Cascade:
 
 
 #: PID-on-spool gains from benchmarks/tune_position_pid.py (grid on the paper rig, see docs)
-PID_GAINS = (0.08, 0.4, 0.0005)
+PID_GAINS = (0.2, 2.0, 0.004)
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,11 @@
 * ``PneumaticForceResidual-v0``: Design 1 at 100 us underneath an agent at 1 ms
   (:class:`agents.residual.ResidualForceEnv`);
 * ``PneumaticForceHardware-v0``: the same interface on a real rig
-  (:class:`pneumatic_env.hardware.env.PneumaticForceHardwareEnv`).
+  (:class:`pneumatic_env.hardware.env.PneumaticForceHardwareEnv`);
+* ``PneumaticPosition-v0``: piston position tracking on the same plant, the agent on the spool
+  (:class:`pneumatic_env.position.PneumaticPositionEnv`);
+* ``PneumaticPositionResidual-v0``: the cascade (position law + LuGre compensation -> Design 1)
+  under an agent that adds a residual to its force objective.
 """
 
 from __future__ import annotations
@@ -80,4 +84,17 @@ if "PneumaticForceHardware-v0" not in registry:
         entry_point="pneumatic_env.hardware.env:PneumaticForceHardwareEnv",
         nondeterministic=True,
         max_episode_steps=20000,
+    )
+if "PneumaticPosition-v0" not in registry:
+    register(
+        id="PneumaticPosition-v0",
+        entry_point="pneumatic_env.position:PneumaticPositionEnv",
+        max_episode_steps=4000,
+    )
+if "PneumaticPositionResidual-v0" not in registry:
+    register(
+        id="PneumaticPositionResidual-v0",
+        entry_point="pneumatic_env.position:PneumaticPositionEnv",
+        kwargs={"base": "cascade_fc"},
+        max_episode_steps=4000,
     )
