@@ -70,7 +70,7 @@ def outer_gains(mass: float, omega: float) -> tuple[float, float, float]:
 
 
 def position_error_bound(mass: float, kp: float, kd: float, ki: float, force_bound: float,
-                         t_end: float | None = None, n: int = 200_001) -> float:
+                         t_end: float | None = None, n: int = 20_001) -> float:
     """Bound [m] on |x - x_d| for a force disturbance bounded by ``force_bound`` [N].
 
     The error obeys m e'' + K_d e' + K_p e + K_i int e = d, d the force error of the inner

@@ -280,6 +280,7 @@ class PneumaticPositionEnv(gym.Env):
         self._pcs = np.zeros(PL.N_PCS)
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._log = np.empty((0, PL.N_LOG))
+        self._tracelog: list[np.ndarray] | None = None
         self._prev_action = 0.0
         self._inv_n = 1.0 / cfg.frame_skip
         self._rw = 1.0 / cfg.reward_position_scale**2
@@ -334,6 +335,8 @@ class PneumaticPositionEnv(gym.Env):
         PL.reset_row(self._s, self._p, self._r, self._noise[0], self._cs, self._pcs)
         self._cfg[PL.Q_K0] = 1
         self._prev_action = 0.0
+        if self._tracelog is not None:
+            self._tracelog = []
         PL.fill_obs(self._s, self._p, self._cfg, 0.0, self._obs)
         info = self._info(False)
         info["plant"] = self.plant.to_dict()
@@ -357,7 +360,26 @@ class PneumaticPositionEnv(gym.Env):
         da = a - self._prev_action
         reward = -sse * self._inv_n * self._rw - self.config.action_rate_penalty * da * da
         self._prev_action = a
+        if self._tracelog is not None:
+            self._tracelog.append(self._log.copy())
         return self._obs.copy(), float(reward), False, False, self._info(clipped)
+
+    def set_trace_logging(self, enabled: bool = True) -> None:
+        """Record every 100 us control period (columns ``position_loop.LOG_COLUMNS``, SI units)."""
+        if enabled:
+            self._log = np.zeros((self.config.frame_skip, PL.N_LOG))
+            self._tracelog = []
+        else:
+            self._log = np.empty((0, PL.N_LOG))
+            self._tracelog = None
+
+    def trace_log(self) -> np.ndarray:
+        """The recorded control periods since the last reset, shape (n, len(LOG_COLUMNS))."""
+        if self._tracelog is None:
+            raise RuntimeError("trace logging is off: call set_trace_logging(True) before reset()")
+        if not self._tracelog:
+            return np.zeros((0, PL.N_LOG))
+        return np.concatenate(self._tracelog)
 
     def _info(self, clipped: bool) -> dict[str, Any]:
         s = self._s
