@@ -1158,10 +1158,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="out/benchmark", help="output directory (default out/benchmark)")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--task", choices=("force", "position"), default="force",
+                        help="force: the paper benchmark (default); position: the position benchmark "
+                             "(baselines.position_benchmark, docs/position.md)")
 
 
 def main(args: argparse.Namespace) -> int:
     """Validate, run, write the outputs, print the tables; 0 on success."""
+    if getattr(args, "task", "force") == "position":
+        from .position_benchmark import main as position_main
+
+        return position_main(args)
     plan = prepare(args)
     results = run(plan)
     print(format_tables(results))

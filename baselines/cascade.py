@@ -118,7 +118,7 @@ class Cascade:
     ki: float | None = None
     friction_compensation: bool = True
     sat_width: float = 1e-3
-    observer_gain: float = 0.0
+    observer_gain: float = 50.0
     integral_limit: float = 60.0
     anti_windup: bool = True
 

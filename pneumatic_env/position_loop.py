@@ -150,12 +150,13 @@ def cascade_objective(xm: float, vf: float, xd: float, vd: float, ad: float, jd:
         s1 = pc[PC_S1]
         s2 = pc[PC_S2]
         z = pcs[PCS_Z]
-        phi, dphi = _stribeck(vf, pc[PC_FS], pc[PC_FCOUL], pc[PC_VS])
-        av = abs(vf)
+        vo = vf
+        phi, dphi = _stribeck(vo, pc[PC_FS], pc[PC_FCOUL], pc[PC_VS])
+        av = abs(vo)
         kz = pc[PC_KZ]
-        zd = vf - s0 * av * z / phi - kz * e
-        fhat = s0 * z + s1 * zd + s2 * vf
-        sat = vf / pc[PC_EPS]
+        zd = vo - s0 * av * z / phi - kz * e
+        fhat = s0 * z + s1 * zd + s2 * vo
+        sat = vo / pc[PC_EPS]
         if sat > 1.0:
             sat = 1.0
         elif sat < -1.0:
@@ -167,7 +168,7 @@ def cascade_objective(xm: float, vf: float, xd: float, vd: float, ad: float, jd:
         theta = abs(s0 * s1 * z * ad / phi)
         # advance z-hat: exact for v held over dt (stiff: sigma_0 |v| / phi reaches 1e4 1/s)
         lam = s0 * av / phi
-        drive = vf - kz * e
+        drive = vo - kz * e
         if lam * dt > 1e-12:
             zss = drive / lam
             z = zss + (z - zss) * math.exp(-lam * dt)
