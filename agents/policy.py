@@ -130,9 +130,15 @@ def make_residual_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | No
     ``features=True`` wraps it in :class:`FeatureObservation` (what the network was trained
     on; :meth:`LoadedPolicy.predict` expects the *raw* observation and applies the map itself).
     """
-    from agents.residual import ResidualForceEnv
+    kw = dict(env_kwargs)
+    if kw.pop("task", "force") == "position":  # PneumaticPositionResidual-v0 (agents.position_residual)
+        from pneumatic_env.position import PneumaticPositionEnv
 
-    env: gym.Env = ResidualForceEnv(**dict(env_kwargs))
+        env: gym.Env = PneumaticPositionEnv(**kw)
+    else:
+        from agents.residual import ResidualForceEnv
+
+        env = ResidualForceEnv(**kw)
     if max_episode_steps is not None:
         env = gym.wrappers.TimeLimit(env, max_episode_steps)
     if features:
@@ -374,7 +380,10 @@ def export_sb3(model: Any, vecnormalize: Any, env_kwargs: Mapping[str, Any],
     from stable_baselines3 import PPO, SAC
 
     n_obs = int(model.observation_space.shape[0])
-    fmap = feature_map(n_obs, int(env_kwargs.get("preview_steps", 0)))
+    if env_kwargs.get("task") == "position":  # no preview samples: the identity
+        fmap = np.eye(n_obs)
+    else:
+        fmap = feature_map(n_obs, int(env_kwargs.get("preview_steps", 0)))
     if vecnormalize is not None and getattr(vecnormalize, "norm_obs", False):
         mean = np.asarray(vecnormalize.obs_rms.mean, dtype=np.float64)
         var = np.asarray(vecnormalize.obs_rms.var, dtype=np.float64)

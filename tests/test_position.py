@@ -260,3 +260,57 @@ def test_presets_load() -> None:
     assert load_position_config("position").base.randomize == {}
     wide = load_position_config("position_wide")
     assert "initial_position" in wide.base.randomize and "mass" in wide.base.randomize
+
+
+# ---- residual RL on the position task -----------------------------------------------------
+def test_position_residual_trains_exports_and_benchmarks(tmp_path) -> None:
+    """A tiny PPO budget end to end: train, export (numpy format), load, predict, benchmark."""
+    pytest.importorskip("stable_baselines3")
+    import argparse
+
+    from agents.policy import load_policy
+    from agents.position_residual import train_position_residual
+    from baselines.position_benchmark import main as bench_main
+
+    folder = train_position_residual(64, tmp_path / "run", seed=0, n_envs=1, n_steps=64, max_episode_steps=100)
+    pol = load_policy(folder)
+    assert pol.env_kwargs["task"] == "position" and pol.n_obs == PL.N_OBS_BASE + 3
+    env = pol.make_env()
+    obs, _ = env.reset(seed=0)
+    a = pol.predict(obs)
+    assert a.shape == (1,) and -1.0 <= float(a[0]) <= 1.0
+    args = argparse.Namespace(controllers="cascade_fc", scenarios="step_10mm", plants=1, seed=0, preset="paper_rig",
+                              policy=str(folder), out=str(tmp_path / "bench"), no_figures=True, no_progress=True,
+                              duration=3.0, window_start=1.0)
+    assert bench_main(args) == 0
+    import json
+
+    res = json.loads((tmp_path / "bench" / "results.json").read_text())
+    assert {r["controller"] for r in res["rows"]} == {"cascade_fc", "policy"}
+
+
+def test_position_benchmark_refuses_bad_arguments(tmp_path) -> None:
+    import argparse
+
+    from baselines.position_benchmark import main as bench_main
+
+    base = dict(controllers="cascade_fc", scenarios="step_10mm", plants=1, seed=0, preset="paper_rig", policy=None,
+                out=str(tmp_path / "b"), no_figures=True, no_progress=True, duration=3.0, window_start=1.0)
+    for bad, match in ((dict(controllers="design1"), "not a position controller"),
+                       (dict(scenarios="sine_90N_1Hz"), "not a position group"),
+                       (dict(plants=0), "--plants"), (dict(duration=5.0), "per scenario"),
+                       (dict(preset="no_such_preset"), "no such file")):
+        with pytest.raises(ConfigError, match=match):
+            bench_main(argparse.Namespace(**{**base, **bad}))
+    assert not (tmp_path / "b").exists()  # nothing written for a refused run
+
+
+def test_make_vec_gives_independent_sub_envs() -> None:
+    """``gymnasium.make_vec`` (SyncVectorEnv): sub-env i of seed s is the single env of seed s + i."""
+    venv = gym.make_vec("PneumaticPosition-v0", num_envs=2, config="position_wide")
+    obs, _ = venv.reset(seed=5)
+    single = gym.make("PneumaticPosition-v0", config="position_wide")
+    for i in range(2):
+        o, _ = single.reset(seed=5 + i)
+        np.testing.assert_array_equal(obs[i], o)
+    venv.close()
