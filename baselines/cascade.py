@@ -43,7 +43,7 @@ from .design1 import Design1
 __all__ = [
     "Cascade", "PidSpool", "outer_gains", "force_loop_bandwidth", "position_error_bound",
     "PositionRun", "simulate_position", "simulate_position_batch", "position_metrics",
-    "make_position_controller", "POSITION_CONTROLLER_IDS",
+    "make_position_controller", "POSITION_CONTROLLER_IDS", "PositionControllerState",
 ]
 
 #: ids of the position baselines (benchmark rows)
@@ -224,6 +224,45 @@ class PidSpool:
         pc[PL.PC_UMAX] = self.nominal.spool_max
         pc[PL.PC_AW] = 1.0 if self.anti_windup else 0.0
         return self.nominal.to_array(), np.zeros(CL.N_CTRL), pc
+
+
+class PositionControllerState:
+    """Stateful face of a Cascade/PidSpool, one call per control period (rigs, Python loops).
+
+    Calls the same jitted laws as the simulation, from measured signals only.
+    """
+
+    def __init__(self, design: Cascade | PidSpool) -> None:
+        self.design = design
+        self.pn, self.c0, self.pc = design.arrays()
+        self.c = self.c0.copy()
+        self.kind = int(design.kind)
+        self.cs = np.zeros(CL.N_CSTATE)
+        self.pcs = np.zeros(PL.N_PCS)
+        self.dt = float(design.nominal.control_period)
+        self.last_force_objective = (0.0, 0.0)
+
+    def reset(self) -> None:
+        """Clear the integrators and the friction observer."""
+        self.cs[:] = 0.0
+        self.pcs[:] = 0.0
+        self.c[:] = self.c0
+
+    def command(self, p_left: float, p_right: float, x: float, v: float, x_ref: float, v_ref: float,
+                a_ref: float = 0.0, j_ref: float = 0.0) -> float:
+        """Spool command [m] from measured pressures [Pa], position [m], filtered velocity [m/s]
+        and the reference x_d [m], v_d [m/s], a_d [m/s^2], j_d [m/s^3]; advances the states by dt.
+        """
+        vals = (p_left, p_right, x, v, x_ref, v_ref, a_ref, j_ref)
+        if not all(math.isfinite(float(q)) for q in vals):
+            raise ValueError(f"non-finite measurement or reference {vals}")
+        if self.kind == 2:
+            return float(PL.pid_spool_law(x, v, x_ref, v_ref, self.pc, self.pcs, self.dt))
+        hold = bool(self.pc[PL.PC_AW] > 0 and self.cs[CL.CS_SAT] > 0 and self.cs[CL.CS_URAW] * (x - x_ref) < 0)
+        fd, dfd, theta, _ = PL.cascade_objective(x, v, x_ref, v_ref, a_ref, j_ref, self.pc, self.pcs, self.dt, hold)
+        self.c[CL.C_THETA] = theta
+        self.last_force_objective = (fd, dfd)
+        return float(CL.design1_law(p_left, p_right, x, v, fd, dfd, self.pn, self.c, self.cs, self.dt))
 
 
 def make_position_controller(cid: str, nominal: PlantParams) -> Cascade | PidSpool:

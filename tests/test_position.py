@@ -314,3 +314,24 @@ def test_make_vec_gives_independent_sub_envs() -> None:
         o, _ = single.reset(seed=5 + i)
         np.testing.assert_array_equal(obs[i], o)
     venv.close()
+
+
+def test_python_face_matches_the_jitted_loop() -> None:
+    """PositionControllerState (for rigs) issues the commands of the simulation's loop."""
+    from baselines.cascade import PositionControllerState
+    from pneumatic_env import kernel as K
+
+    ref = PositionReference("sine", 0.25, 0.05, 1.0)
+    for ctrl in (Cascade(inner=Design1(nominal=PLANT)), PidSpool(nominal=PLANT)):
+        env = PneumaticPositionEnv(base=ctrl, frame_skip=1)
+        env.set_trace_logging(True)
+        env.reset(seed=0, options={"reference": ref, "noise_seed": 3})
+        face = PositionControllerState(ctrl)
+        for _ in range(200):
+            s = env._s
+            u = face.command(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[PL.Y_XD], s[PL.Y_VD], s[PL.Y_AD],
+                             s[PL.Y_JD])
+            env.step(np.zeros(1, np.float32))
+            assert u == env._s[PL.Y_UBASE]
+    with pytest.raises(ValueError, match="non-finite"):
+        face.command(3e5, 3e5, float("nan"), 0.0, 0.25, 0.0)
