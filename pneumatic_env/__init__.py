@@ -89,12 +89,14 @@ if "PneumaticPosition-v0" not in registry:
     register(
         id="PneumaticPosition-v0",
         entry_point="pneumatic_env.position:PneumaticPositionEnv",
+        vector_entry_point="pneumatic_env.position_vector:PneumaticPositionVectorEnv",
         max_episode_steps=4000,
     )
 if "PneumaticPositionResidual-v0" not in registry:
     register(
         id="PneumaticPositionResidual-v0",
         entry_point="pneumatic_env.position:PneumaticPositionEnv",
+        vector_entry_point="pneumatic_env.position_vector:PneumaticPositionVectorEnv",
         kwargs={"base": "cascade_fc"},
         max_episode_steps=4000,
     )

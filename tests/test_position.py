@@ -305,6 +305,39 @@ def test_position_benchmark_refuses_bad_arguments(tmp_path) -> None:
     assert not (tmp_path / "b").exists()  # nothing written for a refused run
 
 
+@pytest.mark.parametrize("env_id", ["PneumaticPosition-v0", "PneumaticPositionResidual-v0"])
+def test_native_vector_env_equals_single_envs(env_id: str) -> None:
+    """Sub-env i of reset(seed=s) is the single env of seed s + i, through an autoreset."""
+    n, horizon = 3, 25
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", config="position_wide",
+                        max_episode_steps=horizon)
+    from pneumatic_env.position_vector import PneumaticPositionVectorEnv
+
+    assert isinstance(venv.unwrapped, PneumaticPositionVectorEnv)
+    singles = [gym.make(env_id, config="position_wide", max_episode_steps=horizon) for _ in range(n)]
+    obs, _ = venv.reset(seed=20)
+    sobs = [e.reset(seed=20 + i)[0] for i, e in enumerate(singles)]
+    np.testing.assert_array_equal(obs, np.stack(sobs))
+    rng = np.random.default_rng(1)
+    done = [False] * n
+    for _ in range(2 * horizon + 3):
+        acts = rng.uniform(-1.2, 1.2, (n, 1)).astype(np.float32)
+        obs, rew, term, trunc, info = venv.step(acts)
+        for i, e in enumerate(singles):
+            if done[i]:
+                o, _ = e.reset()
+                r, tr = 0.0, False
+            else:
+                o, r, _, tr, inf = e.step(acts[i])
+                assert info["x"][i] == inf["x"] and info["action_clipped"][i] == inf["action_clipped"]
+            done[i] = tr
+            np.testing.assert_array_equal(obs[i], o)
+            assert rew[i] == r and trunc[i] == tr
+    with pytest.raises(ActionError, match="not finite"):
+        venv.step(np.full((n, 1), np.nan, np.float32))
+    venv.close()
+
+
 def test_make_vec_gives_independent_sub_envs() -> None:
     """``gymnasium.make_vec`` (SyncVectorEnv): sub-env i of seed s is the single env of seed s + i."""
     venv = gym.make_vec("PneumaticPosition-v0", num_envs=2, config="position_wide")
