@@ -19,7 +19,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from baselines.cascade import Cascade, force_loop_bandwidth, position_metrics, simulate_position_batch
+from baselines.cascade import (
+    Cascade,
+    force_loop_bandwidth,
+    position_metrics,
+    simulate_position_batch,
+)
 from baselines.design1 import Design1
 from baselines.position_benchmark import POSITION_SCENARIOS, scenario_metrics
 from pneumatic_env.config import load_config
