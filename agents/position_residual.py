@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m agents.position_residual", description=__doc__.splitlines()[0])
     ap.add_argument("--total-timesteps", type=int, default=20000, help="agent steps of 1 ms (default 20000)")
     ap.add_argument("--output", "-o", "--out", default="runs/position_residual", help="output folder")
-    ap.add_argument("--preset", default="position", help="position preset (configs/position*.yaml) or a path")
+    ap.add_argument("--preset", default="position", help="position preset (configs/position/<name>.yaml) or a path")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--residual-force", type=float, default=20.0, help="residual authority [N]")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -83,7 +83,7 @@ from gymnasium import spaces
 from . import closed_loop as CL
 from . import kernel as K
 from . import position_loop as PL
-from .config import EnvConfig, config_from_dict, load_config, preset_path, read_block
+from .config import CONFIG_DIR, EnvConfig, config_from_dict, load_config, preset_path, read_block
 from .env import _NOISE_ROWS, _PLANT_NAMES, check_action, sample_plant
 from .exceptions import ConfigError
 from .params import PlantParams
@@ -185,9 +185,13 @@ def position_config_from_dict(d: dict[str, Any] | None) -> PositionConfig:
     return PositionConfig(base=base, reference=PositionTaskSpec.from_dict(d.get("reference")), **env_d)
 
 
+#: folder of the position presets (``position``, ``position_wide``)
+POSITION_CONFIG_DIR = CONFIG_DIR / "position"
+
+
 def load_position_config(name_or_path: str | Path = "position") -> PositionConfig:
-    """Load a position preset (``configs/position*.yaml`` by name, or a path)."""
-    path = preset_path(name_or_path)
+    """Load a position preset (``configs/position/<name>.yaml`` by name, or a path)."""
+    path = preset_path(name_or_path, POSITION_CONFIG_DIR, what="position preset")
     try:
         return position_config_from_dict(read_block(path))
     except ConfigError as exc:
