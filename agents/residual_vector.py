@@ -49,7 +49,6 @@ class ResidualForceVectorEnv(PneumaticForceVectorEnv):
                  render_mode: str | None = None, **overrides: Any) -> None:
         # imported here so that agents.residual may import this module at its top
         from agents.residual import make_base_controller, residual_config
-
         from pneumatic_env import closed_loop as CL
 
         cfg = residual_config(config, agent_period, residual_scale, residual_space, **overrides)
