@@ -292,7 +292,8 @@ def load_policy(path: str | Path) -> LoadedPolicy:
     jpath, npath = _paths(path)
     if Path(path).suffix == ".zip":
         raise PolicyLoadError(f"{path}: a stable-baselines3 zip, not an exported policy; export it with "
-                              "agents.policy.export_sb3 (training does this into <output>/policy/)")
+                              "save_policy(export_sb3(model, model.get_vec_normalize_env(), env_kwargs), folder) from "
+                              "agents.policy (pneumatic-force train does this into <output>/policy/)")
     for p in (jpath, npath):
         if not p.exists():
             raise PolicyLoadError(f"{path}: missing {p.name} (a saved policy is a folder with policy.json and policy.npz)")

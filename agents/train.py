@@ -313,8 +313,14 @@ def _check_details(cfg: TrainConfig) -> None:
 def load_train_config(path: str | Path) -> TrainConfig:
     """Read and validate a training config file (name defaults to the file's stem)."""
     p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"training config {str(path)!r}: no such file")
+    if not p.is_file():  # a name: configs/train/<name>.yaml (also inside an installed wheel)
+        from pneumatic_env.resources import config_dir
+
+        cand = config_dir() / "train" / f"{path}.yaml"
+        if not cand.is_file():
+            avail = sorted(q.stem for q in (config_dir() / "train").glob("*.yaml"))
+            raise ConfigError(f"training config {str(path)!r}: no such file or name (configs/train/: {avail})")
+        p = cand
     data = _load_yaml(p)
     try:
         return config_from_mapping(data, name=(data or {}).get("name", p.stem) if isinstance(data, dict) else p.stem)
@@ -507,6 +513,20 @@ def _vecnormalize_of(checkpoint: Path) -> Path:
                       f"(expected {checkpoint.stem.replace('_steps', '')}... _vecnormalize_N_steps.pkl)")
 
 
+def _logger_formats(formats: list[str]) -> list[str]:
+    """SB3 logger formats; without the optional ``tensorboard`` package, CSV only (with a note)."""
+    import importlib.util
+
+    fmts = list(formats)
+    if "tensorboard" in fmts and importlib.util.find_spec("tensorboard") is None:
+        fmts = [f for f in fmts if f != "tensorboard"] or ["csv"]
+        if "csv" not in fmts:
+            fmts.append("csv")
+        print("note: tensorboard is not installed, so this run logs to progress.csv only "
+              "(for TensorBoard logs: pip install 'pneumatic-force[tensorboard]')")
+    return fmts
+
+
 # ---- training ---------------------------------------------------------------------------
 def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | Path | None = None,
           progress_bar: bool | None = None, verbose: int = 1) -> dict[str, Any]:
@@ -545,7 +565,7 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
         venv = VecNormalize(venv, norm_obs=cfg.normalize.obs, norm_reward=cfg.normalize.reward,
                             clip_obs=cfg.normalize.clip_obs, clip_reward=cfg.normalize.clip_reward, gamma=gamma)
         model = _build_model(cfg, venv, None)
-    model.set_logger(configure(str(out), list(cfg.logging.formats)))
+    model.set_logger(configure(str(out), _logger_formats(cfg.logging.formats)))
     meta = {"name": cfg.name, "algo": cfg.algo, "train_config": cfg.to_dict()}
 
     def export(m: Any) -> Any:
@@ -599,34 +619,61 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
     return summary
 
 
+def _read_csv_columns(path: Path) -> dict[str, list[float]]:
+    """Columns of a CSV file as floats (empty cells and non-numbers -> nan)."""
+    import csv
+
+    cols: dict[str, list[float]] = {}
+    with path.open(newline="") as fh:
+        for row in csv.DictReader(fh):
+            for k, v in row.items():
+                try:
+                    x = float(v) if v not in (None, "") else float("nan")
+                except ValueError:
+                    x = float("nan")
+                cols.setdefault(k, []).append(x)
+    return cols
+
+
 def plot_training_curve(run_dir: str | Path, png: str | Path) -> Path:
     """Plot validation rms/peak error vs steps (Design 1 dashed) and the episode reward."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import pandas as pd
 
     run = Path(run_dir)
-    ev = pd.read_csv(run / "eval.csv")
+    ev = _read_csv_columns(run / "eval.csv")
+    ep_s = None
+    tc = run / "train_config.yaml"
+    if tc.exists():
+        env = (yaml.safe_load(tc.read_text()) or {}).get("env") or {}
+        if "max_episode_steps" in env and "agent_period" in env:
+            ep_s = float(env["max_episode_steps"]) * float(env["agent_period"])
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     ax = axes[0]
     ax.plot(ev["timesteps"], ev["rms"], "o-", label="Design 1 + residual")
-    ax.axhline(float(ev["d1_rms"].iloc[0]), ls="--", c="k", label="Design 1")
+    ax.axhline(ev["d1_rms"][0], ls="--", c="k", label="Design 1")
     ax.set(xlabel="agent steps", ylabel="validation rms error [N]", title="rms force error")
     ax.legend()
     ax = axes[1]
     ax.plot(ev["timesteps"], ev["peak"], "o-")
-    ax.axhline(float(ev["d1_peak"].iloc[0]), ls="--", c="k")
+    ax.axhline(ev["d1_peak"][0], ls="--", c="k")
     ax.set(xlabel="agent steps", ylabel="validation peak error [N]", title="peak force error")
     ax = axes[2]
     prog = run / "progress.csv"
+    pts: list[tuple[float, float]] = []
     if prog.exists() and prog.stat().st_size > 0:
-        pr = pd.read_csv(prog)
-        if "rollout/ep_rew_mean" in pr and "time/total_timesteps" in pr:
-            sel = pr[["time/total_timesteps", "rollout/ep_rew_mean"]].dropna()
-            ax.plot(sel["time/total_timesteps"], sel["rollout/ep_rew_mean"])
-    ax.set(xlabel="agent steps", ylabel="mean episode reward [-]", title="training episodes (2 s)")
+        pr = _read_csv_columns(prog)
+        xs, ys = pr.get("time/total_timesteps", []), pr.get("rollout/ep_rew_mean", [])
+        pts = [(x, y) for x, y in zip(xs, ys, strict=False) if not (math.isnan(x) or math.isnan(y))]
+    if pts:
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-" if len(pts) < 20 else "-")
+    else:  # a short run: no episode finished before the last log
+        ax.text(0.5, 0.5, "no episode finished yet" + (f"\n(episodes last {ep_s:g} s)" if ep_s else ""),
+                ha="center", va="center", transform=ax.transAxes, color="0.4")
+    title = "training episodes" + (f" ({ep_s:g} s)" if ep_s else "")
+    ax.set(xlabel="agent steps", ylabel="mean episode reward [-]", title=title)
     for a in axes:
         a.grid(alpha=0.3)
     fig.tight_layout()
@@ -638,8 +685,10 @@ def plot_training_curve(run_dir: str | Path, png: str | Path) -> Path:
 # ---- CLI --------------------------------------------------------------------------------
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``pneumatic-force train``."""
-    parser.add_argument("--config", required=True, help="training config YAML (configs/train/<name>.yaml)")
-    parser.add_argument("--output", default=None, help="run folder (default: output_dir of the config, else runs/<name>)")
+    parser.add_argument("--config", required=True,
+                        help="training config: a YAML path or a name in configs/train/ (residual_ppo)")
+    parser.add_argument("-o", "--output", "--out", dest="output", default=None,
+                        help="run folder (default: output_dir of the config, else runs/<name>)")
     parser.add_argument("--resume", default=None, metavar="CHECKPOINT",
                         help="continue from an SB3 checkpoint zip (its VecNormalize .pkl beside it)")
     parser.add_argument("--total-timesteps", type=int, default=None, help="override total_timesteps")

@@ -450,23 +450,33 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
     rngs = [np.random.default_rng(int(sd)) for sd in seeds]
     nz0 = np.stack([g.standard_normal((1, 3))[0] for g in rngs])
     _reset_rows(S, P, R, nz0, PIDX, CS)
-    bar = _progress(-(-n // _CHUNK), f"{'+'.join(ids)}: {rows} rollouts of {duration:g} s", progress,
-                    f"x{_CHUNK * dt:g}s")
+    bar = _progress(duration, f"{'+'.join(ids)}: {rows} rollouts in parallel", progress, "s simulated")
     k0 = 0
     with bar:
+        if progress:  # compile on a copy of one period first, so the bar's ETA excludes the JIT
+            bar.set_postfix_str("compiling (first run only)", refresh=True)
+            _advance(S.copy(), P, R, np.zeros((npl, 1, 3)), PIDX, PN, C, CS.copy(), CFG, 0, 1, k_start,
+                     ACC.copy(), LOG[:, :1].copy(), LOGROW)
+            bar.set_postfix_str("")
+            bar.reset(total=duration)
         while k0 < n:
             m = min(_CHUNK, n - k0)
             nz = np.stack([g.standard_normal((m, 3)) for g in rngs])
             _advance(S, P, R, nz, PIDX, PN, C, CS, CFG, k0, m, k_start, ACC, LOG, LOGROW)
             k0 += m
-            bar.update(1)
+            bar.update(m * dt)
     peak, rms, sat = (a.transpose(2, 0, 1) for a in _finish(ACC, (ns, npl, nc)))
     return SuiteResult(ids, list(scenarios), peak, rms, sat, {k: LOG[j] for j, k in enumerate(keys)})
 
 
 def _load_policy(path: str | Path) -> Any:
-    """Load a policy with ``agents.policy.load_policy``; every failure is a PolicyLoadError."""
-    p = Path(path)
+    """Load a policy with ``agents.policy.load_policy``; every failure is a PolicyLoadError.
+
+    ``path`` is a policy folder or the name of a shipped policy (``residual_ppo``).
+    """
+    from pneumatic_env.resources import resolve_policy_path
+
+    p = resolve_policy_path(path)
     if not p.exists():
         raise PolicyLoadError(f"--policy {str(path)!r}: no such file or directory")
     try:
@@ -508,8 +518,14 @@ def run_policy(policy: Any, scenarios: Sequence[Scenario], plants: Sequence[Plan
     acc = np.zeros((ns * npl, _ACC))
     traces: dict[tuple[str, str], np.ndarray] = {}
     want = set(trace_scenarios)
-    bar = _progress(len(jobs), f"policy: {len(jobs)} rollouts", progress, "rollout")
+    bar = _progress(len(jobs) * duration, f"policy: {len(jobs)} rollouts", progress, "s simulated")
     with bar:
+        if progress:  # one short rollout first, so the bar's ETA excludes the JIT warm-up
+            bar.set_postfix_str("compiling (first run only)", refresh=True)
+            period = float(getattr(policy, "env_kwargs", {}).get("agent_period", 1e-3))
+            policy_logs(policy, [plants[0]], [scenarios[0].reference()], [int(seeds[0])], period)
+            bar.set_postfix_str("")
+            bar.reset(total=len(jobs) * duration)
         for j0 in range(0, len(jobs), chunk_rows):
             part = jobs[j0:j0 + chunk_rows]
             logs = np.asarray(policy_logs(policy, [plants[p] for _, p in part],
@@ -522,7 +538,7 @@ def run_policy(policy: Any, scenarios: Sequence[Scenario], plants: Sequence[Plan
                 _accumulate(np.ascontiguousarray(log), n, 0, k_start, plants[p].spool_max, acc[s * npl + p])
                 if p == 0 and scenarios[s].id in want:
                     traces[(scenarios[s].id, _POLICY_ID)] = log.copy()
-            bar.update(len(part))
+            bar.update(len(part) * duration)
     peak, rms, sat = _finish(acc, (1, ns, npl))
     return SuiteResult([_POLICY_ID], list(scenarios), peak, rms, sat, traces)
 
@@ -761,7 +777,7 @@ def _command(args: argparse.Namespace) -> list[str]:
     cmd = ["pneumatic-force", "benchmark", "--preset", str(args.preset), "--plants", str(args.plants),
            "--seed", str(args.seed), "--controllers", str(args.controllers), "--scenarios", str(args.scenarios),
            "--duration", f"{float(args.duration):g}", "--window-start", f"{float(args.window_start):g}",
-           "--out", str(args.out)]
+           "--output", str(args.out)]
     if args.policy:
         cmd += ["--policy", str(args.policy)]
     if args.no_figures:
@@ -1147,7 +1163,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"comma list from {', '.join(CONTROLLER_IDS)} ('none' = valve centred, a "
                              "sanity row); default design1,design2")
     parser.add_argument("--policy", default=None, metavar="PATH",
-                        help="a saved learned policy (agents.policy.load_policy), row id 'policy'")
+                        help="a saved learned policy folder (agents.policy.load_policy) or the name of "
+                             "a shipped one (residual_ppo), row id 'policy'")
     parser.add_argument("--scenarios", default="paper",
                         help=f"comma list of groups ({', '.join(SCENARIO_GROUPS)}) or scenario ids "
                              "(e.g. sine_90N_2Hz, triangle_90N_1Hz); default paper")
@@ -1155,7 +1172,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"simulated time per scenario [s] (default {DEFAULT_DURATION:g})")
     parser.add_argument("--window-start", type=float, default=DEFAULT_WINDOW_START,
                         help=f"metrics over t >= this [s] (default {DEFAULT_WINDOW_START:g})")
-    parser.add_argument("--out", default="out/benchmark", help="output directory (default out/benchmark)")
+    parser.add_argument("-o", "--output", "--out", dest="out", default="out/benchmark",
+                        help="output directory (default out/benchmark; --out is the old spelling)")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 

@@ -41,14 +41,14 @@ PAPER_REGION: tuple[float, float, float] = (-120.0, -2.0, 0.7)
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``synthesize`` options to ``parser``."""
     parser.add_argument(
-        "--config", default="paper_rig", metavar="C",
+        "--preset", "--config", dest="config", default="paper_rig", metavar="C",
         help="env preset name (configs/<C>.yaml) or path to a YAML file; the plant of its "
-             "'default' block is the nominal plant (default: paper_rig)",
+             "'default' block is the nominal plant (default: paper_rig; --config is the old spelling)",
     )
     parser.add_argument(
-        "--out", default="synthesis", metavar="DIR",
+        "-o", "--output", "--out", dest="out", default="synthesis", metavar="DIR",
         help="directory for dregion_design1.png, dregion_design2.png and synthesis.json "
-             "(created if missing; default: ./synthesis)",
+             "(created if missing; default: ./synthesis; --out is the old spelling)",
     )
     parser.add_argument(
         "--objective", default="feasibility", choices=OBJECTIVES,

@@ -48,6 +48,7 @@ from .config import EnvConfig, load_config  # noqa: E402
 from .exceptions import ActionError, ConfigError, PneumaticForceError  # noqa: E402
 from .params import PlantParams  # noqa: E402
 from .references import Reference  # noqa: E402
+from .threads import set_threads  # noqa: E402
 
 __all__ = [
     "ActionError",
@@ -57,6 +58,7 @@ __all__ = [
     "PneumaticForceError",
     "Reference",
     "load_config",
+    "set_threads",
 ]
 __version__ = "0.1.0"
 

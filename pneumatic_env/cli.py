@@ -30,7 +30,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every available subcommand."""
+    from . import __version__
+
     parser = argparse.ArgumentParser(prog="pneumatic-force", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"pneumatic-force {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for name, (modname, help_) in SUBCOMMANDS.items():
         try:
@@ -48,7 +51,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``pneumatic-force``."""
     from .exceptions import PneumaticForceError
+    from .threads import omp_passive_default
 
+    omp_passive_default()  # before any subcommand loads torch or numba's OpenMP layer
     args = build_parser().parse_args(argv)
     try:
         return int(args._main(args) or 0)

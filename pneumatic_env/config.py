@@ -26,13 +26,15 @@ import yaml
 from .exceptions import ConfigError
 from .params import LOAD_MODES, PlantParams
 from .references import N_COMP_MAX, REF_KINDS
+from .resources import config_dir
 
 __all__ = [
     "EnvConfig", "ReferenceSpec", "load_config", "config_from_dict", "CONFIG_DIR", "preset_path",
     "read_block",
 ]
 
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+#: the presets folder: the repository's ``configs/`` or its copy inside an installed wheel
+CONFIG_DIR = config_dir()
 
 _Range = tuple[float, float]
 

@@ -434,12 +434,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = (
         "Replay a logged spool-command CSV open loop through the plant model and write the "
         "simulated states (columns and units: pydoc pneumatic_env.replay, docs/model.md).")
-    parser.add_argument("--config", default="paper_rig",
-                        help="preset name in configs/ or a YAML path; its fixed plant is used (default: paper_rig)")
+    parser.add_argument("--preset", "--config", dest="config", default="paper_rig",
+                        help="preset name in configs/ or a YAML path; its fixed plant is used (default: "
+                             "paper_rig; --config is the old spelling)")
     parser.add_argument("--input", required=True, type=Path,
                         help=f"command CSV: {TIME_COLUMN} [s], {VOLT_COLUMN} [V, 0..10, 5 centred] or "
                              f"{METRE_COLUMN} [m], optional {LOAD_COLUMN} [N]")
-    parser.add_argument("--output", required=True, type=Path, help="states CSV to write")
+    parser.add_argument("-o", "--output", "--out", dest="output", required=True, type=Path,
+                        help="states CSV to write")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="override a plant parameter (SI units), e.g. --set initial_pressure_left=3e5")
     parser.add_argument("--noise", action="store_true", help="simulate sensor noise (default: off)")

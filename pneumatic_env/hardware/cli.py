@@ -24,8 +24,9 @@ __all__ = ["add_arguments", "main"]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``read`` and ``run`` actions and their options."""
     parser.add_argument("action", choices=["read", "run"], help="read: sensor read-out; run: first safe run")
-    parser.add_argument("--config", default="emulated",
-                        help="hardware preset in configs/hardware/ or a YAML path (default: emulated)")
+    parser.add_argument("--preset", "--config", dest="config", default="emulated",
+                        help="hardware preset in configs/hardware/ or a YAML path (default: emulated; "
+                             "--config is the old spelling)")
     parser.add_argument("--seconds", type=float, default=None,
                         help="duration [s] (default: read 2, run 5)")
     parser.add_argument("--controller", choices=["design1", "design2"], default="design1",
@@ -36,7 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--offset", type=float, default=0.0, help="run: sine offset [N]")
     parser.add_argument("--t-start", type=float, default=1.0,
                         help="run: error metrics from this time on [s] (default: 1)")
-    parser.add_argument("--csv", default=None, help="run: write the trace (SI units) to this CSV file")
+    parser.add_argument("-o", "--output", "--csv", dest="csv", default=None,
+                        help="run: write the trace (SI units) to this CSV file (--csv is the old spelling)")
 
 
 def _read(env: object, seconds: float) -> int:
