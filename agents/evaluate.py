@@ -174,7 +174,7 @@ class SuiteResult:
 
     @property
     def rms_reduction(self) -> float:
-        """1 - mean rms(policy) / mean rms(Design 1) (0.25 = the issue's 25% target)."""
+        """1 - mean rms(policy) / mean rms(Design 1) (0.25 = 25 % less rms error)."""
         d1, pol = self.mean_rms
         return 1.0 - pol / d1
 

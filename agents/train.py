@@ -16,7 +16,7 @@ a wrong type raises :class:`~pneumatic_env.exceptions.ConfigError` naming it)::
                                 # native (agents.residual_vector: one jitted kernel for all)
     torch_threads: 1
     lr_schedule: constant       # constant | linear (learning_rate -> 0 over the run)
-    output_dir: /work/runs/residual_ppo   # default runs/<name> (outside the package)
+    output_dir: runs/residual_ppo   # default runs/<name> (outside the package)
     env:
       config: wide              # env preset (configs/<name>.yaml) or a path
       base: design1             # design1 | design2

@@ -20,7 +20,7 @@ The suite (:data:`SCENARIOS`):
   2 x 90 N once a period, which no valve follows: its peak error is that jump (about 180 N
   by definition) and its rms is dominated by the recoveries after the drops.
 
-Metrics (MODEL.md sec. 7): with F from the *measured* pressures, peak = max |F - F_d| and
+Metrics (docs/model.md sec. 12): with F from the *measured* pressures, peak = max |F - F_d| and
 rms = sqrt(mean (F - F_d)^2) over the samples t_k = k dt with t_k >= ``window_start``
 (default 1.0 s) up to the end of the run (default 3.0 s): a 2 s window holding a whole
 number of periods of every paper reference (1 period at 0.5 Hz ... 6 at 3 Hz) after the
@@ -111,7 +111,7 @@ _CHUNK = 1000
 _POLICY_CHUNK = 16
 
 
-# ---- the paper's numbers (MODEL.md sec. 7; paper Tables 3 and 4) ----------------------------
+# ---- the paper's numbers (docs/model.md sec. 12; paper Tables 3 and 4) ----------------------------
 @dataclass(frozen=True)
 class PaperRow:
     """One row of Table 3 or 4, in the paper's column order [N]."""
@@ -1062,28 +1062,36 @@ def _figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, Any]]) 
         traces = [(c, res.traces[(sc.id, c)]) for c in res.controllers if (sc.id, c) in res.traces]
         if not traces:
             continue
-        fig = Figure(figsize=(11, 7))
-        fig.subplots_adjust(left=0.07, right=0.98, bottom=0.08, top=0.92, wspace=0.18, hspace=0.18)
-        ax = fig.subplots(2, 2, sharex=True).ravel()
+        fig = Figure(figsize=(11, 9.5))
+        fig.subplots_adjust(left=0.07, right=0.98, bottom=0.06, top=0.94, wspace=0.18, hspace=0.22)
+        ax = fig.subplots(3, 2, sharex=True).ravel()
         # every _PLOT_STEP-th sample: the picture is the same, the drawing several times faster
         ref = traces[0][1][::_PLOT_STEP]
         ax[0].plot(ref[:, 0], ref[:, 2], "k--", lw=1.0, label="reference F_d", zorder=5)
-        for c, full in traces:
+        # Design 1 drawn last and on top, a learned residual (close to it) dashed underneath,
+        # so that neither hides the other
+        order = sorted(traces, key=lambda ct: ct[0] == "design1")
+        for z, (c, full) in enumerate(order):
             col = _COLORS.get(c, None)
+            ls = "--" if c == _POLICY_ID else "-"
             log = full[::_PLOT_STEP]
             t = log[:, 0]
-            ax[0].plot(t, log[:, 1], color=col, lw=0.8, label=f"F ({c})")
-            ax[1].plot(t, 5.0 + log[:, 3] * vpm, color=col, lw=0.6, label=c)
-            ax[2].plot(t, log[:, 4] / 1e3, color=col, lw=0.8, label=c)
-            ax[3].plot(t, log[:, 5] / 1e3, color=col, lw=0.8, label=c)
-        for a, lab, yl in zip(ax, "abcd", ("force [N]", "valve command [V]", "left pressure P_l [kPa]",
-                                           "right pressure P_r [kPa]"), strict=True):
+            kw = {"color": col, "ls": ls, "zorder": 2 + z}
+            ax[0].plot(t, log[:, 1], lw=0.8, label=f"F ({c})", **kw)
+            ax[1].plot(t, log[:, 1] - log[:, 2], lw=0.7, label=c, **kw)
+            ax[2].plot(t, 5.0 + log[:, 3] * vpm, lw=0.6, alpha=0.8, label=c, **kw)
+            ax[3].plot(t, log[:, 6] * 1e3, lw=0.8, label=c, **kw)
+            ax[4].plot(t, log[:, 4] / 1e3, lw=0.8, label=c, **kw)
+            ax[5].plot(t, log[:, 5] / 1e3, lw=0.8, label=c, **kw)
+        labels = ("force [N]", "force error F - F_d [N]", "valve command [V]", "piston position x [mm]",
+                  "left pressure P_l [kPa]", "right pressure P_r [kPa]")
+        for a, lab, yl in zip(ax, "abcdef", labels, strict=True):
             a.set_ylabel(yl)
             a.set_title(f"({lab})", loc="left", fontsize=9)
             a.axvspan(plan.window_start, plan.duration, color="0.93", zorder=-1)
             a.grid(alpha=0.3)
-        ax[1].set_ylim(-0.2, 10.2)
-        for a in ax[2:]:
+        ax[2].set_ylim(-0.2, 10.2)
+        for a in ax[4:]:
             a.set_xlabel("time [s]")
         ax[0].legend(fontsize=7, loc="upper right")
         ax[1].legend(fontsize=7, loc="upper right")
@@ -1091,31 +1099,38 @@ def _figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, Any]]) 
         fig.suptitle(title, fontsize=10)
         save(fig, f"fig{sc.figure}_{sc.id}.png", title)
 
-    # Fig. 9: error summary across the references
+    # Fig. 9: error summary across the references.  Markers, not bars: the axis is
+    # logarithmic (errors span 1-200 N) and a bar on a log axis has no meaningful base.
     fig = Figure(figsize=(max(8.0, 0.75 * len(res.scenarios) * len(res.controllers) / 2 + 4), 7))
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.2, top=0.93, hspace=0.08)
     axs = fig.subplots(2, 1, sharex=True)
     x = np.arange(len(res.scenarios))
-    w = 0.8 / len(res.controllers)
+    w = 0.6 / max(len(res.controllers), 1)
     by = {(r["scenario"], r["controller"]): r for r in rows}
     for k, stat in enumerate(("peak", "rms")):
         a = axs[k]
         for j, c in enumerate(res.controllers):
             rr = [by[(s.id, c)] for s in res.scenarios]
-            pos = x - 0.4 + w * (j + 0.5)
-            yerr = [r[f"{stat}_std"] for r in rr] if plan.n_plants > 1 else None
-            a.bar(pos, [r[f"{stat}_mean"] for r in rr], w, yerr=yerr, color=_COLORS.get(c), label=f"{c} (sim)",
-                  capsize=2)
+            pos = x - 0.3 + w * (j + 0.5)
+            col = _COLORS.get(c)
+            if plan.n_plants > 1:  # +-1 std over the plants (kept > 0 on the log axis), worst plant
+                lo = [r[f"{stat}_mean"] - min(r[f"{stat}_std"], 0.9 * r[f"{stat}_mean"]) for r in rr]
+                hi = [r[f"{stat}_mean"] + r[f"{stat}_std"] for r in rr]
+                a.vlines(pos, lo, hi, color=col, lw=1.2, alpha=0.7)
+                a.plot(pos, [r[f"{stat}_worst"] for r in rr], "x", color=col, ms=5,
+                       label=f"{c} (worst plant)" if k == 0 else None)
+            a.plot(pos, [r[f"{stat}_mean"] for r in rr], "o", color=col, ms=6,
+                   label=f"{c} (simulation)" if k == 0 else None)
             pp = [(p, r[f"paper_{stat}"]) for p, r in zip(pos, rr, strict=True) if r[f"paper_{stat}"] is not None]
             if pp:
-                a.plot([p for p, _ in pp], [v for _, v in pp], "k_", ms=12, mew=2,
+                a.plot([p for p, _ in pp], [v for _, v in pp], "s", mfc="none", mec=col, mew=1.6, ms=8,
                        label=f"{c} (paper)" if k == 0 else None)
         a.set_ylabel(f"{stat} error [N]")
         a.set_yscale("log")
-        a.grid(alpha=0.3, axis="y", which="both")
     axs[0].legend(fontsize=7, ncol=2)
     axs[1].set_xticks(x, [s.describe() for s in res.scenarios], rotation=35, ha="right", fontsize=8)
-    title = "Fig. 9: force error for the different references (bars: simulation, black ticks: paper)"
+    title = ("Fig. 9: force error for the different references (filled: simulation"
+             + (" mean, line: +-1 std over plants, x: worst plant" if plan.n_plants > 1 else "") + "; open squares: paper)")
     fig.suptitle(title, fontsize=10)
     save(fig, "fig9_error_summary.png", title)
 

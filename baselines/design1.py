@@ -1,4 +1,4 @@
-"""Design 1: feedback linearization + PI + nonlinear damping (paper Sec. 4, MODEL.md sec. 4).
+"""Design 1: feedback linearization + PI + nonlinear damping (paper Sec. 4, docs/model.md sec. 11).
 
     u   = (v + alpha_n g) / (beta_n h)                       (eq. 11)
     v   = F'_d - K X - kappa (g^2 + F'_d^2 + Theta^2) B^T P^-1 X   (eqs. 15-17)

@@ -1,6 +1,6 @@
 """Robust pole-clustering (D-stability) synthesis of the force-loop gains by LMIs.
 
-Paper Sec. 5 (eqs. 19-27) and ``MODEL.md`` secs. 4-6.  The linear part of the force error
+Paper Sec. 5 (eqs. 19-27) and ``docs/model.md`` sec. 11.  The linear part of the force error
 dynamics is the double integrator ``X' = (A - b B K) X`` with ``X = (int F~ dt, F~)`` in
 ``(N s, N)``, ``A = [[0, 1], [0, 0]]``, ``B = [0, 1]^T`` and an uncertain scalar input gain
 ``b`` in a known interval:

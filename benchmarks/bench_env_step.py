@@ -14,8 +14,8 @@ row is warmed up (numba compile and caches), then each repeat runs every row in 
 background load hits all rows alike) for ``--steps`` steps after an untimed reset; the table
 gives the median over ``--repeats`` and the min-max spread.  Run::
 
-    /work/venv/bin/python benchmarks/bench_env_step.py            # 7 repeats of 10,000 steps
-    /work/venv/bin/python benchmarks/bench_env_step.py --repeats 9 --steps 20000 --json out.json
+    python benchmarks/bench_env_step.py            # 7 repeats of 10,000 steps
+    python benchmarks/bench_env_step.py --repeats 9 --steps 20000 --json out.json
 """
 
 from __future__ import annotations

@@ -18,8 +18,8 @@ Each repeat runs every row in turn (background load hits all rows alike); the ta
 median over ``--repeats``.  The watchdog is relaxed to 1 s and the overrun limit removed, so a
 stall of the host shows in the figures instead of stopping the run.  Run::
 
-    /work/venv/bin/python benchmarks/bench_hardware_loop.py                  # 3 repeats, 1.5 s
-    /work/venv/bin/python benchmarks/bench_hardware_loop.py --periods 5e-4 1e-3 --repeats 5
+    python benchmarks/bench_hardware_loop.py                  # 3 repeats, 1.5 s
+    python benchmarks/bench_hardware_loop.py --periods 5e-4 1e-3 --repeats 5
 """
 
 from __future__ import annotations

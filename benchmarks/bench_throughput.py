@@ -20,7 +20,7 @@ CPU time (all its threads) per unit, which other processes on the machine distur
 than the wall-clock rate; "CPU vs bare" compares work per env-step with work per bare period.
 Run:
 
-    PYTHONPATH=. /work/venv/bin/python benchmarks/bench_throughput.py --repeats 7
+    PYTHONPATH=. python benchmarks/bench_throughput.py --repeats 7
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ from baselines.rollout import simulate_batch
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 
-# (Design 1 peak, Design 2 peak, Design 1 rms, Design 2 rms) [N], MODEL.md sec. 7
+# (Design 1 peak, Design 2 peak, Design 1 rms, Design 2 rms) [N], docs/model.md sec. 12
 T3 = {75: (9.04, 22.28, 4.21, 16.83), 80: (10.74, 22.77, 5.25, 17.24), 85: (9.63, 23.26, 3.94, 17.66),
       90: (10.35, 23.85, 4.21, 18.25), 95: (9.53, 26.11, 3.82, 19.15), 100: (9.91, 26.71, 3.93, 20.29)}
 T4 = {0.5: (9.54, 19.70, 4.33, 14.50), 1.5: (9.35, 28.50, 3.46, 20.23), 2.0: (9.74, 32.99, 3.35, 23.07),

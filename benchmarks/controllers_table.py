@@ -1,7 +1,7 @@
 """Design 1 vs Design 2 on the paper's 90 N sine: peak and rms force errors (docs/controllers.md).
 
 Runs both controllers of :mod:`baselines` with their default (paper) gains on the default
-plant (``PlantParams()``: Table 2 values and the MODEL.md assumptions, 2nd-order valve lag,
+plant (``PlantParams()``: Table 2 values and the assumptions of docs/model.md sec. 10, 2nd-order valve lag,
 sensor noise and quantization on) for 3 s per run, measures the error F_measured - F_d [N]
 for t >= 1 s, and prints a Markdown table with the paper's Table 4 values beside.  Each
 scenario is run with ``--seeds`` sensor-noise seeds (both designs see the same noise); the

@@ -36,7 +36,7 @@ def main() -> int:
     ap.add_argument("--which", choices=("best", "final"), default="best")
     ap.add_argument("--n-plants", type=int, default=20)
     ap.add_argument("--config", default="wide")
-    ap.add_argument("--train-command", default="benchmarks/train_residual.sh /work/runs/residual_ppo")
+    ap.add_argument("--train-command", default="benchmarks/train_residual.sh runs/residual_ppo")
     args = ap.parse_args()
 
     from agents.evaluate import draw_plants, suite_table
@@ -85,7 +85,7 @@ Made by `benchmarks/ship_residual.py {args.run_dir} {args.dest} --which {args.wh
   `{args.which}` policy of the run ({'chosen by the validation callback at ' + str(val.get('timesteps')) + ' steps: the lowest validation rms among the evaluations where no validation reference has a worse mean peak than Design 1' if args.which == 'best' else 'the last update'}).
 * **Training config**: `train_config.yaml` (resolved copy of `configs/train/{cfg_name}.yaml`).
 * **Training command**: `{args.train_command}`
-  (= `pneumatic-force train --config configs/train/{cfg_name}.yaml --output /work/runs/{cfg_name}`).
+  (= `pneumatic-force train --config configs/train/{cfg_name}.yaml --output runs/{cfg_name}`).
 * **Training time on this machine**: {summary['wall_time_s'] / 60:.1f} min wall clock for
   {summary['timesteps']:,} agent steps ({summary['timesteps'] / summary['wall_time_s']:.0f} steps/s;
   2 shared cores, {platform.processor() or platform.machine()}, other jobs running).

@@ -1,4 +1,4 @@
-# The paper's rig: Table 2 values and the MODEL.md assumptions are the PlantParams defaults;
+# The paper's rig: Table 2 values and the assumptions of docs/model.md sec. 10 are the PlantParams defaults;
 # the values below are the rig-specific choices of this preset, each a physically meaningful
 # parameter that the paper does not pin down. They were chosen with
 # `python benchmarks/calibrate_paper_rig.py` (a grid over these knobs, scored on the paper's
@@ -11,7 +11,7 @@ default:
     # nominal 0.7023) means the valve passes more air than the nominal model assumes.
     beta: 1.15
     # SDE-10 pressure sensor + PCI-6052E noise, 1 sigma: 2.6 kPa = 0.26 % of the 10 bar span
-    # (MODEL.md assumed 1 kPa).
+    # (docs/model.md sec. 10 assumes 1 kPa).
     pressure_noise: 2600.0
     # The paper gives friction only as approximate ("f_s ~ 60 N, f_c ~ 40 N, sigma_2 ~ 150 N s/m",
     # "quite higher and variational"); this preset uses values about 20-27 % lower.

@@ -1,5 +1,5 @@
 # Wide domain randomization: Table 2's uncertainty ranges and generous spreads of the
-# values the paper does not give (MODEL.md ASSUMPTIONS). Drawn uniformly at every reset.
+# values the paper does not give (ASSUMPTIONS of docs/model.md sec. 10). Drawn uniformly at every reset.
 default:
   plant: {}
   randomize:

@@ -7,7 +7,7 @@ setting); it then writes the observation.  :func:`step_batch` does the same for 
 plants in parallel.  The same code serves the single env, the residual env, the vector env
 and the benchmark's rollouts, so they cannot drift apart.
 
-Controller laws (MODEL.md sec. 4 and 6) work only on measured signals: measured pressures,
+Controller laws (docs/model.md sec. 11) work only on measured signals: measured pressures,
 measured position, filtered velocity, the reference and its exact derivative.
 """
 

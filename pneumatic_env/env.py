@@ -3,7 +3,7 @@
 ## Description
 A rodless double-acting cylinder (FESTO DGP-25-500, 0.5 m stroke) driven by a 5/3
 proportional servovalve (FESTO MPYE-5) must make its acting force F = S_l P_l - S_r P_r
-follow a force reference F_d(t).  The plant is the model of MODEL.md (two chambers with
+follow a force reference F_d(t).  The plant is the model of docs/model.md (two chambers with
 volume variation, choked/subsonic flow with reversal, polytropic alpha(t), lumped beta(t),
 LuGre friction, end stops, load motion, 100 Hz spool dynamics, noisy quantized sensors),
 integrated with RK4 at 50 us (2 substeps) inside the paper's 100 us control period.
@@ -360,9 +360,12 @@ class PneumaticForceEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without render_mode='rgb_array'")
             return None
-        from .plotting import trace_figure_rgb
+        renderer = getattr(self, "_renderer", None)
+        if renderer is None:  # one figure per env, redrawn each frame (plotting.TraceRenderer)
+            from .plotting import TraceRenderer
 
-        return trace_figure_rgb(np.array(self._trace).reshape(-1, 6), self.plant.spool_max)
+            renderer = self._renderer = TraceRenderer()
+        return renderer.render(np.array(self._trace).reshape(-1, 6), self.plant.spool_max)
 
     def close(self) -> None:
         """Nothing to release for the simulation."""

@@ -7,7 +7,7 @@ Everything is plain float64 arrays and scalars (SI units):
   sensor states and the last computed physical values reported in ``info``);
 * noise comes in as standard-normal samples drawn by the caller (the env's ``np_random``).
 
-Model (MODEL.md sec. 2-3): two chambers with volume variation, the choked/subsonic valve
+Model (docs/model.md secs. 2-4): two chambers with volume variation, the choked/subsonic valve
 flow function with flow reversal, polytropic ``alpha(t)`` and lumped ``beta(t)``; LuGre
 friction with a Stribeck curve; end stops as one-sided spring-dampers; load motion cases;
 spool dynamics (0th, 1st or 2nd order) with a hard spool stop at +-u_max; sensors with

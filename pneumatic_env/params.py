@@ -1,7 +1,7 @@
 """The one parameter object of the plant: SI units, a unit and a source on every field.
 
 `PlantParams` is a frozen dataclass.  Its defaults are the paper's Table 2 values and the
-ASSUMPTIONS of ``MODEL.md`` (values the paper does not give).  Every field carries its unit in
+ASSUMPTIONS of ``docs/model.md`` (sec. 10) (values the paper does not give).  Every field carries its unit in
 ``dataclasses.field(metadata={"unit": ...})``; :func:`describe` prints them.  The numba kernel
 does not see this object: :meth:`PlantParams.to_array` packs it into a float64 vector whose
 layout is :data:`PARAM_FIELDS` (the kernel indexes it with the ``P_*`` constants below).
@@ -34,7 +34,7 @@ def _f(default: Any, unit: str, doc: str, source: str = "paper Table 2") -> Any:
     return field(default=default, metadata={"unit": unit, "doc": doc, "source": source})
 
 
-_A = "MODEL.md ASSUMPTION"
+_A = "ASSUMPTION (docs/model.md sec. 10)"
 
 
 @dataclass(frozen=True)
@@ -218,7 +218,7 @@ class PlantParams:
 
 
 def flow_constants(zeta: float) -> tuple[float, float, float]:
-    """C1, C2 and p_cr of the dimensionless flow function (MODEL.md sec. 2, corrected)."""
+    """C1, C2 and p_cr of the dimensionless flow function (docs/model.md sec. 10, corrected)."""
     c1 = math.sqrt(zeta * (2.0 / (zeta + 1.0)) ** ((zeta + 1.0) / (zeta - 1.0)))
     c2 = math.sqrt(2.0 * zeta / (zeta - 1.0))
     pcr = (2.0 / (zeta + 1.0)) ** (zeta / (zeta - 1.0))

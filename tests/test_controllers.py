@@ -357,7 +357,7 @@ def test_design1_holds_force_at_stroke_end_and_near_limit(x0: float, fd: float) 
 
 # --------------------------------------------------------------------- law known answers
 def _fbar(p: float, zeta: float) -> float:
-    """MODEL.md eq. 5, written out again for the test."""
+    """docs/model.md sec. 2 (eq. 5), written out again for the test."""
     pcr = (2 / (zeta + 1)) ** (zeta / (zeta - 1))
     p = min(max(p, 0.0), 1.0)
     if p <= pcr:
@@ -371,7 +371,7 @@ def _f(pi: float, po: float, zeta: float) -> float:
 
 def _design1_by_hand(d: Design1, pl: float, pr: float, x: float, v: float, fd: float,
                      dfd: float, integ: float) -> tuple[float, float, float]:
-    """(u [m], h [N/(s m)], v [N/s]) of eqs. 11, 16, 17 from MODEL.md, without the kernel."""
+    """(u [m], h [N/(s m)], v [N/s]) of eqs. 11, 16, 17 of docs/model.md sec. 11, without the kernel."""
     n = d.nominal
     s, ps, pe, zeta = n.area_left, n.supply_pressure, n.exhaust_pressure, n.zeta
     vl = n.dead_volume_left + s * x
@@ -403,7 +403,7 @@ def _design1_by_hand(d: Design1, pl: float, pr: float, x: float, v: float, fd: f
 )
 def test_design1_law_known_answer(pl: float, pr: float, x: float, v: float, fd: float,
                                   dfd: float, integ: float) -> None:
-    """The jitted law equals MODEL.md eqs. 11, 16, 17 written out independently.
+    """The jitted law equals docs/model.md sec. 11 (eqs. 11, 16, 17) written out independently.
 
     Including the choice of h for the direction the command takes.
     """

@@ -33,7 +33,7 @@ from pneumatic_env.references import Reference
 
 ROOT = Path(__file__).resolve().parent.parent
 
-#: a randomized config written inline (ranges inside Table 2 and MODEL.md's assumptions)
+#: a randomized config written inline (ranges inside Table 2 and the assumptions of docs/model.md sec. 10)
 RANDOM_CFG: dict[str, Any] = {
     "plant": {},
     "randomize": {

@@ -1,4 +1,4 @@
-"""Physics of the plant kernel, checked against values derived by hand (MODEL.md sec. 2-3).
+"""Physics of the plant kernel, checked against values derived by hand (docs/model.md secs. 2-4).
 
 Every expected value here is computed in the test from the model equations, not through the
 kernel's own helpers, so a wrong constant or a sign error in ``pneumatic_env.kernel`` shows up.
@@ -66,7 +66,7 @@ def run(p: np.ndarray, commands: np.ndarray, s: np.ndarray | None = None) -> np.
 
 
 def hand_constants(zeta: float) -> tuple[float, float, float]:
-    """C1, C2, p_cr written out from MODEL.md sec. 2 (corrected exponents)."""
+    """C1, C2, p_cr written out from docs/model.md secs. 2 and 10 (corrected exponents)."""
     c1 = math.sqrt(zeta * (2.0 / (zeta + 1.0)) ** ((zeta + 1.0) / (zeta - 1.0)))
     c2 = math.sqrt(2.0 * zeta / (zeta - 1.0))
     pcr = (2.0 / (zeta + 1.0)) ** (zeta / (zeta - 1.0))
@@ -97,7 +97,7 @@ def hand_fbar(pr: float, zeta: float) -> float:
 
 
 def test_flow_constants_match_model_md() -> None:
-    """MODEL.md quotes C1 = 0.68468, C2 = 2.64646, p_cr = 0.52833 for zeta = 1.3997."""
+    """docs/model.md sec. 10 quotes C1 = 0.68468, C2 = 2.64646, p_cr = 0.52833 for zeta = 1.3997."""
     c1, c2, pcr = hand_constants(1.3997)
     assert c1 == pytest.approx(0.68468, abs=1e-5)
     assert c2 == pytest.approx(2.64646, abs=1e-5)
@@ -192,7 +192,7 @@ def test_choked_fill_initial_rate(side: str) -> None:
     """Chamber at P_e filling from P_s through the full opening, piston blocked, ideal valve.
 
     Choked (P_e/P_s = 0.166 < p_cr) so the rate is constant until P reaches p_cr P_s:
-    dP/dt = beta sqrt(R T_a) W u_max P_s C1 / V (MODEL.md eq. 3 with f = P_s C1).
+    dP/dt = beta sqrt(R T_a) W u_max P_s C1 / V (docs/model.md sec. 2 (eq. 3) with f = P_s C1).
     The other chamber sits at P_e, vented to P_e: no flow, constant.
     """
     pp, p = blocked(valve_order=0, initial_pressure_left=101e3, initial_pressure_right=101e3)
@@ -347,7 +347,7 @@ def random_plant(draw: st.DrawFn) -> PlantParams:
 def _bounds(pp: PlantParams, hist: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(Q, lower, upper) of the polytropic invariant Q = P V^alpha for one chamber.
 
-    Derivation (by hand from MODEL.md sec. 2, alpha constant in time): with
+    Derivation (by hand from docs/model.md secs. 2 and 10, alpha constant in time): with
     dP/dt = -alpha P V'/V + k |u| f / V (k = beta sqrt(R T_a) W > 0),
     dQ/dt = V^alpha (dP/dt + alpha P V'/V) = V^(alpha-1) k |u| f.  The flow
     term f is positive only while P < P_o <= P_s, i.e. while Q < P_s V^alpha, and negative only

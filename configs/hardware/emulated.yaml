@@ -7,7 +7,7 @@ default:
   control_period: 1.0e-3      # s: a Python loop on a shared PC, not the paper's 100 us xPC loop
   timer_spin: 1.0e-4          # s of busy-wait at the end of each period
   settle_time: 0.0            # s
-  plant: {}                   # nominal model = PlantParams defaults (paper Table 2 + MODEL.md)
+  plant: {}                   # nominal model = PlantParams defaults (paper Table 2 + docs/model.md sec. 10)
   reference:
     kinds: [sine]
     amplitude: 90.0

@@ -8,7 +8,7 @@ default:
   control_period: 1.0e-3      # s: software-timed loop on a general-purpose OS
   timer_spin: 2.0e-4          # s of busy-wait at the end of each period
   settle_time: 0.5            # s with the valve at neutral at every reset
-  plant: {}                   # nominal model = PlantParams defaults (paper Table 2 + MODEL.md)
+  plant: {}                   # nominal model = PlantParams defaults (paper Table 2 + docs/model.md sec. 10)
   reference:
     kinds: [sine]
     amplitude: 20.0           # N: start small (docs/hardware.md, "first safe run")
