@@ -23,25 +23,33 @@ DATA_MAP = {"configs": "pneumatic_env/_data/configs", "policies": "pneumatic_env
 SKIP = {"__pycache__", ".DS_Store"}
 
 
+def copy_data(build_lib: str | Path, root: Path = ROOT) -> list[Path]:
+    """Copy every file of ``root/configs`` and ``root/policies`` into the package in ``build_lib``."""
+    written = []
+    for src, dst in DATA_MAP.items():
+        src_dir = root / src
+        if not src_dir.is_dir():
+            continue
+        target = Path(build_lib) / dst
+        if target.exists():
+            shutil.rmtree(target)
+        for f in sorted(src_dir.rglob("*")):
+            if f.is_file() and not (SKIP & set(f.relative_to(src_dir).parts)):
+                out = target / f.relative_to(src_dir)
+                out.parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(f, out)
+                written.append(out)
+    return written
+
+
 class BuildPyWithData(build_py):
     """``build_py`` that also copies ``configs/`` and ``policies/`` into the package."""
 
     def run(self) -> None:
         super().run()
-        if self.editable_mode:  # an editable install reads the repository folders directly
-            return
-        for src, dst in DATA_MAP.items():
-            src_dir = ROOT / src
-            if not src_dir.is_dir():
-                continue
-            target = Path(self.build_lib) / dst
-            if target.exists():
-                shutil.rmtree(target)
-            for f in sorted(src_dir.rglob("*")):
-                if f.is_file() and not (SKIP & set(f.relative_to(src_dir).parts)):
-                    out = target / f.relative_to(src_dir)
-                    out.parent.mkdir(parents=True, exist_ok=True)
-                    shutil.copy2(f, out)
+        if not self.editable_mode:  # an editable install reads the repository folders directly
+            copy_data(self.build_lib)
 
 
-setup(cmdclass={"build_py": BuildPyWithData})
+if __name__ == "__main__":  # setuptools' build backend runs this file as __main__
+    setup(cmdclass={"build_py": BuildPyWithData})

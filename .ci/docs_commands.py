@@ -161,11 +161,19 @@ def shorten(cmd: str) -> tuple[str | None, str]:
     return run, "; ".join(notes)
 
 
+def _rel(f: Path, root: Path) -> str:
+    """``f`` relative to ``root`` if inside it, else as given."""
+    try:
+        return str(f.resolve().relative_to(root.resolve()))
+    except ValueError:
+        return str(f)
+
+
 def collect(files: list[Path], root: Path) -> list[Command]:
     """Every documented command of ``files``, shortened."""
     out = []
     for f in files:
-        rel = str(f.resolve().relative_to(root.resolve()))
+        rel = _rel(f, root)
         for line, cmd in extract(f, root):
             run, note = shorten(cmd)
             out.append(Command(rel, line, cmd, run, note))
@@ -242,7 +250,7 @@ def main(argv: list[str] | None = None) -> int:
             val = "not run" if how == "skip" else (f"at most {cap}" + (" (if given)" if how == "cap-if-given" else ""))
             print(f"| {what} (`{rx}`) | {opt if how != 'skip' else '(' + opt + ')'} | {val} |")
         return 0
-    files = [REPO / f for f in args.file] if args.file else pages(REPO)
+    files = [Path(f) if Path(f).is_absolute() else REPO / f for f in args.file] if args.file else pages(REPO)
     skip = {(REPO / s).resolve() for s in args.skip}
     files = [f for f in files if f.resolve() not in skip]
     for f in files:
@@ -261,7 +269,7 @@ def main(argv: list[str] | None = None) -> int:
     failed = 0
     t_all = time.time()
     for f in files:
-        fc = [c for c in cmds if c.file == str(f.resolve().relative_to(REPO.resolve()))]
+        fc = [c for c in cmds if c.file == _rel(f, REPO)]
         if not fc:
             continue
         print(f"{fc[0].file}: {sum(c.run is not None for c in fc)} command(s)", flush=True)
@@ -278,6 +286,9 @@ def main(argv: list[str] | None = None) -> int:
         try:
             copy_repo(copy)
             for c, dt, rc, first, tail in run_file(fc, copy, verbose=False):
+                if rc == -1:
+                    print(f"  SKIP {c.file}:{c.line}: {c.run}  (not run: an earlier command failed)")
+                    continue
                 tag = "ok  " if rc == 0 else "FAIL"
                 print(f"  {tag} {c.file}:{c.line} ({dt:.1f} s): {c.run}" + (f"    [{c.note}]" if c.note else ""))
                 if rc == 0:

@@ -434,7 +434,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = (
         "Replay a logged spool-command CSV open loop through the plant model and write the "
         "simulated states (columns and units: pydoc pneumatic_env.replay, docs/model.md).")
-    parser.add_argument("--preset", "--config", dest="config", default="paper_rig",
+    parser.add_argument("--preset", "--config", dest="config", default="paper_rig", metavar="PRESET",
                         help="preset name in configs/ or a YAML path; its fixed plant is used (default: "
                              "paper_rig; --config is the old spelling)")
     parser.add_argument("--input", required=True, type=Path,

@@ -24,7 +24,7 @@ __all__ = ["add_arguments", "main"]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``read`` and ``run`` actions and their options."""
     parser.add_argument("action", choices=["read", "run"], help="read: sensor read-out; run: first safe run")
-    parser.add_argument("--preset", "--config", dest="config", default="emulated",
+    parser.add_argument("--preset", "--config", dest="config", default="emulated", metavar="PRESET",
                         help="hardware preset in configs/hardware/ or a YAML path (default: emulated; "
                              "--config is the old spelling)")
     parser.add_argument("--seconds", type=float, default=None,

@@ -1,0 +1,308 @@
+"""The newcomer path: CLI spellings, packaged data, threads, plain-SB3 wrappers, docs commands."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import pneumatic_env
+from pneumatic_env import cli
+from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.resources import config_dir, data_dir, policies_dir, resolve_policy_path, shipped_policies
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _load(name: str, path: Path):  # noqa: ANN202
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+docs_commands = _load("docs_commands", ROOT / ".ci" / "docs_commands.py")
+
+
+# ---- one CLI style ----------------------------------------------------------------------
+def _parse(argv: list[str]) -> dict:
+    ns = vars(cli.build_parser().parse_args(argv))
+    ns.pop("_main", None)
+    return ns
+
+
+@pytest.mark.parametrize(("new", "old"), [
+    (["benchmark", "--output", "x"], ["benchmark", "--out", "x"]),
+    (["benchmark", "-o", "x"], ["benchmark", "--out", "x"]),
+    (["synthesize", "--preset", "wide", "-o", "d"], ["synthesize", "--config", "wide", "--out", "d"]),
+    (["simulate", "--preset", "wide", "--input", "a.csv", "-o", "b.csv"],
+     ["simulate", "--config", "wide", "--input", "a.csv", "--output", "b.csv"]),
+    (["train", "--config", "tiny", "-o", "r"], ["train", "--config", "tiny", "--out", "r"]),
+    (["hardware", "run", "--preset", "emulated", "--output", "t.csv"],
+     ["hardware", "run", "--config", "emulated", "--csv", "t.csv"]),
+])
+def test_old_spellings_are_aliases_of_the_new_ones(new: list[str], old: list[str]) -> None:
+    assert _parse(new) == _parse(old)
+
+
+def test_every_subcommand_names_its_output_option_output() -> None:
+    for name in cli.SUBCOMMANDS:
+        text = cli.build_parser()._subparsers._group_actions[0].choices[name].format_help()
+        assert "-o " in text and "--output" in text, name  # every subcommand writes somewhere
+
+
+def test_version(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"pneumatic-force {pneumatic_env.__version__}"
+
+
+# ---- packaged data ----------------------------------------------------------------------
+def test_data_dirs_in_a_checkout_are_the_repository_folders() -> None:
+    assert config_dir() == ROOT / "configs"
+    assert policies_dir() == ROOT / "policies"
+    assert "residual_ppo" in shipped_policies()
+    with pytest.raises(ValueError, match="kind"):
+        data_dir("figures")
+
+
+def test_a_shipped_policy_is_found_by_name_from_any_directory(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert resolve_policy_path("residual_ppo") == ROOT / "policies" / "residual_ppo"
+    assert resolve_policy_path("policies/residual_ppo") == ROOT / "policies" / "residual_ppo"
+    (tmp_path / "residual_ppo").mkdir()  # an existing path wins
+    assert resolve_policy_path("residual_ppo") == Path("residual_ppo")
+    assert resolve_policy_path("no_such_policy") == Path("no_such_policy")
+
+
+def test_a_training_config_is_found_by_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from agents.train import load_train_config
+
+    monkeypatch.chdir(tmp_path)
+    assert load_train_config("tiny").total_timesteps == 256
+    with pytest.raises(ConfigError, match=r"no such file or name .*tiny"):
+        load_train_config("no_such_config")
+
+
+def test_the_build_maps_every_file_of_configs_and_policies(tmp_path: Path) -> None:
+    setup = _load("pf_setup", ROOT / "setup.py")
+    repo = tmp_path / "repo"
+    (repo / "configs" / "new_folder").mkdir(parents=True)
+    (repo / "configs" / "a.yaml").write_text("default: {}\n")
+    (repo / "configs" / "new_folder" / "b.yaml").write_text("default: {}\n")
+    (repo / "configs" / "__pycache__").mkdir()
+    (repo / "configs" / "__pycache__" / "x.pyc").write_bytes(b"")
+    (repo / "policies" / "p").mkdir(parents=True)
+    (repo / "policies" / "p" / "policy.json").write_text("{}")
+    build = tmp_path / "build"
+    written = setup.copy_data(build, repo)
+    rel = sorted(str(p.relative_to(build)) for p in written)
+    assert rel == ["pneumatic_env/_data/configs/a.yaml", "pneumatic_env/_data/configs/new_folder/b.yaml",
+                   "pneumatic_env/_data/policies/p/policy.json"]
+    # and every preset of this repository is in the list a wheel would carry
+    here = {str(p.relative_to(ROOT / "configs")) for p in (ROOT / "configs").rglob("*.yaml")}
+    got = {str(p.relative_to(build / "pneumatic_env/_data/configs"))
+           for p in setup.copy_data(build) if "/_data/configs/" in str(p)}
+    assert here <= got and "train/residual_ppo.yaml" in got and "hardware/emulated.yaml" in got
+
+
+@pytest.mark.slow
+def test_a_built_wheel_carries_the_presets_and_the_policy(tmp_path: Path) -> None:
+    """``pip wheel`` of a copy of the tree; slow (about 30 s): ``pytest -m slow``."""
+    import zipfile
+
+    src = tmp_path / "src"
+    files = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], cwd=ROOT,
+                           capture_output=True, text=True, check=True).stdout.split()
+    for f in files:
+        if (ROOT / f).is_file():
+            (src / f).parent.mkdir(parents=True, exist_ok=True)
+            (src / f).write_bytes((ROOT / f).read_bytes())
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-w",
+                    str(tmp_path / "dist"), str(src)], check=True, capture_output=True)
+    (whl,) = (tmp_path / "dist").glob("*.whl")
+    names = set(zipfile.ZipFile(whl).namelist())
+    assert "pneumatic_env/_data/configs/paper_rig.yaml" in names
+    assert "pneumatic_env/_data/configs/train/residual_ppo.yaml" in names
+    assert "pneumatic_env/_data/policies/residual_ppo/policy.npz" in names
+
+
+# ---- threads ----------------------------------------------------------------------------
+def test_set_threads_after_torch_is_imported() -> None:
+    import torch
+
+    before = torch.get_num_threads()
+    try:
+        done = pneumatic_env.set_threads(1)
+        assert torch.get_num_threads() == 1
+        assert done["torch_threads"] == 1 and done["omp_effective"] is False
+    finally:
+        torch.set_num_threads(before)
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ValueError, match="thread count"):
+            pneumatic_env.set_threads(bad)  # type: ignore[arg-type]
+
+
+def test_the_cli_sets_passive_openmp_before_torch_loads() -> None:
+    code = ("import os, sys\nos.environ.pop('OMP_WAIT_POLICY', None)\nfrom pneumatic_env import cli\n"
+            "try:\n    cli.main(['--version'])\nexcept SystemExit:\n    pass\n"
+            "print(os.environ.get('OMP_WAIT_POLICY'), 'torch' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout.split()[-2:] == ["PASSIVE", "False"]
+
+
+# ---- plain SB3 gets the CLI's setting ---------------------------------------------------
+def test_training_reward_matches_the_cli_trainers_vec_wrapper() -> None:
+    from agents.train import _make_vec_env, env_kwargs_of, load_train_config
+    from agents.wrappers import make_training_env
+
+    cfg = load_train_config("tiny")
+    import dataclasses
+
+    cfg = dataclasses.replace(cfg, n_envs=1)
+    venv = _make_vec_env(cfg, env_kwargs_of(cfg))
+    env = make_training_env("tiny")
+    rng = np.random.default_rng(0)
+    venv.seed(5)
+    o_v = venv.reset()
+    o_s, _ = env.reset(seed=5)
+    np.testing.assert_allclose(o_v[0], o_s, rtol=1e-6, atol=1e-6)
+    for _ in range(30):
+        a = rng.uniform(-1.2, 1.2, size=(1, 1)).astype(np.float32)
+        o_v, r_v, _, _ = venv.step(a)
+        o_s, r_s, term, trunc, info = env.step(a[0])
+        np.testing.assert_allclose(o_v[0], o_s, rtol=1e-5, atol=1e-5)
+        assert r_s == pytest.approx(float(r_v[0]), rel=1e-5, abs=1e-6)
+        assert "env_reward" in info
+    venv.close()
+
+
+def test_training_reward_refuses_bad_settings() -> None:
+    from agents.wrappers import TrainingReward
+
+    base = gym.make("PneumaticForceResidual-v0")
+    for kw, msg in (({"kind": "mse"}, "kind"), ({"scale": 0.0}, "scale"), ({"scale": float("nan")}, "scale"),
+                    ({"action_rate_penalty": -1.0}, "action_rate_penalty")):
+        with pytest.raises(ConfigError, match=msg):
+            TrainingReward(base, **kw)
+
+
+def test_plain_ppo_on_the_training_env_exports_the_same_policy() -> None:
+    from stable_baselines3 import PPO
+
+    from agents.policy import export_sb3
+    from agents.wrappers import make_training_env, training_env_kwargs
+
+    env = make_training_env("tiny")
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=1, seed=0, device="cpu",
+                policy_kwargs={"net_arch": [8]})
+    model.learn(64)
+    kw, _ = training_env_kwargs("tiny")
+    pol = export_sb3(model, None, kw)
+    raw = env.unwrapped
+    obs_raw, _ = raw.reset(seed=1)
+    feat = env.observation(obs_raw)  # FeatureObservation is the outermost wrapper
+    a_sb3, _ = model.predict(feat, deterministic=True)
+    a_pol = pol.predict(obs_raw[None, :])
+    np.testing.assert_allclose(np.ravel(a_pol), np.ravel(a_sb3), rtol=1e-5, atol=1e-5)
+
+
+def test_sb3_zip_error_names_the_whole_export_call(tmp_path: Path) -> None:
+    from agents.policy import load_policy
+    from pneumatic_env.exceptions import PolicyLoadError
+
+    z = tmp_path / "model.zip"
+    z.write_bytes(b"PK")
+    with pytest.raises(PolicyLoadError, match=re.escape("save_policy(export_sb3(")):
+        load_policy(z)
+
+
+# ---- dependencies -----------------------------------------------------------------------
+def test_training_curve_without_pandas_on_a_short_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from agents.train import plot_training_curve
+
+    monkeypatch.setitem(sys.modules, "pandas", None)  # any `import pandas` now fails
+    (tmp_path / "eval.csv").write_text("timesteps,rms,peak,d1_rms,d1_peak\n128,2.0,6.0,2.5,7.0\n")
+    (tmp_path / "progress.csv").write_text("time/total_timesteps,train/loss\n128,0.1\n")
+    (tmp_path / "train_config.yaml").write_text("env: {max_episode_steps: 100, agent_period: 0.001}\n")
+    png = plot_training_curve(tmp_path, tmp_path / "curve.png")
+    assert png.stat().st_size > 1000
+
+
+def test_tensorboard_missing_falls_back_to_csv(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    import importlib.util as iu
+
+    from agents.train import _logger_formats
+
+    real = iu.find_spec
+    monkeypatch.setattr(iu, "find_spec", lambda name, *a: None if name == "tensorboard" else real(name, *a))
+    assert _logger_formats(["csv", "tensorboard"]) == ["csv"]
+    assert _logger_formats(["tensorboard"]) == ["csv"]
+    assert "pneumatic-force[tensorboard]" in capsys.readouterr().out
+
+
+def test_core_dependencies_are_lean() -> None:
+    text = (ROOT / "pyproject.toml").read_text()
+    core = text.split("dependencies = [", 1)[1].split("]", 1)[0]
+    assert "pandas" not in core and "tensorboard" not in core
+    assert re.search(r'^dev = \[.*tensorboard', text, re.M)
+
+
+# ---- render -----------------------------------------------------------------------------
+def test_render_frames_follow_the_trace() -> None:
+    env = gym.make("PneumaticForce-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    first = env.render()
+    for _ in range(200):
+        env.step(np.array([0.3], dtype=np.float32))
+    second = env.render()
+    for _ in range(200):
+        env.step(np.array([-0.3], dtype=np.float32))
+    third = env.render()
+    assert first.shape == second.shape == third.shape == (480, 640, 3) and third.dtype == np.uint8
+    assert np.any(second != third) and np.any(first != second)
+
+
+# ---- the docs-commands check ------------------------------------------------------------
+def test_shortening_rules() -> None:
+    s = docs_commands.shorten
+    assert s("pneumatic-force train --config configs/train/residual_ppo.yaml")[0].endswith("--total-timesteps 4096")
+    assert s("pneumatic-force train --config x --total-timesteps 100")[0].endswith("--total-timesteps 100")
+    assert s("pneumatic-force benchmark --plants 100 --preset wide")[0] == "pneumatic-force benchmark --plants 2 --preset wide"
+    assert s("pneumatic-force benchmark --preset wide")[0] == "pneumatic-force benchmark --preset wide"
+    assert s("python -m pytest -q   # in the venv")[0] is None
+    assert s("a && python -m pytest -q && b")[0] == "a && true && b"
+    assert s('echo "# not a comment" # a comment')[0] == 'echo "# not a comment"'
+
+
+def test_extract_joins_continuations_and_reads_only_bash(tmp_path: Path) -> None:
+    md = tmp_path / "x.md"
+    md.write_text("text\n```bash\n# comment\necho a \\\n  b\n\necho c\n```\n```text\nnot run\n```\n"
+                  "```python\nprint(1)\n```\n")
+    assert docs_commands.extract(md, tmp_path) == [(4, "echo a b"), (7, "echo c")]
+
+
+def test_a_failing_command_is_named_with_file_line_and_stderr(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    md = tmp_path / "page.md"
+    md.write_text("```bash\necho first-line-out\nls no-such-file-xyz\necho never\n```\n")
+    rc = docs_commands.main(["--file", str(md)])
+    out = capsys.readouterr().out
+    assert rc == 1
+    assert f"ok   {md}:2" in out and "first output: first-line-out" in out
+    assert f"FAIL {md}:3" in out and "no-such-file-xyz" in out.split("FAIL", 1)[1]
+    assert "not run: an earlier command failed" in out or "1 failed" in out
+
+
+def test_docs_have_no_leftovers() -> None:
+    for f in docs_commands.pages(ROOT):
+        text = f.read_text()
+        for bad in ("MODEL.md", "../shared", "/work/", "/root/", "until the lead", "the issue"):
+            assert bad not in text, f"{f.name}: {bad!r}"
