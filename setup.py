@@ -46,6 +46,7 @@ class BuildPyWithData(build_py):
     """``build_py`` that also copies ``configs/`` and ``policies/`` into the package."""
 
     def run(self) -> None:
+        """Build the packages, then copy the data folders into them (not for editable installs)."""
         super().run()
         if not self.editable_mode:  # an editable install reads the repository folders directly
             copy_data(self.build_lib)

@@ -236,6 +236,7 @@ def run_file(cmds: list[Command], copy: Path, verbose: bool) -> list[tuple[Comma
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Command line of the check; 0 if every command succeeds."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--file", action="append", default=[], help="check only this page (repeatable)")
     ap.add_argument("--skip", action="append", default=[], help="leave this page out (repeatable)")

@@ -15,7 +15,13 @@ import pytest
 import pneumatic_env
 from pneumatic_env import cli
 from pneumatic_env.exceptions import ConfigError
-from pneumatic_env.resources import config_dir, data_dir, policies_dir, resolve_policy_path, shipped_policies
+from pneumatic_env.resources import (
+    config_dir,
+    data_dir,
+    policies_dir,
+    resolve_policy_path,
+    shipped_policies,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 
