@@ -26,6 +26,7 @@ import os
 import re
 import shlex
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -59,7 +60,7 @@ RULES: list[tuple[str, str, str, str, str]] = [
 
 _SPLIT = re.compile(r"(\s*(?:&&|\|\||;|\|)\s*)")
 _FENCE = re.compile(r"^\s*```\s*([\w+-]*)")
-TIMEOUT_S = 900.0
+TIMEOUT_S = 1800.0  # per command [s]; a shared machine can be slow
 
 
 @dataclass
@@ -195,7 +196,8 @@ def copy_repo(dest: Path) -> None:
             shutil.copy2(f, t)
 
 
-def run_file(cmds: list[Command], copy: Path, verbose: bool) -> list[tuple[Command, float, int, str, str]]:
+def run_file(cmds: list[Command], copy: Path, verbose: bool,
+             timeout: float = TIMEOUT_S) -> list[tuple[Command, float, int, str, str]]:
     """Run ``cmds`` (one file) in one bash session in ``copy``; (cmd, seconds, rc, first line, stderr tail)."""
     results = []
     status = copy / ".docs_commands_status"
@@ -208,13 +210,15 @@ def run_file(cmds: list[Command], copy: Path, verbose: bool) -> list[tuple[Comma
     env = dict(os.environ)
     env.pop("PYTHONPATH", None)
     t0 = time.time()
+    # its own process group, so that a timeout ends every child (pip, python) too
+    proc = subprocess.Popen(["bash", "-c", "\n".join(script)], cwd=copy, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
-        proc = subprocess.run(["bash", "-c", "\n".join(script)], cwd=copy, env=env, capture_output=True,
-                              text=True, timeout=TIMEOUT_S * max(1, len(todo)))
-        out, err = proc.stdout, proc.stderr
-    except subprocess.TimeoutExpired as exc:
-        out = exc.stdout.decode() if isinstance(exc.stdout, bytes) else (exc.stdout or "")
-        err = (exc.stderr.decode() if isinstance(exc.stderr, bytes) else (exc.stderr or "")) + "\n(timed out)"
+        out, err = proc.communicate(timeout=timeout * max(1, len(todo)))
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        out, err = proc.communicate()
+        err += f"\n(timed out after {timeout * max(1, len(todo)):.0f} s)"
     outs = re.split(r"^@@start \d+\n", out, flags=re.M)[1:]
     errs = re.split(r"^@@start \d+\n", err, flags=re.M)[1:]
     for i, c in enumerate(todo):
@@ -242,6 +246,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip", action="append", default=[], help="leave this page out (repeatable)")
     ap.add_argument("--list", action="store_true", help="print the commands as they would run, run nothing")
     ap.add_argument("--rules", action="store_true", help="print the shortening rules as a Markdown table")
+    ap.add_argument("--timeout", type=float, default=TIMEOUT_S,
+                    help=f"seconds per command before the page's session is ended (default {TIMEOUT_S:g})")
     ap.add_argument("--keep", type=Path, default=None,
                     help="with one --file: run in this (new or empty) folder and keep it")
     args = ap.parse_args(argv)
@@ -286,7 +292,7 @@ def main(argv: list[str] | None = None) -> int:
             copy = Path(tmp.name)
         try:
             copy_repo(copy)
-            for c, dt, rc, first, tail in run_file(fc, copy, verbose=False):
+            for c, dt, rc, first, tail in run_file(fc, copy, verbose=False, timeout=args.timeout):
                 if rc == -1:
                     print(f"  SKIP {c.file}:{c.line}: {c.run}  (not run: an earlier command failed)")
                     continue
