@@ -388,11 +388,16 @@ def _finish(acc: np.ndarray, shape: tuple[int, int, int]) -> tuple[np.ndarray, .
     return peak, rms, sat
 
 
-def _progress(total: float, desc: str, enabled: bool, unit: str) -> Any:
+def _progress(total: float, desc: str, enabled: bool, unit: str, scale: float | None = None) -> Any:
+    """A tqdm bar; with ``scale``, integer counts shown as ``count * scale`` (e.g. periods -> s)."""
     from tqdm.auto import tqdm
 
+    kw: dict[str, Any] = {}
+    if scale is not None:
+        kw = {"unit_scale": scale,
+              "bar_format": "{l_bar}{bar}| {n:.1f}/{total:.1f} " + unit + " [{elapsed}<{remaining}{postfix}]"}
     return tqdm(total=total, desc=desc, unit=unit, disable=not enabled, leave=False,
-                file=sys.stderr, dynamic_ncols=True)
+                file=sys.stderr, dynamic_ncols=True, **kw)
 
 
 def _steps(duration: float, t_start: float, dt: float) -> tuple[int, int]:
@@ -450,7 +455,7 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
     rngs = [np.random.default_rng(int(sd)) for sd in seeds]
     nz0 = np.stack([g.standard_normal((1, 3))[0] for g in rngs])
     _reset_rows(S, P, R, nz0, PIDX, CS)
-    bar = _progress(duration, f"{'+'.join(ids)}: {rows} rollouts in parallel", progress, "s simulated")
+    bar = _progress(n, f"{'+'.join(ids)}: {rows} rollouts in parallel", progress, "s simulated", dt)
     k0 = 0
     with bar:
         if progress:  # compile on a copy of one period first, so the bar's ETA excludes the JIT
@@ -458,13 +463,13 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
             _advance(S.copy(), P, R, np.zeros((npl, 1, 3)), PIDX, PN, C, CS.copy(), CFG, 0, 1, k_start,
                      ACC.copy(), LOG[:, :1].copy(), LOGROW)
             bar.set_postfix_str("")
-            bar.reset(total=duration)
+            bar.reset(total=n)
         while k0 < n:
             m = min(_CHUNK, n - k0)
             nz = np.stack([g.standard_normal((m, 3)) for g in rngs])
             _advance(S, P, R, nz, PIDX, PN, C, CS, CFG, k0, m, k_start, ACC, LOG, LOGROW)
             k0 += m
-            bar.update(m * dt)
+            bar.update(m)
     peak, rms, sat = (a.transpose(2, 0, 1) for a in _finish(ACC, (ns, npl, nc)))
     return SuiteResult(ids, list(scenarios), peak, rms, sat, {k: LOG[j] for j, k in enumerate(keys)})
 
@@ -518,14 +523,14 @@ def run_policy(policy: Any, scenarios: Sequence[Scenario], plants: Sequence[Plan
     acc = np.zeros((ns * npl, _ACC))
     traces: dict[tuple[str, str], np.ndarray] = {}
     want = set(trace_scenarios)
-    bar = _progress(len(jobs) * duration, f"policy: {len(jobs)} rollouts", progress, "s simulated")
+    bar = _progress(len(jobs) * n, f"policy: {len(jobs)} rollouts", progress, "s simulated", dt)
     with bar:
         if progress:  # one short rollout first, so the bar's ETA excludes the JIT warm-up
             bar.set_postfix_str("compiling (first run only)", refresh=True)
             period = float(getattr(policy, "env_kwargs", {}).get("agent_period", 1e-3))
             policy_logs(policy, [plants[0]], [scenarios[0].reference()], [int(seeds[0])], period)
             bar.set_postfix_str("")
-            bar.reset(total=len(jobs) * duration)
+            bar.reset(total=len(jobs) * n)
         for j0 in range(0, len(jobs), chunk_rows):
             part = jobs[j0:j0 + chunk_rows]
             logs = np.asarray(policy_logs(policy, [plants[p] for _, p in part],
@@ -538,7 +543,7 @@ def run_policy(policy: Any, scenarios: Sequence[Scenario], plants: Sequence[Plan
                 _accumulate(np.ascontiguousarray(log), n, 0, k_start, plants[p].spool_max, acc[s * npl + p])
                 if p == 0 and scenarios[s].id in want:
                     traces[(scenarios[s].id, _POLICY_ID)] = log.copy()
-            bar.update(len(part) * duration)
+            bar.update(len(part) * n)
     peak, rms, sat = _finish(acc, (1, ns, npl))
     return SuiteResult([_POLICY_ID], list(scenarios), peak, rms, sat, traces)
 
