@@ -13,7 +13,7 @@ in ``best_policy/`` by one of two rules (``selection``):
   peak at or below Design 1's (if none does yet, the lowest mean rms);
 * ``worst_row``: the lowest *worst-row score*, the largest over the references of
   ``max(rms / rms_D1, peak / peak_D1, worst_peak / (1.1 worst_peak_D1))`` (means over the
-  plants, worst = the worst plant): the issue's per-row acceptance rules as one number,
+  plants, worst = the worst plant): the benchmark verdict's per-row acceptance rules as one number,
   <= 1 when every row passes them; ties (within 1e-9) go to the lower mean rms.  Logged as
   ``eval/worst_row``.
 """
