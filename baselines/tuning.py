@@ -17,8 +17,8 @@ by tuning its gains on the same plant distribution, not only with the paper's. T
    among them as the grid's lower corner; P from eq. 18 for each K, h_min = 1e3 N/(s m) as
    Design 1's default). Gains below the paper's are not searched (issue 10 found raising
    them is what helps; a limitation, kept to bound the cost on two shared cores); stage 2
-   refines around the stage-1 winner: K_1 x {0.7, 1, 1.4}, K_2 x {0.8, 1, 1.25},
-   kappa_rel x {0.5, 1, 2}.
+   refines around the stage-1 winner: K_1 x {0.7, 1, 1.4} times K_2 x {0.8, 1, 1.25} at its
+   kappa_rel, and kappa_rel x {0.5, 2} at its K (10 new candidates).
 4. **Score**, relative to Design 1 with the paper's gains on the same rows: for each
    scenario, the ratio of the candidate's mean (over plants) rms to Design 1's. ``worst`` =
    the largest ratio over every scenario (the criterion: a tuned controller must not trade
@@ -94,10 +94,12 @@ def stage1_grid() -> list[Candidate]:
 
 
 def stage2_grid(best: Candidate) -> list[Candidate]:
-    """Stage 2: 3 x 3 x 3 candidates around ``best`` (its own point included)."""
-    kappas = (0.0, 0.25, 0.5) if best.kappa_rel == 0 else tuple(best.kappa_rel * f for f in (0.5, 1.0, 2.0))
-    return [Candidate(best.k1 * a, best.k2 * b, k, best.h_min)
-            for a, b, k in itertools.product((0.7, 1.0, 1.4), (0.8, 1.0, 1.25), kappas)]
+    """Stage 2 around ``best`` (its own point included): K_1 x {0.7, 1, 1.4} times
+    K_2 x {0.8, 1, 1.25} at its kappa_rel, and kappa_rel x {0.5, 2} at its K (11 points)."""
+    out = [Candidate(best.k1 * a, best.k2 * b, best.kappa_rel, best.h_min)
+           for a, b in itertools.product((0.7, 1.0, 1.4), (0.8, 1.0, 1.25))]
+    out += [Candidate(best.k1, best.k2, best.kappa_rel * f, best.h_min) for f in (0.5, 2.0)]
+    return out
 
 
 def score(rms: np.ndarray, base_rms: np.ndarray) -> tuple[float, float]:
