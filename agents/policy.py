@@ -258,14 +258,18 @@ def save_policy(policy: LoadedPolicy, path: str | Path) -> Path:
         arrays["log_std"] = np.asarray(policy.log_std)
     if policy.log_std_head is not None:
         arrays["log_std_w"], arrays["log_std_b"] = policy.log_std_head
-    np.savez_compressed(folder / "policy.npz", **{k: np.asarray(v, dtype=np.float32) for k, v in arrays.items()})
+    from agents.checkpoints import atomic_write
+
+    with atomic_write(folder / "policy.npz") as f:  # a kill mid-save keeps the previous policy
+        np.savez_compressed(f, **{k: np.asarray(v, dtype=np.float32) for k, v in arrays.items()})
     meta = dict(policy.meta)
     meta.update({
         "format": FORMAT, "format_version": FORMAT_VERSION, "env_kwargs": policy.env_kwargs,
         "n_layers": len(policy.layers), "activation": policy.activation, "squash": policy.squash,
         "clip_obs": policy.clip_obs, "epsilon": policy.epsilon,
     })
-    (folder / "policy.json").write_text(json.dumps(meta, indent=2, default=_json_default) + "\n")
+    with atomic_write(folder / "policy.json", "w") as f:
+        f.write(json.dumps(meta, indent=2, default=_json_default) + "\n")
     return folder
 
 

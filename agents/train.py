@@ -34,12 +34,14 @@ a wrong type raises :class:`~pneumatic_env.exceptions.ConfigError` naming it)::
     checkpoint: {every_steps: 500000}
     logging: {formats: [csv, tensorboard], progress_bar: true}
 
-Outputs in the run folder: ``checkpoints/`` (SB3 zips + VecNormalize statistics, for
-``--resume``), ``progress.csv`` and ``tb/`` (SB3 logger: CSV and TensorBoard), ``eval.csv``
-(validation metrics), ``policy/`` (the final policy in the numpy format of
-:mod:`agents.policy`), ``best_policy/`` (lowest validation rms), ``model.zip`` +
-``vecnormalize.pkl`` (final SB3 state), ``train_config.yaml`` (the resolved config),
-``training_curve.png`` and ``summary.json`` (steps, wall-clock time).
+Outputs in the run folder: ``checkpoints/`` (SB3 zips + VecNormalize statistics as .npz +
+run state as .json, for ``--resume``; see :mod:`agents.checkpoints`), ``progress.csv`` and
+``tb/`` (SB3 logger: CSV and TensorBoard), ``eval.csv`` (validation metrics), ``policy/``
+(the final policy in the numpy format of :mod:`agents.policy`), ``best_policy/`` (lowest
+validation rms), ``model.zip`` + ``model.vecnormalize.npz`` + ``model.json`` (final SB3
+state), ``train_config.yaml`` (the resolved config), ``training_curve.png`` and
+``summary.json`` (steps, wall-clock time). A folder that already holds a run is refused
+(``--overwrite`` replaces it); every file is written atomically (temporary name + rename).
 
 The actor starts at a zero output (last layer's weights and bias zeroed; for PPO a small
 ``log_std``), so training starts from Design 1's behaviour.
@@ -494,29 +496,21 @@ class _Linear:
         return self.lr0 * progress_remaining
 
 
-def _vecnormalize_of(checkpoint: Path) -> Path:
-    m = re.match(r"^(.*)_(\d+)_steps\.zip$", checkpoint.name)
-    if m:
-        cand = checkpoint.with_name(f"{m.group(1)}_vecnormalize_{m.group(2)}_steps.pkl")
-        if cand.exists():
-            return cand
-    cand = checkpoint.with_name("vecnormalize.pkl")
-    if cand.exists():
-        return cand
-    raise ConfigError(f"--resume {checkpoint}: no VecNormalize statistics beside it "
-                      f"(expected {checkpoint.stem.replace('_steps', '')}... _vecnormalize_N_steps.pkl)")
-
-
 # ---- training ---------------------------------------------------------------------------
 def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | Path | None = None,
-          progress_bar: bool | None = None, verbose: int = 1) -> dict[str, Any]:
-    """Train (or resume) per ``cfg``; return the summary (also in ``summary.json``)."""
+          progress_bar: bool | None = None, verbose: int = 1, overwrite: bool = False) -> dict[str, Any]:
+    """Train (or resume) per ``cfg``; return the summary (also in ``summary.json``).
+
+    The run folder is checked before any compute (:func:`agents.checkpoints.prepare_run_folder`:
+    a folder holding another run is refused unless ``overwrite``); ``resume`` must come with
+    the config the checkpoint was trained with (network, env, normalisation).
+    """
     import torch
-    from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.logger import configure
     from stable_baselines3.common.vec_env import VecNormalize
 
+    from agents import checkpoints as ckpt
     from agents.callbacks import ValidationCallback
     from agents.evaluate import draw_plants
     from agents.policy import export_sb3, save_policy
@@ -524,23 +518,21 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
 
     torch.set_num_threads(cfg.torch_threads)
     out = Path(output_dir or cfg.output_dir or Path("runs") / cfg.name)
-    out.mkdir(parents=True, exist_ok=True)
+    state = None
+    if resume is not None:
+        state = ckpt.read_state(resume)
+        ckpt.check_compatible(state, cfg.to_dict(), str(resume))
+    out = ckpt.prepare_run_folder(out, resume, state["num_timesteps"] if state else 0, overwrite)
     env_kwargs = env_kwargs_of(cfg)
-    (out / "train_config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+    with ckpt.atomic_write(out / "train_config.yaml", "w") as f:
+        f.write(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
     venv = _make_vec_env(cfg, env_kwargs)
     gamma = float(cfg.algo_kwargs.get("gamma", 0.99))
-    algo_cls = PPO if cfg.algo == "ppo" else SAC
-    if resume is not None:
-        ck = Path(resume)
-        if not ck.is_file():
-            raise ConfigError(f"--resume {ck}: no such checkpoint")
-        venv = VecNormalize.load(str(_vecnormalize_of(ck)), venv)
-        venv.training = True
-        model = algo_cls.load(str(ck), env=venv, device=cfg.device)
-        if cfg.algo == "sac":
-            rb = ck.with_name(ck.name.replace("_steps.zip", "_steps.pkl").replace("rl_model_", "rl_model_replay_buffer_"))
-            if rb.exists():
-                model.load_replay_buffer(str(rb))
+    if resume is not None and state is not None:
+        if state.get("normalized", True):
+            venv = ckpt.load_vecnormalize(ckpt.vecnormalize_path(resume), venv)
+        model = _build_model(cfg, venv, None)
+        ckpt.restore(model, resume, state)
     else:
         venv = VecNormalize(venv, norm_obs=cfg.normalize.obs, norm_reward=cfg.normalize.reward,
                             clip_obs=cfg.normalize.clip_obs, clip_reward=cfg.normalize.clip_reward, gamma=gamma)
@@ -563,8 +555,8 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
     labels = [f"{r.kind} {r.amplitude:g} N {r.frequency:g} Hz" for r in rows_r]
     val_cb = ValidationCallback(v.every_steps, rows_p, rows_r, rows_s, v.duration, v.t_start, env_kwargs,
                                 export, out, verbose=verbose, groups=labels)
-    ck_cb = CheckpointCallback(max(cfg.checkpoint.every_steps // cfg.n_envs, 1), str(out / "checkpoints"),
-                               save_vecnormalize=True, save_replay_buffer=cfg.algo == "sac")
+    ck_cb = ckpt.make_checkpoint_callback(max(cfg.checkpoint.every_steps // cfg.n_envs, 1), out / "checkpoints",
+                                          cfg.to_dict(), replay=cfg.algo == "sac")
     remaining = cfg.total_timesteps - (model.num_timesteps if resume is not None else 0)
     t0 = time.time()
     show_bar = cfg.logging.progress_bar if progress_bar is None else progress_bar
@@ -573,8 +565,7 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
                     progress_bar=show_bar, reset_num_timesteps=resume is None)
     wall = time.time() - t0
     final = val_cb.evaluate() if val_cb.d1 is not None else {}
-    model.save(str(out / "model.zip"))
-    venv.save(str(out / "vecnormalize.pkl"))
+    ckpt.save_checkpoint(model, out / "model.zip", cfg.to_dict())
     pol = export(model)
     pol.meta["validation"] = {k: final.get(k) for k in ("rms", "peak", "d1_rms", "d1_peak")}
     pol.meta["timesteps"] = int(model.num_timesteps)
@@ -589,7 +580,8 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
         "final_validation": final, "best_validation_rms": float(val_cb.best_rms),
         "output_dir": str(out), "resumed_from": str(resume) if resume else None,
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    with ckpt.atomic_write(out / "summary.json", "w") as f:
+        f.write(json.dumps(summary, indent=2, default=float) + "\n")
     model.logger.close()  # flush and close progress.csv / TensorBoard before plotting from them
     try:
         plot_training_curve(out, out / "training_curve.png")
@@ -640,8 +632,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``pneumatic-force train``."""
     parser.add_argument("--config", required=True, help="training config YAML (configs/train/<name>.yaml)")
     parser.add_argument("--output", default=None, help="run folder (default: output_dir of the config, else runs/<name>)")
-    parser.add_argument("--resume", default=None, metavar="CHECKPOINT",
-                        help="continue from an SB3 checkpoint zip (its VecNormalize .pkl beside it)")
+    from agents.checkpoints import RESUME_HELP
+
+    parser.add_argument("--resume", default=None, metavar="CHECKPOINT", help=RESUME_HELP)
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the run in --output (removes only the files training writes); "
+                             "without it a folder holding a run is refused")
     parser.add_argument("--total-timesteps", type=int, default=None, help="override total_timesteps")
     parser.add_argument("--seed", type=int, default=None, help="override seed")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -671,6 +667,7 @@ def main(args: argparse.Namespace) -> int:
         changes["seed"] = args.seed
     if changes:
         cfg = dataclasses.replace(cfg, **changes)
-    summary = train(cfg, args.output, args.resume, progress_bar=False if args.no_progress else None)
+    summary = train(cfg, args.output, args.resume, progress_bar=False if args.no_progress else None,
+                    overwrite=getattr(args, "overwrite", False))
     print(json.dumps({k: summary[k] for k in ("name", "timesteps", "wall_time_s", "output_dir")}, default=float))
     return 0

@@ -47,6 +47,17 @@ def _zero_policy(preview_steps: int = 3, residual_scale: float = 1.0, hidden: in
                         log_std=np.array([-1.0]))
 
 
+def _DummyObsEnv(n: int):  # noqa: N802 (a VecEnv of the right observation size, for load_vecnormalize)
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    class _E(gym.Env):
+        observation_space = gym.spaces.Box(-np.inf, np.inf, (n,), np.float32)
+        action_space = gym.spaces.Box(-1, 1, (1,), np.float32)
+
+    return DummyVecEnv([_E])
+
+
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("tiny")
@@ -157,8 +168,9 @@ def test_load_policy_errors(tmp_path: Path, tiny_run: Path) -> None:
 def test_tiny_training_end_to_end(tiny_run: Path) -> None:
     """A few hundred steps: checkpoints, logs, curve, exported policy that reloads and runs."""
     for name in ("policy/policy.json", "policy/policy.npz", "best_policy/policy.json", "model.zip",
-                 "vecnormalize.pkl", "eval.csv", "progress.csv", "training_curve.png", "summary.json",
-                 "checkpoints/rl_model_128_steps.zip", "checkpoints/rl_model_vecnormalize_128_steps.pkl"):
+                 "model.vecnormalize.npz", "model.json", "eval.csv", "progress.csv", "training_curve.png",
+                 "summary.json", "checkpoints/rl_model_128_steps.zip",
+                 "checkpoints/rl_model_128_steps.vecnormalize.npz", "checkpoints/rl_model_128_steps.json"):
         assert (tiny_run / name).exists(), name
     assert list(tiny_run.glob("events.out.tfevents.*")), "no TensorBoard log"
     summary = json.loads((tiny_run / "summary.json").read_text())
@@ -175,12 +187,11 @@ def test_tiny_training_end_to_end(tiny_run: Path) -> None:
     assert logs.shape == (2, 2000, 9) and np.all(np.isfinite(logs))
     # the exported numpy policy is the SB3 policy
     from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.checkpoints import load_vecnormalize
 
     model = PPO.load(str(tiny_run / "model.zip"), device="cpu")
-    import pickle
-
-    vn: VecNormalize = pickle.loads((tiny_run / "vecnormalize.pkl").read_bytes())
+    vn = load_vecnormalize(tiny_run / "model.vecnormalize.npz", model.get_env() or _DummyObsEnv(pol.n_obs))
     raw = np.random.default_rng(0).uniform(-0.5, 0.5, (16, pol.n_obs)).astype(np.float32)
     feats = raw @ pol.feature_matrix.T.astype(np.float32)
     sb3, _ = model.predict(vn.normalize_obs(feats), deterministic=True)
