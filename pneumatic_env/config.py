@@ -168,6 +168,24 @@ class EnvConfig:
             self.plant.replace(**hi)
         except ConfigError as exc:
             raise ConfigError(f"randomize: a corner of the ranges is not a valid plant: {exc}") from exc
+        # the stiffest corner (lightest mass, every stiffness, damping and frequency at its top)
+        # must keep the integrator stable: a draw anywhere inside the box then does too
+        from .stability import check_stability
+
+        worst = {**self.plant.to_dict(), **hi}
+        if "mass" in checked:
+            worst["mass"] = checked["mass"][0]
+        for soft in ("dead_volume_left", "dead_volume_right", "coulomb_friction"):
+            if soft in checked:
+                worst[soft] = checked[soft][0]
+        # an overdamped mode's fast root falls as the stiffness rises: try both stiffness ends
+        soft_k = {k: checked[k][0] for k in ("lugre_stiffness", "spring_stiffness", "stop_stiffness")
+                  if k in checked}
+        for mode in checked.get("load_mode", (self.plant.load_mode,)):
+            reason = check_stability({**worst, "load_mode": mode}) or \
+                check_stability({**worst, **soft_k, "load_mode": mode})
+            if reason is not None:
+                raise ConfigError(f"randomize: the stiffest corner of the ranges (load_mode {mode}): {reason}")
         object.__setattr__(self, "randomize", checked)
 
 

@@ -72,9 +72,10 @@ from gymnasium import spaces
 from . import closed_loop as CL
 from . import kernel as K
 from .config import EnvConfig, ReferenceSpec, config_from_dict, load_config
-from .exceptions import ActionError, ConfigError
+from .exceptions import ActionError, ConfigError, DivergenceError
 from .params import PlantParams
 from .references import Reference, random_reference
+from .stability import row_finite
 
 __all__ = [
     "PneumaticForceEnv", "make_config", "sample_plant", "sample_reference", "check_action",
@@ -157,6 +158,15 @@ def sample_reference(spec: ReferenceSpec, rng: np.random.Generator) -> Reference
         return random_reference(rng, amp, spec.random_f_max, spec.random_components, off)
     return Reference(kind=kind, amplitude=amp, frequency=freq, offset=off, phase=phase,
                      f1=spec.chirp_f1, duration=spec.chirp_duration, t_step=spec.step_time)
+
+
+def divergence_reward(cfg: EnvConfig) -> float:
+    """Reward of a step whose state diverged: that of the largest error the observation shows.
+
+    ``-(obs_clip * force_scale / reward_force_scale)^2`` (-62500 with the defaults), so an
+    agent never gains by driving the integrator unstable.
+    """
+    return -((cfg.obs_clip * cfg.force_scale / cfg.reward_force_scale) ** 2)
 
 
 def check_action(action: Any) -> tuple[float, bool]:
@@ -244,6 +254,7 @@ class PneumaticForceEnv(gym.Env):
         self._trace: deque[tuple[float, ...]] = deque(maxlen=2000)
         self._noise_rng: np.random.Generator = np.random.default_rng(0)
         self._has_reset = False
+        self._diverged = False
 
     # ------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -256,28 +267,39 @@ class PneumaticForceEnv(gym.Env):
         the same stream as :func:`baselines.rollout.simulate` with that seed, so a policy
         and the classical controllers can be compared on identical noise).
         """
-        super().reset(seed=seed)
         options = dict(options or {})
-        rng = self.np_random
         plant = options.pop("plant", None)
         ref = options.pop("reference", None)
         noise_seed = options.pop("noise_seed", None)
         pinned = {k: options.pop(k) for k in list(options) if k in _PLANT_NAMES}
+        # validate every option before anything changes (a refused reset leaves the env as it was)
         if options:
             raise ConfigError(f"reset options: unknown key(s) {sorted(options)}")
-        if plant is not None:
-            if not isinstance(plant, PlantParams):
-                raise ConfigError("reset options['plant'] must be a PlantParams")
-            self.plant = plant.replace(**pinned) if pinned else plant
-            sample_plant(self.config, rng)  # keep the random stream aligned with a draw
-        else:
-            self.plant = sample_plant(self.config, rng, pinned)
-        self.reference = resolve_reference(ref, sample_reference(self.config.reference, rng))
+        if plant is not None and not isinstance(plant, PlantParams):
+            raise ConfigError("reset options['plant'] must be a PlantParams")
+        if noise_seed is not None and (isinstance(noise_seed, bool) or not isinstance(noise_seed, int | np.integer)):
+            raise ConfigError(f"reset options['noise_seed']={noise_seed!r}: must be an int")
+        saved_rng = (self._np_random, self._np_random_seed,
+                     self._np_random.bit_generator.state if self._np_random is not None else None)
+        super().reset(seed=seed)
+        rng = self.np_random
+        try:
+            if plant is not None:
+                new_plant = plant.replace(**pinned) if pinned else plant
+                sample_plant(self.config, rng)  # keep the random stream aligned with a draw
+            else:
+                new_plant = sample_plant(self.config, rng, pinned)
+            new_ref = resolve_reference(ref, sample_reference(self.config.reference, rng))
+        except Exception:
+            self._np_random, self._np_random_seed, state = saved_rng  # the draws did not happen
+            if self._np_random is not None and state is not None:
+                self._np_random.bit_generator.state = state
+            raise
+        self.plant, self.reference = new_plant, new_ref
         self.plant.fill_array(self._p)
         self._r[:] = self.reference.to_array()
+        self._diverged = False
         if noise_seed is not None:
-            if isinstance(noise_seed, bool) or not isinstance(noise_seed, int | np.integer):
-                raise ConfigError(f"reset options['noise_seed']={noise_seed!r}: must be an int")
             self._noise_rng = np.random.default_rng(int(noise_seed))
         else:
             self._noise_rng = self.np_random
@@ -313,8 +335,13 @@ class PneumaticForceEnv(gym.Env):
         a, clipped = check_action(action)
         if self._cfg[CL.G_K0] + self._cfg[CL.G_N] > self._noise_rows:
             self._refill_noise()
+        if self._diverged:
+            raise DivergenceError(f"the simulation diverged at t = {self._s[K.S_T]:.6g} s; call reset()")
+        prev_obs = self._obs.copy()
         sse = CL.step_row(self._s, self._p, self._r, self._noise, a, self._pn, self._c,
                           self._cs, self._cfg, self._obs, self._steplog)
+        if not (math.isfinite(sse) and row_finite(self._s)):
+            return self._diverge(prev_obs, clipped)
         if self._tracelog is not None:
             self._tracelog.append(self._steplog.copy())
         da = a - self._prev_action
@@ -324,6 +351,15 @@ class PneumaticForceEnv(gym.Env):
             s = self._s
             self._trace.append((s[K.S_T], s[CL.X_FM], s[CL.X_FD], s[CL.X_UAPP], s[K.S_PL], s[K.S_PR]))
         return self._obs.copy(), reward, False, False, self._info(clipped)
+
+    def _diverge(self, prev_obs: np.ndarray, clipped: bool) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """End the episode on a non-finite state: the last finite observation, the worst reward."""
+        self._diverged = True
+        self._obs[:] = prev_obs
+        info = self._info(clipped)
+        info["diverged"] = True
+        info["plant"] = self.plant.to_dict()
+        return prev_obs, divergence_reward(self.config), True, False, info
 
     def _info(self, clipped: bool) -> dict[str, Any]:
         s = self._s

@@ -12,6 +12,7 @@ __all__ = [
     "HardwareError",
     "SafetyFault",
     "PolicyLoadError",
+    "DivergenceError",
 ]
 
 
@@ -49,3 +50,7 @@ class SafetyFault(HardwareError):
 
 class PolicyLoadError(PneumaticForceError, ValueError):
     """A saved policy file cannot be read or does not fit the environment."""
+
+
+class DivergenceError(PneumaticForceError, FloatingPointError):
+    """The simulated state became non-finite (the integrator diverged); names plant and time."""

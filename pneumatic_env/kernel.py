@@ -381,7 +381,8 @@ def rk4_period(s: np.ndarray, u_cmd: float, p: np.ndarray) -> None:
 
 @njit(cache=True, error_model="numpy")
 def _quantize(val: float, q: float) -> float:
-    if q > 0.0:
+    # a non-finite value stays non-finite (floor(nan) would read as -2.8e20 Pa)
+    if q > 0.0 and math.isfinite(val):
         return q * math.floor(val / q + 0.5)
     return val
 

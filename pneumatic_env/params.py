@@ -183,6 +183,11 @@ class PlantParams:
                 raise ConfigError(
                     f"imposed motion [{lo}, {hi}] m leaves the stroke [0, {self.stroke}] m"
                 )
+        from .stability import check_stability  # the RK4 step must be stable on every stiff mode
+
+        reason = check_stability(self.to_dict())
+        if reason is not None:
+            raise ConfigError(reason)
 
     # ------------------------------------------------------------------------------------
     @classmethod

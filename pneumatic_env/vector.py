@@ -78,6 +78,7 @@ from .env import (
     _NOISE_ROWS,
     _PLANT_NAMES,
     INFO_KEYS,
+    divergence_reward,
     make_config,
     resolve_reference,
     sample_plant,
@@ -86,6 +87,7 @@ from .env import (
 from .exceptions import ActionError, ConfigError
 from .params import N_PARAMS, PlantParams
 from .references import N_REF, Reference
+from .stability import row_finite
 
 __all__ = ["PneumaticForceVectorEnv", "INFO_FLOAT_KEYS", "PARALLEL_MIN_ENVS"]
 
@@ -140,12 +142,21 @@ def _step_one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.nda
               A: np.ndarray, PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray,
               OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray, max_steps: int,
               inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-              INFO: np.ndarray, nolog: np.ndarray) -> int:
+              INFO: np.ndarray, nolog: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray,
+              div_rew: float) -> int:
     a = A[i]
+    for j in range(OBS.shape[1]):
+        OBSPREV[i, j] = OBS[i, j]
     sse = CL.step_row(S[i], P[i], R[i], NOISE[i], a, PN[i], C[i], CS[i], CFG[i], OBS[i], nolog)
     da = a - PREV[i]
     # same expression (and evaluation order) as PneumaticForceEnv.step
     REW[i] = -sse * inv_n * rw - pen * da * da
+    if not (math.isfinite(sse) and row_finite(S[i])):
+        # diverged (as PneumaticForceEnv._diverge): last finite observation, worst reward
+        DIV[i] = True
+        REW[i] = div_rew
+        for j in range(OBS.shape[1]):
+            OBS[i, j] = OBSPREV[i, j]
     PREV[i] = a
     STEPS[i] += 1
     TRUNC[i] = max_steps > 0 and STEPS[i] >= max_steps
@@ -160,7 +171,7 @@ def _step_parallel(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarra
                    PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
                    PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
                    inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-                   INFO: np.ndarray) -> int:
+                   INFO: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray, div_rew: float) -> int:
     """One agent step of every active sub-env, in parallel over cores.
 
     Returns how many sub-envs need a noise refill before their next step.
@@ -170,7 +181,7 @@ def _step_parallel(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarra
     for i in prange(S.shape[0]):
         if ACTIVE[i]:
             refill += _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
-                                inv_n, rw, pen, REW, TRUNC, INFO, nolog)
+                                inv_n, rw, pen, REW, TRUNC, INFO, nolog, OBSPREV, DIV, div_rew)
     return refill
 
 
@@ -179,14 +190,14 @@ def _step_serial(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
                  PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
                  PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
                  inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-                 INFO: np.ndarray) -> int:
+                 INFO: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray, div_rew: float) -> int:
     """:func:`_step_parallel` on one core (no parallel-region cost, for small batches)."""
     nolog = np.empty((0, CL.N_LOG))
     refill = 0
     for i in range(S.shape[0]):
         if ACTIVE[i]:
             refill += _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
-                                inv_n, rw, pen, REW, TRUNC, INFO, nolog)
+                                inv_n, rw, pen, REW, TRUNC, INFO, nolog, OBSPREV, DIV, div_rew)
     return refill
 
 
@@ -375,6 +386,8 @@ class PneumaticForceVectorEnv(VectorEnv):
         self._inv_n = 1.0 / cfg.frame_skip
         self._rw = 1.0 / cfg.reward_force_scale**2
         self._pen = float(cfg.action_rate_penalty)
+        self._obsprev = np.zeros_like(self._obs)
+        self._div_rew = divergence_reward(cfg)
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._seeds: list[int | None] = [None] * n
         self._noise_rngs: list[np.random.Generator] = [np.random.default_rng(0)] * n
@@ -455,20 +468,39 @@ class PneumaticForceVectorEnv(VectorEnv):
 
         records: list[tuple[PlantParams, Reference]] = []
         cfg = self.config
+        # phase 1: every sub-env's draw, on saved generator states, nothing of the env changed;
+        # a refused option (e.g. a pin that makes sub-env 2's drawn plant invalid) restores the
+        # generators and raises, so no sub-env is left half reset
+        saved = [(self._rngs[i], self._seeds[i], self._rngs[i].bit_generator.state if self._rngs[i] is not None
+                  else None) for i in idx]
+        new_rngs: list[tuple[np.random.Generator, int | None]] = []
+        try:
+            for j, i in enumerate(idx):
+                if seeds[i] is not None or self._rngs[i] is None:
+                    rng, sd = seeding.np_random(seeds[i])
+                else:
+                    rng, sd = self._rngs[i], self._seeds[i]
+                assert rng is not None
+                new_rngs.append((rng, sd))
+                pin = {k: v[j] for k, v in pins.items()}
+                # the single env's draw order: plant, reference, noise
+                if plants[j] is not None:
+                    plant = plants[j].replace(**pin) if pin else plants[j]
+                    sample_plant(cfg, rng)  # keep the random stream aligned with a draw
+                else:
+                    plant = sample_plant(cfg, rng, pin)
+                drawn = sample_reference(cfg.reference, rng)
+                records.append((plant, drawn if refs[j] is None else refs[j]))
+        except Exception:
+            for (g, _, state) in saved:
+                if g is not None and state is not None:
+                    g.bit_generator.state = state
+            raise
+        # phase 2: apply
         for j, i in enumerate(idx):
-            if seeds[i] is not None or self._rngs[i] is None:
-                self._rngs[i], self._seeds[i] = seeding.np_random(seeds[i])
-            rng = self._rngs[i]
-            assert rng is not None
-            pin = {k: v[j] for k, v in pins.items()}
-            # the single env's draw order: plant, reference, noise
-            if plants[j] is not None:
-                plant = plants[j].replace(**pin) if pin else plants[j]
-                sample_plant(cfg, rng)  # keep the random stream aligned with a draw
-            else:
-                plant = sample_plant(cfg, rng, pin)
-            drawn = sample_reference(cfg.reference, rng)
-            ref = drawn if refs[j] is None else refs[j]
+            rng, sd = new_rngs[j]
+            self._rngs[i], self._seeds[i] = rng, sd
+            plant, ref = records[j]
             plant.fill_array(self._p[i])
             self._r[i] = ref.to_array()
             nrng = rng if nseeds[j] is None else np.random.default_rng(int(nseeds[j]))
@@ -476,7 +508,6 @@ class PneumaticForceVectorEnv(VectorEnv):
             self._noise_rngs[i] = nrng
             self.plants[i] = plant
             self.references[i] = ref
-            records.append((plant, ref))
         _reset_rows(self._s, self._p, self._r, self._noise, self._cs, self._cfg, self._obs,
                     self._prev, self.elapsed_steps, np.ascontiguousarray(idx, dtype=np.int64), info_arr)
         return records
@@ -527,9 +558,12 @@ class PneumaticForceVectorEnv(VectorEnv):
         self._refill_pending = self._kernel(
             self._s, self._p, self._r, self._noise, a, self._pn, self._c, self._cs, self._cfg,
             self._obs, self._prev, self.elapsed_steps, active, self.max_episode_steps or 0,
-            self._inv_n, self._rw, self._pen, rew, trunc, info_arr) > 0
-        done = trunc  # no termination: the plant is bounded
+            self._inv_n, self._rw, self._pen, rew, trunc, info_arr, self._obsprev, term, self._div_rew) > 0
+        # terminated only by a diverged (non-finite) state; info["diverged"] flags it
+        done = trunc | term if term.any() else trunc
         info = self._info(info_arr, clipped, None)
+        if term.any():
+            info["diverged"], info["_diverged"] = term.copy(), self._readonly_mask(np.flatnonzero(term))
         if records:
             self._add_reset_info(info, reset_idx, records, self._readonly_mask(reset_idx))
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
