@@ -65,10 +65,11 @@ from numba import njit, prange
 
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.config import EnvConfig, load_config, preset_path
-from pneumatic_env.exceptions import ConfigError, PolicyLoadError
+from pneumatic_env.exceptions import ConfigError, DivergenceError, PolicyLoadError
 from pneumatic_env.kernel import P_UMAX
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
+from pneumatic_env.stability import check_log
 
 __all__ = [
     "PAPER_TABLE3",
@@ -341,6 +342,19 @@ def _advance(S: np.ndarray, P: np.ndarray, R: np.ndarray, NZ: np.ndarray, PIDX: 
             LOG[li, k0:k0 + m, :] = buf
 
 
+def _check_finite(S: np.ndarray, k0: int, m: int, dt: float, ids: Sequence[str], scenarios: Sequence[Any],
+                  plants: Sequence[PlantParams], si: np.ndarray, pi: np.ndarray, ci: np.ndarray) -> None:
+    """Raise DivergenceError naming the first row (controller, scenario, plant) whose state is not finite."""
+    from pneumatic_env.stability import _plant_summary, rows_finite
+
+    ok = np.empty(S.shape[0], dtype=np.bool_)
+    if rows_finite(S, ok):
+        i = int(np.argmin(ok))
+        raise DivergenceError(f"benchmark: {ids[ci[i]]} on scenario {scenarios[si[i]].id}, plant {pi[i]} "
+                              f"({_plant_summary(plants[pi[i]])}): the state became non-finite between "
+                              f"t = {k0 * dt:.6g} and {(k0 + m) * dt:.6g} s (the integrator diverged)")
+
+
 def _cfg_row(kind: int) -> np.ndarray:
     # observation scales as in baselines.rollout (the observation is not used here)
     cfg = np.zeros(CL.N_CFG)
@@ -458,6 +472,7 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
             m = min(_CHUNK, n - k0)
             nz = np.stack([g.standard_normal((m, 3)) for g in rngs])
             _advance(S, P, R, nz, PIDX, PN, C, CS, CFG, k0, m, k_start, ACC, LOG, LOGROW)
+            _check_finite(S, k0, m, dt, ids, scenarios, plants, si, pi, ci)
             k0 += m
             bar.update(1)
     peak, rms, sat = (a.transpose(2, 0, 1) for a in _finish(ACC, (ns, npl, nc)))
@@ -519,6 +534,7 @@ def run_policy(policy: Any, scenarios: Sequence[Scenario], plants: Sequence[Plan
                 raise PolicyLoadError(f"policy_logs returned shape {logs.shape}, expected "
                                       f"{(len(part), n, CL.N_LOG)} (rows, 100 us periods, LOG_COLUMNS)")
             for (s, p), log in zip(part, logs, strict=True):
+                check_log(log, plants[p], f"benchmark: policy on scenario {scenarios[s].id}, plant {p}")
                 _accumulate(np.ascontiguousarray(log), n, 0, k_start, plants[p].spool_max, acc[s * npl + p])
                 if p == 0 and scenarios[s].id in want:
                     traces[(scenarios[s].id, _POLICY_ID)] = log.copy()

@@ -15,6 +15,7 @@ from numba import njit, prange
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
+from pneumatic_env.stability import check_log
 
 __all__ = ["ClosedLoopRun", "simulate", "simulate_batch", "force_metrics", "ZeroController"]
 
@@ -82,6 +83,7 @@ def simulate(plant: PlantParams, reference: Reference, controller: object, durat
     log = np.zeros((n, CL.N_LOG))
     obs = np.zeros(16, dtype=np.float32)
     CL.step_row(s, p, r, nz, 0.0, pn, c, cs, cfg, obs, log)
+    check_log(log, plant, "simulate")  # a diverged plant raises DivergenceError (plant, time)
     return ClosedLoopRun(log, plant, reference)
 
 
@@ -114,4 +116,6 @@ def simulate_batch(plants: list[PlantParams], references: list[Reference], contr
     P, R, PN, C, NZ, CFG = (np.stack([row[i] for row in rows]) for i in range(6))
     LOG = np.zeros((m, n, CL.N_LOG))
     _batch(P, R, NZ, PN, C, CFG, LOG)
+    for i in range(m):
+        check_log(LOG[i], plants[i], f"simulate_batch row {i}")
     return LOG

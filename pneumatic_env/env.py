@@ -75,7 +75,7 @@ from .config import EnvConfig, ReferenceSpec, config_from_dict, load_config
 from .exceptions import ActionError, ConfigError, DivergenceError
 from .params import PlantParams
 from .references import Reference, random_reference
-from .stability import row_finite
+from .stability import step_row_checked
 
 __all__ = [
     "PneumaticForceEnv", "make_config", "sample_plant", "sample_reference", "check_action",
@@ -316,7 +316,8 @@ class PneumaticForceEnv(gym.Env):
         info = self._info(False)
         info["plant"] = self.plant.to_dict()
         info["reference"] = dataclasses.asdict(self.reference)
-        return self._obs.copy(), info
+        self._last_obs = self._obs.copy()
+        return self._last_obs.copy(), info
 
     def _on_reset(self) -> None:
         """Hook for subclasses (the residual env sets its controller arrays here)."""
@@ -337,11 +338,10 @@ class PneumaticForceEnv(gym.Env):
             self._refill_noise()
         if self._diverged:
             raise DivergenceError(f"the simulation diverged at t = {self._s[K.S_T]:.6g} s; call reset()")
-        prev_obs = self._obs.copy()
-        sse = CL.step_row(self._s, self._p, self._r, self._noise, a, self._pn, self._c,
-                          self._cs, self._cfg, self._obs, self._steplog)
-        if not (math.isfinite(sse) and row_finite(self._s)):
-            return self._diverge(prev_obs, clipped)
+        sse = step_row_checked(self._s, self._p, self._r, self._noise, a, self._pn, self._c,
+                               self._cs, self._cfg, self._obs, self._steplog)
+        if not math.isfinite(sse):  # NaN if the state went non-finite
+            return self._diverge(clipped)
         if self._tracelog is not None:
             self._tracelog.append(self._steplog.copy())
         da = a - self._prev_action
@@ -350,11 +350,13 @@ class PneumaticForceEnv(gym.Env):
         if self.render_mode is not None:
             s = self._s
             self._trace.append((s[K.S_T], s[CL.X_FM], s[CL.X_FD], s[CL.X_UAPP], s[K.S_PL], s[K.S_PR]))
-        return self._obs.copy(), reward, False, False, self._info(clipped)
+        self._last_obs = self._obs.copy()
+        return self._last_obs, reward, False, False, self._info(clipped)
 
-    def _diverge(self, prev_obs: np.ndarray, clipped: bool) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+    def _diverge(self, clipped: bool) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """End the episode on a non-finite state: the last finite observation, the worst reward."""
         self._diverged = True
+        prev_obs = self._last_obs.copy()
         self._obs[:] = prev_obs
         info = self._info(clipped)
         info["diverged"] = True

@@ -366,6 +366,9 @@ def replay(plant: PlantParams, log: CommandLog, noise: bool = False, seed: int =
         nz = rng.standard_normal((n_per, 3)) if rng is not None else np.zeros((n_per, 3))
         _replay_block(s, p, log.u, load, use_load, log.periods, nz, r0, r1, sim)
         out[r0:r1, 4:] = sim[: r1 - r0]
+    from .stability import check_log
+
+    check_log(out, plant, "simulate")  # never a CSV with NaN cells: DivergenceError (plant, time)
     return out
 
 

@@ -39,7 +39,9 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-__all__ = ["rk4_radius", "stiff_modes", "check_stability", "rows_finite", "row_finite", "N_CHECK"]
+from . import closed_loop as CL
+
+__all__ = ["rk4_radius", "stiff_modes", "check_stability", "rows_finite", "row_finite", "check_log", "N_CHECK"]
 
 #: state columns checked for finiteness: the 7 continuous states (x, v, P_l, P_r, z, spool,
 #: spool rate), then the measured pressures and position
@@ -49,8 +51,8 @@ N_CHECK = 7
 @functools.lru_cache(maxsize=1)
 def rk4_radius() -> float:
     """Smallest radius of RK4's stability region over the closed left half plane [-]."""
-    th = np.linspace(math.pi / 2, math.pi, 721)[:, None]
-    r = np.linspace(1e-3, 3.2, 6400)[None, :]
+    th = np.linspace(math.pi / 2, math.pi, 361)[:, None]
+    r = np.linspace(1e-3, 3.2, 3200)[None, :]
     z = r * np.exp(1j * th)
     amp = np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)
     first = np.argmax(amp > 1 + 1e-12, axis=1)  # first radius outside, per direction
@@ -136,3 +138,41 @@ def rows_finite(S: np.ndarray, out: np.ndarray) -> int:
         if not ok:
             bad += 1
     return bad
+
+
+def _plant_summary(plant: Any) -> str:
+    d = plant.to_dict() if hasattr(plant, "to_dict") else dict(plant)
+    keys = ("mass", "stop_stiffness", "stop_damping", "lugre_stiffness", "load_mode", "substeps")
+    return ", ".join(f"{k}={d[k]!r}" for k in keys if k in d)
+
+
+def check_log(log: np.ndarray, plant: Any, what: str = "simulation", t_col: int = 0,
+              cols: Any = None) -> None:
+    """Raise :class:`DivergenceError` if ``log`` (rows of samples, time in ``t_col``) has a
+    non-finite value in ``cols`` (default: all); the message names the plant and the time.
+    """
+    from .exceptions import DivergenceError
+
+    sel = log if cols is None else log[:, cols]
+    ok = np.isfinite(sel).all(axis=1)
+    if ok.all():
+        return
+    k = int(np.argmin(ok))
+    t = log[k, t_col]
+    t_txt = f"{t:.6g} s" if np.isfinite(t) else f"sample {k}"
+    raise DivergenceError(f"{what}: the plant's state became non-finite at t = {t_txt} (the integrator "
+                          f"diverged) on the plant with {_plant_summary(plant)}; see docs/reliability.md")
+
+
+@njit(cache=True, error_model="numpy")
+def step_row_checked(s: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, action: float,
+                     pn: np.ndarray, c: np.ndarray, cs: np.ndarray, cfg: np.ndarray, obs: np.ndarray,
+                     log: np.ndarray) -> float:
+    """:func:`pneumatic_env.closed_loop.step_row`, returning NaN if the state is not finite after it.
+
+    One jitted call (no second dispatch from Python) for the single env's divergence check.
+    """
+    sse = CL.step_row(s, p, r, noise, action, pn, c, cs, cfg, obs, log)
+    if not row_finite(s):
+        return math.nan
+    return sse
