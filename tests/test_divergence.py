@@ -53,7 +53,7 @@ def test_rk4_radius_is_inside_both_axis_bounds() -> None:
 def test_validation_refuses_plants_beyond_the_limit(changes: dict, mode: str, named: str) -> None:
     with pytest.raises(ConfigError, match="RK4 integrator would diverge") as exc:
         PlantParams(**changes)
-    assert mode in str(exc.value) and named in str(exc.value) and "2.6156" in str(exc.value)
+    assert mode in str(exc.value) and named in str(exc.value) and f"{rk4_radius():.4f}" in str(exc.value)
 
 
 def test_the_suggested_substeps_make_it_stable_and_finite() -> None:
