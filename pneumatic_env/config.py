@@ -135,11 +135,11 @@ class EnvConfig:
         for name in ("preview_dt", "reward_force_scale", "force_scale", "force_rate_scale",
                      "integral_scale", "pressure_scale", "velocity_scale", "obs_clip"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0:
-                raise ConfigError(f"env.{name}={v!r}: must be a number > 0")
+            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < math.inf:
+                raise ConfigError(f"env.{name}={v!r}: must be a finite number > 0")
         v = self.action_rate_penalty
-        if isinstance(v, bool) or not isinstance(v, int | float) or not v >= 0:
-            raise ConfigError(f"env.action_rate_penalty={v!r}: must be a number >= 0")
+        if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v < math.inf:
+            raise ConfigError(f"env.action_rate_penalty={v!r}: must be a finite number >= 0")
         if not isinstance(self.plant, PlantParams):
             raise ConfigError("plant must be a PlantParams")
         self._check_randomize()
@@ -212,7 +212,12 @@ def config_from_dict(d: dict[str, Any] | None) -> EnvConfig:
     d = dict(d or {})
     unknown = set(d) - {"plant", "randomize", "reference", "env"}
     if unknown:
-        raise ConfigError(f"config: unknown section(s) {sorted(unknown)}; allowed plant, randomize, reference, env")
+        plant_keys = sorted(unknown & {f.name for f in dataclasses.fields(PlantParams)})
+        env_keys = sorted(unknown & ({f.name for f in dataclasses.fields(EnvConfig)} - {"plant", "randomize", "reference"}))
+        hint = (f" ({plant_keys} are plant parameters: indent them under 'plant:')" if plant_keys else "") + \
+               (f" ({env_keys} are env settings: indent them under 'env:')" if env_keys else "")
+        raise ConfigError(f"config: unknown section(s) {sorted(unknown)}; allowed plant, randomize, reference, "
+                          f"env{hint}")
     plant_d = d.get("plant") or {}
     if not isinstance(plant_d, dict):
         raise ConfigError("plant: must be a mapping of parameter: value")
@@ -262,7 +267,16 @@ def read_block(path: Path, block: str = "default") -> Any:
         raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
     if not isinstance(data, dict) or block not in data:
         raise ConfigError(f"{path}: needs a top-level {block!r} block")
+    # a section dedented to the top level would be silently ignored: refuse it
+    misplaced = sorted(k for k in data if isinstance(k, str) and k in _SECTION_NAMES)
+    if misplaced:
+        raise ConfigError(f"{path}: {misplaced} at the top level of the file, outside every block: indent "
+                          f"under {block!r} (mis-indented YAML); top-level keys are blocks such as 'default:'")
     return data[block]
+
+
+_SECTION_NAMES = {"plant", "randomize", "reference", "env", "ni", "calibration", "safety", "emulator", "driver",
+                  "hardware"} | {f.name for f in dataclasses.fields(PlantParams)}
 
 
 def load_config(name_or_path: str | Path = "paper_rig", block: str = "default") -> EnvConfig:

@@ -173,10 +173,14 @@ def check_action(action: Any) -> tuple[float, bool]:
     """The action rule shared by the sim and hardware envs: shape (1,) or scalar, finite,
     clipped to [-1, 1].  Returns (action, clipped); raises ActionError otherwise.
     """
-    if type(action) is np.ndarray and action.shape == (1,):
+    if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
         a = float(action[0])
     else:
-        arr = np.asarray(action, dtype=np.float64)
+        raw = np.asarray(action)
+        if raw.dtype.kind not in "fiu":  # bool (True would open the valve fully), str, complex, object
+            raise ActionError(f"action {action!r} of type {raw.dtype}: must be a real number (float or int "
+                              "array); the state was not advanced")
+        arr = raw.astype(np.float64)
         if arr.shape not in ((1,), ()):
             raise ActionError(f"action shape {arr.shape}: expected (1,) (the normalised spool command)")
         a = float(arr.reshape(-1)[0])

@@ -599,9 +599,12 @@ class PneumaticForceVectorEnv(VectorEnv):
             arr = actions
         else:
             try:
-                arr = np.asarray(actions, dtype=np.float64)
+                raw = np.asarray(actions)
             except (TypeError, ValueError) as exc:
                 raise ActionError(f"actions {actions!r}: not a numeric array ({exc})") from exc
+            if raw.dtype.kind not in "fiu":  # bool, str, complex, object: refused, not converted
+                raise ActionError(f"actions of type {raw.dtype}: must be real numbers (a float or int array)")
+            arr = raw.astype(np.float64)
         if arr.shape == (n, 1):
             arr = arr[:, 0]
         elif arr.shape != (n,):
