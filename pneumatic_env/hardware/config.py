@@ -168,8 +168,11 @@ class HardwareConfig:
                               "use emulator.plant to make the emulated plant differ)")
         plant = self.env.plant
         if plant.control_period != self.control_period:
+            # keep the nominal model's RK4 substep (h = control_period / substeps) where it was:
+            # the same model at a longer period, not a coarser (possibly unstable) integration
+            sub = max(1, math.ceil(plant.substeps * self.control_period / plant.control_period - 1e-9))
             object.__setattr__(self, "env", dataclasses.replace(
-                self.env, plant=plant.replace(control_period=self.control_period)))
+                self.env, plant=plant.replace(control_period=self.control_period, substeps=sub)))
         valve = self.calibration.valve
         if valve.spool_max != self.env.plant.spool_max:
             object.__setattr__(self, "calibration", dataclasses.replace(
@@ -180,6 +183,9 @@ class HardwareConfig:
                 f"emulator.integration_period={self.emulator.integration_period} s must divide "
                 f"control_period={self.control_period} s"
             )
+        from .checks import check_hardware_config
+
+        check_hardware_config(self)  # the sections must make sense together (pneumatic_env.hardware.checks)
 
     @property
     def plant(self) -> PlantParams:
