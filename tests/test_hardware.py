@@ -196,7 +196,82 @@ class FakeTask:
         if "close" in self.calls:
             raise FakeDaqError("task closed", -200088)
         self.written.append(float(data))
+        for ch in self.ao:
+            FakeWatchdogTask.outputs[ch["physical_channel"]] = float(data)
         return 1
+
+
+class FakeAOExpirationState:
+    """Mirrors ``nidaqmx.system.watchdog.AOExpirationState``."""
+
+    def __init__(self, physical_channel: str, expiration_state: float, output_type: Any) -> None:
+        self.physical_channel = physical_channel
+        self.expiration_state = expiration_state
+        self.output_type = output_type
+
+
+WatchdogAOExpirState = enum.Enum("WatchdogAOExpirState", {"VOLTAGE": 10322, "CURRENT": 10134, "NO_CHANGE": 10160})
+
+
+class FakeWatchdogTask:
+    """A DAQmx watchdog timer: if not reset within ``timeout`` after start, it expires and sets
+    every configured analog output to its expiration state (on the card, without the host).
+
+    The fake evaluates the timer when it is looked at (``expired``, :meth:`poll`), which is
+    when a test or the driver observes the output.  ``supported = False`` models a device
+    without a watchdog timer (E-series): the constructor raises a DaqError.
+    """
+
+    instances: list[FakeWatchdogTask] = []
+    outputs: dict[str, float] = {}  # what each AO channel puts out [V]
+    supported = True
+
+    def __init__(self, device_name: str, task_name: str = "", timeout: float = 10, grpc_options: Any = None) -> None:
+        if not FakeWatchdogTask.supported:
+            raise FakeDaqError(f"device {device_name} has no watchdog timer (fake)", -200000)
+        self.device_name, self.timeout = device_name, float(timeout)
+        self.states: list[FakeAOExpirationState] = []
+        self.calls: list[str] = []
+        self._started = False
+        self._expired = False
+        self._last = time.perf_counter()
+        FakeWatchdogTask.instances.append(self)
+
+    def cfg_watchdog_ao_expir_states(self, expiration_states: list) -> list:
+        self.states = list(expiration_states)
+        return self.states
+
+    def start(self) -> None:
+        self.calls.append("start")
+        self._started, self._last = True, time.perf_counter()
+
+    def reset_timer(self) -> None:
+        self.poll()
+        self._last = time.perf_counter()
+
+    def poll(self) -> None:
+        if self._started and not self._expired and time.perf_counter() - self._last > self.timeout:
+            self._expired = True
+            for st in self.states:
+                FakeWatchdogTask.outputs[st.physical_channel] = st.expiration_state
+
+    @property
+    def expired(self) -> bool:
+        self.poll()
+        return self._expired
+
+    def clear_expiration(self) -> None:
+        self.calls.append("clear_expiration")
+        self._expired = False
+        self._last = time.perf_counter()
+
+    def stop(self) -> None:
+        self.calls.append("stop")
+        self._started = False
+
+    def close(self) -> None:
+        self.calls.append("close")
+        self._started = False
 
 
 def fake_nidaqmx() -> SimpleNamespace:
@@ -204,8 +279,13 @@ def fake_nidaqmx() -> SimpleNamespace:
     FakeTask.instances = []
     FakeTask.volts = [2.5, 2.5, 5.0]
     FakeTask.read_error = None
-    return SimpleNamespace(Task=FakeTask, constants=SimpleNamespace(TerminalConfiguration=TerminalConfiguration),
-                           errors=SimpleNamespace(DaqError=FakeDaqError))
+    FakeWatchdogTask.instances, FakeWatchdogTask.outputs, FakeWatchdogTask.supported = [], {}, True
+    return SimpleNamespace(Task=FakeTask,
+                           constants=SimpleNamespace(TerminalConfiguration=TerminalConfiguration,
+                                                     WatchdogAOExpirState=WatchdogAOExpirState),
+                           errors=SimpleNamespace(DaqError=FakeDaqError),
+                           system=SimpleNamespace(WatchdogTask=FakeWatchdogTask,
+                                                  watchdog=SimpleNamespace(AOExpirationState=FakeAOExpirationState)))
 
 
 def _tasks() -> tuple[FakeTask, FakeTask]:
@@ -713,6 +793,15 @@ def test_fake_matches_the_real_nidaqmx_signatures() -> None:
         assert names(getattr(FakeTask, m)) == names(getattr(nidaqmx.Task, m)), m
     assert names(FakeDaqError.__init__) == names(nidaqmx.errors.DaqError.__init__)
     assert {m.name for m in TerminalConfiguration} == {m.name for m in nidaqmx.constants.TerminalConfiguration}
+    # the hardware watchdog timer the NI backend configures (nidaqmx.system.WatchdogTask)
+    from nidaqmx.system.watchdog import AOExpirationState, WatchdogTask
+
+    for m in ("__init__", "cfg_watchdog_ao_expir_states", "start", "reset_timer", "clear_expiration", "stop", "close"):
+        assert names(getattr(FakeWatchdogTask, m)) == names(getattr(WatchdogTask, m)), m
+    assert isinstance(WatchdogTask.expired, property) and isinstance(FakeWatchdogTask.expired, property)
+    assert names(FakeAOExpirationState) == names(AOExpirationState)
+    assert WatchdogAOExpirState.VOLTAGE.value == nidaqmx.constants.WatchdogAOExpirState.VOLTAGE.value
+    assert nidaqmx.system.WatchdogTask is WatchdogTask and nidaqmx.system.watchdog.AOExpirationState is AOExpirationState
 
 
 # ---------------------------------------------------------------------------------------

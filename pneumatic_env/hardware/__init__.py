@@ -52,8 +52,9 @@ def make_driver(hw: HardwareConfig, nidaqmx_module: Any = None) -> BaseDriver:
         e = hw.emulator
         return EmulatedRig(hw.emulated_plant(), hw.calibration, hw.control_period, mode=e.mode,
                            seed=e.seed, reply_timeout=e.reply_timeout,
-                           startup_timeout=e.startup_timeout, spin=hw.timer_spin)
+                           startup_timeout=e.startup_timeout, spin=hw.timer_spin,
+                           watchdog_timeout=hw.safety.watchdog_timeout)
     from .nidaq import NiDaqDriver
 
     return NiDaqDriver(hw.ni, hw.calibration, hw.control_period, spin=hw.timer_spin,
-                       nidaqmx_module=nidaqmx_module)
+                       nidaqmx_module=nidaqmx_module, watchdog_timeout=hw.safety.watchdog_timeout)

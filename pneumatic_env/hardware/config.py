@@ -17,7 +17,8 @@ checked; unknown keys raise :class:`~pneumatic_env.exceptions.ConfigError`)::
              watchdog_timeout, watchdog_action, overrun_tolerance, max_overruns}
     emulator: {mode, seed, reset_plant, integration_period, substeps, reply_timeout,
                startup_timeout, plant: {PlantParams overrides of the emulated "true" plant}}
-    ni: {p_left, p_right, x, valve, terminal, ai_min, ai_max, read_timeout}
+    ni: {p_left, p_right, x, valve, terminal, ai_min, ai_max, read_timeout, watchdog,
+         watchdog_device}
 
 The ``plant``/``reference``/``env`` sections are read by
 :func:`pneumatic_env.config.config_from_dict`, exactly as for the simulation.
@@ -109,6 +110,12 @@ class NiChannels:
     PSEUDO_DIFF, DEFAULT).  ``ai_min``/``ai_max`` [V]: the input range DAQmx picks a gain for
     (keep it wider than the sensors' range, so a wiring fault reads as implausible instead of
     saturating silently).  ``read_timeout`` [s]: a read that takes longer is a DAQ timeout.
+    ``watchdog``: the card's own **hardware watchdog timer** (DAQmx ``WatchdogTask``), which
+    sets the valve output to ``v_neutral`` by itself when the program stops refreshing it for
+    ``safety.watchdog_timeout`` (a crash, SIGKILL, a hung interpreter): ``auto`` (use it if the
+    device has one, warn if not), ``on`` (refuse to open without it), ``off``.
+    ``watchdog_device``: the device that owns the timer (default: the device part of
+    ``valve``, ``Dev1`` for ``Dev1/ao0``; on CompactDAQ the chassis, e.g. ``cDAQ1``).
     """
 
     p_left: str = "Dev1/ai0"
@@ -119,8 +126,14 @@ class NiChannels:
     ai_min: float = -10.0
     ai_max: float = 10.0
     read_timeout: float = 0.01
+    watchdog: str = "auto"
+    watchdog_device: str = ""
 
     def __post_init__(self) -> None:
+        if self.watchdog not in ("auto", "on", "off"):
+            raise ConfigError(f"ni.watchdog={self.watchdog!r}: auto, on or off")
+        if not isinstance(self.watchdog_device, str):
+            raise ConfigError(f"ni.watchdog_device={self.watchdog_device!r}: must be a string (a device name)")
         for name in ("p_left", "p_right", "x", "valve", "terminal"):
             v = getattr(self, name)
             if not isinstance(v, str) or not v:

@@ -31,7 +31,10 @@ period is configurable (``control_period``, 1 ms by default) while the plant ins
 The child dies cleanly: on a ``close`` message (valve to neutral first), when the parent's end
 of the connection closes (the parent died, even by SIGKILL), or when its parent process
 changes.
-It ignores SIGINT, so Ctrl-C reaches the parent, which then drives it to neutral.
+It ignores SIGINT, so Ctrl-C reaches the parent, which then drives it to neutral.  Like an NI
+card's hardware watchdog timer, it puts its valve to neutral by itself when a non-neutral set
+point is not refreshed for ``watchdog_timeout`` (``safety.watchdog_timeout``; counted in
+``status()["n_watchdog_expired"]``): a parent that hangs or is stopped cannot hold the valve open.
 """
 
 from __future__ import annotations
@@ -85,7 +88,7 @@ def _calibration_from_dict(d: dict[str, Any]) -> Calibration:
 
 
 def _emulator_main(conn: Any, plant: dict[str, Any], calib: dict[str, Any], hw_period: float,
-                   mode: str, seed: int) -> None:  # pragma: no cover - runs in the child
+                   mode: str, seed: int, watchdog_timeout: float = math.inf) -> None:  # pragma: no cover - runs in the child
     """Serve the connection in the child process until told to close or orphaned."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     ppid = os.getppid()
@@ -104,7 +107,9 @@ def _emulator_main(conn: Any, plant: dict[str, Any], calib: dict[str, Any], hw_p
     K.measure(s, p, 0.0, 0.0, 0.0, True)
     K.reset_state(s, p, 0.0, 0.0, 0.0)
     stats = {"n_writes": 0, "n_reads": 0, "n_nonfinite": 0, "n_out_of_range": 0,
-             "v_min_seen": math.inf, "v_max_seen": -math.inf, "last_volts": volts_in}
+             "v_min_seen": math.inf, "v_max_seen": -math.inf, "last_volts": volts_in,
+             "n_watchdog_expired": 0}
+    t_write = time.perf_counter()
     conn.send(("ready", os.getpid()))
     t0 = time.perf_counter()
     n_done = 0
@@ -118,6 +123,13 @@ def _emulator_main(conn: Any, plant: dict[str, Any], calib: dict[str, Any], hw_p
             if target > n_done:
                 advance_plant(s, p, u, target - n_done)
                 n_done = target
+        # the rig's own watchdog timer (as a DAQmx hardware watchdog): a non-neutral set point
+        # not refreshed for watchdog_timeout goes neutral, whatever the parent is doing
+        if volts_in != v_neutral and time.perf_counter() - t_write > watchdog_timeout:
+            volts_in = v_neutral
+            u = cal.valve.spool(v_neutral)
+            stats["last_volts"] = v_neutral
+            stats["n_watchdog_expired"] += 1
         if msg is None:
             if os.getppid() != ppid:
                 break
@@ -136,6 +148,7 @@ def _emulator_main(conn: Any, plant: dict[str, Any], calib: dict[str, Any], hw_p
                 stats["v_max_seen"] = max(stats["v_max_seen"], v)
                 stats["last_volts"] = v
                 volts_in = v
+                t_write = time.perf_counter()
                 u = cal.valve.spool(v)
             elif op == "r":
                 stats["n_reads"] += 1
@@ -190,8 +203,11 @@ class EmulatedRig(BaseDriver):
 
     def __init__(self, plant: PlantParams, calibration: Calibration, period: float,
                  mode: str = "realtime", seed: int = 0, reply_timeout: float = 2.0,
-                 startup_timeout: float = 120.0, spin: float = 1e-4) -> None:
+                 startup_timeout: float = 120.0, spin: float = 1e-4,
+                 watchdog_timeout: float = math.inf) -> None:
         super().__init__(calibration, period, spin)
+        #: the emulated card's own watchdog timer [s] (math.inf: none), see _emulator_main
+        self.watchdog_timeout = float(watchdog_timeout)
         n = period / plant.control_period
         if abs(n - round(n)) > 1e-6 or round(n) < 1:
             raise HardwareError(
@@ -263,7 +279,7 @@ class EmulatedRig(BaseDriver):
             "valve": asdict(self.calibration.valve),
         }
         try:
-            conn.send((self.plant.to_dict(), calib, self.period, self.mode, self.seed))
+            conn.send((self.plant.to_dict(), calib, self.period, self.mode, self.seed, self.watchdog_timeout))
             left = max(deadline - time.perf_counter(), 1.0)
             if not conn.poll(left):
                 raise HardwareError(f"emulator process not ready within {self.startup_timeout} s")
@@ -402,8 +418,8 @@ class EmulatedRig(BaseDriver):
 def _child_main(argv: list[str]) -> None:  # pragma: no cover - runs in the child
     authkey = bytes.fromhex(os.environ.pop(_AUTH_ENV))
     conn = Client(argv[0], authkey=authkey)
-    plant, calib, hw_period, mode, seed = conn.recv()
-    _emulator_main(conn, plant, calib, hw_period, mode, seed)
+    plant, calib, hw_period, mode, seed, watchdog_timeout = conn.recv()
+    _emulator_main(conn, plant, calib, hw_period, mode, seed, watchdog_timeout)
 
 
 if __name__ == "__main__":  # pragma: no cover - the child process

@@ -182,9 +182,18 @@ class PneumaticForceHardwareEnv(gym.Env):
             self._needs_reset = True
         return self._obs.copy(), float(reward), terminated, False, self.loop.info(clipped)
 
-    def rearm(self) -> None:
-        """Clear a latched safety fault (the sensors must be inside the envelope); then reset()."""
-        self.loop.rearm()
+    def rearm(self, wait: float = 1.0) -> None:
+        """Clear a latched safety fault once the sensors are inside the envelope; then reset().
+
+        Waits up to ``wait`` [s] (valve at neutral) for the cause to clear; otherwise raises
+        :class:`SafetyFault` saying what to do.  On the emulated rig with
+        ``emulator.reset_plant: true`` the emulated piston is first put back at its initial
+        state, as its ``reset()`` would.
+        """
+        if self.hw.driver == "emulated" and self.hw.emulator.reset_plant:
+            self.loop.neutral()
+            self.driver.reset_plant()
+        self.loop.rearm(wait)
         self._needs_reset = True
 
     # ------------------------------------------------------------------------------------

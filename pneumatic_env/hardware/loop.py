@@ -336,16 +336,24 @@ class HardwareLoop:
                                       f"{self.limits.max_overruns}); valve at neutral")
         return sse, terminated
 
-    def rearm(self) -> None:
+    def rearm(self, wait: float = 1.0) -> None:
         """Clear a latched fault once a fresh sample is inside the envelope (valve neutral).
 
-        The episode must be restarted with ``reset()`` afterwards.
+        Samples the sensors for up to ``wait`` [s] and re-arms at the first sample inside the
+        envelope; if none is, raises :class:`SafetyFault` naming the limit and what to do
+        (:func:`rearm_hint`).  The episode must be restarted with ``reset()`` afterwards.
         """
         self.neutral()
-        sample = self.driver.read()
-        reason = self.monitor.check(sample, 0.0)
-        if reason is not None:
-            raise SafetyFault(f"cannot re-arm: {reason}")
+        deadline = time.perf_counter() + max(float(wait), 0.0)
+        while True:
+            sample = self.driver.read()
+            reason = self.monitor.check(sample, 0.0)
+            if reason is None:
+                break
+            if time.perf_counter() >= deadline:
+                raise SafetyFault(f"cannot re-arm: {reason} (still, after {wait:g} s at neutral). "
+                                  f"{rearm_hint(reason)}")
+            time.sleep(min(0.01, max(deadline - time.perf_counter(), 0.0)))
         self.latch.clear()
 
     # ---- outputs -------------------------------------------------------------------------
@@ -391,3 +399,20 @@ class HardwareLoop:
             "fault": self.fault,
             "valve_volts": self.valve_volts,
         }
+
+
+def rearm_hint(reason: str) -> str:
+    """What to do when the cause of a trip persists with the valve at neutral."""
+    if reason.startswith(("force", "pressure")):
+        return ("A centred valve seals both chambers, so their pressures (and the force) stay where they are: "
+                "vent the chambers (the e-stop's vent valve, or the air off and the exhaust open) until the "
+                "reading is inside the limits, or, if the limit is too tight for the task, raise it in the "
+                "config's safety: block; then rearm()")
+    if reason.startswith("position"):
+        return ("Air off (e-stop), move the carriage by hand out of the stroke margin, air on, then rearm(); "
+                "on the emulated rig, emulator.reset_plant: true puts the piston back at rearm()")
+    if reason.startswith("sensor"):
+        return "Check that sensor's wiring and supply (a broken wire reads out of range), then rearm()"
+    if reason.startswith("velocity"):
+        return "Wait until the carriage is at rest, then rearm()"
+    return "Remove the cause, then rearm()"

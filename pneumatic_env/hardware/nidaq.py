@@ -12,6 +12,15 @@ paper ran its 100 us loop on an xPC Target real-time kernel).  Expect a usable l
 about 1 ms on a quiet PC and watch ``info["period_achieved"]``, ``info["jitter"]`` and
 ``info["overruns"]``.
 
+**Hardware watchdog.** Where the device has one (``ni.watchdog: auto`` or ``on``), a DAQmx
+``WatchdogTask`` on the device is configured with the valve channel's expiration state =
+``v_neutral`` volts and timeout = ``safety.watchdog_timeout``; every write resets its timer.
+If the program stops writing (SIGKILL, a crash of the interpreter, a hang holding the GIL, a
+PC that freezes but keeps the card powered), the *card* sets the valve to neutral, with no
+software involved.  An expiry seen at the next write is cleared; if the loop was commanding a
+non-neutral set point at the time, that write raises :class:`HardwareError` (the environment
+latches a fault).  A power loss of the PC or card is not covered: the e-stop must act.
+
 Every DAQmx error (including a read timeout, DAQmx error -200284) becomes a
 :class:`~pneumatic_env.exceptions.HardwareError` naming the channel and the DAQmx code; the
 environment then drives the valve to neutral and latches the fault.
@@ -59,13 +68,22 @@ class NiDaqDriver(BaseDriver):
     """
 
     def __init__(self, channels: NiChannels, calibration: Calibration, period: float,
-                 spin: float = 1e-4, nidaqmx_module: ModuleType | Any | None = None) -> None:
+                 spin: float = 1e-4, nidaqmx_module: ModuleType | Any | None = None,
+                 watchdog_timeout: float = 0.05) -> None:
         super().__init__(calibration, period, spin)
         self.channels = channels
         self._nidaqmx = nidaqmx_module
         self._ai: Any = None
         self._ao: Any = None
+        self._wd: Any = None
         self._daq_error: type[BaseException] = Exception
+        self.watchdog_timeout = float(watchdog_timeout)
+        #: whether the card's hardware watchdog guards the valve output
+        self.hardware_watchdog = False
+        #: why it does not ('' when it does, or when ``ni.watchdog: off``)
+        self.hardware_watchdog_error = ""
+        #: hardware watchdog expiries seen (and cleared) so far
+        self.hardware_watchdog_expiries = 0
 
     def _error(self, what: str, exc: BaseException) -> HardwareError:
         code = getattr(exc, "error_code", None)
@@ -85,6 +103,7 @@ class NiDaqDriver(BaseDriver):
             self._ao.ao_channels.add_ao_voltage_chan(ch.valve, min_val=valve.v_min, max_val=valve.v_max)
             self._ao.start()
             self._ao.write(valve.v_neutral)
+            self._open_watchdog(ni)
             self._ai = ni.Task("pneumatic_force_sensors")
             for phys in (ch.p_left, ch.p_right, ch.x):
                 self._ai.ai_channels.add_ai_voltage_chan(phys, terminal_config=term,
@@ -93,6 +112,39 @@ class NiDaqDriver(BaseDriver):
         except Exception as exc:  # noqa: BLE001 - any DAQmx/config failure: clean up, report
             self._close()
             raise self._error("could not open the tasks", exc) from exc
+
+    def _open_watchdog(self, ni: Any) -> None:
+        """Configure the device's watchdog timer: valve to v_neutral on expiry (see the module)."""
+        ch = self.channels
+        if ch.watchdog == "off":
+            return
+        device = ch.watchdog_device or ch.valve.split("/")[0]
+        wd = None
+        try:
+            wd = ni.system.WatchdogTask(device, timeout=self.watchdog_timeout)
+            state = ni.system.watchdog.AOExpirationState(
+                physical_channel=ch.valve, expiration_state=self.calibration.valve.v_neutral,
+                output_type=ni.constants.WatchdogAOExpirState.VOLTAGE)
+            wd.cfg_watchdog_ao_expir_states([state])
+            wd.start()
+        except Exception as exc:  # noqa: BLE001 - a device without a watchdog timer, or a driver error
+            if wd is not None:
+                try:
+                    wd.close()
+                except Exception:  # noqa: BLE001, S110
+                    pass
+            err = self._error(f"hardware watchdog on {device} (timeout {self.watchdog_timeout * 1e3:.0f} ms)", exc)
+            if ch.watchdog == "on":
+                raise err from exc
+            import warnings
+
+            self.hardware_watchdog_error = str(err)
+            warnings.warn(f"{err}; continuing with the software watchdog only: a killed or hung program "
+                          "leaves the valve at its last command (set ni.watchdog: off to silence this)",
+                          RuntimeWarning, stacklevel=3)
+            return
+        self._wd = wd
+        self.hardware_watchdog = True
 
     def _read_raw(self) -> tuple[tuple[float, float, float], PlantTruth | None]:
         try:
@@ -108,13 +160,31 @@ class NiDaqDriver(BaseDriver):
         return v, None  # type: ignore[return-value]
 
     def _write_raw(self, volts: float) -> None:
+        wd = self._wd
+        if wd is not None:
+            try:
+                expired = bool(wd.expired)
+                if expired:
+                    wd.clear_expiration()
+            except Exception as exc:  # noqa: BLE001
+                raise self._error("hardware watchdog status", exc) from exc
+            if expired:
+                self.hardware_watchdog_expiries += 1
+                if self.last_volts != self.calibration.valve.v_neutral:
+                    raise HardwareError(
+                        f"hardware watchdog expired: the loop did not write the valve for "
+                        f"{self.watchdog_timeout * 1e3:.0f} ms while it held {self.last_volts:.3f} V; the "
+                        "card set it to neutral. Find the stall (a long agent step, a debugger, a hung "
+                        "host), then rearm() and reset()")
         try:
             self._ao.write(float(volts))
+            if wd is not None:
+                wd.reset_timer()
         except Exception as exc:  # noqa: BLE001
             raise self._error(f"write of {volts:.3f} V to {self.channels.valve}", exc) from exc
 
     def _close(self) -> None:
-        for task in (self._ai, self._ao):
+        for task in (self._wd, self._ai, self._ao):
             if task is None:
                 continue
             for op in ("stop", "close"):
@@ -122,4 +192,4 @@ class NiDaqDriver(BaseDriver):
                     getattr(task, op)()
                 except Exception:  # noqa: BLE001, S110 - close every task whatever happens
                     pass
-        self._ai = self._ao = None
+        self._ai = self._ao = self._wd = None

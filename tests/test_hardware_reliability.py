@@ -1,0 +1,223 @@
+"""Hardware reliability (issue 11, items 2, 7, 8): a safe state that does not depend on the host
+process, SIGHUP and worker-thread rigs, the config checked as a whole, rearm() that works or
+says what to do, and the tests that need a real card (``-m hardware``).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_hardware import (
+    _RECORDING_RIG,
+    NEUTRAL,
+    FakeTask,
+    FakeWatchdogTask,
+    WatchdogAOExpirState,
+    fake_env,
+    fake_nidaqmx,
+)
+
+from pneumatic_env.exceptions import ConfigError, HardwareError, SafetyFault
+from pneumatic_env.hardware.config import make_hardware_config
+from pneumatic_env.hardware.env import PneumaticForceHardwareEnv
+
+ROOT = Path(__file__).resolve().parent.parent
+A = np.array([0.8], np.float32)
+
+
+# ---- item 2: the card's own watchdog timer --------------------------------------------------
+def _ni_env(**ni: object) -> PneumaticForceHardwareEnv:
+    mod = fake_nidaqmx()
+    return PneumaticForceHardwareEnv("paper_rig_ni", nidaqmx_module=mod, settle_time=0.0,
+                                     safety={"watchdog_timeout": 0.2}, ni=ni) if ni else \
+        PneumaticForceHardwareEnv("paper_rig_ni", nidaqmx_module=mod, settle_time=0.0, safety={"watchdog_timeout": 0.2})
+
+
+def test_ni_configures_the_hardware_watchdog_with_a_neutral_expiration_state() -> None:
+    env = _ni_env()
+    try:
+        (wd,) = FakeWatchdogTask.instances
+        assert wd.device_name == "Dev1" and wd.timeout == 0.2 and wd.calls == ["start"]
+        (st,) = wd.states
+        assert (st.physical_channel, st.expiration_state, st.output_type) == ("Dev1/ao0", NEUTRAL,
+                                                                               WatchdogAOExpirState.VOLTAGE)
+        assert env.unwrapped.driver.hardware_watchdog
+    finally:
+        env.close()
+    assert wd.calls[-2:] == ["stop", "close"]
+
+
+def test_the_card_goes_neutral_when_the_program_stops_writing() -> None:
+    """A hung/killed host: no software runs (the software watchdog is stopped too)."""
+    env = _ni_env()
+    try:
+        env.reset(seed=0)
+        env.step(A)
+        assert FakeWatchdogTask.outputs["Dev1/ao0"] == pytest.approx(9.0)
+        env.unwrapped.loop.watchdog.stop()  # the process hangs: nothing of ours runs any more
+        time.sleep(0.35)
+        FakeWatchdogTask.instances[0].poll()  # look at the output, as a voltmeter would
+        assert FakeWatchdogTask.outputs["Dev1/ao0"] == NEUTRAL
+        with pytest.raises(HardwareError, match="hardware watchdog expired"):
+            env.step(A)  # the program wakes up: the stall is reported, the valve stays neutral
+        assert FakeWatchdogTask.outputs["Dev1/ao0"] == NEUTRAL
+        assert env.unwrapped.driver.hardware_watchdog_expiries >= 1  # (one may be an idle gap at neutral)
+    finally:
+        env.close()
+
+
+def test_a_card_without_watchdog_warns_or_refuses() -> None:
+    mod = fake_nidaqmx()
+    FakeWatchdogTask.supported = False
+    with pytest.warns(RuntimeWarning, match="no watchdog timer.*software watchdog only"):
+        env = PneumaticForceHardwareEnv("paper_rig_ni", nidaqmx_module=mod, settle_time=0.0)
+    assert not env.unwrapped.driver.hardware_watchdog
+    env.close()
+    mod = fake_nidaqmx()
+    FakeWatchdogTask.supported = False
+    with pytest.raises(HardwareError, match="hardware watchdog on Dev1"):
+        PneumaticForceHardwareEnv("paper_rig_ni", nidaqmx_module=mod, settle_time=0.0, ni={"watchdog": "on"})
+    assert all("close" in t.calls for t in FakeTask.instances)  # the tasks were released
+
+
+def test_the_emulated_rig_has_its_own_watchdog_timer() -> None:
+    env = PneumaticForceHardwareEnv("emulated", safety={"watchdog_timeout": 0.2, "max_overruns": 10**6},
+                                    emulator={"mode": "lockstep"})
+    try:
+        env.reset(seed=0)
+        env.step(A)
+        drv = env.unwrapped.driver
+        assert drv.status()["last_volts"] == pytest.approx(9.0)
+        env.unwrapped.loop.watchdog.stop()  # the parent hangs
+        time.sleep(0.6)
+        st = drv.status()
+        assert st["last_volts"] == NEUTRAL and st["n_watchdog_expired"] == 1
+    finally:
+        env.close()
+
+
+# ---- item 2: signals ------------------------------------------------------------------------
+def _run_rig(tmp_path: Path, body: str, tail: str) -> tuple[subprocess.CompletedProcess, list[str]]:
+    log = tmp_path / "writes.txt"
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(ROOT)
+    code = textwrap.dedent(_RECORDING_RIG) if not body else body
+    proc = subprocess.run([sys.executable, "-c", code + textwrap.dedent(tail), str(log)], env=env,
+                          capture_output=True, text=True, timeout=180)
+    return proc, log.read_text().split()
+
+
+def test_sighup_drives_the_valve_neutral(tmp_path: Path) -> None:
+    proc, lines = _run_rig(tmp_path, "", "os.kill(os.getpid(), signal.SIGHUP)\ntime.sleep(5)\n")
+    assert "10.0" in lines and lines[-2:] == ["5.0", "closed"], (lines, proc.stderr)
+    assert proc.returncode == -signal.SIGHUP
+
+
+def test_a_rig_built_in_a_worker_thread_goes_neutral_on_sigterm(tmp_path: Path) -> None:
+    body = textwrap.dedent(_RECORDING_RIG).replace(
+        "    env = PneumaticForceHardwareEnv(hw, driver=Recorder(hw, sys.argv[1]))\n"
+        "    env.reset(seed=0)\n    env.step(np.array([1.0], np.float32))\n", "")
+    body = body.replace("env = PneumaticForceHardwareEnv(hw, driver=Recorder(hw, sys.argv[1]))\n"
+                        "env.reset(seed=0)\nenv.step(np.array([1.0], np.float32))\n", "")
+    assert "env.step" not in body
+    tail = """
+        import threading
+        def work():
+            global env
+            env = PneumaticForceHardwareEnv(hw, driver=Recorder(hw, sys.argv[1]))
+            env.reset(seed=0)
+            env.step(np.array([1.0], np.float32))
+        t = threading.Thread(target=work)
+        t.start(); t.join()
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)
+    """
+    proc, lines = _run_rig(tmp_path, body, tail)
+    assert "10.0" in lines and lines[-2:] == ["5.0", "closed"], (lines, proc.stderr)
+    assert proc.returncode == -signal.SIGTERM
+
+
+# ---- item 7: the config as a whole ------------------------------------------------------------
+@pytest.mark.parametrize(("preset", "changes", "match"), [
+    ("emulated", {"safety": {"watchdog_timeout": 0.001}}, r"shorter than 2 control periods"),
+    ("paper_rig_ni", {"safety": {"watchdog_timeout": 5.0}}, r"cross the stroke at velocity_max"),
+    ("paper_rig_ni", {"safety": {"overrun_tolerance": 60.0}}, r"not below watchdog_timeout"),
+    ("paper_rig_ni", {"safety": {"max_overruns": 10**6}}, r"never end an episode"),
+    ("paper_rig_ni", {"safety": {"force_max": 1e4}}, r"can never trip"),
+    ("paper_rig_ni", {"safety": {"pressure_max": 5e6}}, r"above the supply"),
+    ("emulated", {"calibration": {"p_left": {"gain": 1e5, "offset": 1.01e6}}}, r"calibration.p_left: reads .* at the bottom"),
+    ("emulated", {"calibration": {"p_right": {"gain": 100.0, "offset": 101e3}}}, r"below the supply"),
+    ("emulated", {"calibration": {"x": {"gain": 50.0}}}, r"calibration.x.*span at most 4 strokes"),
+    ("emulated", {"calibration": {"valve": {"v_neutral": 2.0}}}, r"v_neutral=2 V"),
+])
+def test_inconsistent_hardware_configs_are_refused(preset: str, changes: dict, match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        make_hardware_config(preset, **changes)
+
+
+def test_the_emulated_rig_may_switch_loose_limits_off_for_tests() -> None:
+    make_hardware_config("emulated", safety={"watchdog_timeout": 30.0, "max_overruns": 10**6})
+
+
+# ---- item 7: rearm ----------------------------------------------------------------------------
+def _tripped_by_force() -> tuple[PneumaticForceHardwareEnv, object]:
+    env, drv = fake_env(emulator={"reset_plant": False}, safety={"force_max": 100.0})
+    env.reset(seed=0)
+    drv.volts_override = {0: 5.0, 1: 2.0}  # 3 bar difference: 147 N
+    with pytest.raises(SafetyFault, match="force"):
+        env.step(A)
+    return env, drv
+
+
+def test_rearm_says_what_to_do_when_the_cause_persists() -> None:
+    env, drv = _tripped_by_force()
+    try:
+        t0 = time.perf_counter()
+        with pytest.raises(SafetyFault, match=r"cannot re-arm: force.*after 0.2 s at neutral.*vent the chambers"):
+            env.unwrapped.rearm(wait=0.2)
+        assert time.perf_counter() - t0 >= 0.2
+        assert drv.writes[-1] == NEUTRAL
+    finally:
+        env.close()
+
+
+def test_rearm_works_once_the_condition_clears() -> None:
+    env, drv = _tripped_by_force()
+    try:
+        threading.Timer(0.15, lambda: drv.volts_override.clear()).start()  # the operator vents
+        env.unwrapped.rearm(wait=3.0)
+        env.reset()
+        env.step(np.array([0.0], np.float32))
+    finally:
+        env.close()
+
+
+# ---- item 8: what needs a real card -------------------------------------------------------------
+@pytest.mark.hardware
+def test_real_card_opens_reads_and_goes_neutral() -> None:
+    """Needs an NI card wired as docs/hardware.md and PNEUMATIC_FORCE_RIG=<your config.yaml>;
+    the valve's 24 V off (e-stop pressed) for safety.  Run with ``python -m pytest -m hardware``.
+    """
+    cfg = os.environ.get("PNEUMATIC_FORCE_RIG")
+    if not cfg:
+        pytest.fail("set PNEUMATIC_FORCE_RIG to your rig's hardware config (driver: ni)")
+    env = PneumaticForceHardwareEnv(cfg)
+    try:
+        assert env.unwrapped.hw.driver == "ni"
+        drv = env.unwrapped.driver
+        s = drv.read()
+        assert all(np.isfinite(s.volts))
+        assert drv.hardware_watchdog or drv.hardware_watchdog_error
+        drv.write_volts(drv.calibration.valve.v_neutral)
+    finally:
+        env.close()
+    assert drv.last_volts == drv.calibration.valve.v_neutral
