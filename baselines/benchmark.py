@@ -738,6 +738,12 @@ class BenchmarkPlan:
     command: list[str]
 
 
+#: the default output folder; when it already holds results a fresh ``out/benchmark_N`` is used
+DEFAULT_OUT = "out/benchmark"
+#: what the benchmark writes into its folder (``--overwrite`` replaces these, nothing else)
+BENCHMARK_OUTPUTS = ("results.json", "results.csv", "report.md", "figures")
+
+
 def _positive_int(name: str, v: Any, lo: int = 1) -> int:
     if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < lo:
         raise ConfigError(f"{name}={v!r}: must be an integer >= {lo}")
@@ -758,12 +764,15 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     path = preset_path(args.preset)
     cfg = load_config(path)
     _steps(duration, t_start, cfg.plant.control_period)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {str(out)!r}: exists and is not a directory")
     policy = _load_policy(args.policy) if args.policy else None
     if not ids and policy is None:
         raise ConfigError("nothing to run: give --controllers and/or --policy")
+    # checked (writable, not holding another run's files) before any compute
+    from pneumatic_env.outdir import prepare_output_dir
+
+    out = prepare_output_dir(args.out, getattr(args, "overwrite", False), BENCHMARK_OUTPUTS,
+                             auto_fresh=str(args.out) == DEFAULT_OUT, option="--out")
+    args.out = str(out)
     return BenchmarkPlan(
         preset=str(args.preset), preset_path=path, config=cfg, scenarios=scenarios, controller_ids=ids,
         policy_path=Path(args.policy) if args.policy else None, policy=policy, n_plants=n_plants,
@@ -1172,6 +1181,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--window-start", type=float, default=DEFAULT_WINDOW_START,
                         help=f"metrics over t >= this [s] (default {DEFAULT_WINDOW_START:g})")
     parser.add_argument("--out", default="out/benchmark", help="output directory (default out/benchmark)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the results in a non-empty output folder (only the files the benchmark "
+                             "writes); without it a non-empty folder is refused before any compute (the "
+                             "default folder moves on to out/benchmark_2, ...)")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
