@@ -63,13 +63,17 @@ __all__ = [
 STATE_FORMAT = "pneumatic-force-train-state"
 #: config sections that define the network and its inputs: a resume must not change them
 NETWORK_KEYS = ("algo", "policy", "env", "normalize")
+#: env keys a resume may change: the plant preset trained on and the episode length
+#: (fine-tuning on another plant distribution, e.g. residual_ppo -> residual_ppo_stops)
+RESUMABLE_ENV_KEYS = ("config", "max_episode_steps")
 #: what the trainer writes into a run folder (``--overwrite`` removes these, nothing else)
 RUN_FILES = ("checkpoints", "policy", "best_policy", "eval.csv", "eval_refs.csv", "progress.csv",
              "model.zip", "model.json", "model.vecnormalize.npz", "vecnormalize.pkl", "summary.json",
              "train_config.yaml", "training_curve.png", "log.txt", "progress.json")
 RESUME_HELP = ("continue from a checkpoint (checkpoints/rl_model_N_steps.zip of a run; its .json, "
                ".vecnormalize.npz and, for SAC, .replay.npz beside it). The model is rebuilt from "
-               "--config and must have the same algo/policy/env/normalize sections; only tensors "
+               "--config and must have the same algo/policy/normalize sections and env (except "
+               "env.config and env.max_episode_steps, for fine-tuning); only tensors "
                "(torch weights_only), numpy arrays and JSON are read from the files, never pickle; "
                "still, resume only from files you or this tool wrote")
 _CK = re.compile(r"^(?P<stem>.*_(?P<steps>\d+)_steps)\.zip$")
@@ -250,6 +254,9 @@ def check_compatible(state: Mapping[str, Any], config: Mapping[str, Any], where:
     diffs = []
     for key in NETWORK_KEYS:
         a, b = old.get(key), config.get(key)
+        if key == "env" and isinstance(a, dict) and isinstance(b, dict):
+            a = {k: v for k, v in a.items() if k not in RESUMABLE_ENV_KEYS}
+            b = {k: v for k, v in b.items() if k not in RESUMABLE_ENV_KEYS}
         if a != b:
             diffs.append(f"{key}: checkpoint {json.dumps(a, default=str)} vs config {json.dumps(b, default=str)}")
     if diffs:

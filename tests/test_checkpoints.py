@@ -214,7 +214,8 @@ def test_resume_with_a_changed_network_is_refused(run: Path, tmp_path: Path) -> 
     cfg = load_train_config(TINY)
     for changed in (dataclasses.replace(cfg, policy=dataclasses.replace(cfg.policy, net_arch=[32])),
                     dataclasses.replace(cfg, policy=dataclasses.replace(cfg.policy, activation="relu")),
-                    dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, residual_scale=0.2))):
+                    dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, residual_scale=0.2)),
+                    dataclasses.replace(cfg, normalize=dataclasses.replace(cfg.normalize, clip_obs=5.0))):
         with pytest.raises(ConfigError, match="changes what the checkpoint was trained as"):
             train(changed, tmp_path / "x", resume=run / "checkpoints" / "rl_model_256_steps.zip",
                   progress_bar=False, verbose=0)
@@ -227,3 +228,12 @@ def test_unwritable_output_is_refused_before_compute(tmp_path: Path) -> None:
         ckpt.prepare_run_folder(tmp_path / "file" / "run")
     with pytest.raises(ConfigError, match="not a folder"):
         ckpt.prepare_run_folder(tmp_path / "file")
+
+
+def test_fine_tuning_on_another_plant_preset_may_resume(run: Path, tmp_path: Path) -> None:
+    """env.config (the plants) may change on resume, as in the shipped policy's phase 2."""
+    cfg = load_train_config(TINY)
+    ft = dataclasses.replace(cfg, total_timesteps=384, env=dataclasses.replace(cfg.env, config="wide_stops"))
+    summary = train(ft, tmp_path / "ft", resume=run / "checkpoints" / "rl_model_256_steps.zip",
+                    progress_bar=False, verbose=0)
+    assert summary["timesteps"] == 384 and summary["resumed_from"].endswith("rl_model_256_steps.zip")
