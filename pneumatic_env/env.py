@@ -11,9 +11,9 @@ integrated with RK4 at 50 us (2 substeps) inside the paper's 100 us control peri
 ## Action Space
 ``Box(-1, 1, (1,), float32)``: the spool command normalised by u_max = 2 mm (-1 <-> 0 V,
 0 <-> 5 V valve centred, +1 <-> 10 V).  Positive opens the left chamber to supply.
-Out-of-range actions are clipped (``info["action_clipped"]``); a wrong shape or a NaN/inf
-action raises :class:`~pneumatic_env.exceptions.ActionError` (a ``ValueError``) and leaves
-the state untouched.
+Out-of-range actions are clipped (``info["action_clipped"]``); a wrong shape, a NaN/inf, a
+bool, str or complex action raises :class:`~pneumatic_env.exceptions.ActionError` (a
+``ValueError``) and leaves the state untouched.
 
 ## Observation Space
 ``Box(-10, 10, (10 + preview_steps,), float32)``, every entry clipped to +-10:
@@ -45,7 +45,10 @@ are drawn from the config's ranges with ``self.np_random`` at every reset
 (``info["plant"]``, ``info["reference"]`` report them; ``reset(options=...)`` pins them).
 
 ## Episode End
-No termination (the plant is bounded).  Truncation by ``TimeLimit``: the registered
+Terminated only if the simulated state becomes non-finite (the integrator diverged, which the
+plant validation's stability limit is there to prevent): that step returns the last finite
+observation, the reward of the largest observable error and ``info["diverged"] = True``;
+``docs/reliability.md``.  Truncation by ``TimeLimit``: the registered
 ``max_episode_steps`` is 20000 (2 s at frame_skip = 1); pass ``max_episode_steps`` to
 ``gymnasium.make`` when you change ``frame_skip``.
 
