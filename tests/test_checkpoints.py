@@ -97,9 +97,8 @@ def test_resume_refuses_a_pickled_vecnormalize(run: Path, tmp_path: Path) -> Non
 
 
 def test_vecnormalize_npz_is_checked(run: Path, tmp_path: Path) -> None:
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
     import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv
 
     class E(gym.Env):
         observation_space = gym.spaces.Box(-1, 1, (13,), np.float32)
