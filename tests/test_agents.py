@@ -59,10 +59,8 @@ def _DummyObsEnv(n: int):  # noqa: N802 (a VecEnv of the right observation size,
 
 
 @pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("tiny")
-    train(load_train_config(TINY), out, progress_bar=False, verbose=0)
-    return out
+def tiny_run(tiny_training_run: Path) -> Path:
+    return tiny_training_run  # one tiny training shared with tests/test_checkpoints.py (conftest)
 
 
 # ---- zero residual -----------------------------------------------------------------------

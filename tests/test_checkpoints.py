@@ -36,10 +36,8 @@ class _Payload:
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("ck") / "run"
-    train(load_train_config(TINY), out, progress_bar=False, verbose=0)
-    return out
+def run(tiny_training_run: Path) -> Path:
+    return tiny_training_run  # shared with tests/test_agents.py (conftest); tests that modify it copy it
 
 
 def _copy(run: Path, dst: Path) -> Path:

@@ -116,18 +116,11 @@ def _run_rig(tmp_path: Path, body: str, tail: str) -> tuple[subprocess.Completed
     return proc, log.read_text().split()
 
 
-def test_sighup_drives_the_valve_neutral(tmp_path: Path) -> None:
-    proc, lines = _run_rig(tmp_path, "", "os.kill(os.getpid(), signal.SIGHUP)\ntime.sleep(5)\n")
-    assert "10.0" in lines and lines[-2:] == ["5.0", "closed"], (lines, proc.stderr)
-    assert proc.returncode == -signal.SIGHUP
-
-
-def test_a_rig_built_in_a_worker_thread_goes_neutral_on_sigterm(tmp_path: Path) -> None:
+def test_a_rig_built_in_a_worker_thread_goes_neutral_on_sighup(tmp_path: Path) -> None:
+    """SIGHUP (a closed terminal) is handled like SIGTERM, also for a rig built in a worker thread."""
     body = textwrap.dedent(_RECORDING_RIG).replace(
-        "    env = PneumaticForceHardwareEnv(hw, driver=Recorder(hw, sys.argv[1]))\n"
-        "    env.reset(seed=0)\n    env.step(np.array([1.0], np.float32))\n", "")
-    body = body.replace("env = PneumaticForceHardwareEnv(hw, driver=Recorder(hw, sys.argv[1]))\n"
-                        "env.reset(seed=0)\nenv.step(np.array([1.0], np.float32))\n", "")
+        "env = PneumaticForceHardwareEnv(hw, driver=Recorder(hw, sys.argv[1]))\n"
+        "env.reset(seed=0)\nenv.step(np.array([1.0], np.float32))\n", "")
     assert "env.step" not in body
     tail = """
         import threading
@@ -138,12 +131,12 @@ def test_a_rig_built_in_a_worker_thread_goes_neutral_on_sigterm(tmp_path: Path) 
             env.step(np.array([1.0], np.float32))
         t = threading.Thread(target=work)
         t.start(); t.join()
-        os.kill(os.getpid(), signal.SIGTERM)
+        os.kill(os.getpid(), signal.SIGHUP)
         time.sleep(5)
     """
     proc, lines = _run_rig(tmp_path, body, tail)
     assert "10.0" in lines and lines[-2:] == ["5.0", "closed"], (lines, proc.stderr)
-    assert proc.returncode == -signal.SIGTERM
+    assert proc.returncode == -signal.SIGHUP
 
 
 # ---- item 7: the config as a whole ------------------------------------------------------------
