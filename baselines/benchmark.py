@@ -345,13 +345,13 @@ def _advance(S: np.ndarray, P: np.ndarray, R: np.ndarray, NZ: np.ndarray, PIDX: 
 def _check_finite(S: np.ndarray, k0: int, m: int, dt: float, ids: Sequence[str], scenarios: Sequence[Any],
                   plants: Sequence[PlantParams], si: np.ndarray, pi: np.ndarray, ci: np.ndarray) -> None:
     """Raise DivergenceError naming the first row (controller, scenario, plant) whose state is not finite."""
-    from pneumatic_env.stability import _plant_summary, rows_finite
+    from pneumatic_env.stability import plant_summary, rows_finite
 
     ok = np.empty(S.shape[0], dtype=np.bool_)
     if rows_finite(S, ok):
         i = int(np.argmin(ok))
         raise DivergenceError(f"benchmark: {ids[ci[i]]} on scenario {scenarios[si[i]].id}, plant {pi[i]} "
-                              f"({_plant_summary(plants[pi[i]])}): the state became non-finite between "
+                              f"({plant_summary(plants[pi[i]])}): the state became non-finite between "
                               f"t = {k0 * dt:.6g} and {(k0 + m) * dt:.6g} s (the integrator diverged)")
 
 

@@ -41,7 +41,8 @@ from numba import njit
 
 from . import closed_loop as CL
 
-__all__ = ["rk4_radius", "stiff_modes", "check_stability", "rows_finite", "row_finite", "check_log", "N_CHECK"]
+__all__ = ["rk4_radius", "stiff_modes", "check_stability", "rows_finite", "row_finite", "check_log", "plant_summary",
+           "step_row_checked", "N_CHECK"]
 
 #: state columns checked for finiteness: the 7 continuous states (x, v, P_l, P_r, z, spool,
 #: spool rate), then the measured pressures and position
@@ -140,7 +141,8 @@ def rows_finite(S: np.ndarray, out: np.ndarray) -> int:
     return bad
 
 
-def _plant_summary(plant: Any) -> str:
+def plant_summary(plant: Any) -> str:
+    """The values that set a plant's stiffness, for error messages (name=value, ...)."""
     d = plant.to_dict() if hasattr(plant, "to_dict") else dict(plant)
     keys = ("mass", "stop_stiffness", "stop_damping", "lugre_stiffness", "load_mode", "substeps")
     return ", ".join(f"{k}={d[k]!r}" for k in keys if k in d)
@@ -161,7 +163,7 @@ def check_log(log: np.ndarray, plant: Any, what: str = "simulation", t_col: int 
     t = log[k, t_col]
     t_txt = f"{t:.6g} s" if np.isfinite(t) else f"sample {k}"
     raise DivergenceError(f"{what}: the plant's state became non-finite at t = {t_txt} (the integrator "
-                          f"diverged) on the plant with {_plant_summary(plant)}; see docs/reliability.md")
+                          f"diverged) on the plant with {plant_summary(plant)}; see docs/reliability.md")
 
 
 @njit(cache=True, error_model="numpy")
