@@ -24,6 +24,8 @@ default:
     ai_min: -10.0             # V: wider than the sensors' 0..10 V, so a fault reads implausible
     ai_max: 10.0
     read_timeout: 0.01        # s
+    watchdog: auto            # the card's watchdog timer sets the valve to v_neutral if the program dies (auto | on | off)
+    watchdog_device: ""       # device owning the timer; "" = the valve channel's (Dev1); a cDAQ chassis, e.g. cDAQ1
   calibration:
     # SDE-10, 0..10 bar gauge -> 0..10 V: absolute Pa = 1e+5 * V + P_atm (measure P_atm!)
     p_left: {gain: 1.0e+5, offset: 101325.0, v_min: 0.0, v_max: 10.0, tolerance: 0.25}
