@@ -262,6 +262,7 @@ class PneumaticForceEnv(gym.Env):
         self._noise_rng: np.random.Generator = np.random.default_rng(0)
         self._has_reset = False
         self._diverged = False
+        self._last_obs = self._obs.copy()  # the last observation returned (what a diverged step returns)
 
     # ------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
