@@ -792,7 +792,7 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     from pneumatic_env.outdir import prepare_output_dir
 
     out = prepare_output_dir(args.out, getattr(args, "overwrite", False), BENCHMARK_OUTPUTS,
-                             auto_fresh=str(args.out) == DEFAULT_OUT, option="--out")
+                             auto_fresh=str(args.out) == DEFAULT_OUT, option="--output")
     args.out = str(out)
     return BenchmarkPlan(
         preset=str(args.preset), preset_path=path, config=cfg, scenarios=scenarios, controller_ids=ids,

@@ -19,7 +19,7 @@ def test_a_non_empty_output_folder_is_refused_before_any_compute(tmp_path: Path)
     out = tmp_path / "mine"
     out.mkdir()
     (out / "thesis.tex").write_text("do not lose me")
-    with pytest.raises(ConfigError, match=r"not empty \(thesis.tex\).*--overwrite"):
+    with pytest.raises(ConfigError, match=r"--output .*not empty \(thesis.tex\).*--overwrite"):
         prepare(_args("--out", str(out)))
     assert (out / "thesis.tex").read_text() == "do not lose me" and len(list(out.iterdir())) == 1
 
@@ -47,4 +47,4 @@ def test_the_default_folder_moves_on_to_a_fresh_one(tmp_path: Path, monkeypatch:
     (tmp_path / "out" / "benchmark" / "results.json").write_text("{}")
     plan = prepare(_args())
     assert plan.out == Path("out/benchmark_2") and plan.out.is_dir()
-    assert plan.command[plan.command.index("--out") + 1] == "out/benchmark_2"  # results.json names the real folder
+    assert plan.command[plan.command.index("--output") + 1] == "out/benchmark_2"  # results.json names the real folder
