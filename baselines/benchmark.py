@@ -69,10 +69,11 @@ from numba import njit, prange
 
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.config import EnvConfig, load_config, preset_path
-from pneumatic_env.exceptions import ConfigError, PolicyLoadError
+from pneumatic_env.exceptions import ConfigError, DivergenceError, PolicyLoadError
 from pneumatic_env.kernel import P_UMAX
 from pneumatic_env.params import PlantParams
 from pneumatic_env.seeds import seed_role
+from pneumatic_env.stability import check_log
 
 from .scenarios import (
     ALL_SCENARIOS,
@@ -271,6 +272,19 @@ def _advance(S: np.ndarray, P: np.ndarray, R: np.ndarray, NZ: np.ndarray, PIDX: 
             LOG[li, k0:k0 + m, :] = buf
 
 
+def _check_finite(S: np.ndarray, k0: int, m: int, dt: float, ids: Sequence[str], scenarios: Sequence[Any],
+                  plants: Sequence[PlantParams], si: np.ndarray, pi: np.ndarray, ci: np.ndarray) -> None:
+    """Raise DivergenceError naming the first row (controller, scenario, plant) whose state is not finite."""
+    from pneumatic_env.stability import plant_summary, rows_finite
+
+    ok = np.empty(S.shape[0], dtype=np.bool_)
+    if rows_finite(S, ok):
+        i = int(np.argmin(ok))
+        raise DivergenceError(f"benchmark: {ids[ci[i]]} on scenario {scenarios[si[i]].id}, plant {pi[i]} "
+                              f"({plant_summary(plants[pi[i]])}): the state became non-finite between "
+                              f"t = {k0 * dt:.6g} and {(k0 + m) * dt:.6g} s (the integrator diverged)")
+
+
 def _cfg_row(kind: int) -> np.ndarray:
     # observation scales as in baselines.rollout (the observation is not used here)
     cfg = np.zeros(CL.N_CFG)
@@ -399,6 +413,7 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
             m = min(_CHUNK, n - k0)
             nz = np.stack([g.standard_normal((m, 3)) for g in rngs])
             _advance(S, P, R, nz, PIDX, PN, C, CS, CFG, k0, m, k_start, ACC, LOG, LOGROW)
+            _check_finite(S, k0, m, dt, ids, scenarios, plants, si, pi, ci)
             k0 += m
             bar.update(m)
     peak, rms, sat = (a.transpose(2, 0, 1) for a in _finish(ACC, (ns, npl, nc)))
@@ -471,6 +486,7 @@ def run_policy(policy: Any, scenarios: Sequence[Scenario], plants: Sequence[Plan
                 raise PolicyLoadError(f"policy_logs returned shape {logs.shape}, expected "
                                       f"{(len(part), n, CL.N_LOG)} (rows, 100 us periods, LOG_COLUMNS)")
             for (s, p), log in zip(part, logs, strict=True):
+                check_log(log, plants[p], f"benchmark: policy on scenario {scenarios[s].id}, plant {p}")
                 _accumulate(np.ascontiguousarray(log), n, 0, k_start, plants[p].spool_max, acc[s * npl + p])
                 if p == 0 and scenarios[s].id in want:
                     traces[(scenarios[s].id, _POLICY_ID)] = log.copy()
@@ -675,6 +691,12 @@ class BenchmarkPlan:
     nominal: Any = None  # baselines.nominal.NominalModel of the preset
 
 
+#: the default output folder; when it already holds results a fresh ``out/benchmark_N`` is used
+DEFAULT_OUT = "out/benchmark"
+#: what the benchmark writes into its folder (``--overwrite`` replaces these, nothing else)
+BENCHMARK_OUTPUTS = ("results.json", "results.csv", "report.md", "figures")
+
+
 def _positive_int(name: str, v: Any, lo: int = 1) -> int:
     if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < lo:
         raise ConfigError(f"{name}={v!r}: must be an integer >= {lo}")
@@ -697,9 +719,6 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     path = preset_path(args.preset)
     cfg = load_config(path)
     _steps(duration, t_start, cfg.plant.control_period)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {str(out)!r}: exists and is not a directory")
     policy = _load_policy(args.policy) if args.policy else None
     from .nominal import nominal_model
 
@@ -710,6 +729,12 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
         tuned_design1(path, nominal)  # a missing or broken gains file fails here, before any work
     if not ids and policy is None:
         raise ConfigError("nothing to run: give --controllers and/or --policy")
+    # checked (writable, not holding another run's files) before any compute
+    from pneumatic_env.outdir import prepare_output_dir
+
+    out = prepare_output_dir(args.out, getattr(args, "overwrite", False), BENCHMARK_OUTPUTS,
+                             auto_fresh=str(args.out) == DEFAULT_OUT, option="--output")
+    args.out = str(out)
     return BenchmarkPlan(
         preset=str(args.preset), preset_path=path, config=cfg, scenarios=scenarios, controller_ids=ids,
         policy_path=Path(args.policy) if args.policy else None, policy=policy, n_plants=n_plants,
@@ -1220,6 +1245,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"metrics over t >= this [s] (default {DEFAULT_WINDOW_START:g})")
     parser.add_argument("-o", "--output", "--out", dest="out", default="out/benchmark",
                         help="output directory (default out/benchmark; --out is the old spelling)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the results in a non-empty output folder (only the files the benchmark "
+                             "writes); without it a non-empty folder is refused before any compute (the "
+                             "default folder moves on to out/benchmark_2, ...)")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--task", choices=("force", "position"), default="force",

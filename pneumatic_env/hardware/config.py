@@ -17,7 +17,8 @@ checked; unknown keys raise :class:`~pneumatic_env.exceptions.ConfigError`)::
              watchdog_timeout, watchdog_action, overrun_tolerance, max_overruns}
     emulator: {mode, seed, reset_plant, integration_period, substeps, reply_timeout,
                startup_timeout, plant: {PlantParams overrides of the emulated "true" plant}}
-    ni: {p_left, p_right, x, valve, terminal, ai_min, ai_max, read_timeout}
+    ni: {p_left, p_right, x, valve, terminal, ai_min, ai_max, read_timeout, watchdog,
+         watchdog_device}
 
 The ``plant``/``reference``/``env`` sections are read by
 :func:`pneumatic_env.config.config_from_dict`, exactly as for the simulation.
@@ -109,6 +110,12 @@ class NiChannels:
     PSEUDO_DIFF, DEFAULT).  ``ai_min``/``ai_max`` [V]: the input range DAQmx picks a gain for
     (keep it wider than the sensors' range, so a wiring fault reads as implausible instead of
     saturating silently).  ``read_timeout`` [s]: a read that takes longer is a DAQ timeout.
+    ``watchdog``: the card's own **hardware watchdog timer** (DAQmx ``WatchdogTask``), which
+    sets the valve output to ``v_neutral`` by itself when the program stops refreshing it for
+    ``safety.watchdog_timeout`` (a crash, SIGKILL, a hung interpreter): ``auto`` (use it if the
+    device has one, warn if not), ``on`` (refuse to open without it), ``off``.
+    ``watchdog_device``: the device that owns the timer (default: the device part of
+    ``valve``, ``Dev1`` for ``Dev1/ao0``; on CompactDAQ the chassis, e.g. ``cDAQ1``).
     """
 
     p_left: str = "Dev1/ai0"
@@ -119,8 +126,14 @@ class NiChannels:
     ai_min: float = -10.0
     ai_max: float = 10.0
     read_timeout: float = 0.01
+    watchdog: str = "auto"
+    watchdog_device: str = ""
 
     def __post_init__(self) -> None:
+        if self.watchdog not in ("auto", "on", "off"):
+            raise ConfigError(f"ni.watchdog={self.watchdog!r}: auto, on or off")
+        if not isinstance(self.watchdog_device, str):
+            raise ConfigError(f"ni.watchdog_device={self.watchdog_device!r}: must be a string (a device name)")
         for name in ("p_left", "p_right", "x", "valve", "terminal"):
             v = getattr(self, name)
             if not isinstance(v, str) or not v:
@@ -168,8 +181,11 @@ class HardwareConfig:
                               "use emulator.plant to make the emulated plant differ)")
         plant = self.env.plant
         if plant.control_period != self.control_period:
+            # keep the nominal model's RK4 substep (h = control_period / substeps) where it was:
+            # the same model at a longer period, not a coarser (possibly unstable) integration
+            sub = max(1, math.ceil(plant.substeps * self.control_period / plant.control_period - 1e-9))
             object.__setattr__(self, "env", dataclasses.replace(
-                self.env, plant=plant.replace(control_period=self.control_period)))
+                self.env, plant=plant.replace(control_period=self.control_period, substeps=sub)))
         valve = self.calibration.valve
         if valve.spool_max != self.env.plant.spool_max:
             object.__setattr__(self, "calibration", dataclasses.replace(
@@ -180,6 +196,9 @@ class HardwareConfig:
                 f"emulator.integration_period={self.emulator.integration_period} s must divide "
                 f"control_period={self.control_period} s"
             )
+        from .checks import check_hardware_config
+
+        check_hardware_config(self)  # the sections must make sense together (pneumatic_env.hardware.checks)
 
     @property
     def plant(self) -> PlantParams:
