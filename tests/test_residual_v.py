@@ -358,3 +358,35 @@ def test_history_policy_on_the_vector_env_matches_policy_logs() -> None:
     for _ in range(30):
         obs, _, _, _, info = venv.step(pol.predict(obs).astype(np.float32))
     assert np.array_equal(info["force_measured"], logs[:, -1, 1])
+
+
+def test_tuned_base_recipe_with_zero_residual_is_the_benchmarks_design1_tuned_bit_for_bit() -> None:
+    """configs/train/residual_v_tuned.yaml's base is the benchmark's design1_tuned for wide_full.
+
+    A zero v-residual policy built from that recipe's env (its base_gains), run the way the
+    benchmark runs a policy (base rebuilt on the preset's nominal model), gives the same logs
+    as the benchmark's design1_tuned controller (gains read from configs/tuned/) alone.
+    """
+    from agents.train import env_kwargs_of, load_train_config
+    from baselines.nominal import nominal_model, policy_on_nominal
+    from baselines.rollout import simulate_batch
+    from baselines.tuning import tuned_design1
+
+    cfg = load_train_config(ROOT / "configs" / "train" / "residual_v_tuned.yaml")
+    kw = env_kwargs_of(cfg)
+    n = 11 + int(kw["preview_steps"])
+    frames = cfg.policy.history_frames
+    w = n * frames
+    pol = LoadedPolicy(env_kwargs=kw, feature_matrix=feature_map(n, int(kw["preview_steps"])), obs_mean=np.zeros(w),
+                       obs_var=np.ones(w), clip_obs=10.0, epsilon=1e-8,
+                       layers=[(np.ones((4, w)), np.zeros(4)), (np.zeros((1, 4)), np.zeros(1))],
+                       log_std=np.array([-1.0]), history_frames=frames, history_stride=cfg.policy.history_stride)
+    nom = nominal_model("wide_full")
+    plants = draw_plants("wide_full", 2, seed=23)
+    refs = [Reference("sine", 90.0, 3.0), Reference("tooth", 90.0, 1.0)]
+    a = policy_logs(policy_on_nominal(pol, nom), plants, refs, [7, 8], duration=0.4)
+    b = simulate_batch(plants, refs, [tuned_design1("wide_full", nom)] * 2, 0.4, [7, 8])
+    assert np.array_equal(a, b)
+    # and it is not the paper-gain Design 1 (the test could tell them apart)
+    c = simulate_batch(plants, refs, [nom.design1()] * 2, 0.4, [7, 8])
+    assert not np.allclose(a[..., 3], c[..., 3])
