@@ -95,7 +95,9 @@ def train_position_residual(total_timesteps: int, output: str | Path, seed: int 
     model.learn(total_timesteps=total_timesteps, progress_bar=progress)
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.zip")
-    venv.save(str(out / "vecnormalize.pkl"))
+    from agents.checkpoints import save_vecnormalize
+
+    save_vecnormalize(venv, out / "vecnormalize.npz")  # plain arrays, no pickle (docs/reliability.md)
     meta = {"algo": "ppo", "task": "position", "env_id": "PneumaticPositionResidual-v0",
             "total_timesteps": total_timesteps, "seed": seed, "n_envs": n_envs}
     pol = export_sb3(model, venv, kw, meta)

@@ -37,7 +37,7 @@ __all__ = [
 ]
 
 
-# ---- the paper's numbers (MODEL.md sec. 7; paper Tables 3 and 4) ----------------------------
+# ---- the paper's numbers (docs/model.md sec. 12; paper Tables 3 and 4) ----------------------------
 @dataclass(frozen=True)
 class PaperRow:
     """One row of Table 3 or 4, in the paper's column order [N]."""

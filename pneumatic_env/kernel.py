@@ -7,7 +7,7 @@ Everything is plain float64 arrays and scalars (SI units):
   sensor states and the last computed physical values reported in ``info``);
 * noise comes in as standard-normal samples drawn by the caller (the env's ``np_random``).
 
-Model (MODEL.md sec. 2-3): two chambers with volume variation, the choked/subsonic valve
+Model (docs/model.md secs. 2-4): two chambers with volume variation, the choked/subsonic valve
 flow function with flow reversal, polytropic ``alpha(t)`` and lumped ``beta(t)``; LuGre
 friction with a Stribeck curve; end stops as one-sided spring-dampers; load motion cases;
 spool dynamics (0th, 1st or 2nd order) with a hard spool stop at +-u_max; sensors with
@@ -381,7 +381,8 @@ def rk4_period(s: np.ndarray, u_cmd: float, p: np.ndarray) -> None:
 
 @njit(cache=True, error_model="numpy")
 def _quantize(val: float, q: float) -> float:
-    if q > 0.0:
+    # a non-finite value stays non-finite (floor(nan) would read as -2.8e20 Pa)
+    if q > 0.0 and math.isfinite(val):
         return q * math.floor(val / q + 0.5)
     return val
 

@@ -8,7 +8,7 @@ default:
   control_period: 1.0e-3      # s: software-timed loop on a general-purpose OS
   timer_spin: 2.0e-4          # s of busy-wait at the end of each period
   settle_time: 0.5            # s with the valve at neutral at every reset
-  plant: {}                   # nominal model = PlantParams defaults (paper Table 2 + MODEL.md)
+  plant: {}                   # nominal model = PlantParams defaults (paper Table 2 + docs/model.md sec. 10)
   reference:
     kinds: [sine]
     amplitude: 20.0           # N: start small (docs/hardware.md, "first safe run")
@@ -24,6 +24,8 @@ default:
     ai_min: -10.0             # V: wider than the sensors' 0..10 V, so a fault reads implausible
     ai_max: 10.0
     read_timeout: 0.01        # s
+    watchdog: auto            # the card's watchdog timer sets the valve to v_neutral if the program dies (auto | on | off)
+    watchdog_device: ""       # device owning the timer; "" = the valve channel's (Dev1); a cDAQ chassis, e.g. cDAQ1
   calibration:
     # SDE-10, 0..10 bar gauge -> 0..10 V: absolute Pa = 1e+5 * V + P_atm (measure P_atm!)
     p_left: {gain: 1.0e+5, offset: 101325.0, v_min: 0.0, v_max: 10.0, tolerance: 0.25}
