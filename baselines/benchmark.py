@@ -720,6 +720,10 @@ class BenchmarkPlan:
     figures: bool
     progress: bool
     command: list[str]
+    engine: str = "local"  # "ray": baselines.distributed (Ray tasks by plant chunks)
+    address: str | None = None
+    cpus_per_task: float = 1.0
+    chunk_plants: int | None = None
 
 
 def _positive_int(name: str, v: Any, lo: int = 1) -> int:
@@ -748,12 +752,27 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     policy = _load_policy(args.policy) if args.policy else None
     if not ids and policy is None:
         raise ConfigError("nothing to run: give --controllers and/or --policy")
+    engine, address, cpus, chunk = _engine_args(args)
     return BenchmarkPlan(
         preset=str(args.preset), preset_path=path, config=cfg, scenarios=scenarios, controller_ids=ids,
         policy_path=Path(args.policy) if args.policy else None, policy=policy, n_plants=n_plants,
         seed=seed, duration=duration, window_start=t_start, out=out, figures=not args.no_figures,
-        progress=not args.no_progress, command=_command(args),
+        progress=not args.no_progress, command=_command(args), engine=engine, address=address,
+        cpus_per_task=cpus, chunk_plants=chunk,
     )
+
+
+def _engine_args(args: argparse.Namespace) -> tuple[str, str | None, float, int | None]:
+    from pneumatic_env.engines import check_engine
+
+    engine = check_engine(getattr(args, "engine", "local"), getattr(args, "address", None))
+    cpus = float(getattr(args, "cpus_per_task", 1.0))
+    if not (math.isfinite(cpus) and cpus > 0):
+        raise ConfigError(f"--cpus-per-task={cpus}: must be > 0")
+    chunk = getattr(args, "chunk_plants", None)
+    if chunk is not None:
+        chunk = _positive_int("--chunk-plants", chunk)
+    return engine, getattr(args, "address", None), cpus, chunk
 
 
 def _command(args: argparse.Namespace) -> list[str]:
@@ -766,6 +785,8 @@ def _command(args: argparse.Namespace) -> list[str]:
         cmd += ["--policy", str(args.policy)]
     if args.no_figures:
         cmd.append("--no-figures")
+    if getattr(args, "engine", "local") != "local":
+        cmd += ["--engine", str(args.engine)]
     return cmd
 
 
@@ -820,10 +841,18 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
     traced = [s.id for s in plan.scenarios if s.figure] if plan.figures else []
     ctrls = make_controllers(plan.controller_ids, cfg.plant)
     res: SuiteResult | None = None
-    if ctrls:
+    engine: dict[str, Any] = {"name": "local"}
+    if plan.engine == "ray":
+        from .distributed import run_suite_ray
+
+        res, engine = run_suite_ray(plan, plants, seeds, traced, plan.address, plan.cpus_per_task,
+                                    plan.chunk_plants)
+        if plan.policy is not None:
+            ctrls[_POLICY_ID] = plan.policy
+    elif ctrls:
         res = run_classical(ctrls, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
                             traced, plan.progress)
-    if plan.policy is not None:
+    if plan.policy is not None and plan.engine != "ray":
         pres = run_policy(plan.policy, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
                           traced, plan.progress)
         res = pres if res is None else res.merge(pres)
@@ -862,6 +891,7 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
         },
         "figures": [f for _, f in figures],
         "versions": _versions(),
+        "engine": {k: v for k, v in engine.items() if k != "diagnostics"},
     }
     check_results_schema(results)
     (plan.out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
@@ -1158,6 +1188,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="out/benchmark", help="output directory (default out/benchmark)")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    from pneumatic_env.engines import add_engine_arguments
+
+    add_engine_arguments(parser, "chunk of plants")
+    parser.add_argument("--chunk-plants", type=int, default=None, metavar="N",
+                        help="plants per Ray task (default: about 4 tasks per CPU of the cluster)")
 
 
 def main(args: argparse.Namespace) -> int:
