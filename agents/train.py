@@ -645,6 +645,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--total-timesteps", type=int, default=None, help="override total_timesteps")
     parser.add_argument("--seed", type=int, default=None, help="override seed")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--seeds", default=None, metavar="S0,S1,...",
+                        help="train once per seed into <output>/seed_<S>/ and aggregate them (agents.seeds)")
+    from pneumatic_env.engines import add_engine_arguments
+
+    add_engine_arguments(parser, "seed (with --seeds)")
 
 
 def _passive_omp() -> None:
@@ -671,6 +676,10 @@ def main(args: argparse.Namespace) -> int:
         changes["seed"] = args.seed
     if changes:
         cfg = dataclasses.replace(cfg, **changes)
+    if getattr(args, "seeds", None) is not None or getattr(args, "engine", "local") != "local":
+        from agents.seeds import main_seeds
+
+        return main_seeds(cfg, args)
     summary = train(cfg, args.output, args.resume, progress_bar=False if args.no_progress else None)
     print(json.dumps({k: summary[k] for k in ("name", "timesteps", "wall_time_s", "output_dir")}, default=float))
     return 0

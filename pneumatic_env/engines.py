@@ -37,6 +37,7 @@ __all__ = [
     "pack_folder",
     "unpack_folder",
     "add_engine_arguments",
+    "worker_threads",
 ]
 
 #: Engine names accepted by ``--engine``.

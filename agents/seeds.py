@@ -1,0 +1,401 @@
+"""``pneumatic-force train --seeds 0,1,2``: one training per seed and their aggregate.
+
+    pneumatic-force train --config configs/train/tiny.yaml --seeds 0,1,2 --output runs/tiny_seeds
+                          [--engine local|ray] [--address ADDR] [--cpus-per-task N]
+
+Every seed is the same training config with ``seed`` replaced (the model seed; training env
+i is seeded ``seed + i``, exactly as a single ``train --seed S``), trained into its own run
+folder ``<output>/seed_<S>/`` (the layout of :mod:`agents.train`).  The validation set
+(plants from ``validation.plant_seed``, noise seeds ``validation.noise_seed0 + i``) does
+not depend on the seed, so the seeds' validation curves are comparable point by point.
+
+Engines (:func:`run_trainings`, shared with :mod:`agents.sweep`):
+
+* ``local``: the seeds one after the other in this process, as a plain ``train`` does;
+* ``ray``: one Ray task per seed with ``--cpus-per-task`` CPUs.  The task imports the
+  project inside the worker (registering the envs), trains into a temporary folder on the
+  worker's machine and returns that folder as bytes through the object store; the head
+  node unpacks it into ``<output>/seed_<S>/``.  No shared file system is needed, but the
+  training config's env preset must be a preset name (``wide``) or a file that exists at the
+  same path on every worker.
+
+A seed whose folder holds a ``summary.json`` is finished and is not trained again (a rerun
+of the same command only trains what is missing); a folder left by an interrupted training
+(no ``summary.json``) is kept as ``seed_<S>.interrupted/`` and the seed is trained afresh.
+A finished folder made with a different config is refused (ConfigError), never
+overwritten.
+
+The aggregate, in ``<output>/``:
+
+* ``seeds.json``: the seeds, their folders, each seed's final figures, per figure the mean,
+  the sample standard deviation and the 95 % interval, and the validation curves;
+* ``seeds_table.md`` / ``seeds_table.csv``: one row per seed with its final validation
+  figures (the paper metrics on the validation set, errors in N: mean rms and peak force
+  error, rms ratio to Design 1, best rms, and the mean rms/peak per validation reference),
+  then the mean and the interval;
+* ``seeds_validation.png``: validation rms and peak error vs agent steps, each seed thin,
+  the mean thick with its 95 % band, Design 1 dashed.
+
+The interval is Student's t interval for the mean over seeds, two-sided 95 %:
+``mean +- t_{0.975, n-1} s / sqrt(n)`` with ``s`` the sample standard deviation
+(ddof = 1) of the n seeds' values; it assumes the seeds' values are independent draws
+from a roughly normal distribution, and is undefined (reported null) for n = 1.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import shutil
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from pneumatic_env.exceptions import ConfigError
+
+__all__ = [
+    "parse_seeds",
+    "t_interval",
+    "run_trainings",
+    "train_seeds",
+    "aggregate_seeds",
+    "final_figures",
+    "CONFIDENCE",
+    "main_seeds",
+]
+
+#: Confidence level of the intervals over seeds.
+CONFIDENCE = 0.95
+
+
+def parse_seeds(text: str) -> list[int]:
+    """Seeds from ``--seeds``: a comma list of distinct integers >= 0 (``0,1,2``)."""
+    out: list[int] = []
+    for tok in str(text).split(","):
+        tok = tok.strip()
+        if not tok:
+            continue
+        try:
+            s = int(tok)
+        except ValueError as exc:
+            raise ConfigError(f"--seeds {text!r}: {tok!r} is not an integer") from exc
+        if s < 0:
+            raise ConfigError(f"--seeds {text!r}: seed {s} must be >= 0")
+        if s in out:
+            raise ConfigError(f"--seeds {text!r}: seed {s} given twice")
+        out.append(s)
+    if not out:
+        raise ConfigError(f"--seeds {text!r}: no seed given (e.g. --seeds 0,1,2)")
+    return out
+
+
+def t_interval(values: Sequence[float], confidence: float = CONFIDENCE) -> dict[str, Any]:
+    """Mean, sample std (ddof 1) and Student's t interval of the mean of ``values``.
+
+    ``{"n", "mean", "std", "half_width", "low", "high"}``; std and the interval are None for
+    fewer than 2 values (no spread can be estimated).
+    """
+    from scipy import stats
+
+    v = np.asarray([float(x) for x in values], dtype=float)
+    n = int(v.size)
+    out: dict[str, Any] = {"n": n, "mean": float(v.mean()) if n else None, "std": None,
+                           "half_width": None, "low": None, "high": None}
+    if n >= 2:
+        s = float(v.std(ddof=1))
+        hw = float(stats.t.ppf(0.5 + confidence / 2, n - 1) * s / math.sqrt(n))
+        out.update(std=s, half_width=hw, low=out["mean"] - hw, high=out["mean"] + hw)
+    return out
+
+
+# ---- one training, in this process or in a Ray worker ------------------------------------
+def _train_task(cfg: Any, num_cpus: float) -> dict[str, Any]:
+    """Train ``cfg`` in a worker into a temporary folder; return its summary and bytes."""
+    import os
+    import socket
+    import tempfile
+
+    from agents.train import _passive_omp
+
+    _passive_omp()  # before torch loads in this worker (see agents.train)
+    import pneumatic_env  # noqa: F401  (registers the envs, numba cache folder)
+    from agents.train import train
+    from pneumatic_env.engines import pack_folder, worker_threads
+
+    worker_threads(num_cpus)
+    with tempfile.TemporaryDirectory(prefix="pneumatic-train-") as tmp:
+        t0 = time.time()
+        summary = train(cfg, Path(tmp) / "run", progress_bar=False, verbose=0)
+        return {"summary": summary, "folder": pack_folder(Path(tmp) / "run"), "host": socket.gethostname(),
+                "pid": os.getpid(), "task_wall_s": time.time() - t0}
+
+
+def _finished(dest: Path) -> bool:
+    return (dest / "summary.json").is_file()
+
+
+def _check_same_config(dest: Path, cfg: Any) -> None:
+    saved = dest / "train_config.yaml"
+    if saved.is_file():
+        old = yaml.safe_load(saved.read_text())
+        new = yaml.safe_load(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+        if old != new:
+            diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+            raise ConfigError(f"{dest}: a finished run of another config (differs in {diff}); "
+                              "choose another --output or remove that folder")
+
+
+def _set_aside(dest: Path) -> None:
+    """Keep an unfinished folder as ``<dest>.interrupted`` (replacing an older one)."""
+    if dest.exists():
+        aside = dest.with_name(dest.name + ".interrupted")
+        if aside.exists():
+            shutil.rmtree(aside)
+        dest.rename(aside)
+
+
+def run_trainings(jobs: Sequence[tuple[Any, Any, Path]], engine: str = "local", address: str | None = None,
+                  cpus_per_task: float = 1.0, progress: bool = True,
+                  on_done: Callable[[Any, Path, dict[str, Any]], None] | None = None) -> dict[Any, dict[str, Any]]:
+    """Train every ``(key, TrainConfig, run folder)`` job that is not finished yet.
+
+    Finished folders (a ``summary.json``) are skipped after checking they hold the same
+    config; the rest train locally one by one or as Ray tasks.  A job's folder appears
+    only complete: it is written as ``<folder>.tmp`` and renamed when the training ended.
+    ``on_done(key, folder, summary)`` runs on this process as each job finishes (in
+    completion order).  Returns key -> summary for every job, finished before or now.
+    """
+    out: dict[Any, dict[str, Any]] = {}
+    todo = []
+    for key, cfg, dest in jobs:
+        dest = Path(dest)
+        if _finished(dest):
+            _check_same_config(dest, cfg)
+            out[key] = json.loads((dest / "summary.json").read_text())
+        else:
+            _set_aside(dest)
+            todo.append((key, cfg, dest))
+
+    def landed(key: Any, dest: Path, summary: dict[str, Any]) -> None:
+        out[key] = summary
+        if on_done is not None:
+            on_done(key, dest, summary)
+
+    if engine == "local":
+        for key, cfg, dest in todo:
+            from agents.train import train
+
+            tmp = dest.with_name(dest.name + ".tmp")
+            if tmp.exists():
+                shutil.rmtree(tmp)
+            summary = train(cfg, tmp, progress_bar=None if progress else False, verbose=1)
+            summary["output_dir"] = str(dest)
+            (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+            tmp.rename(dest)
+            landed(key, dest, summary)
+        return out
+    if engine != "ray":
+        raise ConfigError(f"engine {engine!r}: must be local or ray")
+    if not todo:
+        return out
+    from pneumatic_env.engines import ray_session, unpack_folder
+
+    with ray_session(address) as ray:
+        remote = ray.remote(_train_task).options(num_cpus=cpus_per_task, max_retries=0)
+        refs = {remote.remote(cfg, cpus_per_task): (key, cfg, dest) for key, cfg, dest in todo}
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=sum(int(c.total_timesteps) for _, c, _ in todo), unit="step", unit_scale=True,
+                   desc=f"ray: {len(todo)} trainings", disable=not progress, leave=False)
+        pending = list(refs)
+        try:
+            with bar:
+                while pending:
+                    done, pending = ray.wait(pending, num_returns=1)
+                    for ref in done:
+                        key, cfg, dest = refs[ref]
+                        got = ray.get(ref)
+                        tmp = dest.with_name(dest.name + ".tmp")
+                        if tmp.exists():
+                            shutil.rmtree(tmp)
+                        unpack_folder(got["folder"], tmp)
+                        summary = dict(got["summary"])
+                        summary.update(output_dir=str(dest), worker={"host": got["host"], "pid": got["pid"]},
+                                       task_wall_s=got["task_wall_s"])
+                        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+                        tmp.rename(dest)
+                        landed(key, dest, summary)
+                        bar.update(int(cfg.total_timesteps))
+        except BaseException:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+            raise
+    return out
+
+
+# ---- seeds ---------------------------------------------------------------------------------
+def _eval_curve(run: Path) -> dict[int, dict[str, float]]:
+    """timesteps -> eval.csv row (the last row of a step wins: the final validation repeats it)."""
+    rows: dict[int, dict[str, float]] = {}
+    with (run / "eval.csv").open() as fh:
+        for r in csv.DictReader(fh):
+            rows[int(float(r["timesteps"]))] = {k: float(v) for k, v in r.items()}
+    return rows
+
+
+def _final_refs(run: Path) -> dict[str, dict[str, float]]:
+    """Per validation reference, the last validation's figures (eval_refs.csv)."""
+    path = run / "eval_refs.csv"
+    if not path.is_file():
+        return {}
+    last: dict[str, dict[str, float]] = {}
+    step = -1
+    with path.open() as fh:
+        for r in csv.DictReader(fh):
+            t = int(float(r["timesteps"]))
+            if t > step:
+                step, last = t, {}
+            if t == step:
+                last[r["reference"]] = {k: float(r[k]) for k in ("peak", "d1_peak", "rms", "d1_rms")}
+    return last
+
+
+def final_figures(run: str | Path) -> dict[str, float]:
+    """A run folder's final validation figures [N, or -- for ratios] (see the module docstring)."""
+    run = Path(run)
+    summary = json.loads((run / "summary.json").read_text())
+    fin = summary.get("final_validation") or {}
+    out = {k: float(fin[k]) for k in ("rms", "peak", "rms_ratio", "d1_rms", "d1_peak") if k in fin}
+    out["best_rms"] = float(summary.get("best_validation_rms", math.nan))
+    for label, r in _final_refs(run).items():
+        out[f"rms [{label}]"] = r["rms"]
+        out[f"peak [{label}]"] = r["peak"]
+    return out
+
+
+def aggregate_seeds(base: str | Path, seeds: Sequence[int], folders: Sequence[str | Path]) -> dict[str, Any]:
+    """Write ``seeds.json``, ``seeds_table.md/.csv`` and ``seeds_validation.png`` into ``base``."""
+    base = Path(base)
+    figs = {s: final_figures(f) for s, f in zip(seeds, folders, strict=True)}
+    keys = list(dict.fromkeys(k for s in seeds for k in figs[s]))
+    stats = {k: t_interval([figs[s][k] for s in seeds if k in figs[s]]) for k in keys}
+    curves = {s: _eval_curve(Path(f)) for s, f in zip(seeds, folders, strict=True)}
+    common = sorted(set.intersection(*(set(c) for c in curves.values())))
+    band = {}
+    for metric in ("rms", "peak"):
+        band[metric] = [dict(timesteps=t, **t_interval([curves[s][t][metric] for s in seeds])) for t in common]
+    d1 = {m: float(next(iter(curves.values()))[common[0]][f"d1_{m}"]) if common else None for m in ("rms", "peak")}
+    doc = {
+        "seeds": list(seeds), "folders": {str(s): str(f) for s, f in zip(seeds, folders, strict=True)},
+        "interval": {"confidence": CONFIDENCE, "method": "Student t interval of the mean over seeds: "
+                     "mean +- t_{0.975, n-1} * s / sqrt(n), s the sample std (ddof 1); null for n < 2"},
+        "per_seed": {str(s): figs[s] for s in seeds}, "stats": stats,
+        "validation_curves": {"timesteps": common, "design1": d1, **band},
+    }
+    (base / "seeds.json").write_text(json.dumps(doc, indent=2, default=float) + "\n")
+    _write_table(base, seeds, figs, keys, stats)
+    try:
+        _plot_band(base / "seeds_validation.png", seeds, curves, common, band, d1)
+    except Exception as exc:  # a plot must not lose finished trainings
+        print(f"seeds_validation.png not plotted: {exc}")
+    return doc
+
+
+def _fmt(v: Any) -> str:
+    return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.3f}"
+
+
+def _write_table(base: Path, seeds: Sequence[int], figs: dict[int, dict[str, float]], keys: list[str],
+                 stats: dict[str, dict[str, Any]]) -> None:
+    head = ["seed", *keys]
+    rows = [[str(s), *(_fmt(figs[s].get(k)) for k in keys)] for s in seeds]
+    rows.append(["mean", *(_fmt(stats[k]["mean"]) for k in keys)])
+    rows.append([f"{CONFIDENCE:.0%} interval", *(f"{_fmt(stats[k]['low'])} .. {_fmt(stats[k]['high'])}"
+                                                   if stats[k]["low"] is not None else "-" for k in keys)])
+    with (base / "seeds_table.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(head)
+        w.writerows(rows)
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    lines += ["", f"Final validation of each seed (errors in N; rms_ratio = rms / Design 1's rms). "
+              f"Interval: Student t, two-sided {CONFIDENCE:.0%}, over {len(seeds)} seeds."]
+    (base / "seeds_table.md").write_text("\n".join(lines) + "\n")
+
+
+def _plot_band(png: Path, seeds: Sequence[int], curves: dict[int, dict[int, dict[str, float]]],
+               common: list[int], band: dict[str, list[dict[str, Any]]], d1: dict[str, float | None]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 4))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, 2)
+    for ax, metric in zip(axes, ("rms", "peak"), strict=True):
+        for s in seeds:
+            ts = sorted(curves[s])
+            ax.plot(ts, [curves[s][t][metric] for t in ts], lw=0.7, alpha=0.6, label=f"seed {s}")
+        b = band[metric]
+        mean = [r["mean"] for r in b]
+        ax.plot(common, mean, "k-", lw=2, label=f"mean of {len(seeds)} seeds")
+        if len(seeds) >= 2:
+            ax.fill_between(common, [r["low"] for r in b], [r["high"] for r in b], color="k", alpha=0.15,
+                            label=f"{CONFIDENCE:.0%} t-interval")
+        if d1[metric] is not None:
+            ax.axhline(d1[metric], ls="--", c="C3", label="Design 1")
+        ax.set(xlabel="agent steps", ylabel=f"validation {metric} force error [N]", title=f"{metric} error")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(png, dpi=90)
+
+
+def train_seeds(cfg: Any, seeds: Sequence[int], output: str | Path | None = None, engine: str = "local",
+                address: str | None = None, cpus_per_task: float = 1.0, progress: bool = True) -> dict[str, Any]:
+    """Train ``cfg`` once per seed into ``<output>/seed_<S>/`` and write the aggregate there."""
+    base = Path(output or cfg.output_dir or Path("runs") / f"{cfg.name}_seeds")
+    if base.exists() and not base.is_dir():
+        raise ConfigError(f"--output {str(base)!r}: exists and is not a folder")
+    base.mkdir(parents=True, exist_ok=True)
+    jobs = [(s, dataclasses.replace(cfg, seed=int(s), output_dir=None), base / f"seed_{s}") for s in seeds]
+    t0 = time.time()
+    run_trainings(jobs, engine, address, cpus_per_task, progress)
+    wall = time.time() - t0
+    doc = aggregate_seeds(base, list(seeds), [d for _, _, d in jobs])
+    doc["wall_time_s"] = wall
+    doc["engine"] = engine
+    (base / "seeds.json").write_text(json.dumps(doc, indent=2, default=float) + "\n")
+    return doc
+
+
+def main_seeds(cfg: Any, args: Any) -> int:
+    """``train --seeds`` (called by :func:`agents.train.main`, which has read the config)."""
+    from pneumatic_env.engines import check_engine
+
+    if args.seeds is None:
+        raise ConfigError("--engine/--address apply to --seeds runs: give --seeds S0,S1,...")
+    if args.seed is not None:
+        raise ConfigError("--seed and --seeds exclude each other")
+    if args.resume is not None:
+        raise ConfigError("--resume continues one run; it does not combine with --seeds (a rerun of the "
+                          "--seeds command skips the finished seeds)")
+    if not (math.isfinite(args.cpus_per_task) and args.cpus_per_task > 0):
+        raise ConfigError(f"--cpus-per-task={args.cpus_per_task}: must be > 0")
+    seeds = parse_seeds(args.seeds)
+    engine = check_engine(args.engine, args.address)
+    doc = train_seeds(cfg, seeds, args.output, engine, args.address, args.cpus_per_task,
+                      progress=not args.no_progress)
+    base = Path(next(iter(doc["folders"].values()))).parent
+    print((base / "seeds_table.md").read_text())
+    print(json.dumps({"seeds": doc["seeds"], "engine": engine, "wall_time_s": doc["wall_time_s"],
+                      "output_dir": str(base)}, default=float))
+    return 0
