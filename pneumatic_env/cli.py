@@ -7,6 +7,7 @@ Subcommands (each lives in its own module, which provides ``add_arguments(parser
 * ``synthesize`` LMI gain synthesis, poles and D-region plots (:mod:`baselines.synthesize_cli`)
 * ``benchmark``  the paper benchmark, tables and figures (:mod:`baselines.benchmark`)
 * ``train``      train a residual policy with stable-baselines3 (:mod:`agents.train`)
+* ``sweep``      a resumable hyperparameter sweep of a training config (:mod:`agents.sweep`)
 * ``hardware``   sensor read-out and a first safe run on a rig (:mod:`pneumatic_env.hardware.cli`)
 """
 
@@ -24,6 +25,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "simulate": ("pneumatic_env.replay", "replay a spool-command CSV open loop through the model"),
     "synthesize": ("baselines.synthesize_cli", "synthesise LMI gains, print K, P, poles, plot D-region"),
     "train": ("agents.train", "train a residual policy (stable-baselines3)"),
+    "sweep": ("agents.sweep", "hyperparameter sweep of a training config, resumable (local or Ray)"),
     "hardware": ("pneumatic_env.hardware.cli", "sensor read-out and a first safe run on a rig (emulated or NI-DAQmx)"),
 }
 
