@@ -152,12 +152,16 @@ def _check_same_config(dest: Path, cfg: Any) -> None:
 
 
 def _set_aside(dest: Path) -> None:
-    """Keep an unfinished folder as ``<dest>.interrupted`` (replacing an older one)."""
-    if dest.exists():
-        aside = dest.with_name(dest.name + ".interrupted")
-        if aside.exists():
-            shutil.rmtree(aside)
-        dest.rename(aside)
+    """Keep an unfinished attempt (``<dest>`` or ``<dest>.tmp``) as ``<dest>.interrupted``.
+
+    An older ``.interrupted`` folder is replaced: only the latest attempt is kept.
+    """
+    for cand in (dest.with_name(dest.name + ".tmp"), dest):
+        if cand.exists():
+            aside = dest.with_name(dest.name + ".interrupted")
+            if aside.exists():
+                shutil.rmtree(aside)
+            cand.rename(aside)
 
 
 def run_trainings(jobs: Sequence[tuple[Any, Any, Path]], engine: str = "local", address: str | None = None,
@@ -192,8 +196,6 @@ def run_trainings(jobs: Sequence[tuple[Any, Any, Path]], engine: str = "local", 
             from agents.train import train
 
             tmp = dest.with_name(dest.name + ".tmp")
-            if tmp.exists():
-                shutil.rmtree(tmp)
             summary = train(cfg, tmp, progress_bar=None if progress else False, verbose=1)
             summary["output_dir"] = str(dest)
             (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")

@@ -1,0 +1,117 @@
+"""The Ray engine on a local Ray instance of 2 CPUs (skipped without the [distributed] extra).
+
+* ``benchmark --engine ray``: plant chunks through the local batch runner give results bit for
+  bit equal to the local engine, with a policy shipped as bytes; every worker loads the
+  compiled kernels from the numba disk cache once and never compiles per task.
+* ``train --seeds 0,1 --engine ray`` (slow: ``python -m pytest -q -m slow tests/test_ray.py``):
+  two tiny trainings as Ray tasks, their run folders gathered on the driver, the aggregate,
+  and the same seeding as the local engine.
+
+The instance is started once for the module and always shut down.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ray = pytest.importorskip("ray")
+
+from baselines import benchmark as B  # noqa: E402
+from baselines.distributed import run_suite_ray  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = ROOT / "configs" / "train" / "tiny.yaml"
+POLICY = ROOT / "policies" / "residual_ppo"
+
+
+@pytest.fixture(scope="module")
+def ray_cluster() -> Iterator[object]:
+    assert not ray.is_initialized()
+    ray.init(num_cpus=2, include_dashboard=False, object_store_memory=80 * 1024 ** 2, log_to_driver=False,
+             logging_level="warning")
+    try:
+        yield ray
+    finally:
+        ray.shutdown()
+
+
+def _plan(tmp: Path, *extra: str) -> B.BenchmarkPlan:
+    p = argparse.ArgumentParser()
+    B.add_arguments(p)
+    return B.prepare(p.parse_args(["--preset", "wide", "--plants", "5", "--seed", "11", "--duration", "0.5",
+                                   "--window-start", "0.1", "--scenarios", "sine_90N_1Hz,tooth_90N_1Hz",
+                                   "--controllers", "design1,design2", "--out", str(tmp), "--no-progress",
+                                   *extra]))
+
+
+def test_benchmark_on_ray_is_bit_identical_to_local(ray_cluster: object, tmp_path: Path) -> None:
+    plan = _plan(tmp_path, "--policy", str(POLICY))
+    plants = B.draw_plants(plan.config, plan.n_plants, plan.seed)
+    seeds = B.noise_seeds(plan.seed, plan.n_plants)
+    trace = ["tooth_90N_1Hz"]
+    local = B.run_classical(B.make_controllers(plan.controller_ids, plan.config.plant), plan.scenarios, plants,
+                            seeds, plan.duration, plan.window_start, trace)
+    local = local.merge(B.run_policy(plan.policy, plan.scenarios, plants, seeds, plan.duration,
+                                     plan.window_start, trace))
+    res, info = run_suite_ray(plan, plants, seeds, trace, chunk_plants=2)
+    assert info["tasks"] == 3 + 1  # plants [0,2) [2,4) [4,5) + one policy batch group
+    assert res.controllers == local.controllers == ["design1", "design2", "policy"]
+    for k in ("peak", "rms", "saturation"):
+        assert np.array_equal(getattr(res, k), getattr(local, k)), k  # bit for bit
+    assert res.traces.keys() == local.traces.keys()
+    assert all(np.array_equal(res.traces[k], local.traces[k]) for k in local.traces)
+    # numba: the kernels come from the disk cache (compiled above by this process), once per worker
+    diag = info["diagnostics"]
+    assert all(d["cache_misses"] == 0 for d in diag)
+    first_per_pid: dict[int, int] = {}
+    for d in diag:
+        if d["kind"] == "classical" and not d["compiled_before"]:
+            first_per_pid[d["pid"]] = first_per_pid.get(d["pid"], 0) + 1
+    assert all(v == 1 for v in first_per_pid.values())
+    assert len({d["numba_cache_dir"] for d in diag}) == 1 and "pneumatic-force" in diag[0]["numba_cache_dir"]
+
+
+def test_benchmark_cli_with_engine_ray(ray_cluster: object, tmp_path: Path) -> None:
+    """The CLI path writes the same rows as the local engine, and records the engine."""
+    from pneumatic_env.cli import main
+
+    args = ["benchmark", "--preset", "wide", "--plants", "3", "--duration", "0.5", "--window-start", "0.1",
+            "--scenarios", "sine_90N_1Hz", "--no-figures", "--no-progress"]
+    assert main([*args, "--out", str(tmp_path / "local")]) == 0
+    assert main([*args, "--out", str(tmp_path / "ray"), "--engine", "ray", "--chunk-plants", "1"]) == 0
+    loc = json.loads((tmp_path / "local" / "results.json").read_text())
+    dis = json.loads((tmp_path / "ray" / "results.json").read_text())
+    assert dis["engine"]["name"] == "ray" and dis["engine"]["tasks"] == 3 and loc["engine"]["name"] == "local"
+    assert [r["per_plant"] for r in dis["rows"]] == [r["per_plant"] for r in loc["rows"]]
+    assert dis["command"][-2:] == ["--engine", "ray"]
+
+
+@pytest.mark.slow
+def test_two_seed_tiny_training_on_ray(ray_cluster: object, tmp_path: Path) -> None:
+    """``train --seeds 0,1 --engine ray``: two trials in parallel, folders and aggregate on the driver."""
+    from agents.seeds import train_seeds
+    from agents.train import load_train_config, train
+
+    cfg = load_train_config(TINY)
+    doc = train_seeds(cfg, [0, 1], tmp_path / "seeds", engine="ray", progress=False)
+    for s in (0, 1):
+        run = tmp_path / "seeds" / f"seed_{s}"
+        summary = json.loads((run / "summary.json").read_text())
+        assert summary["timesteps"] == cfg.total_timesteps and summary["output_dir"] == str(run)
+        assert (run / "policy" / "policy.json").is_file() and (run / "eval.csv").is_file()
+    assert {json.loads((tmp_path / "seeds" / f"seed_{s}" / "summary.json").read_text())["worker"]["pid"]
+            for s in (0, 1)}  # trained in workers
+    assert doc["stats"]["rms"]["n"] == 2 and doc["stats"]["rms"]["low"] is not None
+    assert (tmp_path / "seeds" / "seeds_validation.png").is_file()
+    # same seeding rule as the local engine: seed 1 trained here gives the same validation
+    local = train(dataclasses.replace(cfg, seed=1), tmp_path / "local1", progress_bar=False,
+                  verbose=0)
+    assert local["final_validation"]["rms"] == doc["per_seed"]["1"]["rms"]
+    assert local["final_validation"]["peak"] == doc["per_seed"]["1"]["peak"]
