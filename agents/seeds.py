@@ -136,6 +136,14 @@ def _train_task(cfg: Any, num_cpus: float) -> dict[str, Any]:
                 "pid": os.getpid(), "task_wall_s": time.time() - t0}
 
 
+def _absolute_env_preset(cfg: Any) -> Any:
+    """``env.config`` given as a relative YAML path, made absolute (a Ray worker has another cwd)."""
+    p = Path(cfg.env.config)
+    if p.suffix in (".yaml", ".yml") and p.is_file() and not p.is_absolute():
+        return dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, config=str(p.resolve())))
+    return cfg
+
+
 def _finished(dest: Path) -> bool:
     return (dest / "summary.json").is_file()
 
@@ -179,6 +187,7 @@ def run_trainings(jobs: Sequence[tuple[Any, Any, Path]], engine: str = "local", 
     todo = []
     for key, cfg, dest in jobs:
         dest = Path(dest)
+        cfg = _absolute_env_preset(cfg)
         if _finished(dest):
             _check_same_config(dest, cfg)
             out[key] = json.loads((dest / "summary.json").read_text())

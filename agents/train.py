@@ -3,6 +3,8 @@
     pneumatic-force train --config configs/train/residual_ppo.yaml [--output DIR]
                           [--resume DIR/checkpoints/rl_model_400000_steps.zip]
                           [--total-timesteps N] [--seed N] [--no-progress]
+    pneumatic-force train --config ... --seeds 0,1,2 [--engine local|ray] [--address ADDR]
+                          (one run folder per seed and an aggregate: agents.seeds)
 
 A training config (``configs/train/<name>.yaml``) is checked key by key (an unknown key or
 a wrong type raises :class:`~pneumatic_env.exceptions.ConfigError` naming it)::
