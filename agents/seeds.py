@@ -393,7 +393,7 @@ def main_seeds(cfg: Any, args: Any) -> int:
     from pneumatic_env.engines import check_engine
 
     if args.seeds is None:
-        raise ConfigError("--engine/--address apply to --seeds runs: give --seeds S0,S1,...")
+        raise ConfigError("--engine and --address apply to --seeds runs: give --seeds S0,S1,...")
     if args.seed is not None:
         raise ConfigError("--seed and --seeds exclude each other")
     if args.resume is not None:

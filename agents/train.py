@@ -678,7 +678,8 @@ def main(args: argparse.Namespace) -> int:
         changes["seed"] = args.seed
     if changes:
         cfg = dataclasses.replace(cfg, **changes)
-    if getattr(args, "seeds", None) is not None or getattr(args, "engine", "local") != "local":
+    if getattr(args, "seeds", None) is not None or getattr(args, "engine", "local") != "local" \
+            or getattr(args, "address", None) is not None:
         from agents.seeds import main_seeds
 
         return main_seeds(cfg, args)

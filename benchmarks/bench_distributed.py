@@ -46,7 +46,7 @@ def _run(cmd: list[str]) -> float:
 
 
 def _ray_start() -> float:
-    code = ("import time, ray; t = time.perf_counter(); ray.init(include_dashboard=False, "
+    code = ("import time, ray; t = time.perf_counter(); ray.init(address=\"local\", include_dashboard=False, "
             "logging_level='warning'); ray.shutdown(); print(time.perf_counter() - t)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return float(out.stdout.strip().splitlines()[-1])

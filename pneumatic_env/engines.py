@@ -82,7 +82,8 @@ def ray_session(address: str | None = None, num_cpus: int | None = None,
     if ray.is_initialized():
         yield ray
         return
-    kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": True,
+    # address "local": a new private instance even if another Ray runs on this machine
+    kwargs: dict[str, Any] = {"address": "local", "include_dashboard": False, "log_to_driver": True,
                               "configure_logging": True, "logging_level": "warning"}
     if address is None:
         if num_cpus is not None:

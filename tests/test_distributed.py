@@ -47,6 +47,11 @@ def test_cli_engine_ray_without_ray_is_a_clean_error(monkeypatch: pytest.MonkeyP
     rc = main(["train", "--config", str(TINY), "--seeds", "0,1", "--engine", "ray", "--output", str(tmp_path / "t")])
     assert rc == 2
     assert "[distributed]" in capsys.readouterr().err
+    for extra, msg in ((["--address", "auto"], "give --seeds"), (["--seeds", "0,1", "--seed", "3"], "exclude"),
+                       (["--seeds", "0,0"], "twice")):
+        assert main(["train", "--config", str(TINY), "--output", str(tmp_path / "t"), *extra]) == 2
+        assert msg in capsys.readouterr().err
+    assert not (tmp_path / "t").exists()
 
 
 def test_engine_arguments_are_checked() -> None:

@@ -34,7 +34,7 @@ POLICY = ROOT / "policies" / "residual_ppo"
 @pytest.fixture(scope="module")
 def ray_cluster() -> Iterator[object]:
     assert not ray.is_initialized()
-    ray.init(num_cpus=2, include_dashboard=False, object_store_memory=80 * 1024 ** 2, log_to_driver=False,
+    ray.init(address="local", num_cpus=2, include_dashboard=False, object_store_memory=80 * 1024 ** 2, log_to_driver=False,
              logging_level="warning")
     try:
         yield ray
@@ -115,3 +115,24 @@ def test_two_seed_tiny_training_on_ray(ray_cluster: object, tmp_path: Path) -> N
                   verbose=0)
     assert local["final_validation"]["rms"] == doc["per_seed"]["1"]["rms"]
     assert local["final_validation"]["peak"] == doc["per_seed"]["1"]["peak"]
+
+
+@pytest.mark.slow
+def test_sweep_on_ray_scores_like_the_local_engine(ray_cluster: object, tmp_path: Path) -> None:
+    """Two grid trials as Ray tasks: same rows as the local engine, then a rerun does nothing."""
+    import yaml
+
+    from agents.sweep import load_sweep, run_sweep
+
+    p = tmp_path / "sweep.yaml"
+    p.write_text(yaml.safe_dump({"train_config": str(TINY), "method": "grid",
+                                 "parameters": {"algo_kwargs.learning_rate": {"values": [1.0e-3, 3.0e-4]}}}))
+    spec = load_sweep(p)
+    on_ray = run_sweep(spec, tmp_path / "ray", engine="ray", progress=False, total_timesteps=128)
+    local = run_sweep(spec, tmp_path / "local", engine="local", progress=False, total_timesteps=128)
+    keys = ("trial", "params", "score", "worst_rms_ratio", "worst_peak", "mean_rms")
+    assert [{k: r[k] for k in keys} for r in on_ray] == [{k: r[k] for k in keys} for r in local]
+    lines = (tmp_path / "ray" / "trials.jsonl").read_text().splitlines()
+    assert len(lines) == 2
+    again = run_sweep(spec, tmp_path / "ray", engine="ray", progress=False, total_timesteps=128)
+    assert again == on_ray and (tmp_path / "ray" / "trials.jsonl").read_text().splitlines() == lines
