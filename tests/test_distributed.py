@@ -235,3 +235,27 @@ def test_sweep_interrupted_then_resumed_never_reruns_or_loses_a_finished_trial(
     other = load_sweep(_sweep(tmp_path, parameters={"algo_kwargs.learning_rate": {"values": [5e-4]}}))
     with pytest.raises(ConfigError, match="another sweep"):
         run_sweep(other, out, progress=False, total_timesteps=128)
+
+
+def test_policy_travels_as_bytes_not_as_a_path(tmp_path: Path) -> None:
+    """What a worker gets is the folder's bytes: it loads with the folder gone, once per process."""
+    import shutil
+
+    import numpy as np
+
+    from agents.policy import load_policy
+    from baselines import distributed as D
+
+    src = tmp_path / "pol"
+    shutil.copytree(ROOT / "policies" / "residual_ppo", src)
+    data = D.policy_bytes(src)
+    shutil.rmtree(src)
+    pol = D._policy_from_bytes(data)
+    assert D._policy_from_bytes(data) is pol  # cached in the worker process
+    ref = load_policy(ROOT / "policies" / "residual_ppo")
+    obs = np.random.default_rng(0).standard_normal((4, ref.n_obs))
+    assert np.array_equal(pol.predict(obs), ref.predict(obs))
+    from pneumatic_env.exceptions import PolicyLoadError
+
+    with pytest.raises(PolicyLoadError, match="missing"):
+        D.policy_bytes(tmp_path / "nothing")
