@@ -26,9 +26,10 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from .exceptions import ConfigError
+from .exceptions import ConfigError, PneumaticForceError
 
 __all__ = [
+    "EngineError",
     "ENGINES",
     "RAY_EXTRA_HINT",
     "check_engine",
@@ -39,6 +40,10 @@ __all__ = [
     "add_engine_arguments",
     "worker_threads",
 ]
+
+class EngineError(PneumaticForceError, RuntimeError):
+    """Ray could not be started or reached (nothing has been computed yet)."""
+
 
 #: Engine names accepted by ``--engine``.
 ENGINES: tuple[str, ...] = ("local", "ray")
@@ -94,9 +99,13 @@ def ray_session(address: str | None = None, num_cpus: int | None = None,
         kwargs = {"address": address, "log_to_driver": True, "logging_level": "warning"}
     try:
         ray.init(**kwargs)
-    except (ConnectionError, ValueError, RuntimeError) as exc:
-        where = f"the Ray cluster at {address!r}" if address else "a local Ray instance"
-        raise ConfigError(f"--engine ray: cannot connect to {where}: {exc}") from exc
+    except Exception as exc:  # ray.init raises plain Exception on a start-up timeout
+        if ray.is_initialized():
+            ray.shutdown()
+        if address:
+            raise EngineError(f"--engine ray: cannot connect to the Ray cluster at {address!r}: {exc}") from exc
+        raise EngineError(f"--engine ray: cannot start a local Ray instance: {exc} (Ray gives its processes "
+                          "30 s to start; on a heavily loaded machine retry, or use --engine local)") from exc
     try:
         yield ray
     finally:

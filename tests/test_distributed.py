@@ -259,3 +259,4 @@ def test_policy_travels_as_bytes_not_as_a_path(tmp_path: Path) -> None:
 
     with pytest.raises(PolicyLoadError, match="missing"):
         D.policy_bytes(tmp_path / "nothing")
+
