@@ -689,6 +689,10 @@ class BenchmarkPlan:
     progress: bool
     command: list[str]
     nominal: Any = None  # baselines.nominal.NominalModel of the preset
+    engine: str = "local"  # "ray": baselines.distributed (Ray tasks by plant chunks)
+    address: str | None = None
+    cpus_per_task: float = 1.0
+    chunk_plants: int | None = None
 
 
 #: the default output folder; when it already holds results a fresh ``out/benchmark_N`` is used
@@ -729,6 +733,7 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
         tuned_design1(path, nominal)  # a missing or broken gains file fails here, before any work
     if not ids and policy is None:
         raise ConfigError("nothing to run: give --controllers and/or --policy")
+    engine, address, cpus, chunk = _engine_args(args)
     # checked (writable, not holding another run's files) before any compute
     from pneumatic_env.outdir import prepare_output_dir
 
@@ -739,7 +744,8 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
         preset=str(args.preset), preset_path=path, config=cfg, scenarios=scenarios, controller_ids=ids,
         policy_path=Path(args.policy) if args.policy else None, policy=policy, n_plants=n_plants,
         seed=seed, duration=duration, window_start=t_start, out=out, figures=not args.no_figures,
-        progress=not args.no_progress, command=_command(args), nominal=nominal,
+        progress=not args.no_progress, command=_command(args), nominal=nominal, engine=engine,
+        address=address, cpus_per_task=cpus, chunk_plants=chunk,
     )
 
 
@@ -756,6 +762,19 @@ def _default_controllers(args: argparse.Namespace) -> str:
     return "design1,design2"
 
 
+def _engine_args(args: argparse.Namespace) -> tuple[str, str | None, float, int | None]:
+    from pneumatic_env.engines import check_engine
+
+    engine = check_engine(getattr(args, "engine", "local"), getattr(args, "address", None))
+    cpus = float(getattr(args, "cpus_per_task", 1.0))
+    if not (math.isfinite(cpus) and cpus > 0):
+        raise ConfigError(f"--cpus-per-task={cpus}: must be > 0")
+    chunk = getattr(args, "chunk_plants", None)
+    if chunk is not None:
+        chunk = _positive_int("--chunk-plants", chunk)
+    return engine, getattr(args, "address", None), cpus, chunk
+
+
 def _command(args: argparse.Namespace) -> list[str]:
     """Return the canonical command line that reproduces this run."""
     cmd = ["pneumatic-force", "benchmark", "--preset", str(args.preset), "--plants", str(args.plants),
@@ -766,6 +785,8 @@ def _command(args: argparse.Namespace) -> list[str]:
         cmd += ["--policy", str(args.policy)]
     if args.no_figures:
         cmd.append("--no-figures")
+    if getattr(args, "engine", "local") != "local":
+        cmd += ["--engine", str(args.engine)]
     return cmd
 
 
@@ -861,10 +882,18 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
         plan.nominal = nominal_model(plan.preset_path)
     ctrls = make_controllers(plan.controller_ids, plan.nominal, str(plan.preset_path))
     res: SuiteResult | None = None
-    if ctrls:
+    engine: dict[str, Any] = {"name": "local"}
+    if plan.engine == "ray":
+        from .distributed import run_suite_ray
+
+        res, engine = run_suite_ray(plan, plants, seeds, traced, plan.address, plan.cpus_per_task,
+                                    plan.chunk_plants)
+        if plan.policy is not None:
+            ctrls[_POLICY_ID] = plan.policy
+    elif ctrls:
         res = run_classical(ctrls, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
                             traced, plan.progress)
-    if plan.policy is not None:
+    if plan.policy is not None and plan.engine != "ray":
         from .nominal import policy_on_nominal
 
         # the policy's base controller keeps its gains but runs on the preset's nominal model
@@ -920,6 +949,7 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
         "seed_role": seed_role(plan.seed, plan.n_plants) if cfg.randomize else "fixed rig (plants differ in noise only)",
         "verdict": verdict,
         "versions": _versions(),
+        "engine": {k: v for k, v in engine.items() if k != "diagnostics"},
     }
     check_results_schema(results)
     (plan.out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
@@ -1254,11 +1284,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--task", choices=("force", "position"), default="force",
                         help="force: the paper benchmark (default); position: the position benchmark "
                              "(baselines.position_benchmark, docs/position.md)")
+    from pneumatic_env.engines import add_engine_arguments
+
+    add_engine_arguments(parser, "chunk of plants")
+    parser.add_argument("--chunk-plants", type=int, default=None, metavar="N",
+                        help="plants per Ray task (default: about 4 tasks per CPU of the cluster)")
 
 
 def main(args: argparse.Namespace) -> int:
     """Validate, run, write the outputs, print the tables; 0 on success."""
     if getattr(args, "task", "force") == "position":
+        if getattr(args, "engine", "local") != "local":
+            raise ConfigError("--engine ray runs the force benchmark only (not --task position)")
         from .position_benchmark import main as position_main
 
         return position_main(args)
