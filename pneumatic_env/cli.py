@@ -8,6 +8,8 @@ Subcommands (each lives in its own module, which provides ``add_arguments(parser
 * ``benchmark``  the paper benchmark, tables and figures (:mod:`baselines.benchmark`)
 * ``train``      train a residual policy with stable-baselines3 (:mod:`agents.train`)
 * ``hardware``   sensor read-out and a first safe run on a rig (:mod:`pneumatic_env.hardware.cli`)
+* ``freqresp``   Bode plot of the nonlinear plant, open or closed loop (:mod:`baselines.freqresp`)
+* ``step``       force step response metrics per controller (:mod:`baselines.step_response`)
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "synthesize": ("baselines.synthesize_cli", "synthesise LMI gains, print K, P, poles, plot D-region"),
     "train": ("agents.train", "train a residual policy (stable-baselines3)"),
     "hardware": ("pneumatic_env.hardware.cli", "sensor read-out and a first safe run on a rig (emulated or NI-DAQmx)"),
+    "freqresp": ("baselines.freqresp", "frequency response (Bode) of the nonlinear plant, open or closed loop"),
+    "step": ("baselines.step_response", "force step response: rise time, overshoot, settling time per controller"),
 }
 
 
