@@ -16,7 +16,7 @@ from pneumatic_env import closed_loop as CL
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 
-__all__ = ["ClosedLoopRun", "simulate", "simulate_batch", "force_metrics", "ZeroController"]
+__all__ = ["ClosedLoopRun", "simulate", "simulate_batch", "force_metrics", "ZeroController", "step_response"]
 
 
 class ZeroController:
@@ -115,3 +115,14 @@ def simulate_batch(plants: list[PlantParams], references: list[Reference], contr
     LOG = np.zeros((m, n, CL.N_LOG))
     _batch(P, R, NZ, PN, C, CFG, LOG)
     return LOG
+
+
+def step_response(*args: object, **kwargs: object) -> object:
+    """A force step of one controller with rise time, overshoot and settling time.
+
+    :func:`baselines.step_response.step_response` (imported on call: that module imports this
+    one); returns a :class:`~baselines.step_response.StepResult`.
+    """
+    from .step_response import step_response as _step
+
+    return _step(*args, **kwargs)  # type: ignore[arg-type]
