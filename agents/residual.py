@@ -69,11 +69,11 @@ class ResidualForceEnv(PneumaticForceEnv):
 
     def __init__(self, config: Any = None, render_mode: str | None = None,
                  base: str | Design1 | Design2 = "design1", residual_scale: float = 0.2,
-                 agent_period: float = 1e-3, **overrides: Any) -> None:
+                 agent_period: float = 1e-3, constraints: Any = None, **overrides: Any) -> None:
         cfg = residual_config(config, agent_period, residual_scale, **overrides)
         self.base_controller = make_base_controller(base, cfg.plant)
         self._base_kind = int(self.base_controller.kind)
-        super().__init__(cfg, render_mode=render_mode)
+        super().__init__(cfg, render_mode=render_mode, constraints=constraints)
         self.residual_scale = float(residual_scale)
         self.agent_period = float(agent_period)
         self._pn, self._c = self.base_controller.arrays()

@@ -54,6 +54,7 @@ __all__ = [
     "loop_tf",
     "closed_loop_tf",
     "loop_margins",
+    "margins_report",
 ]
 
 
@@ -101,7 +102,7 @@ def linear_design(design: Any, model: LinearModel) -> LinearDesign:
     g_v = pn[K.P_SL] ** 2 * op.p_left / vl + pn[K.P_SR] ** 2 * op.p_right / vr
     bh = design.beta_n * h0
     k1, k2 = design.K
-    return LinearDesign("design1", k2 / bh, k1 / bh, 1.0 / bh, design.alpha_n * g_v / bh,
+    return LinearDesign("design1", k2 / bh, k1 / bh, 1.0 / bh, float(design.alpha_n * g_v / bh),
                         plant.velocity_filter_frequency, dt)
 
 
@@ -266,3 +267,27 @@ def loop_margins(ld: LinearDesign, model: LinearModel, freq_hz: np.ndarray | Non
         out["phase_crossover_hz"] = float(fp)
         out["gain_margin_db"] = float(-20.0 * math.log10(mp))
     return out
+
+
+def margins_report(plant: Any, synthesis: dict[str, Any] | None = None, force: float = 0.0) -> dict[str, Any]:
+    """Gain/phase margins of Design 1 and Design 2 on ``plant`` linearized at ``force`` [N].
+
+    The paper's gains, and (from a :func:`baselines.lmi.run_synthesize` report) the
+    synthesised ones.  Returns ``{label: loop_margins(...)}``; used by ``pneumatic-force
+    synthesize``.  numpy only (no python-control needed).
+    """
+    from pneumatic_env.linearize import linear_model
+
+    from .design1 import Design1
+    from .design2 import Design2
+
+    lm = linear_model(plant, force=force)
+    designs: dict[str, Any] = {"design1 paper K": Design1(nominal=plant), "design2 paper": Design2(nominal=plant)}
+    syn = synthesis or {}
+    k1 = syn.get("design1", {}).get("synthesised", {}).get("K")
+    if k1 is not None:
+        designs["design1 synthesised K"] = Design1(K=(float(k1[0]), float(k1[1])), nominal=plant)
+    k2 = syn.get("design2", {}).get("synthesised", {}).get("K")
+    if k2 is not None:
+        designs["design2 synthesised"] = Design2(kp=float(k2[1]), ki=float(k2[0]), nominal=plant)
+    return {name: loop_margins(linear_design(d, lm), lm) for name, d in designs.items()}

@@ -3,7 +3,9 @@
 Runs :func:`baselines.lmi.run_synthesize` on the nominal plant of an env preset and prints
 the synthesised Design 1 gain ``K`` [1/s^2, 1/s], its Lyapunov matrix ``P`` (trace 1), the
 closed-loop poles [rad/s] at both ends of the beta~ range of Table 2, the same for the
-paper's ``K = [177.8, 74.9]``, then the Design 2 envelope and gains.  Writes into ``--out``:
+paper's ``K = [177.8, 74.9]``, then the Design 2 envelope and gains, then the gain and phase
+margins of both designs' loops on the linearized plant
+(:func:`baselines.linear_control.margins_report`).  Writes into ``--out``:
 
 * ``dregion_design1.png``: the D-region with the pole loci of the synthesised and the
   paper's ``K`` over beta~ in [0.1068, 1.8933],
@@ -105,6 +107,13 @@ def main(args: argparse.Namespace) -> int:
     print(f"nominal plant from config {args.config!r}")
     report = run_synthesize(plant, os.fspath(out), region, args.objective)
     report["config"] = str(args.config)
+    from .linear_control import margins_report
+
+    report["margins"] = margins_report(plant, report)
+    print("Loop margins (plant linearized at 0 N, valve centred, balance pressure; broken at the spool):")
+    for name, m in report["margins"].items():
+        print(f"  {name}: gain margin {m['gain_margin_db']:.1f} dB at {m['phase_crossover_hz']:.1f} Hz, "
+              f"phase margin {m['phase_margin_deg']:.1f} deg at {m['gain_crossover_hz']:.1f} Hz")
     path = out / "synthesis.json"
     path.write_text(json.dumps(report, indent=2) + "\n")
     for fig in report.get("figures", []):

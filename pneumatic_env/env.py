@@ -45,7 +45,9 @@ are drawn from the config's ranges with ``self.np_random`` at every reset
 (``info["plant"]``, ``info["reference"]`` report them; ``reset(options=...)`` pins them).
 
 ## Episode End
-No termination (the plant is bounded).  Truncation by ``TimeLimit``: the registered
+No termination (the plant is bounded), unless ``constraints=`` sets limits on the measured
+pressures, the position margin to the stops or the force error
+(:mod:`pneumatic_env.constraints`: terminate, or flag and penalise; reported in ``info``).  Truncation by ``TimeLimit``: the registered
 ``max_episode_steps`` is 20000 (2 s at frame_skip = 1); pass ``max_episode_steps`` to
 ``gymnasium.make`` when you change ``frame_skip``.
 
@@ -72,9 +74,11 @@ from gymnasium import spaces
 from . import closed_loop as CL
 from . import kernel as K
 from .config import EnvConfig, ReferenceSpec, config_from_dict, load_config
+from .constraints import Constraints, make_constraints
 from .exceptions import ActionError, ConfigError
 from .params import PlantParams
 from .references import Reference, random_reference
+from .signals import NamedSignals
 
 __all__ = [
     "PneumaticForceEnv", "make_config", "sample_plant", "sample_reference", "check_action",
@@ -195,8 +199,12 @@ def resolve_reference(ref: Reference | dict | None, drawn: Reference | None = No
     raise ConfigError("reset options['reference'] must be a Reference or a dict")
 
 
-class PneumaticForceEnv(gym.Env):
-    """Force tracking with a pneumatic servo actuator (see the module docstring)."""
+class PneumaticForceEnv(NamedSignals, gym.Env):
+    """Force tracking with a pneumatic servo actuator (see the module docstring).
+
+    ``observation_names``, ``observation_units``, ``observation_spec`` and ``dt`` (the agent
+    period [s]) come from :class:`~pneumatic_env.signals.NamedSignals`.
+    """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
@@ -204,8 +212,10 @@ class PneumaticForceEnv(gym.Env):
     _base_kind: int = 0
 
     def __init__(self, config: str | EnvConfig | dict | None = None,
-                 render_mode: str | None = None, **overrides: Any) -> None:
+                 render_mode: str | None = None, constraints: Constraints | dict | None = None,
+                 **overrides: Any) -> None:
         self.config = make_config(config, **overrides)
+        self.set_constraints(constraints)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(f"render_mode={render_mode!r}: must be None or 'rgb_array'")
         self.render_mode = render_mode
@@ -323,7 +333,16 @@ class PneumaticForceEnv(gym.Env):
         if self.render_mode is not None:
             s = self._s
             self._trace.append((s[K.S_T], s[CL.X_FM], s[CL.X_FD], s[CL.X_UAPP], s[K.S_PL], s[K.S_PR]))
-        return self._obs.copy(), reward, False, False, self._info(clipped)
+        info = self._info(clipped)
+        terminated = False
+        if self.constraints is not None:
+            terminated, pen = self.constraints.apply(info, self.plant.stroke)
+            reward -= pen
+        return self._obs.copy(), reward, terminated, False, info
+
+    def set_constraints(self, constraints: Constraints | dict | None) -> None:
+        """Set (or, with None, remove) the constraint/termination options from the next step."""
+        self.constraints = make_constraints(constraints)
 
     def _info(self, clipped: bool) -> dict[str, Any]:
         s = self._s

@@ -86,6 +86,7 @@ from .env import (
 from .exceptions import ActionError, ConfigError
 from .params import N_PARAMS, PlantParams
 from .references import N_REF, Reference
+from .signals import NamedSignals
 
 __all__ = ["PneumaticForceVectorEnv", "INFO_FLOAT_KEYS", "PARALLEL_MIN_ENVS"]
 
@@ -279,7 +280,7 @@ def _autoreset_mode(value: AutoresetMode | str) -> AutoresetMode:
     )
 
 
-class PneumaticForceVectorEnv(VectorEnv):
+class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
     """N independent PneumaticForce-v0 plants stepped by one jitted kernel.
 
     Arguments: ``num_envs``; ``config`` and ``**overrides`` as for PneumaticForce-v0
@@ -290,7 +291,8 @@ class PneumaticForceVectorEnv(VectorEnv):
     :data:`PARALLEL_MIN_ENVS` sub-envs on); ``render_mode`` (only ``None``: render a single
     env instead).  See the module docstring for seeding, options, autoreset and info.
 
-    Attributes: ``plants`` and ``references`` (lists, the current draw of each sub-env),
+    Attributes: ``observation_names``, ``observation_units``, ``dt`` (agent period [s]) as on
+    the single env (one sub-env's layout); ``plants`` and ``references`` (lists, the current draw of each sub-env),
     ``config`` (the :class:`EnvConfig`), ``elapsed_steps`` (int64 array, steps since each
     sub-env's reset).
     """

@@ -74,6 +74,7 @@ from .. import kernel as K
 from ..env import INFO_KEYS, resolve_reference, sample_reference
 from ..exceptions import ActionError, ConfigError
 from ..references import Reference
+from ..signals import NamedSignals
 from . import make_driver
 from .config import HardwareConfig, make_hardware_config
 from .driver import RigDriver
@@ -102,7 +103,7 @@ def _obs_cfg(hw: HardwareConfig, base_obs: bool) -> np.ndarray:
     return v
 
 
-class PneumaticForceHardwareEnv(gym.Env):
+class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
     """Force tracking on a rig (see the module docstring)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
@@ -116,6 +117,7 @@ class PneumaticForceHardwareEnv(gym.Env):
         self.render_mode = render_mode
         cfg = self.hw.env
         self.config = cfg
+        self._base_obs = base is not None  # residual layout (observation_names)
         n_obs = 10 + (1 if base is not None else 0) + cfg.preview_steps
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.observation_space = spaces.Box(-cfg.obs_clip, cfg.obs_clip, (n_obs,), np.float32)
