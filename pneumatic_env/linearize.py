@@ -224,11 +224,11 @@ class LinearModel:
         """Complex response of ``output`` to the spool command at ``freq_hz`` [Hz] (numpy only)."""
         j = self.outputs.index(output)
         n = self.A.shape[0]
-        out = np.empty(len(freq_hz), dtype=complex)
-        for i, f in enumerate(np.asarray(freq_hz, dtype=float)):
-            s = 2j * math.pi * f
-            out[i] = (self.C[j] @ np.linalg.solve(s * np.eye(n) - self.A, self.B[:, 0])) + self.D[j, 0]
-        return out
+        s = 2j * math.pi * np.asarray(freq_hz, dtype=float).reshape(-1)
+        m = s[:, None, None] * np.eye(n)[None] - self.A[None]
+        rhs = np.broadcast_to(self.B[:, 0].astype(complex), (s.size, n))[..., None]
+        x = np.linalg.solve(m, rhs)[..., 0]
+        return x @ self.C[j] + self.D[j, 0]
 
     def restricted(self, outputs: tuple[str, ...]) -> LinearModel:
         """The model with only ``outputs``, without the states none of them can see.
