@@ -162,7 +162,8 @@ def _durations(freqs: np.ndarray, settle_periods: float, segments: int, dt: floa
 
 def plant_at(plant: PlantParams, op: Any, blocked: bool = False) -> PlantParams:
     """``plant`` starting at the operating point ``op`` (position, pressures); ``blocked``
-    holds the piston there (``load_mode: motion``, amplitude 0)."""
+    holds the piston there (``load_mode: motion``, amplitude 0).
+    """
     kw: dict[str, Any] = {"initial_position": op.x, "initial_pressure_left": op.p_left,
                           "initial_pressure_right": op.p_right}
     if blocked:

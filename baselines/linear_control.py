@@ -171,7 +171,8 @@ def _balanced(sys: Any) -> Any:
 
 def _feedback_ss(ld: LinearDesign) -> Any:
     """The controller's feedback part, inputs (force, v) -> spool command [m], as a StateSpace:
-    ``(kp s + ki)/s F - kv w_f/(s + w_f) v`` (the sign of L's convention: u = -this)."""
+    ``(kp s + ki)/s F - kv w_f/(s + w_f) v`` (the sign of L's convention: u = -this).
+    """
     control = require_control()
     wf = 2.0 * math.pi * ld.velocity_filter_hz
     return control.ss([[0.0, 0.0], [0.0, -wf]], [[1.0, 0.0], [0.0, wf]], [[ld.ki, -ld.kv]],

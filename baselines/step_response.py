@@ -13,7 +13,8 @@ Definitions (relative to the *commanded* step ``y0 -> y1``, size ``D = y1 - y0``
 * overshoot [%]: ``100 max(0, max_t sign(D) (y - y1)) / |D|`` after the step;
 * settling time [s]: from the step until the response enters, for good, the band
   ``|y - y1| <= band |D|`` (2 % by default); NaN if it is still outside at the end;
-* steady-state error [N]: mean of ``y - y1`` over the last 10 % of the record.
+* final error [N]: mean of ``y - y1`` over the last 10 % of the record (the slow integral
+  modes may still be converging: this is not a limit value).
 
 The simulated response is the *true* force ``S_l P_l - S_r P_r`` (log column ``force_true``),
 by default with the sensor noise off (a 2 % band of a 50 N step is 1 N, below the force
@@ -48,7 +49,7 @@ class StepMetrics:
     overshoot_pct: float
     settling_time: float
     peak: float
-    steady_state_error: float
+    final_error: float
     band: float
 
 
@@ -236,19 +237,19 @@ def main(args: argparse.Namespace) -> int:
                                                       args.amplitude, res.t, args.t_step)
     print(f"force step {args.offset:g} -> {args.offset + args.amplitude:g} N at t = {args.t_step:g} s, "
           f"preset {args.preset!r}, sensor noise {'on' if args.noise else 'off'}, band {100 * args.band:g} %")
-    print(f"{'controller':<12}{'rise [ms]':>11}{'overshoot [%]':>15}{'settling [ms]':>15}{'ss error [N]':>14}")
+    print(f"{'controller':<12}{'rise [ms]':>11}{'overshoot [%]':>15}{'settling [ms]':>15}{'final err [N]':>14}")
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for res in results:
         m = res.metrics
         print(f"{res.controller:<12}{1e3 * m.rise_time:>11.1f}{m.overshoot_pct:>15.1f}"
-              f"{1e3 * m.settling_time:>15.1f}{m.steady_state_error:>14.2f}")
+              f"{1e3 * m.settling_time:>15.1f}{m.final_error:>14.2f}")
         rows.append({"controller": res.controller, **asdict(m)})
         if res.controller in linear:
             lm_ = step_metrics(res.t, linear[res.controller], args.offset, args.offset + args.amplitude,
                                args.t_step, args.band)
             print(f"{'  linear':<12}{1e3 * lm_.rise_time:>11.1f}{lm_.overshoot_pct:>15.1f}"
-                  f"{1e3 * lm_.settling_time:>15.1f}{lm_.steady_state_error:>14.2f}")
+                  f"{1e3 * lm_.settling_time:>15.1f}{lm_.final_error:>14.2f}")
             rows.append({"controller": f"{res.controller} (linearized)", **asdict(lm_)})
     with (out / "step.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))

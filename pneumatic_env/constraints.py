@@ -85,7 +85,8 @@ class Constraints:
 
     def apply(self, info: dict[str, Any], stroke: float) -> tuple[bool, float]:
         """Check the step's ``info`` (measured keys), add the report keys; return
-        (terminate, penalty)."""
+        (terminate, penalty).
+        """
         viol = self.check(info["p_left_measured"], info["p_right_measured"], info["x_measured"],
                           info["force_error"], stroke)
         pen = self.penalty if viol else 0.0

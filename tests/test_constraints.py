@@ -48,7 +48,7 @@ def test_penalize_flags_without_terminating() -> None:
     assert len(pen) == 400 and not any(s[2] for s in pen)
     flagged = [s[3]["constraint_violated"] for s in pen]
     assert any(flagged)
-    for (_, r, _, info), (_, r0, _, info0) in zip(pen, base, strict=True):
+    for (_, r, _, info), (_, r0, _, _info0) in zip(pen, base, strict=True):
         viol = max(info["p_left_measured"], info["p_right_measured"]) > 4.0e5
         assert info["constraint_violated"] == viol
         assert r == pytest.approx(r0 - (0.5 if viol else 0.0), abs=1e-12)

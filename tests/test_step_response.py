@@ -21,7 +21,7 @@ def test_first_order_known_answer() -> None:
     assert m.rise_time == pytest.approx(tau * math.log(9), rel=1e-4)
     assert m.settling_time == pytest.approx(tau * math.log(50), rel=1e-4)
     assert m.overshoot_pct == 0.0
-    assert m.steady_state_error == pytest.approx(0.0, abs=1e-6)
+    assert m.final_error == pytest.approx(0.0, abs=1e-6)
 
 
 def test_second_order_known_answer_with_offset_and_negative_step() -> None:
