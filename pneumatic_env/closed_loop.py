@@ -224,7 +224,7 @@ def step_row(s: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, act
 @njit(cache=True, error_model="numpy")
 def fill_obs(s: np.ndarray, p: np.ndarray, r: np.ndarray, cfg: np.ndarray, prev_action: float,
              obs: np.ndarray) -> None:
-    """Write the scaled observation (layout in ``pneumatic_env.spaces.OBS_TABLE``)."""
+    """Write the scaled observation (layout: :func:`pneumatic_env.signals.observation_spec`)."""
     fs = cfg[G_FS]
     clip = cfg[G_OBSCLIP]
     obs[0] = s[X_FM] / fs

@@ -60,6 +60,19 @@ def test_closed_loop_design2_matches_its_linear_model_and_large_amplitude_differ
     assert big.difference(50.0)["max_gain_diff_db"] > 1.0  # friction breaks away, flows saturate
 
 
+def test_closed_loop_of_the_shipped_policy_runs() -> None:
+    from pathlib import Path
+
+    from agents.policy import load_policy
+
+    pol = load_policy(Path(__file__).resolve().parent.parent / "policies" / "residual_ppo")
+    fr = closed_loop_response(PLANT, "policy", np.array([10.0]), 5.0, noise=False, policy=pol,
+                              segments=2, settle_periods=1.0)
+    assert fr.loop == "policy" and 0.5 < abs(fr.response[0]) < 2.0 and fr.coherence[0] > 0.99
+    with pytest.raises(ConfigError, match="linear"):
+        closed_loop_response(PLANT, "policy", np.array([10.0]), policy=pol, linear=True, segments=2)
+
+
 def test_bad_inputs() -> None:
     with pytest.raises(ConfigError, match="frequencies"):
         open_loop_response(PLANT, np.array([6000.0]))
