@@ -41,7 +41,7 @@ class ResidualForceVectorEnv(PneumaticForceVectorEnv):
                  max_episode_steps: int | None = 2000,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  step_info: bool = True, parallel: bool | None = None,
-                 render_mode: str | None = None, **overrides: Any) -> None:
+                 render_mode: str | None = None, constraints: Any = None, **overrides: Any) -> None:
         # imported here so that agents.residual may import this module at its top
         from agents.residual import make_base_controller, residual_config
 
@@ -52,7 +52,7 @@ class ResidualForceVectorEnv(PneumaticForceVectorEnv):
         self.agent_period = float(agent_period)
         super().__init__(num_envs, cfg, max_episode_steps=max_episode_steps,
                          autoreset_mode=autoreset_mode, step_info=step_info, parallel=parallel,
-                         render_mode=render_mode)
+                         render_mode=render_mode, constraints=constraints)
 
     def _controller_arrays(self) -> tuple[np.ndarray, np.ndarray]:
         return self.base_controller.arrays()

@@ -16,7 +16,9 @@ Without constraints (the default) nothing is checked and ``info`` has none of th
 the envs and every benchmark number are unchanged.
 
 Pass ``constraints=Constraints(...)`` or a dict of its fields to
-``gymnasium.make("PneumaticForce-v0", ...)`` (and the residual env).
+``gymnasium.make("PneumaticForce-v0", ...)``, the residual env and both vector envs
+(``gymnasium.make_vec(..., vectorization_mode="vector_entry_point", constraints=...)``: a
+terminated sub-env is autoreset like a truncated one).
 """
 
 from __future__ import annotations
@@ -25,9 +27,11 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
+import numpy as np
+
 from .exceptions import ConfigError
 
-__all__ = ["Constraints", "make_constraints", "CONSTRAINT_NAMES"]
+__all__ = ["Constraints", "make_constraints", "apply_batch", "CONSTRAINT_NAMES"]
 
 #: the limits, in the order they are reported
 CONSTRAINT_NAMES: tuple[str, ...] = ("pressure_max", "pressure_min", "stop_margin", "force_error_max")
@@ -94,6 +98,42 @@ class Constraints:
         info["constraint_violations"] = viol
         info["constraint_penalty"] = pen
         return bool(viol) and self.mode == "terminate", pen
+
+
+def apply_batch(c: Constraints, S: np.ndarray, stroke: np.ndarray, active: np.ndarray,
+                rew: np.ndarray, term: np.ndarray, info: dict[str, Any] | None) -> None:
+    """:meth:`Constraints.apply` for the vector env: state rows ``S`` (closed_loop layout),
+    per-env ``stroke`` [m]; only ``active`` rows are checked.  Subtracts the penalty from
+    ``rew``, sets ``term`` (terminate mode) and, if ``info`` is a dict, adds the report keys
+    as arrays (``constraint_violations``: an object array of name tuples) with their masks.
+    """
+    from . import closed_loop as CL
+    from . import kernel as K
+
+    plm, prm, xm, err = S[:, K.S_PLM], S[:, K.S_PRM], S[:, K.S_XM], S[:, CL.X_ERR]
+    hits = {
+        "pressure_max": None if c.pressure_max is None else np.maximum(plm, prm) > c.pressure_max,
+        "pressure_min": None if c.pressure_min is None else np.minimum(plm, prm) < c.pressure_min,
+        "stop_margin": None if c.stop_margin is None else ~((xm >= c.stop_margin) & (xm <= stroke - c.stop_margin)),
+        "force_error_max": None if c.force_error_max is None else np.abs(err) > c.force_error_max,
+    }
+    viol = np.zeros(S.shape[0], dtype=np.bool_)
+    for h in hits.values():
+        if h is not None:
+            viol |= h
+    viol &= active
+    pen = np.where(viol, c.penalty, 0.0)
+    rew -= pen
+    if c.mode == "terminate":
+        term |= viol
+    if info is not None:
+        names = np.empty(S.shape[0], dtype=object)
+        for i in range(S.shape[0]):
+            names[i] = tuple(n for n in CONSTRAINT_NAMES if hits[n] is not None and viol[i] and hits[n][i])
+        mask = np.ones(S.shape[0], dtype=np.bool_)
+        mask.flags.writeable = False
+        info.update(constraint_violated=viol, constraint_violations=names, constraint_penalty=pen,
+                    _constraint_violated=mask, _constraint_violations=mask, _constraint_penalty=mask)
 
 
 def make_constraints(value: Constraints | dict[str, Any] | None) -> Constraints | None:

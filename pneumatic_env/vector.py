@@ -32,6 +32,12 @@ list/tuple/array of ``num_envs`` values, one per sub-env (``noise_seed=[k_0, ...
 ``"reset_mask"``: a bool array of shape (num_envs,) resets only those sub-envs (Gymnasium's
 partial reset).  Options apply to that reset only; autoresets use none.
 
+## Termination
+None by default; ``constraints=`` (:mod:`pneumatic_env.constraints`, as on the single env)
+terminates or penalises sub-envs whose measured signals leave the limits, and adds
+``constraint_violated``, ``constraint_violations``, ``constraint_penalty`` to ``info``.  A
+terminated sub-env is autoreset like a truncated one.
+
 ## Autoreset
 ``autoreset_mode`` (``metadata["autoreset_mode"]``) is Gymnasium's default
 ``AutoresetMode.NEXT_STEP``: the step that truncates a sub-env returns its last observation
@@ -86,6 +92,7 @@ from .env import (
 from .exceptions import ActionError, ConfigError
 from .params import N_PARAMS, PlantParams
 from .references import N_REF, Reference
+from .constraints import apply_batch, make_constraints
 from .signals import NamedSignals
 
 __all__ = ["PneumaticForceVectorEnv", "INFO_FLOAT_KEYS", "PARALLEL_MIN_ENVS"]
@@ -306,7 +313,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
                  max_episode_steps: int | None = 20000,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  step_info: bool = True, parallel: bool | None = None,
-                 render_mode: str | None = None, **overrides: Any) -> None:
+                 render_mode: str | None = None, constraints: Any = None, **overrides: Any) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or num_envs < 1:
             raise ConfigError(f"num_envs={num_envs!r}: must be an integer >= 1")
         if max_episode_steps is not None and (
@@ -321,6 +328,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
                 "use gymnasium.make('PneumaticForce-v0', render_mode='rgb_array') for pictures"
             )
         self.config = make_config(config, **overrides)
+        self.constraints = make_constraints(constraints)  # pneumatic_env.constraints; None: off
         cfg = self.config
         n = int(num_envs)
         self.num_envs = n
@@ -530,8 +538,11 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
             self._s, self._p, self._r, self._noise, a, self._pn, self._c, self._cs, self._cfg,
             self._obs, self._prev, self.elapsed_steps, active, self.max_episode_steps or 0,
             self._inv_n, self._rw, self._pen, rew, trunc, info_arr) > 0
-        done = trunc  # no termination: the plant is bounded
         info = self._info(info_arr, clipped, None)
+        if self.constraints is not None:
+            apply_batch(self.constraints, self._s, self._p[:, K.P_L], active, rew, term,
+                        info if self.step_info else None)
+        done = trunc | term  # terminated only by constraints: the plant is bounded
         if records:
             self._add_reset_info(info, reset_idx, records, self._readonly_mask(reset_idx))
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():

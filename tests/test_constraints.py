@@ -72,3 +72,30 @@ def test_validation() -> None:
         Constraints(pressure_min=5e5, pressure_max=4e5)
     with pytest.raises(ConfigError):
         gym.make("PneumaticForce-v0", constraints=[1, 2])
+
+
+def test_vector_env_matches_the_single_env_and_autoresets() -> None:
+    lim = {"force_error_max": 20.0}
+    vec = gym.make_vec("PneumaticForce-v0", num_envs=2, vectorization_mode="vector_entry_point", constraints=lim)
+    single = gym.make("PneumaticForce-v0", constraints=lim)
+    vec.reset(seed=5)
+    single.reset(seed=5)
+    a = np.ones((2, 1), np.float32)
+    for _ in range(3000):
+        o, r, te, tr, info = vec.step(a)
+        o1, r1, te1, _, i1 = single.step(a[0])
+        assert np.array_equal(o[0], o1) and r[0] == r1 and te[0] == te1
+        assert info["constraint_violations"][0] == i1["constraint_violations"]
+        if te1:
+            break
+    assert te[0] and not tr[0]
+    o, r, te, tr, info = vec.step(a)  # next-step autoreset of the terminated sub-env
+    assert r[0] == 0.0 and not te[0] and vec.unwrapped.elapsed_steps[0] == 0
+    plain = gym.make_vec("PneumaticForce-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    plain.reset(seed=5)
+    _, _, te, _, info = plain.step(a)
+    assert "constraint_violated" not in info and not te.any()
+    vres = gym.make_vec("PneumaticForceResidual-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                        constraints={"stop_margin": 0.26})
+    vres.reset(seed=0)
+    assert vres.step(np.zeros((2, 1), np.float32))[2].all()
