@@ -80,6 +80,7 @@ from numba import njit, prange
 from . import closed_loop as CL
 from . import kernel as K
 from .config import EnvConfig
+from .constraints import apply_batch, make_constraints
 from .env import (
     _NOISE_ROWS,
     _PLANT_NAMES,
@@ -92,7 +93,6 @@ from .env import (
 from .exceptions import ActionError, ConfigError
 from .params import N_PARAMS, PlantParams
 from .references import N_REF, Reference
-from .constraints import apply_batch, make_constraints
 from .signals import NamedSignals
 
 __all__ = ["PneumaticForceVectorEnv", "INFO_FLOAT_KEYS", "PARALLEL_MIN_ENVS"]
