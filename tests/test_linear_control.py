@@ -65,6 +65,9 @@ def test_margins_agree_with_python_control(design) -> None:
     assert np.allclose(np.abs(ss_resp), np.abs(np_resp), rtol=2e-3)  # Pade vs exact hold
     assert np.allclose(np.angle(ss_resp), np.angle(np_resp), atol=2e-3)
     assert np.all(np.real(T.poles()) < 0)  # stable, no marginal leftover modes
+    # L is in the negative-feedback convention: feedback(L, 1) has the closed loop's poles
+    fb = np.sort_complex(control.feedback(loop_tf(ld, lm), 1).poles())
+    assert np.allclose(fb, np.sort_complex(T.poles()), rtol=1e-6)
     # T = fwd / (1 + L): at low frequency the integral action gives unity gain
     assert abs(np_resp[0]) == pytest.approx(1.0, abs=0.02)
 
