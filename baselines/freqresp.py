@@ -391,6 +391,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fmax", type=float, default=100.0, metavar="HZ", help="highest frequency (default: 100)")
     parser.add_argument("--points", type=int, default=15, metavar="N",
                         help="log-spaced frequencies (default: 15)")
+    parser.add_argument("--freqs", default=None, metavar="F1,F2,...",
+                        help="explicit frequencies [Hz], a comma list (replaces --fmin/--fmax/--points)")
     parser.add_argument("--segments", type=int, default=4, metavar="N",
                         help="segments for the averages and the coherence, >= 2 (default: 4)")
     parser.add_argument("--linear", action="store_true", help="overlay the linearized model's response")
@@ -423,7 +425,13 @@ def main(args: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--output {str(out)!r} exists and is not a directory")
     plant = load_config(args.preset).plant
-    freqs = np.logspace(math.log10(args.fmin), math.log10(args.fmax), args.points)
+    if args.freqs is not None:
+        try:
+            freqs = np.array(sorted(float(v) for v in str(args.freqs).split(",") if v.strip()))
+        except ValueError as exc:
+            raise ConfigError(f"--freqs {args.freqs!r}: a comma list of numbers in Hz") from exc
+    else:
+        freqs = np.logspace(math.log10(args.fmin), math.log10(args.fmax), args.points)
     policy = None
     if "policy" in loops:
         from .benchmark import _load_policy
