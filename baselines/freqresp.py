@@ -17,7 +17,7 @@ slow drift), giving complex amplitudes U_k, Y_k.  Then
 
 * ``open``: spool command [m] -> measured force [N].  The force integrates the spool command,
   so the run must not drift: the operating point is the valve-centred equilibrium of
-  :func:`pneumatic_env.linearize.operating_point` (by default zero force, both chambers at
+  :func:`pneumatic_env.linearization.operating_point` (by default zero force, both chambers at
   the valve's balance pressure, where a zero-mean spool sine does not pump the chambers;
   the piston held by static friction, or blocked with ``--load blocked``), and the input is
   a cosine (its integral has zero mean).  ``--amplitude`` is the force amplitude [N] the
@@ -217,7 +217,7 @@ def open_loop_response(plant: PlantParams, freqs: np.ndarray, amplitude: float =
     ``amplitude`` [N] is the force amplitude the linearized model predicts (it sets each
     frequency's spool amplitude); ``force`` [N] and ``x0`` [m] the operating point.
     """
-    from pneumatic_env.linearize import linear_model, operating_point
+    from pneumatic_env.linearization import linear_model, operating_point
 
     freqs = _check_freqs(freqs, plant)
     _check_amplitude(amplitude)
@@ -253,7 +253,7 @@ def closed_loop_response(plant: PlantParams, loop: str, freqs: np.ndarray, ampli
     """Reference -> measured force of ``loop`` (``design1``, ``design2``, ``policy``) at
     ``freqs`` [Hz], a sine of ``amplitude`` [N] about ``force`` [N] (module docstring).
     """
-    from pneumatic_env.linearize import linear_model, operating_point
+    from pneumatic_env.linearization import linear_model, operating_point
     from pneumatic_env.references import Reference
 
     from .design1 import Design1
@@ -400,6 +400,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --linear, report the max gain/phase difference up to this frequency (default: 50)")
     parser.add_argument("--no-noise", action="store_true", help="switch the sensor noise off")
     parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed of the first frequency (default: 0)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar (simulated seconds)")
     parser.add_argument("--output", "-o", "--out", dest="output", default="freqresp", metavar="DIR",
                         help="folder for bode_open.png, bode_closed.png, freqresp_<loop>.csv, freqresp.json "
                              "(default: ./freqresp)")
@@ -442,13 +443,21 @@ def main(args: argparse.Namespace) -> int:
     common = dict(force=args.force, x0=args.position, blocked=args.load == "blocked", noise=not args.no_noise,
                   seed=args.seed, segments=args.segments)
     results = []
-    for lp in loops:
-        lin = args.linear and lp != "policy"
-        if lp == "open":
-            fr = open_loop_response(plant, freqs, args.amplitude, linear=lin, **common)
-        else:
-            fr = closed_loop_response(plant, lp, freqs, args.amplitude, linear=lin, policy=policy, **common)
-        results.append(fr)
+    from tqdm.auto import tqdm
+
+    k0, n = _durations(freqs, 2.0, args.segments, plant.control_period)
+    sim_s = n * plant.control_period * len(freqs)
+    with tqdm(total=sim_s * len(loops), desc="freqresp", unit="sim s", disable=args.no_progress,
+              leave=False, dynamic_ncols=True) as bar:
+        for lp in loops:
+            bar.set_postfix_str(lp)
+            lin = args.linear and lp != "policy"
+            if lp == "open":
+                fr = open_loop_response(plant, freqs, args.amplitude, linear=lin, **common)
+            else:
+                fr = closed_loop_response(plant, lp, freqs, args.amplitude, linear=lin, policy=policy, **common)
+            results.append(fr)
+            bar.update(sim_s)
     out.mkdir(parents=True, exist_ok=True)
     summary: dict[str, Any] = {"preset": str(args.preset), "amplitude_n": args.amplitude,
                                "force_n": args.force, "load": args.load, "loops": {}}

@@ -2,7 +2,7 @@
 
 Design 2 is a linear PI; Design 1 is linear about an operating point once its feedback
 linearization is linearized there.  This module builds, for an operating point of
-:func:`pneumatic_env.linearize.linear_model`:
+:func:`pneumatic_env.linearization.linear_model`:
 
 * the controllers as ``control.TransferFunction`` objects (error -> spool command [m/N]),
 * the loop transfer function ``L(s)`` broken at the spool command (negative-feedback
@@ -42,7 +42,7 @@ import numpy as np
 
 from pneumatic_env import kernel as K
 from pneumatic_env.exceptions import ConfigError
-from pneumatic_env.linearize import LinearModel, require_control
+from pneumatic_env.linearization import LinearModel, require_control
 
 __all__ = [
     "LinearDesign",
@@ -277,7 +277,7 @@ def margins_report(plant: Any, synthesis: dict[str, Any] | None = None, force: f
     synthesised ones.  Returns ``{label: loop_margins(...)}``; used by ``pneumatic-force
     synthesize``.  numpy only (no python-control needed).
     """
-    from pneumatic_env.linearize import linear_model
+    from pneumatic_env.linearization import linear_model
 
     from .design1 import Design1
     from .design2 import Design2

@@ -187,6 +187,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default: 0)")
     parser.add_argument("--linear", action="store_true",
                         help="overlay the linearized closed loop's step (design1/design2; needs python-control)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--output", "-o", "--out", dest="output", default="step", metavar="DIR",
                         help="folder for step.png, step.csv, step.json (default: ./step)")
 
@@ -194,7 +195,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _linear_step(name: str, ctrl: Any, plant: PlantParams, offset: float, amplitude: float,
                  t: np.ndarray, t_step: float) -> np.ndarray:
     """The linearized closed loop's response on the grid ``t`` (force [N])."""
-    from pneumatic_env.linearize import linear_model, require_control
+    from pneumatic_env.linearization import linear_model, require_control
 
     from .linear_control import closed_loop_tf, linear_design
 
@@ -226,8 +227,11 @@ def main(args: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--output {str(out)!r} exists and is not a directory")
     plant = load_config(args.preset).plant
+    from tqdm.auto import tqdm
+
     results = [step_response(s, plant, args.amplitude, args.offset, args.t_step, args.duration,
-                             noise=args.noise, seed=args.seed, band=args.band) for s in specs]
+                             noise=args.noise, seed=args.seed, band=args.band)
+               for s in tqdm(specs, desc="step", unit="controller", disable=args.no_progress, leave=False)]
     linear: dict[str, np.ndarray] = {}
     if args.linear:
         for spec, res in zip(specs, results, strict=True):

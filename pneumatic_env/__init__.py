@@ -46,6 +46,7 @@ from gymnasium.envs.registration import register, registry  # noqa: E402
 
 from .config import EnvConfig, load_config  # noqa: E402
 from .exceptions import ActionError, ConfigError, PneumaticForceError  # noqa: E402
+from .linearization import linearize  # noqa: E402  (python-control needed only when called)
 from .params import PlantParams  # noqa: E402
 from .references import Reference  # noqa: E402
 
@@ -57,6 +58,7 @@ __all__ = [
     "PneumaticForceError",
     "Reference",
     "load_config",
+    "linearize",
 ]
 __version__ = "0.1.0"
 

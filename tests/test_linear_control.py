@@ -22,7 +22,7 @@ from baselines.linear_control import (
 )
 from pneumatic_env import kernel as K
 from pneumatic_env.config import load_config
-from pneumatic_env.linearize import linear_model
+from pneumatic_env.linearization import linear_model
 
 PLANT = load_config("paper_rig").plant
 

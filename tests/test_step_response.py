@@ -54,7 +54,7 @@ def test_simulated_steps_agree_with_the_linearized_loops() -> None:
     from baselines.design2 import Design2
     from baselines.linear_control import closed_loop_tf, linear_design
     from pneumatic_env.config import load_config
-    from pneumatic_env.linearize import linear_model
+    from pneumatic_env.linearization import linear_model
 
     plant = load_config("paper_rig").plant
     res = rollout_step_response("design2", plant, 20.0, duration=0.4)

@@ -1,4 +1,4 @@
-"""pneumatic_env.linearize: the linear model against the nonlinear kernel's derivatives."""
+"""pneumatic_env.linearization: the linear model against the nonlinear kernel's derivatives."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 from pneumatic_env import kernel as K
 from pneumatic_env.config import load_config
 from pneumatic_env.exceptions import ConfigError
-from pneumatic_env.linearize import (
+from pneumatic_env.linearization import (
     balance_pressure,
     linear_model,
     linearize,
@@ -158,6 +158,9 @@ def test_linearize_returns_a_named_statespace() -> None:
     control = pytest.importorskip("control")
     sys_ = linearize(PLANT, x0=0.25, force=10.0)
     assert isinstance(sys_, control.StateSpace)
+    import pneumatic_env
+
+    assert pneumatic_env.linearize is linearize  # the package-level name
     assert sys_.input_labels == ["spool_command"]
     assert sys_.output_labels == ["force", "p_left", "p_right", "x", "v"]
     assert sys_.state_labels == ["x", "v", "p_left", "p_right", "z", "spool", "spool_rate"]
@@ -175,9 +178,9 @@ def test_linearize_returns_a_named_statespace() -> None:
 def test_core_imports_without_python_control() -> None:
     code = (
         "import sys; sys.modules['control'] = None\n"
-        "import pneumatic_env, pneumatic_env.env, pneumatic_env.linearize, baselines.freqresp, "
+        "import pneumatic_env, pneumatic_env.env, pneumatic_env.linearization, baselines.freqresp, "
         "baselines.linear_control, baselines.step_response\n"
-        "from pneumatic_env.linearize import linearize\n"
+        "from pneumatic_env.linearization import linearize\n"
         "from pneumatic_env.params import PlantParams\n"
         "try:\n    linearize(PlantParams())\nexcept ImportError as e:\n    print(e)\n"
     )
