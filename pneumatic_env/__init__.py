@@ -53,6 +53,7 @@ from .exceptions import ActionError, ConfigError, PneumaticForceError  # noqa: E
 from .linearization import linearize  # noqa: E402  (python-control needed only when called)
 from .params import PlantParams  # noqa: E402
 from .references import Reference  # noqa: E402
+from .threads import set_threads  # noqa: E402
 
 __all__ = [
     "ActionError",
@@ -63,6 +64,7 @@ __all__ = [
     "Reference",
     "load_config",
     "linearize",
+    "set_threads",
 ]
 __version__ = "0.1.0"
 
