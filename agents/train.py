@@ -20,26 +20,33 @@ a wrong type raises :class:`~pneumatic_env.exceptions.ConfigError` naming it)::
     env:
       config: wide              # env preset (configs/<name>.yaml) or a path
       base: design1             # design1 | design2
-      residual_scale: 1.0       # residual authority, fraction of u_max [-]
+      base_gains: {}            # other gains of the base controller, e.g. {K: [K_1, K_2]}
+                                # (Design1/Design2 fields; stored in the policy file)
+      residual_space: spool     # spool (added to the spool command) | v (added to Design 1's
+                                # virtual input before the feedback linearization)
+      residual_scale: 1.0       # residual authority: fraction of u_max [-] (spool) or N/s (v)
       agent_period: 0.001       # [s], a multiple of the 100 us control period
       max_episode_steps: 2000
       overrides: {preview_steps: 8, preview_dt: 0.005}   # EnvConfig / PlantParams fields
     normalize: {obs: true, reward: true, clip_obs: 10.0, clip_reward: 10.0}
     reward: {kind: abs, scale: 10.0, action_rate_penalty: 0.5}   # or kind: env
-    policy: {net_arch: [64, 64], activation: tanh, log_std_init: -2.0, zero_init: true}
+    policy: {net_arch: [64, 64], activation: tanh, log_std_init: -2.0, zero_init: true,
+             history_frames: 1, history_stride: 1}   # observation history (agents.history)
     algo_kwargs: {learning_rate: 3.0e-4, n_steps: 512, ...}   # PPO(...) / SAC(...) arguments
     validation: {every_steps: 200000, n_plants: 6, plant_seed: 777, noise_seed0: 900000,
-                 duration: 3.0, t_start: 1.0,
+                 duration: 3.0, t_start: 1.0, selection: mean,   # or worst_row
                  references: [{kind: sine, amplitude: 90, frequency: 1}, ...]}
     checkpoint: {every_steps: 500000}
     logging: {formats: [csv, tensorboard], progress_bar: true}
 
-Outputs in the run folder: ``checkpoints/`` (SB3 zips + VecNormalize statistics, for
-``--resume``), ``progress.csv`` and ``tb/`` (SB3 logger: CSV and TensorBoard), ``eval.csv``
-(validation metrics), ``policy/`` (the final policy in the numpy format of
-:mod:`agents.policy`), ``best_policy/`` (lowest validation rms), ``model.zip`` +
-``vecnormalize.pkl`` (final SB3 state), ``train_config.yaml`` (the resolved config),
-``training_curve.png`` and ``summary.json`` (steps, wall-clock time).
+Outputs in the run folder: ``checkpoints/`` (SB3 zips + VecNormalize statistics as .npz +
+run state as .json, for ``--resume``; see :mod:`agents.checkpoints`), ``progress.csv`` and
+``tb/`` (SB3 logger: CSV and TensorBoard), ``eval.csv`` (validation metrics), ``policy/``
+(the final policy in the numpy format of :mod:`agents.policy`), ``best_policy/`` (lowest
+validation rms), ``model.zip`` + ``model.vecnormalize.npz`` + ``model.json`` (final SB3
+state), ``train_config.yaml`` (the resolved config), ``training_curve.png`` and
+``summary.json`` (steps, wall-clock time). A folder that already holds a run is refused
+(``--overwrite`` replaces it); every file is written atomically (temporary name + rename).
 
 The actor starts at a zero output (last layer's weights and bias zeroed; for PPO a small
 ``log_std``), so training starts from Design 1's behaviour.
@@ -61,6 +68,7 @@ from typing import Any
 import yaml
 
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.seeds import VALIDATION_NOISE_SEED0, VALIDATION_PLANT_SEED
 
 __all__ = [
     "TrainConfig",
@@ -104,6 +112,8 @@ class EnvSection:
 
     config: str = "wide"
     base: str = "design1"
+    base_gains: dict[str, Any] = field(default_factory=dict)
+    residual_space: str = "spool"
     residual_scale: float = 1.0
     agent_period: float = 1e-3
     max_episode_steps: int = 2000
@@ -137,18 +147,26 @@ class PolicySection:
     activation: str = "tanh"
     log_std_init: float = -2.0
     zero_init: bool = True
+    history_frames: int = 1
+    history_stride: int = 1
 
 
 @dataclass(frozen=True)
 class ValidationSection:
-    """The fixed validation set: plants from ``plant_seed``, noise seeds ``noise_seed0 + i``."""
+    """The fixed validation set: plants from ``plant_seed``, noise seeds ``noise_seed0 + i``.
+
+    ``selection``: how ``best_policy/`` is chosen, ``mean`` (lowest mean rms among the
+    evaluations whose every reference keeps its mean peak at or below Design 1's) or
+    ``worst_row`` (lowest worst-row score, see :class:`agents.callbacks.ValidationCallback`).
+    """
 
     every_steps: int = 200_000
     n_plants: int = 6
-    plant_seed: int = 777
-    noise_seed0: int = 900_000
+    plant_seed: int = VALIDATION_PLANT_SEED  # pneumatic_env.seeds: disjoint from training/tuning/test
+    noise_seed0: int = VALIDATION_NOISE_SEED0
     duration: float = 3.0
     t_start: float = 1.0
+    selection: str = "mean"
     references: list[dict[str, Any]] = field(default_factory=lambda: [
         {"kind": "sine", "amplitude": 90.0, "frequency": 1.0},
         {"kind": "sine", "amplitude": 90.0, "frequency": 3.0},
@@ -203,6 +221,7 @@ class TrainConfig:
 _SECTIONS = {"env": EnvSection, "normalize": NormalizeSection, "reward": RewardSection, "policy": PolicySection,
              "validation": ValidationSection, "checkpoint": CheckpointSection, "logging": LoggingSection}
 _CHOICES = {"lr_schedule": ("constant", "linear"), "algo": ("ppo", "sac"), "vec_env": ("dummy", "subproc", "native"), "env.base": ("design1", "design2"),
+            "env.residual_space": ("spool", "v"), "validation.selection": ("mean", "worst_row"),
             "policy.activation": ("tanh", "relu", "elu"), "reward.kind": ("env", "abs")}
 _POSITIVE = {"total_timesteps", "n_envs", "torch_threads", "env.residual_scale", "env.agent_period",
              "env.max_episode_steps", "normalize.clip_obs", "normalize.clip_reward",
@@ -289,6 +308,12 @@ def _check_details(cfg: TrainConfig) -> None:
         if isinstance(default, int | float) and not isinstance(default, bool) and not is_num \
                 and not (key == "train_freq" and isinstance(val, list)):
             raise ConfigError(f"algo_kwargs.{key}={val!r}: must be a number")
+    from agents.history import check_history
+
+    try:
+        check_history(cfg.policy.history_frames, cfg.policy.history_stride)
+    except ConfigError as exc:
+        raise ConfigError(f"policy.history_frames/history_stride: {exc}") from exc
     if not cfg.reward.action_rate_penalty >= 0:
         raise ConfigError(f"reward.action_rate_penalty={cfg.reward.action_rate_penalty}: must be >= 0")
     v = cfg.validation
@@ -350,12 +375,20 @@ def env_kwargs_of(cfg: TrainConfig) -> dict[str, Any]:
     from agents.policy import config_block
 
     env_cfg = _env_config(cfg)
-    kw = {"config": config_block(env_cfg), "base": cfg.env.base, "residual_scale": cfg.env.residual_scale,
+    if not isinstance(cfg.env.base_gains, dict):
+        raise ConfigError("env.base_gains: must be a mapping of Design1/Design2 gain fields")
+    base: Any = {"kind": cfg.env.base, **cfg.env.base_gains} if cfg.env.base_gains else cfg.env.base
+    kw = {"config": config_block(env_cfg), "base": base, "residual_scale": cfg.env.residual_scale,
           "agent_period": cfg.env.agent_period, "preview_steps": env_cfg.preview_steps,
           "preview_dt": env_cfg.preview_dt}
+    if cfg.env.residual_space != "spool":  # policy files without the key are spool-space ones
+        kw["residual_space"] = cfg.env.residual_space
     from agents.policy import make_residual_env
 
-    make_residual_env(kw).close()  # refuse a bad env now, not inside a subprocess
+    try:
+        make_residual_env(kw).close()  # refuse a bad env now, not inside a subprocess
+    except ConfigError as exc:
+        raise ConfigError(f"env: {exc}") from exc
     return kw
 
 
@@ -388,7 +421,8 @@ def _make_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
     else:
         raw = DummyVecEnv([factory] * cfg.n_envs)
     force_scale = float(make_residual_env(env_kwargs).unwrapped.config.force_scale)
-    return _TrainingWrapper(raw, int(env_kwargs.get("preview_steps", 0)), cfg.reward, force_scale)
+    return _TrainingWrapper(raw, int(env_kwargs.get("preview_steps", 0)), cfg.reward, force_scale,
+                            (cfg.policy.history_frames, cfg.policy.history_stride))
 
 
 def _training_wrapper_class() -> type:
@@ -396,6 +430,7 @@ def _training_wrapper_class() -> type:
     import numpy as np
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
+    from agents.history import History
     from agents.policy import feature_map
 
     class TrainingWrapper(VecEnvWrapper):
@@ -406,14 +441,20 @@ def _training_wrapper_class() -> type:
         * (a - a_prev)^2`` with e [N] the measured force error at the end of the step (from
         the raw observation), a robust loss under which the rare large transients of a
         tooth's drop do not drown the ~1 N errors of smooth references.  Monitor statistics
-        (``rollout/ep_rew_mean``) stay the env's reward.
+        (``rollout/ep_rew_mean``) stay the env's reward.  ``history`` (frames, stride): the
+        observation history of :mod:`agents.history`, stacked after the feature map (a
+        finished sub-env's ``terminal_observation`` is stacked on its old history, its new
+        episode starts a fresh one), exactly as :class:`agents.policy.LoadedPolicy` does.
         """
 
-        def __init__(self, venv: Any, preview_steps: int, reward: RewardSection, force_scale: float) -> None:
+        def __init__(self, venv: Any, preview_steps: int, reward: RewardSection, force_scale: float,
+                     history: tuple[int, int] = (1, 1)) -> None:
             n = int(venv.observation_space.shape[0])
             self.matrix = feature_map(n, preview_steps).astype(np.float32)
             bound = float(np.abs(self.matrix).sum(axis=1).max() * np.max(venv.observation_space.high))
-            super().__init__(venv, observation_space=gym.spaces.Box(-bound, bound, (n,), np.float32))
+            self.history = History(venv.num_envs, n, *history)
+            w = self.history.width
+            super().__init__(venv, observation_space=gym.spaces.Box(-bound, bound, (w,), np.float32))
             self.reward_cfg = reward
             self.force_scale = force_scale
             self._prev_a = np.zeros(venv.num_envs)
@@ -422,7 +463,7 @@ def _training_wrapper_class() -> type:
         def reset(self) -> Any:
             obs = self.venv.reset()
             self._prev_a = obs[:, 9].astype(np.float64)
-            return obs @ self.matrix.T
+            return self.history.reset(obs @ self.matrix.T).astype(np.float32)
 
         def step_async(self, actions: np.ndarray) -> None:
             self._actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs), -1.0, 1.0)
@@ -438,16 +479,31 @@ def _training_wrapper_class() -> type:
                 da = self._actions - self._prev_a
                 rew = (-e / self.reward_cfg.scale - self.reward_cfg.action_rate_penalty * da * da).astype(np.float32)
             self._prev_a = np.where(done, 0.0, self._actions)
-            for info in infos:
-                if "terminal_observation" in info:
-                    info["terminal_observation"] = self.matrix @ info["terminal_observation"]
-            return obs @ self.matrix.T, rew, done, infos
+            feats = obs @ self.matrix.T
+            if self.history.frames == 1:
+                for info in infos:
+                    if "terminal_observation" in info:
+                        info["terminal_observation"] = self.matrix @ info["terminal_observation"]
+                return feats, rew, done, infos
+            ends = [i for i, info in enumerate(infos) if "terminal_observation" in info]
+            x = feats.astype(np.float64)
+            for i in ends:  # a finished episode's last observation goes on its own history
+                x[i] = self.matrix @ infos[i]["terminal_observation"]
+            stacked = self.history.push(x)
+            for i in ends:
+                infos[i]["terminal_observation"] = stacked[i].astype(np.float32)
+            if ends:
+                mask = np.zeros(self.num_envs, dtype=bool)
+                mask[ends] = True
+                stacked = self.history.reset(feats, mask)
+            return stacked.astype(np.float32), rew, done, infos
 
     return TrainingWrapper
 
 
-def _TrainingWrapper(venv: Any, preview_steps: int, reward: RewardSection, force_scale: float) -> Any:  # noqa: N802
-    return _training_wrapper_class()(venv, preview_steps, reward, force_scale)
+def _TrainingWrapper(venv: Any, preview_steps: int, reward: RewardSection, force_scale: float,  # noqa: N802
+                     history: tuple[int, int] = (1, 1)) -> Any:
+    return _training_wrapper_class()(venv, preview_steps, reward, force_scale, history)
 
 
 def _zero_init(model: Any, cfg: TrainConfig) -> None:
@@ -500,19 +556,6 @@ class _Linear:
         return self.lr0 * progress_remaining
 
 
-def _vecnormalize_of(checkpoint: Path) -> Path:
-    m = re.match(r"^(.*)_(\d+)_steps\.zip$", checkpoint.name)
-    if m:
-        cand = checkpoint.with_name(f"{m.group(1)}_vecnormalize_{m.group(2)}_steps.pkl")
-        if cand.exists():
-            return cand
-    cand = checkpoint.with_name("vecnormalize.pkl")
-    if cand.exists():
-        return cand
-    raise ConfigError(f"--resume {checkpoint}: no VecNormalize statistics beside it "
-                      f"(expected {checkpoint.stem.replace('_steps', '')}... _vecnormalize_N_steps.pkl)")
-
-
 def _logger_formats(formats: list[str]) -> list[str]:
     """SB3 logger formats; without the optional ``tensorboard`` package, CSV only (with a note)."""
     import importlib.util
@@ -529,14 +572,19 @@ def _logger_formats(formats: list[str]) -> list[str]:
 
 # ---- training ---------------------------------------------------------------------------
 def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | Path | None = None,
-          progress_bar: bool | None = None, verbose: int = 1) -> dict[str, Any]:
-    """Train (or resume) per ``cfg``; return the summary (also in ``summary.json``)."""
+          progress_bar: bool | None = None, verbose: int = 1, overwrite: bool = False) -> dict[str, Any]:
+    """Train (or resume) per ``cfg``; return the summary (also in ``summary.json``).
+
+    The run folder is checked before any compute (:func:`agents.checkpoints.prepare_run_folder`:
+    a folder holding another run is refused unless ``overwrite``); ``resume`` must come with
+    the config the checkpoint was trained with (network, env, normalisation).
+    """
     import torch
-    from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.logger import configure
     from stable_baselines3.common.vec_env import VecNormalize
 
+    from agents import checkpoints as ckpt
     from agents.callbacks import ValidationCallback
     from agents.evaluate import draw_plants
     from agents.policy import export_sb3, save_policy
@@ -544,23 +592,21 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
 
     torch.set_num_threads(cfg.torch_threads)
     out = Path(output_dir or cfg.output_dir or Path("runs") / cfg.name)
-    out.mkdir(parents=True, exist_ok=True)
+    state = None
+    if resume is not None:
+        state = ckpt.read_state(resume)
+        ckpt.check_compatible(state, cfg.to_dict(), str(resume))
+    out = ckpt.prepare_run_folder(out, resume, state["num_timesteps"] if state else 0, overwrite)
     env_kwargs = env_kwargs_of(cfg)
-    (out / "train_config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+    with ckpt.atomic_write(out / "train_config.yaml", "w") as f:
+        f.write(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
     venv = _make_vec_env(cfg, env_kwargs)
     gamma = float(cfg.algo_kwargs.get("gamma", 0.99))
-    algo_cls = PPO if cfg.algo == "ppo" else SAC
-    if resume is not None:
-        ck = Path(resume)
-        if not ck.is_file():
-            raise ConfigError(f"--resume {ck}: no such checkpoint")
-        venv = VecNormalize.load(str(_vecnormalize_of(ck)), venv)
-        venv.training = True
-        model = algo_cls.load(str(ck), env=venv, device=cfg.device)
-        if cfg.algo == "sac":
-            rb = ck.with_name(ck.name.replace("_steps.zip", "_steps.pkl").replace("rl_model_", "rl_model_replay_buffer_"))
-            if rb.exists():
-                model.load_replay_buffer(str(rb))
+    if resume is not None and state is not None:
+        if state.get("normalized", True):
+            venv = ckpt.load_vecnormalize(ckpt.vecnormalize_path(resume), venv)
+        model = _build_model(cfg, venv, None)
+        ckpt.restore(model, resume, state)
     else:
         venv = VecNormalize(venv, norm_obs=cfg.normalize.obs, norm_reward=cfg.normalize.reward,
                             clip_obs=cfg.normalize.clip_obs, clip_reward=cfg.normalize.clip_reward, gamma=gamma)
@@ -569,7 +615,8 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
     meta = {"name": cfg.name, "algo": cfg.algo, "train_config": cfg.to_dict()}
 
     def export(m: Any) -> Any:
-        return export_sb3(m, m.get_vec_normalize_env(), env_kwargs, meta)
+        return export_sb3(m, m.get_vec_normalize_env(), env_kwargs, meta,
+                          (cfg.policy.history_frames, cfg.policy.history_stride))
 
     v = cfg.validation
     val_plants = draw_plants(env_kwargs["config"], v.n_plants, v.plant_seed)
@@ -580,11 +627,12 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
             rows_p.append(pl)
             rows_r.append(ref)
             rows_s.append(v.noise_seed0 + i)
-    labels = [f"{r.kind} {r.amplitude:g} N {r.frequency:g} Hz" for r in rows_r]
+    labels = [f"{r.kind} {r.amplitude:g} N {r.frequency:g} Hz" + (f" offset {r.offset:g} N" if r.offset else "")
+              for r in rows_r]
     val_cb = ValidationCallback(v.every_steps, rows_p, rows_r, rows_s, v.duration, v.t_start, env_kwargs,
-                                export, out, verbose=verbose, groups=labels)
-    ck_cb = CheckpointCallback(max(cfg.checkpoint.every_steps // cfg.n_envs, 1), str(out / "checkpoints"),
-                               save_vecnormalize=True, save_replay_buffer=cfg.algo == "sac")
+                                export, out, verbose=verbose, groups=labels, selection=v.selection)
+    ck_cb = ckpt.make_checkpoint_callback(max(cfg.checkpoint.every_steps // cfg.n_envs, 1), out / "checkpoints",
+                                          cfg.to_dict(), replay=cfg.algo == "sac")
     remaining = cfg.total_timesteps - (model.num_timesteps if resume is not None else 0)
     t0 = time.time()
     show_bar = cfg.logging.progress_bar if progress_bar is None else progress_bar
@@ -593,8 +641,7 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
                     progress_bar=show_bar, reset_num_timesteps=resume is None)
     wall = time.time() - t0
     final = val_cb.evaluate() if val_cb.d1 is not None else {}
-    model.save(str(out / "model.zip"))
-    venv.save(str(out / "vecnormalize.pkl"))
+    ckpt.save_checkpoint(model, out / "model.zip", cfg.to_dict())
     pol = export(model)
     pol.meta["validation"] = {k: final.get(k) for k in ("rms", "peak", "d1_rms", "d1_peak")}
     pol.meta["timesteps"] = int(model.num_timesteps)
@@ -609,7 +656,8 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
         "final_validation": final, "best_validation_rms": float(val_cb.best_rms),
         "output_dir": str(out), "resumed_from": str(resume) if resume else None,
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    with ckpt.atomic_write(out / "summary.json", "w") as f:
+        f.write(json.dumps(summary, indent=2, default=float) + "\n")
     model.logger.close()  # flush and close progress.csv / TensorBoard before plotting from them
     try:
         plot_training_curve(out, out / "training_curve.png")
@@ -689,8 +737,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="training config: a YAML path or a name in configs/train/ (residual_ppo)")
     parser.add_argument("-o", "--output", "--out", dest="output", default=None,
                         help="run folder (default: output_dir of the config, else runs/<name>)")
-    parser.add_argument("--resume", default=None, metavar="CHECKPOINT",
-                        help="continue from an SB3 checkpoint zip (its VecNormalize .pkl beside it)")
+    from agents.checkpoints import RESUME_HELP
+
+    parser.add_argument("--resume", default=None, metavar="CHECKPOINT", help=RESUME_HELP)
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the run in --output (removes only the files training writes); "
+                             "without it a folder holding a run is refused")
     parser.add_argument("--total-timesteps", type=int, default=None, help="override total_timesteps")
     parser.add_argument("--seed", type=int, default=None, help="override seed")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -720,6 +772,7 @@ def main(args: argparse.Namespace) -> int:
         changes["seed"] = args.seed
     if changes:
         cfg = dataclasses.replace(cfg, **changes)
-    summary = train(cfg, args.output, args.resume, progress_bar=False if args.no_progress else None)
+    summary = train(cfg, args.output, args.resume, progress_bar=False if args.no_progress else None,
+                    overwrite=getattr(args, "overwrite", False))
     print(json.dumps({k: summary[k] for k in ("name", "timesteps", "wall_time_s", "output_dir")}, default=float))
     return 0

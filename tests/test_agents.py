@@ -47,11 +47,20 @@ def _zero_policy(preview_steps: int = 3, residual_scale: float = 1.0, hidden: in
                         log_std=np.array([-1.0]))
 
 
+def _DummyObsEnv(n: int):  # noqa: N802 (a VecEnv of the right observation size, for load_vecnormalize)
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    class _E(gym.Env):
+        observation_space = gym.spaces.Box(-np.inf, np.inf, (n,), np.float32)
+        action_space = gym.spaces.Box(-1, 1, (1,), np.float32)
+
+    return DummyVecEnv([_E])
+
+
 @pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("tiny")
-    train(load_train_config(TINY), out, progress_bar=False, verbose=0)
-    return out
+def tiny_run(tiny_training_run: Path) -> Path:
+    return tiny_training_run  # one tiny training shared with tests/test_checkpoints.py (conftest)
 
 
 # ---- zero residual -----------------------------------------------------------------------
@@ -157,8 +166,9 @@ def test_load_policy_errors(tmp_path: Path, tiny_run: Path) -> None:
 def test_tiny_training_end_to_end(tiny_run: Path) -> None:
     """A few hundred steps: checkpoints, logs, curve, exported policy that reloads and runs."""
     for name in ("policy/policy.json", "policy/policy.npz", "best_policy/policy.json", "model.zip",
-                 "vecnormalize.pkl", "eval.csv", "progress.csv", "training_curve.png", "summary.json",
-                 "checkpoints/rl_model_128_steps.zip", "checkpoints/rl_model_vecnormalize_128_steps.pkl"):
+                 "model.vecnormalize.npz", "model.json", "eval.csv", "progress.csv", "training_curve.png",
+                 "summary.json", "checkpoints/rl_model_128_steps.zip",
+                 "checkpoints/rl_model_128_steps.vecnormalize.npz", "checkpoints/rl_model_128_steps.json"):
         assert (tiny_run / name).exists(), name
     assert list(tiny_run.glob("events.out.tfevents.*")), "no TensorBoard log"
     summary = json.loads((tiny_run / "summary.json").read_text())
@@ -175,12 +185,11 @@ def test_tiny_training_end_to_end(tiny_run: Path) -> None:
     assert logs.shape == (2, 2000, 9) and np.all(np.isfinite(logs))
     # the exported numpy policy is the SB3 policy
     from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.checkpoints import load_vecnormalize
 
     model = PPO.load(str(tiny_run / "model.zip"), device="cpu")
-    import pickle
-
-    vn: VecNormalize = pickle.loads((tiny_run / "vecnormalize.pkl").read_bytes())
+    vn = load_vecnormalize(tiny_run / "model.vecnormalize.npz", model.get_env() or _DummyObsEnv(pol.n_obs))
     raw = np.random.default_rng(0).uniform(-0.5, 0.5, (16, pol.n_obs)).astype(np.float32)
     feats = raw @ pol.feature_matrix.T.astype(np.float32)
     sb3, _ = model.predict(vn.normalize_obs(feats), deterministic=True)
@@ -322,7 +331,7 @@ def test_shipped_policy_loads_and_beats_design1_on_held_out_plants() -> None:
     from agents.evaluate import TEST_NOISE_SEED0, TEST_PLANT_SEED
 
     pol = load_policy(SHIPPED)
-    assert pol.meta["algo"] == "ppo" and pol.env_kwargs["residual_scale"] == 1.0
+    assert pol.meta["algo"] == "ppo" and pol.env_kwargs.get("residual_space") == "v"
     plants = draw_plants("wide", 4, seed=TEST_PLANT_SEED)
     refs = [PAPER_SUITE[3][2]] * 4  # sine 90 N 1 Hz
     seeds = [TEST_NOISE_SEED0 + i for i in range(4)]
@@ -338,7 +347,8 @@ def test_shipped_policy_loads_and_beats_design1_on_held_out_plants() -> None:
 def test_shipped_policy_runs_on_the_emulated_hardware_env() -> None:
     """The policy runs unchanged on the hardware env's residual interface.
 
-    Same observation layout; the env applies base + scale * u_max * residual.
+    Same observation layout and residual rule (``LoadedPolicy.hardware_env_kwargs``: base,
+    residual space and scale); the stateful history is reset at the episode start.
     """
     import gymnasium as gym
 
@@ -346,16 +356,17 @@ def test_shipped_policy_runs_on_the_emulated_hardware_env() -> None:
 
     pol = load_policy(SHIPPED)
     kw = pol.env_kwargs
-    env = gym.make("PneumaticForceHardware-v0", config="emulated", base=kw["base"],
-                   residual_scale=kw["residual_scale"], frame_skip=10, preview_steps=kw["preview_steps"],
-                   preview_dt=kw["preview_dt"], safety={"watchdog_timeout": 1.0})
+    env = gym.make("PneumaticForceHardware-v0", config="emulated", **pol.hardware_env_kwargs(), frame_skip=10,
+                   preview_steps=kw["preview_steps"], preview_dt=kw["preview_dt"], safety={"watchdog_timeout": 1.0})
     try:
         assert env.observation_space.shape == (pol.n_obs,)
         obs, _ = env.reset(seed=0)
+        pol.reset()
         for _ in range(20):
             a = pol.predict(obs[None, :])[0].astype(np.float32)
             obs, _, term, _, info = env.step(a)
             assert not term and info["fault"] == ""
-            assert info["u_residual"] == pytest.approx(kw["residual_scale"] * 0.002 * float(a[0]), rel=1e-6)
+            assert info["u_applied"] == pytest.approx(np.clip(info["u_base"] + info["u_residual"], -2e-3, 2e-3),
+                                                      rel=1e-9, abs=1e-12)
     finally:
         env.close()
