@@ -95,7 +95,8 @@ def stage1_grid() -> list[Candidate]:
 
 def stage2_grid(best: Candidate) -> list[Candidate]:
     """Stage 2 around ``best`` (its own point included): K_1 x {0.7, 1, 1.4} times
-    K_2 x {0.8, 1, 1.25} at its kappa_rel, and kappa_rel x {0.5, 2} at its K (11 points)."""
+    K_2 x {0.8, 1, 1.25} at its kappa_rel, and kappa_rel x {0.5, 2} at its K (11 points).
+    """
     out = [Candidate(best.k1 * a, best.k2 * b, best.kappa_rel, best.h_min)
            for a, b in itertools.product((0.7, 1.0, 1.4), (0.8, 1.0, 1.25))]
     out += [Candidate(best.k1, best.k2, best.kappa_rel * f, best.h_min) for f in (0.5, 2.0)]
