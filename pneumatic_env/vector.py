@@ -32,6 +32,13 @@ list/tuple/array of ``num_envs`` values, one per sub-env (``noise_seed=[k_0, ...
 ``"reset_mask"``: a bool array of shape (num_envs,) resets only those sub-envs (Gymnasium's
 partial reset).  Options apply to that reset only; autoresets use none.
 
+## Termination
+A diverged (non-finite) sub-env terminates (``info["diverged"]``, ``docs/reliability.md``);
+``constraints=`` (:mod:`pneumatic_env.constraints`, as on the single env)
+terminates or penalises sub-envs whose measured signals leave the limits, and adds
+``constraint_violated``, ``constraint_violations``, ``constraint_penalty`` to ``info``.  A
+terminated sub-env is autoreset like a truncated one.
+
 ## Autoreset
 ``autoreset_mode`` (``metadata["autoreset_mode"]``) is Gymnasium's default
 ``AutoresetMode.NEXT_STEP``: the step that truncates a sub-env returns its last observation
@@ -74,6 +81,7 @@ from numba import njit, prange
 from . import closed_loop as CL
 from . import kernel as K
 from .config import EnvConfig
+from .constraints import apply_batch, make_constraints
 from .env import (
     _NOISE_ROWS,
     _PLANT_NAMES,
@@ -87,6 +95,7 @@ from .env import (
 from .exceptions import ActionError, ConfigError
 from .params import N_PARAMS, PlantParams
 from .references import N_REF, Reference
+from .signals import NamedSignals
 from .stability import row_finite
 
 __all__ = ["PneumaticForceVectorEnv", "INFO_FLOAT_KEYS", "PARALLEL_MIN_ENVS"]
@@ -290,7 +299,7 @@ def _autoreset_mode(value: AutoresetMode | str) -> AutoresetMode:
     )
 
 
-class PneumaticForceVectorEnv(VectorEnv):
+class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
     """N independent PneumaticForce-v0 plants stepped by one jitted kernel.
 
     Arguments: ``num_envs``; ``config`` and ``**overrides`` as for PneumaticForce-v0
@@ -301,7 +310,8 @@ class PneumaticForceVectorEnv(VectorEnv):
     :data:`PARALLEL_MIN_ENVS` sub-envs on); ``render_mode`` (only ``None``: render a single
     env instead).  See the module docstring for seeding, options, autoreset and info.
 
-    Attributes: ``plants`` and ``references`` (lists, the current draw of each sub-env),
+    Attributes: ``observation_names``, ``observation_units``, ``dt`` (agent period [s]) as on
+    the single env (one sub-env's layout); ``plants`` and ``references`` (lists, the current draw of each sub-env),
     ``config`` (the :class:`EnvConfig`), ``elapsed_steps`` (int64 array, steps since each
     sub-env's reset).
     """
@@ -315,7 +325,7 @@ class PneumaticForceVectorEnv(VectorEnv):
                  max_episode_steps: int | None = 20000,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  step_info: bool = True, parallel: bool | None = None,
-                 render_mode: str | None = None, **overrides: Any) -> None:
+                 render_mode: str | None = None, constraints: Any = None, **overrides: Any) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or num_envs < 1:
             raise ConfigError(f"num_envs={num_envs!r}: must be an integer >= 1")
         if max_episode_steps is not None and (
@@ -330,6 +340,7 @@ class PneumaticForceVectorEnv(VectorEnv):
                 "use gymnasium.make('PneumaticForce-v0', render_mode='rgb_array') for pictures"
             )
         self.config = make_config(config, **overrides)
+        self.constraints = make_constraints(constraints)  # pneumatic_env.constraints; None: off
         cfg = self.config
         n = int(num_envs)
         self.num_envs = n
@@ -559,11 +570,16 @@ class PneumaticForceVectorEnv(VectorEnv):
             self._s, self._p, self._r, self._noise, a, self._pn, self._c, self._cs, self._cfg,
             self._obs, self._prev, self.elapsed_steps, active, self.max_episode_steps or 0,
             self._inv_n, self._rw, self._pen, rew, trunc, info_arr, self._obsprev, term, self._div_rew) > 0
-        # terminated only by a diverged (non-finite) state; info["diverged"] flags it
-        done = trunc | term if term.any() else trunc
+        # terminated by a diverged (non-finite) state (info["diverged"]) or by constraints
+        diverged = term.copy() if term.any() else None
         info = self._info(info_arr, clipped, None)
-        if term.any():
-            info["diverged"], info["_diverged"] = term.copy(), self._readonly_mask(np.flatnonzero(term))
+        if diverged is not None:
+            info["diverged"], info["_diverged"] = diverged, self._readonly_mask(np.flatnonzero(diverged))
+        if self.constraints is not None:
+            ok = active if diverged is None else active & ~diverged
+            apply_batch(self.constraints, self._s, self._p[:, K.P_L], ok, rew, term,
+                        info if self.step_info else None)
+        done = trunc | term
         if records:
             self._add_reset_info(info, reset_idx, records, self._readonly_mask(reset_idx))
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
