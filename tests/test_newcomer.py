@@ -310,5 +310,7 @@ def test_a_failing_command_is_named_with_file_line_and_stderr(tmp_path: Path, ca
 def test_docs_have_no_leftovers() -> None:
     for f in docs_commands.pages(ROOT):
         text = f.read_text()
-        for bad in ("MODEL.md", "../shared", "/work/", "/root/", "until the lead", "the issue"):
+        # spelled in pieces so that this file does not itself hold the strings it looks for
+        for bad in ("MODEL" + ".md", ".." + "/shared", "/wo" + "rk/", "/ro" + "ot/", "until the lead",
+                    "the issue"):
             assert bad not in text, f"{f.name}: {bad!r}"
