@@ -301,15 +301,36 @@ class LoadedPolicy:
 
         return ResidualForceVectorEnv(num_envs, nominal=nominal, **{**self.env_kwargs, **kwargs})
 
-    def hardware_env_kwargs(self) -> dict[str, Any]:
-        """Keyword arguments of ``PneumaticForceHardware-v0`` that apply the residual as trained.
+    #: EnvConfig fields that shape the observation the policy reads (scales, clip, preview)
+    _OBS_FIELDS = ("preview_steps", "preview_dt", "force_scale", "force_rate_scale", "integral_scale",
+                   "pressure_scale", "velocity_scale", "obs_clip")
 
-        (``base``, ``residual_scale``, ``residual_space``; the rig's own config gives the
-        plant, whose nominal model the base controller then uses.)
+    def hardware_env_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ``PneumaticForceHardware-v0`` that run the policy as trained.
+
+        The residual rule (``base``, ``residual_scale``, ``residual_space``), the agent period
+        (``frame_skip`` = agent_period / 100 us control period) and every setting that shapes the
+        observation (reference preview, scales, clip), so that
+        ``gym.make("PneumaticForceHardware-v0", config=..., **pol.hardware_env_kwargs())`` gives
+        the observation the policy expects.  The rig's own config gives the plant, whose nominal
+        model the base controller then uses.
         """
         kw = self.env_kwargs
-        return {"base": kw.get("base", "design1"), "residual_scale": float(kw["residual_scale"]),
-                "residual_space": kw.get("residual_space", "spool")}
+        out: dict[str, Any] = {"base": kw.get("base", "design1"), "residual_scale": float(kw["residual_scale"]),
+                               "residual_space": kw.get("residual_space", "spool")}
+        env_block = dict((kw.get("config") or {}).get("env") or {}) if isinstance(kw.get("config"), dict) else {}
+        for name in self._OBS_FIELDS:
+            if name in kw:
+                out[name] = kw[name]
+            elif name in env_block:
+                out[name] = env_block[name]
+        if "agent_period" in kw:
+            from pneumatic_env.params import PlantParams
+
+            plant_block = (kw.get("config") or {}).get("plant") or {} if isinstance(kw.get("config"), dict) else {}
+            dt = float(plant_block.get("control_period", PlantParams().control_period))  # as trained [s]
+            out["frame_skip"] = int(round(float(kw["agent_period"]) / dt))
+        return out
 
     def reset(self) -> None:
         """Forget the observation history: the next :meth:`predict` starts a new episode."""

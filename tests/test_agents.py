@@ -356,10 +356,13 @@ def test_shipped_policy_runs_on_the_emulated_hardware_env() -> None:
 
     pol = load_policy(SHIPPED)
     kw = pol.env_kwargs
-    env = gym.make("PneumaticForceHardware-v0", config="emulated", **pol.hardware_env_kwargs(), frame_skip=10,
-                   preview_steps=kw["preview_steps"], preview_dt=kw["preview_dt"], safety={"watchdog_timeout": 1.0})
+    # the documented recipe: hardware_env_kwargs() alone carries the agent period and the preview
+    hw_kw = pol.hardware_env_kwargs()
+    assert hw_kw["frame_skip"] == 10 and hw_kw["preview_steps"] == kw["preview_steps"]
+    env = gym.make("PneumaticForceHardware-v0", config="emulated", **hw_kw, safety={"watchdog_timeout": 1.0})
     try:
         assert env.observation_space.shape == (pol.n_obs,)
+        assert env.unwrapped.config.frame_skip == 10
         obs, _ = env.reset(seed=0)
         pol.reset()
         for _ in range(20):
