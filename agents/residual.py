@@ -107,12 +107,12 @@ class ResidualForceEnv(PneumaticForceEnv):
     def __init__(self, config: Any = None, render_mode: str | None = None,
                  base: str | Design1 | Design2 = "design1", residual_scale: float = 0.2,
                  agent_period: float = 1e-3, residual_space: str = "spool", nominal: Any = None,
-                 **overrides: Any) -> None:
+                 constraints: Any = None, **overrides: Any) -> None:
         cfg = residual_config(config, agent_period, residual_scale, residual_space, **overrides)
         self.base_controller = make_base_controller(base, cfg.plant if nominal is None else nominal)
         self._base_kind = int(self.base_controller.kind)
         space = CL.residual_space_code(residual_space, residual_scale, self._base_kind)
-        super().__init__(cfg, render_mode=render_mode)
+        super().__init__(cfg, render_mode=render_mode, constraints=constraints)
         self.residual_scale = float(residual_scale)
         self.residual_space = residual_space
         self.agent_period = float(agent_period)

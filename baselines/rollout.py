@@ -17,7 +17,7 @@ from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 from pneumatic_env.stability import check_log
 
-__all__ = ["ClosedLoopRun", "simulate", "simulate_batch", "force_metrics", "ZeroController"]
+__all__ = ["ClosedLoopRun", "simulate", "simulate_batch", "force_metrics", "ZeroController", "step_response"]
 
 
 class ZeroController:
@@ -119,3 +119,14 @@ def simulate_batch(plants: list[PlantParams], references: list[Reference], contr
     for i in range(m):
         check_log(LOG[i], plants[i], f"simulate_batch row {i}")
     return LOG
+
+
+def step_response(*args: object, **kwargs: object) -> object:
+    """A force step of one controller with rise time, overshoot and settling time.
+
+    :func:`baselines.step_response.step_response` (imported on call: that module imports this
+    one); returns a :class:`~baselines.step_response.StepResult`.
+    """
+    from .step_response import step_response as _step
+
+    return _step(*args, **kwargs)  # type: ignore[arg-type]
