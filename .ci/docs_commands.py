@@ -239,6 +239,28 @@ def run_file(cmds: list[Command], copy: Path, verbose: bool,
     return results
 
 
+def _editable_root() -> Path | None:
+    """The folder the active environment's ``pneumatic_env`` is installed from (None if absent)."""
+    out = subprocess.run([sys.executable, "-c", "import pneumatic_env, pathlib; "
+                          "print(pathlib.Path(pneumatic_env.__file__).resolve().parent.parent)"],
+                         capture_output=True, text=True, cwd=tempfile.gettempdir())
+    root = Path(out.stdout.strip()) if out.returncode == 0 and out.stdout.strip() else None
+    return root if root is not None and (root / "pyproject.toml").is_file() else None
+
+
+def _restore_editable(root: Path | None, page_cmds: list[Command]) -> None:
+    """Point the environment back at ``root`` after a page ran ``pip install -e`` in its copy.
+
+    A documented ``pip install -e ".[extra]"`` run in the page's temporary copy re-points the
+    editable install there; the copy is deleted after the page, so the next page would find no
+    package.  The extra's dependencies stay installed.
+    """
+    if root is None or not any(c.run and re.search(r"pip install\b.*\s-e\b", c.run) for c in page_cmds):
+        return
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "-e", str(root)],
+                   check=True, stdout=subprocess.DEVNULL)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command line of the check; 0 if every command succeeds."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -275,6 +297,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     failed = 0
     t_all = time.time()
+    editable = _editable_root() if args.keep is None else None
     for f in files:
         fc = [c for c in cmds if c.file == _rel(f, REPO)]
         if not fc:
@@ -307,6 +330,7 @@ def main(argv: list[str] | None = None) -> int:
         finally:
             if tmp is not None:
                 tmp.cleanup()
+                _restore_editable(editable, fc)
     n = sum(c.run is not None for c in cmds)
     print(f"docs_commands: {n - failed} of {n} command(s) ok in {time.time() - t_all:.0f} s"
           + (f", {failed} failed" if failed else ""))
