@@ -66,7 +66,7 @@ def main() -> None:
     for eng in ("local", "ray"):
         cmds[f"benchmark --plants {a.plants}, {eng}"] = [
             exe, "benchmark", "--preset", "wide", "--plants", str(a.plants), "--no-figures", "--no-progress",
-            "--engine", eng, "--out", str(tmp / f"bench_{eng}")]
+            "--engine", eng, "--output", str(tmp / f"bench_{eng}"), "--overwrite"]  # same folder every repeat
     if not a.skip_train:
         for eng in ("local", "ray"):
             cmds[f"train --seeds 0,1 ({a.timesteps} steps each), {eng}"] = [
