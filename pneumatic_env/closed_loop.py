@@ -329,7 +329,13 @@ def fill_obs(s: np.ndarray, p: np.ndarray, r: np.ndarray, cfg: np.ndarray, prev_
         fd, _ = ref_eval(r, t + (k + 1) * cfg[G_DTPREV])
         obs[j] = fd / fs
         j += 1
-    for i in range(j):
+    clip_obs(obs, j, clip)
+
+
+@njit(cache=True, error_model="numpy")
+def clip_obs(obs: np.ndarray, n: int, clip: float) -> None:
+    """Clip the first ``n`` observation entries to [-clip, clip] in place (the env's Box bounds)."""
+    for i in range(n):
         if obs[i] > clip:
             obs[i] = clip
         elif obs[i] < -clip:

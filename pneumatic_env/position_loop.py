@@ -340,12 +340,7 @@ def fill_obs(s: np.ndarray, p: np.ndarray, cfg: np.ndarray, prev_action: float, 
         obs[j + 1] = s[Y_FHAT] / cfg[Q_FS]
         obs[j + 2] = s[Y_UBASE] / p[K.P_UMAX]
         j += 3
-    clip = cfg[Q_OBSCLIP]
-    for i in range(j):
-        if obs[i] > clip:
-            obs[i] = clip
-        elif obs[i] < -clip:
-            obs[i] = -clip
+    CL.clip_obs(obs, j, cfg[Q_OBSCLIP])
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
