@@ -25,8 +25,10 @@ a wrong type raises :class:`~pneumatic_env.exceptions.ConfigError` naming it)::
       base_gains: {}            # other gains of the base controller, e.g. {K: [K_1, K_2]}
                                 # (Design1/Design2 fields; stored in the policy file)
       residual_space: spool     # spool (added to the spool command) | v (added to Design 1's
-                                # virtual input before the feedback linearization)
-      residual_scale: 1.0       # residual authority: fraction of u_max [-] (spool) or N/s (v)
+                                # virtual input before the feedback linearization) | gain
+                                # (Design 1's linearizing command times residual_scale ** a)
+      residual_scale: 1.0       # residual authority: fraction of u_max [-] (spool), N/s (v) or
+                                # the largest gain factor [-] (gain)
       agent_period: 0.001       # [s], a multiple of the 100 us control period
       max_episode_steps: 2000
       overrides: {preview_steps: 8, preview_dt: 0.005}   # EnvConfig / PlantParams fields
@@ -223,7 +225,7 @@ class TrainConfig:
 _SECTIONS = {"env": EnvSection, "normalize": NormalizeSection, "reward": RewardSection, "policy": PolicySection,
              "validation": ValidationSection, "checkpoint": CheckpointSection, "logging": LoggingSection}
 _CHOICES = {"lr_schedule": ("constant", "linear"), "algo": ("ppo", "sac"), "vec_env": ("dummy", "subproc", "native"), "env.base": ("design1", "design2"),
-            "env.residual_space": ("spool", "v"), "validation.selection": ("mean", "worst_row"),
+            "env.residual_space": ("spool", "v", "gain"), "validation.selection": ("mean", "worst_row"),
             "policy.activation": ("tanh", "relu", "elu"), "reward.kind": ("env", "abs")}
 _POSITIVE = {"total_timesteps", "n_envs", "torch_threads", "env.residual_scale", "env.agent_period",
              "env.max_episode_steps", "normalize.clip_obs", "normalize.clip_reward",

@@ -21,7 +21,7 @@ from numba import njit, prange
 from . import kernel as K
 from .references import ref_eval
 
-__all__ = ["step_row", "step_batch", "design1_law", "design2_law", "control_command", "residual_space_code",
+__all__ = ["step_row", "step_batch", "design1_law", "design1_law_dv", "design1_law_kv", "design2_law", "control_command", "residual_space_code",
            "RESIDUAL_SPACES", "N_CTRL", "N_CSTATE", "N_CFG"]
 
 # ---- controller parameter vector c ------------------------------------------------------
@@ -50,7 +50,7 @@ N_CSTATE = 6
 # ---- per-step configuration vector cfg ----------------------------------------------------
 G_N = 0  # control periods per agent step
 G_KIND = 1  # 0: agent alone, 1: Design 1 + residual, 2: Design 2 + residual
-G_SCALE = 2  # residual authority: fraction of u_max (spool space) or N/s (v space)
+G_SCALE = 2  # residual authority: fraction of u_max (spool), N/s (v) or the largest gain factor (gain)
 G_FS = 3  # observation force scale [N]
 G_DS = 4  # observation force-rate scale [N/s]
 G_IS = 5  # observation error-integral scale [N s]
@@ -61,10 +61,10 @@ G_DTPREV = 9  # preview spacing [s]
 G_OBSCLIP = 10  # observation clip
 G_K0 = 11  # read position in the noise block
 G_BASEOBS = 12  # 1: include the base command in the observation
-G_RSPACE = 13  # residual space: 0 spool command, 1 Design 1's virtual input v (see control_command)
+G_RSPACE = 13  # residual space: 0 spool command, 1 Design 1's virtual input v, 2 Design 1's gain (control_command)
 N_CFG = 14
 #: residual spaces by name -> code of cfg[G_RSPACE]
-RESIDUAL_SPACES = {"spool": 0, "v": 1}
+RESIDUAL_SPACES = {"spool": 0, "v": 1, "gain": 2}
 # ---- extra state slots (after the plant's) -------------------------------------------------
 X_FD = K.N_STATE + 0  # reference at the last sample [N]
 X_DFD = K.N_STATE + 1  # its derivative [N/s]
@@ -99,6 +99,20 @@ def design1_law_dv(plm: float, prm: float, xm: float, vf: float, fd: float, dfd:
     on the force rate with the same gain at every position, supply pressure and piston area.
     ``dv == 0`` is Design 1 exactly (the same floating-point operations).
     """
+    return design1_law_kv(plm, prm, xm, vf, fd, dfd, pn, c, cs, dt, dv, 1.0)
+
+
+@njit(cache=True, error_model="numpy")
+def design1_law_kv(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: float,
+                   pn: np.ndarray, c: np.ndarray, cs: np.ndarray, dt: float, dv: float,
+                   kg: float) -> float:
+    """:func:`design1_law_dv` with the linearizing command multiplied by ``kg`` [-] > 0.
+
+    u = kg (v + dv + alpha_n g) / (beta_n h), i.e. Design 1 with its model's beta_n replaced
+    by beta_n / kg: on a plant whose true beta is beta_n / kg the loop is linearized exactly
+    again (the ``"gain"`` residual space of :func:`control_command`).  ``kg == 1`` is
+    :func:`design1_law_dv` exactly (the same floating-point operations).
+    """
     force = pn[K.P_SL] * plm - pn[K.P_SR] * prm
     e = force - fd
     integ = cs[CS_I]
@@ -114,7 +128,10 @@ def design1_law_dv(plm: float, prm: float, xm: float, vf: float, fd: float, dfd:
     h = K.force_h(plm, prm, xm, direction, pn)
     if h < c[C_HMIN]:
         h = c[C_HMIN]
-    u = num / (c[C_BETA_N] * h)
+    if kg != 1.0:
+        u = kg * num / (c[C_BETA_N] * h)
+    else:
+        u = num / (c[C_BETA_N] * h)
     return _saturate_and_integrate(u, e, c, cs, dt, g, h, v)
 
 
@@ -175,7 +192,14 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
     * 0, spool: ``u = u_base + scale * umax * action`` (``scale`` a fraction of u_max);
     * 1, v (Design 1 only): ``dv = scale * action`` [N/s] is added to Design 1's virtual
       input before the division by ``beta_n h`` (see :func:`design1_law_dv`); ``u_base`` is
-      then Design 1's command without ``dv`` at the same h, ``u_res = u - u_base``.
+      then Design 1's command without ``dv`` at the same h, ``u_res = u - u_base``;
+    * 2, gain (Design 1 only): Design 1's linearizing command is multiplied by
+      ``kg = scale ** action`` (``scale`` > 1 the largest factor, so ``kg`` in
+      [1/scale, scale]), i.e. the model's beta_n becomes beta_n / kg (see
+      :func:`design1_law_kv`): the learned residual is a correction of the model, on a plant
+      whose true beta differs from beta_n the action ``log(beta_n / beta) / log(scale)``
+      restores the exact linearization.  ``u_base`` is Design 1's command (kg = 1) at the
+      same state, ``u_res = u - u_base``.
 
     The sum is clipped to +-``umax`` (the plant's spool limit).  A zero action gives exactly
     the base controller's command in both spaces.
@@ -192,6 +216,22 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
         if dv != 0.0:
             cu = c[C_UMAX]
             base = cs[CS_URAW] - dv / (c[C_BETA_N] * cs[CS_H])
+            if not math.isfinite(base):
+                base = 0.0
+            elif base > cu:
+                base = cu
+            elif base < -cu:
+                base = -cu
+        res = tot - base
+        u = tot
+    elif space == 2 and kind == 1:
+        kg = math.exp(math.log(scale) * action) if action != 0.0 else 1.0
+        tot = design1_law_kv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
+                             pn, c, cs, dt, 0.0, kg)
+        base = tot
+        if kg != 1.0:
+            cu = c[C_UMAX]
+            base = cs[CS_URAW] / kg
             if not math.isfinite(base):
                 base = 0.0
             elif base > cu:
@@ -218,7 +258,8 @@ def residual_space_code(space: str, scale: float, kind: int = 1) -> int:
     """Check a residual space name and its authority ``scale``; return the code of cfg[G_RSPACE].
 
     ``"spool"``: ``scale`` a fraction of u_max in [0, 2]; ``"v"``: ``scale`` [N/s] in
-    [0, 1e6], only on Design 1 (``kind`` 1: Design 2 has no virtual input).
+    [0, 1e6]; ``"gain"``: ``scale`` [-] the largest gain factor, in [1, 100]; ``"v"`` and
+    ``"gain"`` only on Design 1 (``kind`` 1: Design 2 has no virtual input, no model).
     """
     from .exceptions import ConfigError
 
@@ -235,6 +276,13 @@ def residual_space_code(space: str, scale: float, kind: int = 1) -> int:
         if kind != 1:
             raise ConfigError("residual_space='v' needs the Design 1 base controller (Design 2 has no "
                               "virtual input v)")
+    if space == "gain":
+        if not 1.0 <= scale <= 100.0:
+            raise ConfigError(f"residual_scale={scale}: must be in [1, 100] in the gain space (the largest "
+                              "factor on Design 1's linearizing command; 1 = no authority)")
+        if kind != 1:
+            raise ConfigError("residual_space='gain' needs the Design 1 base controller (Design 2 has no "
+                              "model to correct)")
     return RESIDUAL_SPACES[space]
 
 
