@@ -1,0 +1,267 @@
+"""A residual policy distilled from a privileged teacher (DAgger), for the ``gain`` residual space.
+
+In the ``gain`` residual space (:func:`pneumatic_env.closed_loop.control_command`) the action
+``a`` multiplies Design 1's linearizing command by ``kg = scale ** a``: Design 1 with its
+model's beta_n replaced by beta_n / kg.  On a plant whose true lumped flow coefficient is
+beta(t) the action
+
+    a*(t) = log(beta_n / beta(t)) / log(scale)          (clipped to [-1, 1])
+
+restores the exact feedback linearization.  A *teacher* that reads the simulator's beta(t)
+(state slot ``S_BETA_T``) can act so; a real rig cannot.  The *student* is the policy that
+ships: an MLP that sees only what the rig measures (the residual env's observation, through
+the same feature map and observation history as every other residual policy) and learns to
+output a*.  Training is supervised regression with dataset aggregation (DAgger, Ross et al.
+2011):
+
+1. round 0: the teacher's action (plus Gaussian noise ``noise`` [-]) drives ``n_envs`` plants
+   drawn from the training preset for ``episodes`` episodes of ``max_episode_steps`` agent
+   steps; every step records (stacked features, a*);
+2. the student is fitted to all data so far (mean squared error in a, Adam);
+3. rounds 1..``rounds``: the *student* drives (plus noise), so the data covers the states its
+   own estimation errors lead to; the teacher labels them; refit on the aggregate.
+
+The plants come from the training seeds (``seed + i``, below
+:data:`pneumatic_env.seeds.TRAINING_SEED_LIMIT`), never from the validation, tuning or test
+streams.  The result is an ordinary policy folder (:func:`agents.policy.save_policy`), so
+``load_policy``, the benchmark's ``--policy``, the vector env and the hardware env run it like
+any PPO policy.  ``pneumatic-force distill --config configs/train/residual_gain.yaml``
+(``docs/residual.md``) reads the env, history and network of a training config.
+
+Why not PPO alone: on the same recipe PPO's validation rms stayed at Design 1's level after
+3 M steps (``docs/residual.md``): the reward says only *that* the error is large, the teacher
+says *which* gain would have removed it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pneumatic_env import closed_loop as CL
+from pneumatic_env import kernel as K
+from pneumatic_env.exceptions import ConfigError
+
+__all__ = ["DistillSettings", "teacher_action", "collect", "fit", "distill"]
+
+
+@dataclass(frozen=True)
+class DistillSettings:
+    """DAgger settings (module docstring): counts, noise [-] on a, fit schedule."""
+
+    rounds: int = 3
+    episodes: int = 4
+    n_envs: int = 64
+    noise: float = 0.1
+    epochs: int = 6
+    batch_size: int = 2048
+    learning_rate: float = 1e-3
+    keep_every: int = 2  # record every k-th agent step (neighbouring steps are nearly equal)
+    seed: int = 0
+    steps: int | None = None  # agent steps per episode; None: the config's env.max_episode_steps
+
+    def __post_init__(self) -> None:
+        for name in ("rounds", "episodes", "n_envs", "epochs", "batch_size", "keep_every"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < (0 if name == "rounds" else 1):
+                raise ConfigError(f"distill {name}={v!r}: must be an integer >= {0 if name == 'rounds' else 1}")
+        if self.steps is not None and (isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 1):
+            raise ConfigError(f"distill steps={self.steps!r}: must be an integer >= 1 or None")
+        if not (math.isfinite(self.noise) and 0.0 <= self.noise <= 1.0):
+            raise ConfigError(f"distill noise={self.noise!r}: must be in [0, 1] (std of a)")
+        if not (math.isfinite(self.learning_rate) and self.learning_rate > 0):
+            raise ConfigError(f"distill learning_rate={self.learning_rate!r}: must be > 0")
+
+
+def teacher_action(venv: Any) -> np.ndarray:
+    """a* of every sub-env of a gain-space residual vector env, shape (N,), in [-1, 1]."""
+    beta_t = venv._s[:, K.S_BETA_T]
+    beta_n = venv._c[:, CL.C_BETA_N]
+    return np.clip(np.log(beta_n / beta_t) / math.log(venv.residual_scale), -1.0, 1.0)
+
+
+class _Student:
+    """The MLP (torch) and its input normalisation; ``predict`` on stacked features."""
+
+    def __init__(self, n_in: int, hidden: list[int], activation: str, seed: int) -> None:
+        import torch
+
+        torch.manual_seed(seed)
+        act = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU, "elu": torch.nn.ELU}[activation]
+        layers: list[Any] = []
+        w = n_in
+        for h in hidden:
+            layers += [torch.nn.Linear(w, h), act()]
+            w = h
+        layers.append(torch.nn.Linear(w, 1))
+        self.net = torch.nn.Sequential(*layers)
+        self.mean = np.zeros(n_in)
+        self.var = np.ones(n_in)
+        self.clip = 10.0
+        self.eps = 1e-8
+
+    def normalise(self, x: np.ndarray) -> np.ndarray:
+        return np.clip((x - self.mean) / np.sqrt(self.var + self.eps), -self.clip, self.clip).astype(np.float32)
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        import torch
+
+        with torch.no_grad():
+            out = self.net(torch.from_numpy(self.normalise(x))).numpy()[:, 0]
+        return np.clip(out.astype(np.float64), -1.0, 1.0)
+
+
+def collect(venv: Any, fmap: np.ndarray, frames: int, stride: int, steps: int, episodes: int,
+            student: _Student | None, noise: float, rng: np.random.Generator, keep_every: int,
+            progress: Any = None) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
+    """Run ``episodes`` episodes; return (stacked features, a*, stats) of every ``keep_every``-th step.
+
+    The behaviour action is the teacher's a* (``student`` None) or the student's prediction,
+    plus N(0, ``noise``^2), clipped to [-1, 1].  ``stats``: the rms force error [N] of the
+    behaviour and the rms of (behaviour - a*) [-].
+    """
+    from agents.history import History
+
+    n = venv.num_envs
+    hist = History(n, fmap.shape[0], frames, stride)
+    xs, ys = [], []
+    se = cnt = dev = 0.0
+    for _ in range(episodes):
+        obs, _ = venv.reset()
+        x = hist.reset(obs.astype(np.float64) @ fmap.T)
+        for k in range(steps):
+            target = teacher_action(venv)
+            act = target if student is None else student.predict(x)
+            if noise > 0:
+                act = act + noise * rng.standard_normal(n)
+            act = np.clip(act, -1.0, 1.0)
+            if k % keep_every == 0:
+                xs.append(x.astype(np.float32))
+                ys.append(target.astype(np.float32))
+            dev += float(np.sum((act - target) ** 2))
+            obs, _, term, trunc, info = venv.step(act.astype(np.float32)[:, None])
+            e = info["force_true"] - info["force_ref"] if "force_ref" in info else None
+            if e is not None:
+                se += float(np.sum(np.asarray(e) ** 2))
+            cnt += n
+            if np.any(term) or np.any(trunc):
+                raise ConfigError("distill: an episode ended early (divergence?); shorten max_episode_steps")
+            x = hist.push(obs.astype(np.float64) @ fmap.T)
+            if progress is not None:
+                progress.update(1)
+    stats = {"behaviour_rms_error_N": math.sqrt(se / cnt) if se else float("nan"),
+             "behaviour_vs_teacher_rms": math.sqrt(dev / cnt)}
+    return np.concatenate(xs), np.concatenate(ys), stats
+
+
+def fit(student: _Student, x: np.ndarray, y: np.ndarray, epochs: int, batch_size: int, lr: float,
+        rng: np.random.Generator) -> float:
+    """Fit the student to (x, y) by mean squared error; set its normalisation from x; return the last epoch's loss."""
+    import torch
+
+    student.mean = x.mean(axis=0).astype(np.float64)
+    student.var = x.var(axis=0).astype(np.float64)
+    xn = torch.from_numpy(student.normalise(x))
+    yt = torch.from_numpy(y.astype(np.float32))[:, None]
+    opt = torch.optim.Adam(student.net.parameters(), lr=lr)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, epochs * math.ceil(len(y) / batch_size)))
+    loss_val = float("nan")
+    for _ in range(epochs):
+        perm = torch.from_numpy(rng.permutation(len(y)))
+        tot = 0.0
+        for i in range(0, len(y), batch_size):
+            idx = perm[i:i + batch_size]
+            pred = torch.clamp(student.net(xn[idx]), -1.0, 1.0)
+            loss = torch.mean((pred - yt[idx]) ** 2)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            sched.step()
+            tot += float(loss.detach()) * len(idx)
+        loss_val = tot / len(y)
+    return loss_val
+
+
+def _export(student: _Student, fmap: np.ndarray, env_kwargs: dict[str, Any], frames: int, stride: int,
+            activation: str, meta: dict[str, Any]) -> Any:
+    from agents.policy import LoadedPolicy
+
+    layers = []
+    for m in student.net:
+        if hasattr(m, "weight"):
+            layers.append((m.weight.detach().numpy().astype(np.float64), m.bias.detach().numpy().astype(np.float64)))
+    return LoadedPolicy(env_kwargs=dict(env_kwargs), feature_matrix=fmap, obs_mean=student.mean, obs_var=student.var,
+                        clip_obs=student.clip, epsilon=student.eps, layers=layers, activation=activation,
+                        squash="clip", log_std=np.array([-3.0]), meta=meta, history_frames=frames,
+                        history_stride=stride)
+
+
+def distill(config: str | Path, output: str | Path, settings: DistillSettings = DistillSettings(),
+            progress: bool = True) -> dict[str, Any]:
+    """Distill the teacher into a policy for the training config ``config``; write it to ``output``.
+
+    ``config``: a training config (name in ``configs/train/`` or a path) whose ``env`` block
+    uses ``residual_space: gain`` on Design 1; its ``policy`` block gives the network
+    (``net_arch``, ``activation``) and the history (``history_frames``, ``history_stride``).
+    Writes ``output/policy.json`` + ``policy.npz`` (the last round's student) and
+    ``output/distill.json`` (settings, per-round statistics, wall time); returns the summary.
+    """
+    from tqdm.auto import tqdm
+
+    from agents.policy import feature_map, save_policy
+    from agents.residual_vector import ResidualForceVectorEnv
+    from agents.train import env_kwargs_of, load_train_config
+    from pneumatic_env.seeds import TRAINING_SEED_LIMIT
+
+    cfg = load_train_config(config)
+    if cfg.env.residual_space != "gain" or cfg.env.base != "design1":
+        raise ConfigError(f"{config}: distill needs env.residual_space 'gain' on base design1 "
+                          f"(got {cfg.env.residual_space!r} on {cfg.env.base!r}): the teacher's action "
+                          "log(beta_n / beta) / log(scale) is defined in the gain space only")
+    s = settings
+    if s.seed + s.n_envs > TRAINING_SEED_LIMIT:
+        raise ConfigError(f"distill seed {s.seed} + n_envs {s.n_envs} must stay below the training-seed limit "
+                          f"{TRAINING_SEED_LIMIT} (pneumatic_env.seeds)")
+    out = Path(output)
+    if out.exists() and any(out.iterdir()):
+        raise ConfigError(f"{out}: not empty; choose another --output (nothing was computed)")
+    kw = env_kwargs_of(cfg)
+    steps = int(cfg.env.max_episode_steps) if s.steps is None else s.steps
+    frames, stride = cfg.policy.history_frames, cfg.policy.history_stride
+    venv = ResidualForceVectorEnv(num_envs=s.n_envs, max_episode_steps=None, **kw)
+    venv.reset(seed=[s.seed + i for i in range(s.n_envs)])
+    fmap = feature_map(int(venv.single_observation_space.shape[0]), int(kw.get("preview_steps", 0)))
+    student = _Student(fmap.shape[0] * frames, list(cfg.policy.net_arch), cfg.policy.activation, s.seed)
+    rng = np.random.default_rng(s.seed)
+    t0 = time.time()
+    xs: list[np.ndarray] = []
+    ys: list[np.ndarray] = []
+    rounds = []
+    total = (s.rounds + 1) * s.episodes * steps
+    with tqdm(total=total, desc="distill: agent steps", unit="step", disable=not progress, dynamic_ncols=True) as bar:
+        for r in range(s.rounds + 1):
+            x, y, stats = collect(venv, fmap, frames, stride, steps, s.episodes, None if r == 0 else student,
+                                  s.noise, rng, s.keep_every, bar)
+            xs.append(x)
+            ys.append(y)
+            X, Y = np.concatenate(xs), np.concatenate(ys)
+            loss = fit(student, X, Y, s.epochs, s.batch_size, s.learning_rate, rng)
+            rounds.append({"round": r, "driver": "teacher" if r == 0 else "student", "samples": int(len(Y)),
+                           "fit_mse": loss, "fit_rms_a": math.sqrt(loss), **stats})
+            bar.set_postfix_str(f"round {r}: fit rms(a) {math.sqrt(loss):.3f}")
+    venv.close()
+    wall = time.time() - t0
+    meta = {"algo": "distill", "trained_by": "agents.distill (DAgger from the beta teacher)",
+            "train_config": str(config), "distill": s.__dict__, "rounds": rounds}
+    pol = _export(student, fmap, kw, frames, stride, cfg.policy.activation, meta)
+    save_policy(pol, out)
+    summary = {"output": str(out), "wall_time_s": wall, "agent_steps": total,
+               "agent_steps_per_s": total / wall, "rounds": rounds, "settings": s.__dict__}
+    (out / "distill.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary

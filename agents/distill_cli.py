@@ -1,0 +1,44 @@
+"""``pneumatic-force distill``: a gain-space residual policy distilled from the beta teacher.
+
+A light module (argument parsing only) so that ``pneumatic-force --help`` does not load numba,
+torch or the envs; the work is :func:`agents.distill.distill` (procedure in its docstring and
+``docs/residual.md``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+__all__ = ["add_arguments", "main"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``pneumatic-force distill``."""
+    parser.add_argument("--config", default="residual_gain",
+                        help="training config (name in configs/train/ or a YAML path) with env.residual_space "
+                             "'gain' on design1; its policy block gives the network and the history "
+                             "(default residual_gain)")
+    parser.add_argument("-o", "--output", "--out", dest="out", default="runs/residual_distill",
+                        help="output folder of the policy (must be new or empty; default runs/residual_distill)")
+    parser.add_argument("--rounds", type=int, default=3, help="DAgger rounds after the teacher's (default 3)")
+    parser.add_argument("--episodes", type=int, default=3, help="episodes per round (default 3)")
+    parser.add_argument("--n-envs", type=int, default=64, help="plants simulated side by side (default 64)")
+    parser.add_argument("--epochs", type=int, default=6, help="fit epochs per round (default 6)")
+    parser.add_argument("--noise", type=float, default=0.1, help="std of the exploration noise on a [-] (default 0.1)")
+    parser.add_argument("--seed", type=int, default=0, help="first training plant seed (plants seed + i; default 0)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the distillation and print its summary (JSON)."""
+    from agents.distill import DistillSettings, distill
+
+    settings = DistillSettings(rounds=args.rounds, episodes=args.episodes, n_envs=args.n_envs, epochs=args.epochs,
+                               noise=args.noise, seed=args.seed)
+    summary = distill(args.config, args.out, settings, progress=not args.no_progress)
+    print(json.dumps({k: summary[k] for k in ("output", "wall_time_s", "agent_steps", "agent_steps_per_s")}))
+    for r in summary["rounds"]:
+        print(f"round {r['round']} ({r['driver']}): {r['samples']} samples, fit rms(a) {r['fit_rms_a']:.3f}, "
+              f"behaviour rms error {r['behaviour_rms_error_N']:.2f} N")
+    return 0
