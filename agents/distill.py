@@ -55,8 +55,8 @@ __all__ = ["DistillSettings", "teacher_action", "collect", "fit", "distill"]
 class DistillSettings:
     """DAgger settings (module docstring): counts, noise [-] on a, fit schedule."""
 
-    rounds: int = 3
-    episodes: int = 4
+    rounds: int = 4
+    episodes: int = 3
     n_envs: int = 64
     noise: float = 0.1
     epochs: int = 6

@@ -21,7 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(default residual_gain)")
     parser.add_argument("-o", "--output", "--out", dest="out", default="runs/residual_distill",
                         help="output folder of the policy (must be new or empty; default runs/residual_distill)")
-    parser.add_argument("--rounds", type=int, default=3, help="DAgger rounds after the teacher's (default 3)")
+    parser.add_argument("--rounds", type=int, default=4, help="DAgger rounds after the teacher's (default 4)")
     parser.add_argument("--episodes", type=int, default=3, help="episodes per round (default 3)")
     parser.add_argument("--n-envs", type=int, default=64, help="plants simulated side by side (default 64)")
     parser.add_argument("--epochs", type=int, default=6, help="fit epochs per round (default 6)")

@@ -44,7 +44,7 @@ def test_tiny_distillation_writes_a_loadable_gain_policy(tmp_path: Path) -> None
     assert [r["driver"] for r in summary["rounds"]] == ["teacher", "student"]
     assert summary["rounds"][1]["samples"] == 2 * 4 * 30
     pol = load_policy(out)
-    assert pol.env_kwargs["residual_space"] == "gain" and pol.history_frames == 8
+    assert pol.env_kwargs["residual_space"] == "gain" and pol.history_frames == 16
     env = pol.make_env()
     obs, _ = env.reset(seed=0)
     pol.reset()
