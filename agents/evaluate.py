@@ -28,6 +28,7 @@ from typing import Any, Protocol
 import numpy as np
 from numba import njit, prange
 
+from baselines.scenarios import PAPER_SUITE  # (table, label, reference) rows, defined there once
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
@@ -47,13 +48,6 @@ __all__ = [
     "suite_table",
 ]
 
-#: (table, label, reference) rows; the 90 N 1 Hz sine is in both tables and computed once.
-PAPER_SUITE: tuple[tuple[str, str, Reference], ...] = (
-    *(("Table 3", f"sine {a} N 1 Hz", Reference("sine", float(a), 1.0)) for a in (75, 80, 85, 90, 95, 100)),
-    *(("Table 4", f"sine 90 N {f:g} Hz", Reference("sine", 90.0, f)) for f in (0.5, 1.5, 2.0, 2.5, 3.0)),
-    ("Fig. 7", "triangle 90 N 1 Hz", Reference("triangle", 90.0, 1.0)),
-    ("Fig. 8", "tooth 90 N 1 Hz", Reference("tooth", 90.0, 1.0)),
-)
 #: held-out seeds of the shipped evaluation (training never draws from these streams)
 TEST_PLANT_SEED = TEST_SEED  # pneumatic_env.seeds.TEST_SEED (20 240 917)
 TEST_NOISE_SEED0 = 7_000_000

@@ -2,15 +2,17 @@
 
 The classical rows (Design 1, Design 2, "none") are split **by plants**: task j gets plants
 ``[a_j, b_j)`` with their own noise seeds ``seed + i`` and runs the same jitted batch runner
-as the local engine (:func:`baselines.benchmark.run_classical`) on them.  Every row's
+as the local engine (:func:`baselines.benchmark.run.run_classical`) on them.  Every row's
 rollout depends only on its (plant, reference, controller, noise seed), so the gathered
 arrays are bit for bit the local engine's (``tests/test_distributed.py``).  A learned
 policy's rows are split into groups of the local engine's own policy batches
-(``baselines.benchmark._POLICY_CHUNK`` rows, scenario-major), so every call of the policy
-sees the same batch as locally and its float results are the same too.
+(``baselines.benchmark.run.POLICY_CHUNK`` rows, scenario-major) through the local engine's own
+loop (:func:`baselines.benchmark.run.policy_rows`), so every call of the policy sees the same
+batch as locally and its float results are the same too.
 
-Workers: each task imports the project inside the task (which registers the Gymnasium ids
-and points numba at the source-hash keyed cache ``~/.cache/pneumatic-force/numba-<hash>``),
+Workers: a worker imports this module to run its first task, and with it the project (which
+registers the Gymnasium ids and points numba at the source-hash keyed cache
+``~/.cache/pneumatic-force/numba-<hash>``),
 so a worker loads the compiled kernels from that disk cache on its first task and keeps
 them in memory for every later task (Ray reuses worker processes); each task limits
 numba's threads to its CPU reservation.  The policy goes to the workers as the bytes of its
@@ -27,13 +29,32 @@ import math
 import os
 import socket
 import tarfile
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 
+from agents.policy import load_policy
+from pneumatic_env.engines import ray_session, unpack_folder, worker_threads
 from pneumatic_env.exceptions import PolicyLoadError
+
+from .benchmark.run import (
+    N_ACC,
+    POLICY_CHUNK,
+    SuiteResult,
+    accumulate,
+    advance_rows,
+    finish_stats,
+    make_controllers,
+    policy_rows,
+    progress_bar,
+    run_classical,
+)
+from .benchmark.suite import POLICY_ID
+from .nominal import policy_on_nominal
 
 __all__ = ["plant_chunks", "policy_bytes", "run_suite_ray", "default_chunk_plants"]
 
@@ -73,19 +94,12 @@ def _policy_from_bytes(data: bytes) -> Any:
     """Load (once per worker process) the policy shipped as :func:`policy_bytes`."""
     key = hashlib.sha256(data).hexdigest()
     if key not in _WORKER_POLICIES:
-        import tempfile
-
-        from agents.policy import load_policy
-        from pneumatic_env.engines import unpack_folder
-
         with tempfile.TemporaryDirectory(prefix="pneumatic-policy-") as tmp:
             _WORKER_POLICIES[key] = load_policy(unpack_folder(data, tmp))
     return _WORKER_POLICIES[key]
 
 
 def _diagnostics(dispatcher: Any, compiled_before: bool) -> dict[str, Any]:
-    import numba
-
     st = dispatcher.stats
     return {"pid": os.getpid(), "host": socket.gethostname(), "numba_cache_dir": str(numba.config.CACHE_DIR),
             "compiled_before": compiled_before, "cache_hits": int(sum(st.cache_hits.values())),
@@ -95,17 +109,13 @@ def _diagnostics(dispatcher: Any, compiled_before: bool) -> dict[str, Any]:
 def _classical_task(ids: list[str], nominal: Any, preset: str, scenarios: list[Any], plants: list[Any],
                     seeds: list[int], duration: float, t_start: float, trace: list[str],
                     num_cpus: float) -> dict[str, Any]:
-    """One chunk of plants through :func:`baselines.benchmark.run_classical` (runs in a worker)."""
-    import pneumatic_env  # noqa: F401  (registers the envs, sets the numba cache folder)
-    from baselines import benchmark as B
-    from pneumatic_env.engines import worker_threads
-
+    """One chunk of plants through :func:`baselines.benchmark.run.run_classical` (runs in a worker)."""
     worker_threads(num_cpus)
-    before = len(B._advance.overloads) > 0
-    res = B.run_classical(B.make_controllers(ids, nominal, preset), scenarios, plants, seeds, duration, t_start,
-                          trace)
+    before = len(advance_rows.overloads) > 0
+    res = run_classical(make_controllers(ids, nominal, preset), scenarios, plants, seeds, duration, t_start,
+                        trace)
     return {"peak": res.peak, "rms": res.rms, "saturation": res.saturation, "traces": res.traces,
-            "diag": _diagnostics(B._advance, before)}
+            "diag": _diagnostics(advance_rows, before)}
 
 
 def _policy_task(data: bytes, nominal: Any, jobs: list[tuple[int, int]], scenarios: list[Any],
@@ -114,34 +124,13 @@ def _policy_task(data: bytes, nominal: Any, jobs: list[tuple[int, int]], scenari
     """Policy rows ``jobs`` [(scenario, plant)], in the local engine's batches of ``chunk_rows``;
     the policy's base controller runs on the preset's ``nominal`` model, as in the local engine.
     """
-    import pneumatic_env  # noqa: F401
-    from agents.evaluate import policy_logs
-    from baselines import benchmark as B
-    from pneumatic_env import closed_loop as CL
-    from pneumatic_env.engines import worker_threads
-
     worker_threads(num_cpus)
-    before = len(B._accumulate.overloads) > 0
-    from baselines.nominal import policy_on_nominal
-
+    before = len(accumulate.overloads) > 0
     policy = policy_on_nominal(_policy_from_bytes(data), nominal)
-    dt = plants[0].control_period
-    n, k_start = B._steps(duration, t_start, dt)
-    acc = np.zeros((len(jobs), B._ACC))
+    acc = np.zeros((len(jobs), N_ACC))
     traces: dict[tuple[str, str], np.ndarray] = {}
-    want = set(trace)
-    for j0 in range(0, len(jobs), chunk_rows):
-        part = jobs[j0:j0 + chunk_rows]
-        logs = np.asarray(policy_logs(policy, [plants[p] for _, p in part],
-                                      [scenarios[s].reference() for s, _ in part],
-                                      [int(seeds[p]) for _, p in part], duration))
-        if logs.shape != (len(part), n, CL.N_LOG):
-            raise PolicyLoadError(f"policy_logs returned shape {logs.shape}, expected {(len(part), n, CL.N_LOG)}")
-        for k, ((s, p), log) in enumerate(zip(part, logs, strict=True)):
-            B._accumulate(np.ascontiguousarray(log), n, 0, k_start, plants[p].spool_max, acc[j0 + k])
-            if p == 0 and scenarios[s].id in want:
-                traces[(scenarios[s].id, B._POLICY_ID)] = log.copy()
-    return {"acc": acc, "traces": traces, "diag": _diagnostics(B._accumulate, before)}
+    policy_rows(policy, jobs, scenarios, plants, seeds, duration, t_start, chunk_rows, acc, traces, trace)
+    return {"acc": acc, "traces": traces, "diag": _diagnostics(accumulate, before)}
 
 
 # ---- driver side ---------------------------------------------------------------------------
@@ -167,12 +156,9 @@ def run_suite_ray(plan: Any, plants: Sequence[Any], seeds: Sequence[int], traced
                   chunk_plants: int | None = None) -> tuple[Any, dict[str, Any]]:
     """Run ``plan`` (a :class:`baselines.benchmark.BenchmarkPlan`) on Ray; (SuiteResult, engine info).
 
-    The result is the one :func:`baselines.benchmark.run_classical` /
-    :func:`~baselines.benchmark.run_policy` give locally on the same plants and seeds.
+    The result is the one :func:`baselines.benchmark.run.run_classical` /
+    :func:`~baselines.benchmark.run.run_policy` give locally on the same plants and seeds.
     """
-    from baselines import benchmark as B
-    from pneumatic_env.engines import ray_session
-
     ids = list(plan.controller_ids)
     scen = list(plan.scenarios)
     ns, npl = len(scen), len(plants)
@@ -196,15 +182,15 @@ def run_suite_ray(plan: Any, plants: Sequence[Any], seeds: Sequence[int], traced
         if plan.policy is not None:
             data_ref = ray.put(policy_bytes(plan.policy_path))
             jobs = [(s, p) for s in range(ns) for p in range(npl)]
-            per_task = B._POLICY_CHUNK * max(1, math.ceil(chunk * ns / B._POLICY_CHUNK))
+            per_task = POLICY_CHUNK * max(1, math.ceil(chunk * ns / POLICY_CHUNK))
             for j0 in range(0, len(jobs), per_task):
                 part = jobs[j0:j0 + per_task]
                 ref = remote_p.remote(data_ref, nominal, part, scen, list(plants), list(seeds), plan.duration,
-                                      plan.window_start, list(traced), B._POLICY_CHUNK, cpus_per_task)
+                                      plan.window_start, list(traced), POLICY_CHUNK, cpus_per_task)
                 refs.append(ref)
                 sizes[ref] = len(part)
                 kinds[ref] = ("policy", j0, j0 + len(part))
-        bar = B._progress(sum(sizes.values()), f"ray: {len(refs)} tasks", plan.progress, "rollout")
+        bar = progress_bar(sum(sizes.values()), f"ray: {len(refs)} tasks", plan.progress, "rollout")
         with bar:
             got = _gather(ray, refs, bar, sizes)
     info["tasks"] = len(refs)
@@ -216,7 +202,7 @@ def run_suite_ray(plan: Any, plants: Sequence[Any], seeds: Sequence[int], traced
         traces: dict[tuple[str, str], np.ndarray] = {}
         for g in parts:
             traces.update(g["traces"])
-        res = B.SuiteResult(ids, scen, *(np.concatenate([g[k] for g in parts], axis=2)
+        res = SuiteResult(ids, scen, *(np.concatenate([g[k] for g in parts], axis=2)
                                          for k in ("peak", "rms", "saturation")), traces)
     if plan.policy is not None:
         parts = [got[r] for r in refs if kinds[r][0] == "policy"]
@@ -224,7 +210,7 @@ def run_suite_ray(plan: Any, plants: Sequence[Any], seeds: Sequence[int], traced
         traces = {}
         for g in parts:
             traces.update(g["traces"])
-        peak, rms, sat = B._finish(acc, (1, ns, npl))
-        pres = B.SuiteResult([B._POLICY_ID], scen, peak, rms, sat, traces)
+        peak, rms, sat = finish_stats(acc, (1, ns, npl))
+        pres = SuiteResult([POLICY_ID], scen, peak, rms, sat, traces)
         res = pres if res is None else res.merge(pres)
     return res, info

@@ -435,7 +435,7 @@ def main(args: argparse.Namespace) -> int:
         freqs = np.logspace(math.log10(args.fmin), math.log10(args.fmax), args.points)
     policy = None
     if "policy" in loops:
-        from .benchmark import _load_policy
+        from .benchmark.run import load_policy_arg as _load_policy
 
         if args.policy is None:
             raise ConfigError("--loop policy needs --policy PATH")

@@ -6,7 +6,9 @@ each plant drawn with ``--plants N``.  Fields the scenario does not override kee
 value (for a randomized preset: the drawn load case, friction, noise ...).
 
 * :data:`PAPER_SCENARIOS` (group ``paper``): Tables 3 and 4 and the triangle and tooth of
-  Figs. 7-8, references only (the plant's own load case).
+  Figs. 7-8, references only (the plant's own load case).  This is the one definition of the
+  paper suite: :data:`PAPER_SUITE` is the same rows as (table, label, reference) triples, the
+  form :mod:`agents.evaluate` tabulates.
 * :data:`ROBUSTNESS_SCENARIOS` (group ``robustness``): references and loads beyond the
   paper's rows, each with a stable id documented in ``docs/benchmark.md``: faster sines
   (4-5 Hz), small and large amplitudes (20-150 N), a chirp, steps, smooth random references,
@@ -32,6 +34,7 @@ __all__ = [
     "PaperRow",
     "Scenario",
     "PAPER_SCENARIOS",
+    "PAPER_SUITE",
     "ROBUSTNESS_SCENARIOS",
     "ALL_SCENARIOS",
 ]
@@ -159,7 +162,7 @@ def _build_paper() -> tuple[Scenario, ...]:
             continue  # Table 3's 90 N row
         out.append(Scenario(_sid("sine", _T4_AMP, f), "sine", _T4_AMP, f, ("4",), fig.get((_T4_AMP, f))))
     # Figs. 7 and 8: amplitude and period chosen here (the paper gives neither).
-    # Same choice as agents.evaluate.PAPER_SUITE (90 N, 1 Hz).  The tooth drops at t = 0.5,
+    # 90 N (Table 4's amplitude), 1 Hz (Table 3's frequency).  The tooth drops at t = 0.5,
     # 1.5, 2.5 s: two drops inside the default window [1, 3] s, none at its edges.
     out.append(Scenario(_sid("triangle", 90.0, 1.0), "triangle", 90.0, 1.0, (), "7"))
     out.append(Scenario(_sid("tooth", 90.0, 1.0), "tooth", 90.0, 1.0, (), "8"))
@@ -168,6 +171,21 @@ def _build_paper() -> tuple[Scenario, ...]:
 
 #: Every scenario of the paper suite, in report order.
 PAPER_SCENARIOS: tuple[Scenario, ...] = _build_paper()
+
+
+def _paper_table(s: Scenario) -> str:
+    if "3" in s.tables:
+        return "Table 3"
+    if "4" in s.tables:
+        return "Table 4"
+    return f"Fig. {s.figure}"
+
+
+#: The paper suite as (table, label, reference) rows, in :data:`PAPER_SCENARIOS`' order:
+#: ("Table 3", "sine 75 N 1 Hz", Reference(...)), ..., ("Fig. 8", "tooth 90 N 1 Hz", ...).
+#: The 90 N 1 Hz sine of both tables is one row, labelled "Table 3".
+PAPER_SUITE: tuple[tuple[str, str, Reference], ...] = tuple(
+    (_paper_table(s), s.describe(), s.reference()) for s in PAPER_SCENARIOS)
 
 # Smooth random references: six sines each, drawn once with
 # pneumatic_env.references.random_reference(numpy.random.default_rng(seed), amplitude, f_max)

@@ -218,7 +218,7 @@ def main(args: argparse.Namespace) -> int:
     if bad:
         raise ConfigError(f"--controller {args.controller!r}: each must be design1 or design2")
     if args.policy is not None:
-        from .benchmark import _load_policy
+        from .benchmark.run import load_policy_arg as _load_policy
 
         specs.append(_load_policy(args.policy))
     if not specs:

@@ -28,7 +28,8 @@ by tuning its gains on the same plant distribution, not only with the paper's. T
 
 The result goes to ``configs/tuned/design1_<preset>.yaml`` (the gains, the command, seed, plant
 count, scenarios, both scores and the best candidates), which the benchmark's
-``design1_tuned`` controller reads.
+``design1_tuned`` controller reads (the file format, reading and writing: :mod:`baselines.tuned`,
+whose names this module re-exports).
 """
 
 from __future__ import annotations
@@ -47,17 +48,20 @@ from typing import Any
 import numpy as np
 import yaml
 
-from pneumatic_env.config import CONFIG_DIR, load_config, preset_path
+from pneumatic_env.config import load_config, preset_path
 from pneumatic_env.exceptions import ConfigError
-from pneumatic_env.seeds import TUNE_SEED
+from pneumatic_env.seeds import TUNE_SEED, seed_role
 
+from .benchmark.run import run_classical
+from .benchmark.suite import draw_plants, noise_seeds, resolve_scenarios
 from .design1 import PAPER_K, Design1
+from .nominal import nominal_model
+from .tuned import TUNED_DIR, TUNED_FORMAT, load_tuned, tuned_design1, tuned_path, write_tuned
 
-__all__ = ["TUNED_DIR", "WORST_TOLERANCE", "Candidate", "tuned_path", "load_tuned", "tuned_design1",
-           "STAGE1_K1", "STAGE1_K2", "STAGE1_KAPPA", "stage1_grid", "stage2_grid", "score", "select", "tune", "add_arguments", "main"]
+__all__ = ["TUNED_DIR", "WORST_TOLERANCE", "Candidate", "tuned_path", "load_tuned", "tuned_design1", "write_tuned",
+           "STAGE1_K1", "STAGE1_K2", "STAGE1_KAPPA", "stage1_grid", "stage2_grid", "score", "select", "tune",
+           "add_arguments", "main"]
 
-#: Folder of the tuned-gains files.
-TUNED_DIR = CONFIG_DIR / "tuned"
 #: Shortlist: candidates whose worst-row ratio is within this of the best one [-].
 WORST_TOLERANCE = 0.02
 _PAPER_KAPPA_REL = 0.5
@@ -65,7 +69,6 @@ _PAPER_KAPPA_REL = 0.5
 STAGE1_K1 = (1.0, 2.0, 4.0, 8.0, 16.0)
 STAGE1_K2 = (1.0, 2.0, 3.0)
 STAGE1_KAPPA = (0.5, 1.5)
-_FORMAT = "pneumatic-force design1_tuned gains"
 
 
 @dataclass(frozen=True)
@@ -129,49 +132,10 @@ def select(scores: Sequence[tuple[float, float]], tolerance: float = WORST_TOLER
     return min(short, key=lambda i: (scores[i][1], scores[i][0], i))
 
 
-def tuned_path(preset: str | Path) -> Path:
-    """``configs/tuned/design1_<preset stem>.yaml``."""
-    return TUNED_DIR / f"design1_{Path(str(preset)).stem}.yaml"
-
-
-def load_tuned(preset: str | Path) -> dict[str, Any]:
-    """The tuned-gains file of ``preset`` as a dict; a clear error naming the command if absent."""
-    path = tuned_path(preset)
-    stem = Path(str(preset)).stem
-    if not path.exists():
-        raise ConfigError(f"design1_tuned: no tuned gains for preset {stem!r} ({path} does not exist); "
-                          f"make them with `pneumatic-force tune --preset {preset}` (about a quarter of an "
-                          "hour on two cores for a randomized preset)")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
-    if not isinstance(data, dict) or data.get("format") != _FORMAT or not isinstance(data.get("gains"), dict):
-        raise ConfigError(f"{path}: not a design1_tuned gains file (format {_FORMAT!r} with a gains block)")
-    g = data["gains"]
-    bad = set(g) - {"K", "kappa_rel", "h_min"}
-    if bad:
-        raise ConfigError(f"{path}: gains: unknown key(s) {sorted(bad)}; allowed K, kappa_rel, h_min")
-    return data
-
-
-def tuned_design1(preset: str | Path, nominal: Any) -> Design1:
-    """Design 1 with ``preset``'s tuned gains on the nominal model ``nominal`` (a NominalModel)."""
-    g = dict(load_tuned(preset)["gains"])
-    if "K" in g:
-        k = g["K"]
-        if not (isinstance(k, list | tuple) and len(k) == 2):
-            raise ConfigError(f"{tuned_path(preset)}: gains.K must be [K_1, K_2]")
-        g["K"] = (float(k[0]), float(k[1]))
-    return nominal.design1(**g)
-
-
 # ---- the search ------------------------------------------------------------------------------
 def _evaluate(cands: Sequence[Candidate], nominal: Any, scenarios: Sequence[Any], plants: Sequence[Any],
               seeds: Sequence[int], progress: bool, base: tuple[np.ndarray, np.ndarray] | None
               ) -> tuple[list[tuple[float, float]], tuple[np.ndarray, np.ndarray], np.ndarray]:
-    from .benchmark import run_classical
-
     ctrls: dict[str, Design1] = {}
     if base is None:
         ctrls["design1"] = nominal.design1()
@@ -191,11 +155,6 @@ def _evaluate(cands: Sequence[Candidate], nominal: Any, scenarios: Sequence[Any]
 def tune(preset: str, n_plants: int, seed: int, scenarios: str = "all", progress: bool = True,
          log: Any = print) -> dict[str, Any]:
     """Run the two-stage search (module docstring); return the file's content (not written)."""
-    from pneumatic_env.seeds import seed_role
-
-    from .benchmark import draw_plants, noise_seeds, resolve_scenarios
-    from .nominal import nominal_model
-
     path = preset_path(preset)
     cfg = load_config(path)
     nominal = nominal_model(path)
@@ -222,7 +181,7 @@ def tune(preset: str, n_plants: int, seed: int, scenarios: str = "all", progress
     order = sorted(range(len(cands)), key=lambda i: (scores[i][0] > min(w for w, _ in scores) + WORST_TOLERANCE,
                                                       scores[i][1]))
     return {
-        "format": _FORMAT,
+        "format": TUNED_FORMAT,
         "preset": path.stem,
         "command": ["pneumatic-force", "tune", "--preset", str(preset), "--plants", str(n_plants), "--seed",
                     str(seed), "--scenarios", scenarios],
@@ -255,17 +214,6 @@ def _commit() -> str | None:
         return None
 
 
-def write_tuned(data: dict[str, Any], path: Path) -> Path:
-    """Write a tuned-gains file (atomic: a temporary file renamed into place)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    head = (f"# Design 1 gains tuned for preset {data['preset']!r} by `{' '.join(data['command'])}`\n"
-            "# (procedure: baselines/tuning.py, docs/benchmark.md). Read by the benchmark's design1_tuned.\n")
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(head + yaml.safe_dump(data, sort_keys=False, width=110))
-    tmp.replace(path)
-    return path
-
-
 # ---- command line ----------------------------------------------------------------------------
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``pneumatic-force tune``."""
@@ -286,8 +234,6 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError(f"--plants={args.plants}: must be an integer >= 1")
     if args.seed < 0:
         raise ConfigError(f"--seed={args.seed}: must be >= 0")
-    from .benchmark import resolve_scenarios
-
     resolve_scenarios(args.scenarios)
     preset_path(args.preset)
     out = Path(args.output) if args.output else tuned_path(args.preset)

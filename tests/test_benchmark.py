@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from baselines import benchmark as B
+from baselines.benchmark import pipeline as BP
 from baselines.design1 import Design1
 from baselines.design2 import Design2
 from baselines.rollout import force_metrics, simulate
@@ -296,7 +297,7 @@ def no_work(monkeypatch: pytest.MonkeyPatch) -> None:
         raise AssertionError("simulation work started before the arguments were checked")
 
     for name in ("run_classical", "run_policy", "draw_plants"):
-        monkeypatch.setattr(B, name, boom)
+        monkeypatch.setattr(BP, name, boom)
 
 
 def _garbage(tmp_path: Path) -> str:
