@@ -184,6 +184,36 @@ def test_schema_checker_refuses_broken_results(tmp_path: Path) -> None:
             B.check_results_schema(bad)
 
 
+def test_read_results_loads_a_run_and_names_what_is_wrong(tmp_path: Path) -> None:
+    """read_results gives back what the run wrote; a broken file is a ConfigError naming it."""
+    res = _run(tmp_path, "--scenarios", "sine_75N_1Hz", "--no-figures")
+    assert B.read_results(tmp_path / "out") == res == B.read_results(tmp_path / "out" / "results.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(ConfigError, match="bad.json: not valid JSON"):
+        B.read_results(bad)
+    bad.write_text(json.dumps({**res, "rows": []}))
+    with pytest.raises(ConfigError, match="results.rows: empty"):
+        B.read_results(bad)
+    with pytest.raises(ConfigError, match="cannot be read"):
+        B.read_results(tmp_path / "missing.json")
+
+
+def test_the_paper_suite_is_defined_once() -> None:
+    """agents.evaluate tabulates the benchmark's own paper scenarios, in the paper's rows."""
+    from agents.evaluate import PAPER_SUITE
+    from baselines.scenarios import PAPER_SCENARIOS
+
+    assert [ref for _, _, ref in PAPER_SUITE] == [s.reference() for s in B.SCENARIOS]
+    assert list(B.SCENARIOS) == list(PAPER_SCENARIOS)
+    t3 = [(r.amplitude, r.frequency) for t, _, r in PAPER_SUITE if t == "Table 3"]
+    t4 = [(r.amplitude, r.frequency) for t, _, r in PAPER_SUITE if t == "Table 4"]
+    assert t3 == [(float(a), 1.0) for a in T3_AMPS]
+    assert t4 == [(90.0, f) for f in T4_FREQS if f != 1.0]  # 90 N 1 Hz is Table 3's row
+    assert [(t, lab) for t, lab, _ in PAPER_SUITE[-2:]] == [("Fig. 7", "triangle 90 N 1 Hz"),
+                                                             ("Fig. 8", "tooth 90 N 1 Hz")]
+
+
 # ---- determinism, plants and noise -------------------------------------------------------
 def test_same_seed_same_numbers(tmp_path: Path, random_preset: str) -> None:
     """The same seed gives identical rows; another seed gives other numbers."""

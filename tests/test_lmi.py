@@ -18,7 +18,6 @@ from baselines.lmi import (
     Design2Envelope,
     DRegion,
     LmiResult,
-    _input_gain_h,
     closed_loop_poles,
     compare_design2,
     d_stability_margin,
@@ -29,6 +28,7 @@ from baselines.lmi import (
     synthesize_design2,
     synthesize_gains,
 )
+from baselines.lmi import input_gain_h as _input_gain_h
 from pneumatic_env.exceptions import (
     ConfigError,
     InfeasibleRegionError,
@@ -374,3 +374,36 @@ def test_run_synthesize(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     assert rep["design2"]["synthesised"]["margin"] > 0.0
     out = capsys.readouterr().out
     assert "OUTSIDE" in out and "INFEASIBLE" in out
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+@pytest.mark.parametrize(("pl", "pr"), [
+    (150e3, 150e3),   # both far below supply: choked inflow, subsonic outflow to exhaust
+    (500e3, 500e3),   # both near supply: subsonic inflow, choked outflow
+    (300e3, 580e3),   # asymmetric
+    (650e3, 120e3),   # left above supply: flow reversal into the supply for u > 0
+])
+@pytest.mark.parametrize("x", [0.0, 0.17, 0.5])
+def test_envelope_gain_is_the_plants_own_pressure_dynamics(pl: float, pr: float, x: float,
+                                                           direction: float) -> None:
+    """beta h u from the envelope equals the kernel's dF/dt = S_l dP_l - S_r dP_r at v = 0.
+
+    At rest (no volume variation, the case eq. 10 neglects) with an ideal valve the plant's own
+    right-hand side (pneumatic_env.kernel._rhs: flow function, volumes, choked/subsonic, flow
+    reversal) gives dF/dt = beta h(P_l, P_r, x, sgn u) u for both spool directions.
+    """
+    from pneumatic_env import kernel as K
+
+    p = PlantParams().replace(valve_order=0)
+    arr = p.to_array()
+    u = direction * 0.4 * p.spool_max
+    _, _, dpl, dpr, _, _, _ = K._rhs(x, 0.0, pl, pr, 0.0, 0.0, 0.0, 0.0, u, arr)
+    dfdt = p.area_left * dpl - p.area_right * dpr
+    h = float(_input_gain_h(pl, pr, x, direction, p))
+    assert p.beta * h * u == pytest.approx(dfdt, rel=1e-12, abs=1e-9)
+
+
+def test_input_gain_h_needs_a_spool_direction() -> None:
+    """sgn u = 0 (or anything but +-1) is refused with a message naming it."""
+    with pytest.raises(ConfigError, match="sgn_u"):
+        _input_gain_h(300e3, 300e3, 0.25, 0.0, PlantParams())

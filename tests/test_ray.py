@@ -24,7 +24,7 @@ import pytest
 ray = pytest.importorskip("ray")
 
 from baselines import benchmark as B  # noqa: E402
-from baselines.distributed import run_suite_ray  # noqa: E402
+from baselines.benchmark.distributed import run_suite_ray  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "configs" / "train" / "tiny.yaml"

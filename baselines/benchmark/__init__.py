@@ -58,6 +58,8 @@ report/figures, driven by pipeline):
 * :mod:`~baselines.benchmark.checks`: the calibration checks against the paper;
 * :mod:`~baselines.benchmark.report`: the printed tables and report.md;
 * :mod:`~baselines.benchmark.figures`: the PNG figures (matplotlib);
+* :mod:`~baselines.benchmark.distributed`: the Ray engine (``--engine ray``), the same runner
+  on chunks of plants in Ray tasks;
 * :mod:`~baselines.benchmark.plan`: the arguments validated into a plan before any work;
 * :mod:`~baselines.benchmark.pipeline`: one run, plan to files;
 * :mod:`~baselines.benchmark.cli`: ``pneumatic-force benchmark``'s options and entry point.

@@ -2,7 +2,7 @@
 
 :func:`run` draws the plants and noise seeds (:mod:`~baselines.benchmark.suite`), builds the
 controllers and runs every row (:mod:`~baselines.benchmark.run`, or the Ray engine
-:mod:`baselines.distributed`), reduces the rows (:func:`~baselines.benchmark.schema.build_rows`),
+:mod:`~baselines.benchmark.distributed`), reduces the rows (:func:`~baselines.benchmark.schema.build_rows`),
 computes the calibration checks (:mod:`~baselines.benchmark.checks`) and, with a policy, the
 verdict (:mod:`baselines.verdict`), then writes the figures
 (:mod:`~baselines.benchmark.figures`), results.json and results.csv
@@ -13,10 +13,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..distributed import run_suite_ray
 from ..nominal import nominal_model, policy_on_nominal
 from ..verdict import Rules, policy_verdict
 from .checks import calibration_checks
+from .distributed import run_suite_ray
 from .figures import write_figures
 from .plan import BenchmarkPlan
 from .report import report_markdown

@@ -51,7 +51,7 @@ class BenchmarkPlan:
     progress: bool
     command: list[str]
     nominal: Any = None  # baselines.nominal.NominalModel of the preset
-    engine: str = "local"  # "ray": baselines.distributed (Ray tasks by plant chunks)
+    engine: str = "local"  # "ray": baselines.benchmark.distributed (Ray tasks by plant chunks)
     address: str | None = None
     cpus_per_task: float = 1.0
     chunk_plants: int | None = None

@@ -11,7 +11,7 @@ row's trace.
 
 A learned policy (:func:`run_policy`) runs through :func:`agents.evaluate.policy_logs` (the
 residual env's own arrays and loop) a few rows at a time; :func:`policy_rows` is that loop,
-shared with the Ray engine (:mod:`baselines.distributed`).
+shared with the Ray engine (:mod:`baselines.benchmark.distributed`).
 
 Both reduce a log by the same rule (:func:`accumulate`): peak = max |F - F_d| and rms over
 the samples t_k >= ``t_start``, and the fraction of those samples at the spool limit.
