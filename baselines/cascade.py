@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit, prange
+from scipy.linalg import expm
 
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import position_loop as PL
@@ -86,7 +87,6 @@ def position_error_bound(mass: float, kp: float, kd: float, ki: float, force_bou
     slow = float(np.min(-np.linalg.eigvals(a).real))
     t_end = t_end if t_end is not None else 40.0 / slow
     ts = np.linspace(0.0, t_end, n)
-    from scipy.linalg import expm
 
     # g(t) = C e^{A t} B with B = (0, 0, 1/m) on the state (int e, e, e'), C = (0, 1, 0)
     step = expm(a * (ts[1] - ts[0]))

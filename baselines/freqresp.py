@@ -43,12 +43,23 @@ from typing import Any
 
 import numpy as np
 from numba import njit, prange
+from tqdm.auto import tqdm
 
+from agents.evaluate import policy_logs
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
+from pneumatic_env.config import load_config
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.linearization import linear_model, operating_point
 from pneumatic_env.params import PlantParams
-from pneumatic_env.references import N_REF
+from pneumatic_env.references import N_REF, Reference
+
+from .benchmark.run import load_policy_arg
+from .design1 import Design1
+from .design2 import Design2
+from .linear_control import closed_loop_response as lin_resp
+from .linear_control import linear_design, zoh_factor
+from .rollout import simulate_batch
 
 __all__ = [
     "FreqResponse",
@@ -217,14 +228,11 @@ def open_loop_response(plant: PlantParams, freqs: np.ndarray, amplitude: float =
     ``amplitude`` [N] is the force amplitude the linearized model predicts (it sets each
     frequency's spool amplitude); ``force`` [N] and ``x0`` [m] the operating point.
     """
-    from pneumatic_env.linearization import linear_model, operating_point
-
     freqs = _check_freqs(freqs, plant)
     _check_amplitude(amplitude)
     op = operating_point(plant, x0=x0, force=force)
     pl = plant_at(plant, op, blocked)
     lm = linear_model(pl, op if not blocked else operating_point(pl, x0=op.x, force=force))
-    from .linear_control import zoh_factor
 
     g_lin = lm.frequency_response(freqs) * zoh_factor(freqs, pl.control_period)
     amp = np.minimum(amplitude / np.abs(g_lin), pl.spool_max)
@@ -253,12 +261,6 @@ def closed_loop_response(plant: PlantParams, loop: str, freqs: np.ndarray, ampli
     """Reference -> measured force of ``loop`` (``design1``, ``design2``, ``policy``) at
     ``freqs`` [Hz], a sine of ``amplitude`` [N] about ``force`` [N] (module docstring).
     """
-    from pneumatic_env.linearization import linear_model, operating_point
-    from pneumatic_env.references import Reference
-
-    from .design1 import Design1
-    from .design2 import Design2
-
     freqs = _check_freqs(freqs, plant)
     _check_amplitude(amplitude)
     nominal = plant if nominal is None else nominal
@@ -272,7 +274,6 @@ def closed_loop_response(plant: PlantParams, loop: str, freqs: np.ndarray, ampli
     if loop == "policy":
         if policy is None:
             raise ConfigError("loop 'policy' needs a policy (--policy PATH)")
-        from agents.evaluate import policy_logs
 
         period = float(policy.env_kwargs.get("agent_period", 1e-3))
         n_agent = int(math.ceil(n * dt / period - 1e-9))
@@ -280,8 +281,6 @@ def closed_loop_response(plant: PlantParams, loop: str, freqs: np.ndarray, ampli
         plants = [pl if noise else pl.replace(pressure_noise=0.0, position_noise=0.0)] * len(freqs)
         logs = policy_logs(policy, plants, refs, seeds, n_agent * period)
     elif loop in ("design1", "design2"):
-        from .rollout import simulate_batch
-
         ctrl = Design1(nominal=nominal) if loop == "design1" else Design2(nominal=nominal)
         logs = simulate_batch([pl] * len(freqs), refs, [ctrl] * len(freqs), n * dt, seeds, noise)
     else:
@@ -294,8 +293,6 @@ def closed_loop_response(plant: PlantParams, loop: str, freqs: np.ndarray, ampli
     if linear:
         if ctrl is None:
             raise ConfigError("--linear: a learned policy has no linear model; use design1/design2")
-        from .linear_control import closed_loop_response as lin_resp
-        from .linear_control import linear_design
 
         lm = linear_model(pl, operating_point(pl, x0=op.x, force=force))
         lin = lin_resp(linear_design(ctrl, lm), lm, freqs)
@@ -340,7 +337,7 @@ def write_csv(fr: FreqResponse, path: Path) -> None:
 
 def plot_bode(results: list[FreqResponse], path: Path, title: str) -> None:
     """Bode plot of all ``results`` (measured: markers; linear model: lines)."""
-    import matplotlib
+    import matplotlib  # heavy: only when a figure is drawn (kept off pneumatic-force --help)
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -408,8 +405,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Measure, print a summary, write the CSVs, the Bode plot and a JSON summary."""
-    from pneumatic_env.config import load_config
-
     loops = [s.strip() for s in str(args.loop).split(",") if s.strip()]
     if args.policy is not None and "policy" not in loops:
         loops.append("policy")
@@ -435,15 +430,12 @@ def main(args: argparse.Namespace) -> int:
         freqs = np.logspace(math.log10(args.fmin), math.log10(args.fmax), args.points)
     policy = None
     if "policy" in loops:
-        from .benchmark.run import load_policy_arg as _load_policy
-
         if args.policy is None:
             raise ConfigError("--loop policy needs --policy PATH")
-        policy = _load_policy(args.policy)
+        policy = load_policy_arg(args.policy)
     common = dict(force=args.force, x0=args.position, blocked=args.load == "blocked", noise=not args.no_noise,
                   seed=args.seed, segments=args.segments)
     results = []
-    from tqdm.auto import tqdm
 
     k0, n = _durations(freqs, 2.0, args.segments, plant.control_period)
     sim_s = n * plant.control_period * len(freqs)

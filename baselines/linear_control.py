@@ -39,10 +39,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 
 from pneumatic_env import kernel as K
 from pneumatic_env.exceptions import ConfigError
-from pneumatic_env.linearization import LinearModel, require_control
+from pneumatic_env.linearization import LinearModel, linear_model, require_control
+
+from .design1 import Design1
+from .design2 import Design2
 
 __all__ = [
     "LinearDesign",
@@ -156,8 +160,6 @@ def _balanced(sys: Any) -> Any:
     balanced realization has the same transfer function; each state is the named one times a
     power of 2 (the factors are in ``sys.state_scale``).
     """
-    import scipy.linalg
-
     control = require_control()
     a = np.asarray(sys.A, dtype=float)
     _, (scale, _) = scipy.linalg.matrix_balance(a, permute=False, separate=True)
@@ -277,11 +279,6 @@ def margins_report(plant: Any, synthesis: dict[str, Any] | None = None, force: f
     synthesised ones.  Returns ``{label: loop_margins(...)}``; used by ``pneumatic-force
     synthesize``.  numpy only (no python-control needed).
     """
-    from pneumatic_env.linearization import linear_model
-
-    from .design1 import Design1
-    from .design2 import Design2
-
     lm = linear_model(plant, force=force)
     designs: dict[str, Any] = {"design1 paper K": Design1(nominal=plant), "design2 paper": Design2(nominal=plant)}
     syn = synthesis or {}

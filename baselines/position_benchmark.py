@@ -45,14 +45,23 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm.auto import tqdm
 
+from agents.policy import load_policy
 from pneumatic_env import position_loop as PL
 from pneumatic_env.config import EnvConfig, load_config
+from pneumatic_env.env import sample_plant
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.params import PlantParams
-from pneumatic_env.position_refs import PositionReference
+from pneumatic_env.position import PneumaticPositionEnv, load_position_config
+from pneumatic_env.position_refs import R_B, R_C, R_D, R_N, PositionReference
 
-from .cascade import POSITION_CONTROLLER_IDS, make_position_controller, simulate_position_batch
+from .cascade import (
+    POSITION_CONTROLLER_IDS,
+    force_loop_bandwidth,
+    make_position_controller,
+    simulate_position_batch,
+)
 
 __all__ = ["PositionScenario", "POSITION_SCENARIOS", "POSITION_GROUPS", "scenario_metrics", "run_position",
            "main", "DEFAULT_CONTROLLERS", "METRICS"]
@@ -161,7 +170,6 @@ def scenario_metrics(log: np.ndarray, sc: PositionScenario) -> dict[str, float |
         xf, size, t_event = r.centre + r.amplitude, r.amplitude, r.t_step
     else:
         rr = r.to_array()
-        from pneumatic_env.position_refs import R_B, R_C, R_D, R_N
 
         k = int(rr[R_N]) - 1
         xf, size, t_event = r.targets[-1], float(rr[R_B + k]), float(rr[R_C + k] + rr[R_D + k])
@@ -187,8 +195,6 @@ def _load_preset(name: str) -> tuple[EnvConfig, str]:
     try:
         return load_config(name), "plant"
     except ConfigError as first:
-        from pneumatic_env.position import load_position_config
-
         try:
             return load_position_config(name).base, "position"
         except ConfigError:
@@ -197,22 +203,16 @@ def _load_preset(name: str) -> tuple[EnvConfig, str]:
 
 def draw_position_plants(cfg: EnvConfig, n: int, seed: int) -> list[PlantParams]:
     """``n`` plants from ``cfg.randomize`` with ``numpy.random.default_rng(seed)`` (in order)."""
-    from pneumatic_env.env import sample_plant
-
     rng = np.random.default_rng(seed)
     return [sample_plant(cfg, rng) for _ in range(n)]
 
 
 def _progress(total: int, desc: str, enabled: bool) -> Any:
-    from tqdm.auto import tqdm
-
     return tqdm(total=total, desc=desc, unit="s simulated", disable=not enabled, leave=False, file=sys.stderr,
                 dynamic_ncols=True)
 
 
 def _policy_log(policy: Any, plant: PlantParams, sc: PositionScenario, seed: int) -> np.ndarray:
-    from pneumatic_env.position import PneumaticPositionEnv
-
     kw = {k: v for k, v in policy.env_kwargs.items() if k != "task"}
     env = PneumaticPositionEnv(**kw)
     env.set_trace_logging(True)
@@ -343,7 +343,7 @@ _COLORS = {"pid": "C3", "cascade": "C1", "cascade_fc": "C0", "policy": "C2"}
 
 def _figures(out: Path, rows: list[dict[str, Any]], traces: dict, controllers: list[str],
              scenarios: list[PositionScenario]) -> list[str]:
-    import matplotlib
+    import matplotlib  # heavy: only when a figure is drawn (kept off pneumatic-force --help)
 
     matplotlib.use("Agg", force=False)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -443,8 +443,6 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError(f"--output {str(out)!r}: exists and is not a directory")
     policy = None
     if getattr(args, "policy", None):
-        from agents.policy import load_policy
-
         policy = load_policy(args.policy)
         if policy.env_kwargs.get("task") != "position":
             raise PolicyLoadError(f"--policy {args.policy}: a force-task policy; the position task needs one "
@@ -459,7 +457,6 @@ def main(args: argparse.Namespace) -> int:
     rows = build_rows(results, scenarios, cols)
     out.mkdir(parents=True, exist_ok=True)
     figures = [] if getattr(args, "no_figures", False) else _figures(out, rows, traces, cols, scenarios)
-    from .cascade import force_loop_bandwidth
 
     ctrl_info = {}
     for c in ids:

@@ -33,10 +33,21 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm.auto import tqdm
 
+from agents.evaluate import policy_logs
 from pneumatic_env import closed_loop as CL
+from pneumatic_env.config import load_config
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.linearization import linear_model, require_control
 from pneumatic_env.params import PlantParams
+from pneumatic_env.references import Reference
+
+from .benchmark.run import load_policy_arg
+from .design1 import Design1
+from .design2 import Design2
+from .linear_control import closed_loop_tf, linear_design
+from .rollout import simulate
 
 __all__ = ["StepMetrics", "StepResult", "step_metrics", "step_response", "add_arguments", "main"]
 
@@ -116,9 +127,6 @@ def step_metrics(t: np.ndarray, y: np.ndarray, y0: float, y1: float, t_step: flo
 
 
 def _controller(spec: Any, nominal: PlantParams) -> tuple[str, Any]:
-    from .design1 import Design1
-    from .design2 import Design2
-
     if spec == "design1":
         return "design1", Design1(nominal=nominal)
     if spec == "design2":
@@ -139,9 +147,6 @@ def step_response(controller: Any = "design1", plant: PlantParams | None = None,
     ``plant`` defaults to the paper-rig preset's; the controllers' nominal model is
     ``nominal`` (default: ``plant``).  The run lasts ``duration`` [s] (a multiple of 1 ms).
     """
-    from pneumatic_env.config import load_config
-    from pneumatic_env.references import Reference
-
     plant = load_config("paper_rig").plant if plant is None else plant
     for name, v in (("amplitude", amplitude), ("offset", offset), ("t_step", t_step), ("duration", duration)):
         if not math.isfinite(v):
@@ -154,14 +159,10 @@ def step_response(controller: Any = "design1", plant: PlantParams | None = None,
     ref = Reference("step", float(amplitude), 1.0, offset=float(offset), t_step=float(t_step))
     run_plant = plant if noise else plant.replace(pressure_noise=0.0, position_noise=0.0)
     if name == "policy":
-        from agents.evaluate import policy_logs
-
         period = float(ctrl.env_kwargs.get("agent_period", 1e-3))
         dur = math.ceil(duration / period - 1e-9) * period
         log = policy_logs(ctrl, [run_plant], [ref], [seed], dur)[0]
     else:
-        from .rollout import simulate
-
         log = simulate(run_plant, ref, ctrl, duration, seed, noise).log
     t = log[:, CL.LOG_COLUMNS.index("t")]
     f = log[:, CL.LOG_COLUMNS.index("force_true")]
@@ -195,10 +196,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _linear_step(name: str, ctrl: Any, plant: PlantParams, offset: float, amplitude: float,
                  t: np.ndarray, t_step: float) -> np.ndarray:
     """The linearized closed loop's response on the grid ``t`` (force [N])."""
-    from pneumatic_env.linearization import linear_model, require_control
-
-    from .linear_control import closed_loop_tf, linear_design
-
     control = require_control()
     lm = linear_model(plant, force=offset, p_mean=0.5 * (plant.initial_pressure_left + plant.initial_pressure_right))
     sys = closed_loop_tf(linear_design(ctrl, lm), lm, feedforward=False)
@@ -211,23 +208,18 @@ def _linear_step(name: str, ctrl: Any, plant: PlantParams, offset: float, amplit
 
 def main(args: argparse.Namespace) -> int:
     """Run the steps, print the metrics, write the figure, CSV and JSON."""
-    from pneumatic_env.config import load_config
-
     specs: list[Any] = [s.strip() for s in str(args.controller).split(",") if s.strip()]
     bad = [s for s in specs if s not in ("design1", "design2")]
     if bad:
         raise ConfigError(f"--controller {args.controller!r}: each must be design1 or design2")
     if args.policy is not None:
-        from .benchmark.run import load_policy_arg as _load_policy
-
-        specs.append(_load_policy(args.policy))
+        specs.append(load_policy_arg(args.policy))
     if not specs:
         raise ConfigError("no controller: give --controller or --policy")
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--output {str(out)!r} exists and is not a directory")
     plant = load_config(args.preset).plant
-    from tqdm.auto import tqdm
 
     results = [step_response(s, plant, args.amplitude, args.offset, args.t_step, args.duration,
                              noise=args.noise, seed=args.seed, band=args.band)
@@ -262,7 +254,7 @@ def main(args: argparse.Namespace) -> int:
     (out / "step.json").write_text(json.dumps({"preset": str(args.preset), "amplitude_n": args.amplitude,
                                                "offset_n": args.offset, "t_step_s": args.t_step,
                                                "noise": args.noise, "rows": rows}, indent=2) + "\n")
-    import matplotlib
+    import matplotlib  # heavy: only when a figure is drawn (kept off pneumatic-force --help)
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

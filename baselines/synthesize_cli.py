@@ -31,6 +31,11 @@ import os
 from pathlib import Path
 from typing import Any
 
+from pneumatic_env.config import load_config
+from pneumatic_env.exceptions import ConfigError
+
+from .linear_control import margins_report
+
 __all__ = ["add_arguments", "main", "OBJECTIVES", "build_region"]
 
 #: The objectives of :func:`baselines.lmi.synthesize_gains` (kept here so that building the
@@ -80,9 +85,9 @@ def build_region(lambda_min: float | None, lambda_max: float | None,
     Raises :class:`~pneumatic_env.exceptions.ConfigError` for a damping ratio outside (0, 1)
     and :class:`~pneumatic_env.exceptions.InfeasibleRegionError` for an ill-formed strip.
     """
-    from pneumatic_env.exceptions import ConfigError
-
-    from .lmi import DRegion
+    from .lmi import (
+        DRegion,  # cvxpy (heavy): kept off the import of this module (pneumatic-force --help)
+    )
 
     lo = PAPER_REGION[0] if lambda_min is None else lambda_min
     hi = PAPER_REGION[1] if lambda_max is None else lambda_max
@@ -94,10 +99,7 @@ def build_region(lambda_min: float | None, lambda_max: float | None,
 
 def main(args: argparse.Namespace) -> int:
     """Run the synthesis, print the report, write the figures and ``synthesis.json``."""
-    from pneumatic_env.config import load_config
-    from pneumatic_env.exceptions import ConfigError
-
-    from .lmi import run_synthesize
+    from .lmi import run_synthesize  # cvxpy (heavy): kept off pneumatic-force --help
 
     out = Path(args.out)
     if out.exists() and not out.is_dir():
@@ -107,8 +109,6 @@ def main(args: argparse.Namespace) -> int:
     print(f"nominal plant from config {args.config!r}")
     report = run_synthesize(plant, os.fspath(out), region, args.objective)
     report["config"] = str(args.config)
-    from .linear_control import margins_report
-
     report["margins"] = margins_report(plant, report)
     print("Loop margins (plant linearized at 0 N, valve centred, balance pressure; broken at the spool):")
     for name, m in report["margins"].items():

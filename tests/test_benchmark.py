@@ -1,4 +1,4 @@
-"""Tests of the paper benchmark (baselines/benchmark.py, ``pneumatic-force benchmark``).
+"""Tests of the paper benchmark (baselines/benchmark/, ``pneumatic-force benchmark``).
 
 Runs are short (0.3 s, window from 0.1 s) so the whole file stays fast; the full-length
 default run is timed by benchmarks/bench_paper_suite.py.

@@ -1,4 +1,4 @@
-"""Tests of the LMI pole-clustering synthesis (baselines/lmi.py)."""
+"""Tests of the LMI pole-clustering synthesis (baselines/lmi/)."""
 
 from __future__ import annotations
 
