@@ -38,7 +38,7 @@ The package, one job per module:
   :func:`pneumatic_env.kernel.force_h`;
 * :mod:`~baselines.lmi.synthesis`: the LMIs (cvxpy), their solution and eigenvalue re-check;
 * :mod:`~baselines.lmi.plot`: the D-region figure (matplotlib);
-* :mod:`~baselines.lmi.report`: :func:`run_synthesize`, what ``pneumatic-force synthesize``
+* :mod:`~baselines.lmi.report`: :func:`compare_design2` and :func:`run_synthesize`, what ``pneumatic-force synthesize``
   prints and writes (its command line: :mod:`baselines.synthesize_cli`).
 
 Every public name is importable from ``baselines.lmi`` itself.
@@ -60,11 +60,10 @@ from .region import (
     d_stability_margin,
     dstable_interval,
 )
-from .report import DESIGN2_FALLBACK, run_synthesize
+from .report import DESIGN2_FALLBACK, compare_design2, run_synthesize
 from .synthesis import (
     LmiResult,
     Objective,
-    compare_design2,
     max_uncertainty_ratio,
     synthesize_design2,
     synthesize_gains,

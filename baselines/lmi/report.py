@@ -1,6 +1,7 @@
 """``pneumatic-force synthesize``'s report: both designs synthesised, printed, plotted, as JSON.
 
-:func:`run_synthesize` synthesises Design 1 on Table 2's beta~ range and Design 2 on the
+:func:`compare_design2` sets the paper's Design 2 gains beside a synthesised one on an
+envelope; :func:`run_synthesize` synthesises Design 1 on Table 2's beta~ range and Design 2 on the
 plant's envelope (falling back to :data:`DESIGN2_FALLBACK` when that is infeasible), prints
 ``K``, ``P``, the poles and margins beside the paper's gains, draws both D-region figures and
 returns everything as a JSON-able dict.  The command line itself is
@@ -19,27 +20,73 @@ from numpy.typing import ArrayLike
 from pneumatic_env.exceptions import InfeasibleRegionError
 from pneumatic_env.params import PlantParams
 
-from .envelope import design2_envelope
+from .envelope import Design2Envelope, design2_envelope
 from .plot import plot_dregion
 from .region import (
     BETA_NOMINAL,
     BETA_TILDE_RANGE,
     PAPER_K_DESIGN1,
+    PAPER_KI_DESIGN2,
+    PAPER_KP_DESIGN2,
     DRegion,
+    _poles_json,
     closed_loop_poles,
     d_stability_margin,
+    dstable_interval,
 )
 from .synthesis import (
     LmiResult,
     Objective,
-    _poles_at,
-    compare_design2,
     max_uncertainty_ratio,
     synthesize_design2,
     synthesize_gains,
 )
 
-__all__ = ["DESIGN2_FALLBACK", "run_synthesize"]
+__all__ = ["DESIGN2_FALLBACK", "compare_design2", "run_synthesize"]
+
+
+def _poles_at(K: ArrayLike, b_range: tuple[float, float]) -> dict[str, Any]:
+    return {
+        "K": np.asarray(K, float).tolist(),
+        "poles_at_b_min": _poles_json(closed_loop_poles(K, b_range[0])),
+        "poles_at_b_max": _poles_json(closed_loop_poles(K, b_range[1])),
+    }
+
+
+def compare_design2(
+    envelope: Design2Envelope | None = None,
+    result: LmiResult | None = None,
+    region: DRegion | None = None,
+    grid: int = 2001,
+) -> dict[str, Any]:
+    """Paper Design 2 gains vs a synthesised ``result`` on ``envelope`` (JSON-able dict).
+
+    For each gain: ``K = [K_i, K_p]``, the closed-loop poles (rad/s) at ``b_min`` and ``b_max``,
+    the D-stability margin (rad/s) over the envelope, and the interval of ``b`` (N/(s m)) over
+    which it is D-stable (searched over ``[b_min/100, 100 b_max]``).  Two readings of the
+    paper's gains are reported: "paper" as printed (``K_p = 11.17e-6`` m/N, ``K_i = 3.21e-6``
+    m/(N s)) and "paper_swapped" (the two numbers exchanged, i.e. the printed pair read in the
+    order ``K = [k_1, k_2]`` of Design 1).  As printed the slow pole never exceeds
+    ``2 K_i / K_p = 0.575`` rad/s in magnitude, so it can never reach ``lambda_max = -2``.
+    """
+    env = design2_envelope() if envelope is None else envelope
+    reg = DRegion.paper() if region is None else region
+    b_range = env.gain_range
+    gains: dict[str, np.ndarray] = {
+        "paper": np.array([PAPER_KI_DESIGN2, PAPER_KP_DESIGN2]),
+        "paper_swapped": np.array([PAPER_KP_DESIGN2, PAPER_KI_DESIGN2]),
+    }
+    if result is not None:
+        gains["synthesised"] = result.K
+    out: dict[str, Any] = {"envelope": env.to_dict(), "region": reg.to_dict()}
+    for name, k in gains.items():
+        entry = _poles_at(k, b_range)
+        entry["margin"] = d_stability_margin(k, reg, b_range, grid)
+        entry["slowest_pole_bound"] = float(2.0 * k[0] / k[1])
+        interval = dstable_interval(k, reg, b_range[0] / 100.0, b_range[1] * 100.0)
+        entry["dstable_b_interval"] = None if interval is None else list(interval)
+        out[name] = entry
+    return out
 
 
 #: Narrower Design 2 envelope used when the Table 2 envelope is infeasible: beta known (nominal).

@@ -5,8 +5,8 @@ Paper Sec. 5 (eqs. 19-27).  The LMIs are written in ``P = P^T > 0`` and ``W = K 
 the whole interval is covered by one common ``P``), and every answer is re-checked with numpy
 eigenvalues on a dense grid of ``b`` (:class:`LmiResult`).  :func:`synthesize_gains` (Design 1,
 ``b = beta~``), :func:`synthesize_design2` (Design 2, ``b = beta h`` over an envelope of
-:mod:`~baselines.lmi.envelope`), :func:`max_uncertainty_ratio` (how wide an interval the LMIs of
-a region accept) and :func:`compare_design2` (the paper's Design 2 gains against a synthesis).
+:mod:`~baselines.lmi.envelope`) and :func:`max_uncertainty_ratio` (how wide an interval the
+LMIs of a region accept).
 """
 
 from __future__ import annotations
@@ -19,7 +19,6 @@ from typing import Any, Literal, get_args
 
 import cvxpy as cp
 import numpy as np
-from numpy.typing import ArrayLike
 
 from pneumatic_env.exceptions import ConfigError, InfeasibleRegionError, SolverError, SynthesisError
 
@@ -28,16 +27,12 @@ from .region import (
     _A,
     _B,
     BETA_TILDE_RANGE,
-    PAPER_KI_DESIGN2,
-    PAPER_KP_DESIGN2,
     DRegion,
     _check_range,
     _grid,
     _poles_json,
     _readonly,
     closed_loop_poles,
-    d_stability_margin,
-    dstable_interval,
 )
 
 __all__ = [
@@ -46,7 +41,6 @@ __all__ = [
     "synthesize_gains",
     "synthesize_design2",
     "max_uncertainty_ratio",
-    "compare_design2",
 ]
 
 
@@ -460,47 +454,3 @@ def synthesize_design2(
     if objective == "min_gain":
         value = value / b_n
     return _verified_result(K, P, status, value, reg, b_range, objective, grid, "design2")
-
-
-def _poles_at(K: ArrayLike, b_range: tuple[float, float]) -> dict[str, Any]:
-    return {
-        "K": np.asarray(K, float).tolist(),
-        "poles_at_b_min": _poles_json(closed_loop_poles(K, b_range[0])),
-        "poles_at_b_max": _poles_json(closed_loop_poles(K, b_range[1])),
-    }
-
-
-def compare_design2(
-    envelope: Design2Envelope | None = None,
-    result: LmiResult | None = None,
-    region: DRegion | None = None,
-    grid: int = 2001,
-) -> dict[str, Any]:
-    """Paper Design 2 gains vs a synthesised ``result`` on ``envelope`` (JSON-able dict).
-
-    For each gain: ``K = [K_i, K_p]``, the closed-loop poles (rad/s) at ``b_min`` and ``b_max``,
-    the D-stability margin (rad/s) over the envelope, and the interval of ``b`` (N/(s m)) over
-    which it is D-stable (searched over ``[b_min/100, 100 b_max]``).  Two readings of the
-    paper's gains are reported: "paper" as printed (``K_p = 11.17e-6`` m/N, ``K_i = 3.21e-6``
-    m/(N s)) and "paper_swapped" (the two numbers exchanged, i.e. the printed pair read in the
-    order ``K = [k_1, k_2]`` of Design 1).  As printed the slow pole never exceeds
-    ``2 K_i / K_p = 0.575`` rad/s in magnitude, so it can never reach ``lambda_max = -2``.
-    """
-    env = design2_envelope() if envelope is None else envelope
-    reg = DRegion.paper() if region is None else region
-    b_range = env.gain_range
-    gains: dict[str, np.ndarray] = {
-        "paper": np.array([PAPER_KI_DESIGN2, PAPER_KP_DESIGN2]),
-        "paper_swapped": np.array([PAPER_KP_DESIGN2, PAPER_KI_DESIGN2]),
-    }
-    if result is not None:
-        gains["synthesised"] = result.K
-    out: dict[str, Any] = {"envelope": env.to_dict(), "region": reg.to_dict()}
-    for name, k in gains.items():
-        entry = _poles_at(k, b_range)
-        entry["margin"] = d_stability_margin(k, reg, b_range, grid)
-        entry["slowest_pole_bound"] = float(2.0 * k[0] / k[1])
-        interval = dstable_interval(k, reg, b_range[0] / 100.0, b_range[1] * 100.0)
-        entry["dstable_b_interval"] = None if interval is None else list(interval)
-        out[name] = entry
-    return out
