@@ -31,8 +31,8 @@ Plants: ``--plants N`` draws N plants from the preset's ``randomize`` block
 plant preset (``paper_rig``, ``wide``) or a position preset (``position``,
 ``position_wide``).  The controllers' model is the preset's nominal plant.
 
-One module of about 500 lines, not split: the suite, runner, metrics, outputs and options of
-one subcommand, each a short section that nothing else uses.
+size: about 500 lines, not split: the suite, runner, metrics, outputs and options of one
+subcommand, each a short section that nothing else uses.
 """
 
 from __future__ import annotations
