@@ -28,6 +28,7 @@ from typing import Any, Protocol
 import numpy as np
 from numba import njit, prange
 
+from baselines.controllers import make_controller
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
@@ -135,10 +136,9 @@ def _step_logged(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
 def design1_logs(plants: Sequence[PlantParams], references: Sequence[Reference], seeds: Sequence[int],
                  duration: float = 3.0, base: Any = "design1", nominal: PlantParams | None = None) -> np.ndarray:
     """Run the base controller alone on the same rows (``baselines.rollout.simulate_batch``)."""
-    from agents.residual import make_base_controller
     from baselines.rollout import simulate_batch
 
-    ctrl = make_base_controller(base, nominal)
+    ctrl = make_controller(base, nominal)
     return simulate_batch(list(plants), list(references), [ctrl] * len(plants), duration, list(seeds))
 
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from baselines.controllers import make_controller
 from baselines.design1 import Design1
 from baselines.design2 import Design2
 from pneumatic_env import closed_loop as CL
@@ -35,38 +36,16 @@ __all__ = ["ResidualForceEnv", "ResidualForceVectorEnv", "make_base_controller",
 
 
 def make_base_controller(base: Any, nominal: Any = None) -> Design1 | Design2:
-    """The base controller: ``"design1"``/``"design2"`` (paper gains), an instance, or a mapping.
+    """The residual env's base controller: ``"design1"``/``"design2"`` (paper gains), an
+    instance, or a mapping of gains, on ``nominal`` (a PlantParams: the controller's model).
 
-    A mapping ``{"kind": "design1", "K": [K_1, K_2], ...}`` gives other gains (any
-    Design1/Design2 field except the model: ``nominal``, ``alpha_n``, ``beta_n`` come from
-    ``nominal``, a PlantParams, with Table 2's alpha_n, beta_n as Design1's defaults); this
-    is how a policy file stores a retuned base controller in JSON.
+    The alias of :func:`baselines.controllers.make_controller` (its rules for the model); a
+    base that is no Design 1 or Design 2 (``"none"``) is refused.
     """
-    from collections.abc import Mapping
-
-    if isinstance(base, Design1 | Design2):
-        return base
-    kw: dict[str, Any] = {} if nominal is None else {"nominal": nominal}
-    if base == "design1":
-        return Design1(**kw)
-    if base == "design2":
-        return Design2(**kw)
-    if isinstance(base, Mapping):
-        spec = dict(base)
-        kind = spec.pop("kind", "design1")
-        bad = sorted(set(spec) & {"nominal", "alpha_n", "beta_n"})
-        if bad or kind not in ("design1", "design2"):
-            raise ConfigError(f"base controller {base!r}: kind must be 'design1' or 'design2' and the "
-                              f"mapping holds gains only (not {bad})")
-        if "K" in spec:
-            spec["K"] = tuple(spec["K"])
-        if spec.get("P") is not None:
-            spec["P"] = tuple(tuple(r) for r in spec["P"])
-        try:
-            return (Design1 if kind == "design1" else Design2)(**kw, **spec)
-        except TypeError as exc:
-            raise ConfigError(f"base controller {base!r}: {exc}") from exc
-    raise ConfigError(f"base controller {base!r}: must be 'design1', 'design2', a mapping of gains or an instance")
+    ctrl = make_controller(base, nominal)
+    if not isinstance(ctrl, Design1 | Design2):
+        raise ConfigError(f"base controller {base!r}: must be 'design1', 'design2', a mapping of gains or an instance")
+    return ctrl
 
 
 def residual_config(config: Any, agent_period: float, residual_scale: float,

@@ -40,7 +40,7 @@ from .design1 import Design1
 from .design2 import Design2
 
 __all__ = ["TABLE2_ALPHA_N", "TABLE2_BETA_N", "COMPENSATOR_FIELDS", "NominalModel", "nominal_model", "nominal_from_config",
-           "base_on_nominal", "policy_on_nominal"]
+           "base_on_nominal", "policy_on_nominal", "split_spec"]
 
 #: Table 2's nominal alpha_n and beta_n [-] (the Design1 defaults).
 TABLE2_ALPHA_N = 1.1999
@@ -147,12 +147,36 @@ def nominal_model(preset: str | Path | EnvConfig) -> NominalModel:
         raise ConfigError(f"{path}: {exc}") from exc
 
 
+def split_spec(base: Mapping[str, Any], strict: bool) -> tuple[str, dict[str, Any]]:
+    """``{"kind": "design1", <gains>}`` -> (kind, Design1/Design2 keyword arguments).
+
+    How a policy file stores a retuned base controller in JSON: ``K`` and ``P`` as lists are
+    made tuples.  ``strict``: refuse a kind other than design1/design2 and the model fields
+    (``nominal``, ``alpha_n``, ``beta_n``: the nominal model is not the mapping's to give);
+    otherwise the model fields are dropped (they are about to be replaced).
+    """
+    kw = dict(base)
+    kind = kw.pop("kind", "design1")
+    model = sorted(set(kw) & {"nominal", "alpha_n", "beta_n"})
+    if strict and (model or kind not in ("design1", "design2")):
+        raise ConfigError(f"base controller {dict(base)!r}: kind must be 'design1' or 'design2' and the "
+                          f"mapping holds gains only (not {model})")
+    for k in model:
+        kw.pop(k)
+    if "K" in kw:
+        kw["K"] = tuple(kw["K"])
+    if kw.get("P") is not None:
+        kw["P"] = tuple(tuple(r) for r in kw["P"])
+    return kind, kw
+
+
 def base_on_nominal(base: Any, nominal: NominalModel) -> Design1 | Design2:
     """A policy's base controller rebuilt on ``nominal``: same gains, the preset's model.
 
     ``base``: "design1" / "design2" (the paper's gains), a Design1/Design2 instance, or a
     mapping ``{"kind": "design1", <Design1 fields>}``.  Only the nominal plant, alpha_n and
-    beta_n change; K, P, kappa, h_min, anti-windup (or K_p, K_i) are kept.
+    beta_n change; K, P, kappa, h_min, anti-windup (or K_p, K_i) are kept.  The controller
+    factory :func:`baselines.controllers.make_controller` calls this for a NominalModel.
     """
     if isinstance(base, Design1):
         return base.replace(nominal=nominal.plant, alpha_n=nominal.alpha_n, beta_n=nominal.beta_n)
@@ -163,14 +187,7 @@ def base_on_nominal(base: Any, nominal: NominalModel) -> Design1 | Design2:
     if base == "design2":
         return nominal.design2()
     if isinstance(base, Mapping):
-        kw = dict(base)
-        kind = kw.pop("kind", "design1")
-        for k in ("nominal", "alpha_n", "beta_n"):
-            kw.pop(k, None)
-        if "K" in kw:
-            kw["K"] = tuple(kw["K"])
-        if kw.get("P") is not None:
-            kw["P"] = tuple(tuple(r) for r in kw["P"])
+        kind, kw = split_spec(base, strict=False)
         try:
             return nominal.design1(**kw) if kind == "design1" else nominal.design2(**kw)
         except TypeError as exc:

@@ -17,17 +17,9 @@ from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 from pneumatic_env.stability import check_log
 
+from .controllers import ZeroController  # noqa: F401  (re-exported: its home is the factory)
+
 __all__ = ["ClosedLoopRun", "simulate", "simulate_batch", "force_metrics", "ZeroController", "step_response"]
-
-
-class ZeroController:
-    """A controller that does nothing: the valve stays centred (for sanity rows)."""
-
-    kind = 0
-
-    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """Dummy arrays."""
-        return PlantParams().to_array(), np.zeros(CL.N_CTRL)
 
 
 @dataclass(frozen=True)

@@ -47,17 +47,16 @@ from typing import Any
 import numpy as np
 import yaml
 
-from pneumatic_env.config import CONFIG_DIR, load_config, preset_path
+from pneumatic_env.config import load_config, preset_path
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.seeds import TUNE_SEED
 
 from .design1 import PAPER_K, Design1
+from .tuned import _FORMAT, TUNED_DIR, load_tuned, tuned_design1, tuned_path  # noqa: F401  (re-exported)
 
 __all__ = ["TUNED_DIR", "WORST_TOLERANCE", "Candidate", "tuned_path", "load_tuned", "tuned_design1",
            "STAGE1_K1", "STAGE1_K2", "STAGE1_KAPPA", "stage1_grid", "stage2_grid", "score", "select", "tune", "add_arguments", "main"]
 
-#: Folder of the tuned-gains files.
-TUNED_DIR = CONFIG_DIR / "tuned"
 #: Shortlist: candidates whose worst-row ratio is within this of the best one [-].
 WORST_TOLERANCE = 0.02
 _PAPER_KAPPA_REL = 0.5
@@ -65,7 +64,6 @@ _PAPER_KAPPA_REL = 0.5
 STAGE1_K1 = (1.0, 2.0, 4.0, 8.0, 16.0)
 STAGE1_K2 = (1.0, 2.0, 3.0)
 STAGE1_KAPPA = (0.5, 1.5)
-_FORMAT = "pneumatic-force design1_tuned gains"
 
 
 @dataclass(frozen=True)
@@ -127,43 +125,6 @@ def select(scores: Sequence[tuple[float, float]], tolerance: float = WORST_TOLER
     best_worst = min(w for w, _ in scores)
     short = [i for i, (w, _) in enumerate(scores) if w <= best_worst + tolerance]
     return min(short, key=lambda i: (scores[i][1], scores[i][0], i))
-
-
-def tuned_path(preset: str | Path) -> Path:
-    """``configs/tuned/design1_<preset stem>.yaml``."""
-    return TUNED_DIR / f"design1_{Path(str(preset)).stem}.yaml"
-
-
-def load_tuned(preset: str | Path) -> dict[str, Any]:
-    """The tuned-gains file of ``preset`` as a dict; a clear error naming the command if absent."""
-    path = tuned_path(preset)
-    stem = Path(str(preset)).stem
-    if not path.exists():
-        raise ConfigError(f"design1_tuned: no tuned gains for preset {stem!r} ({path} does not exist); "
-                          f"make them with `pneumatic-force tune --preset {preset}` (about a quarter of an "
-                          "hour on two cores for a randomized preset)")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
-    if not isinstance(data, dict) or data.get("format") != _FORMAT or not isinstance(data.get("gains"), dict):
-        raise ConfigError(f"{path}: not a design1_tuned gains file (format {_FORMAT!r} with a gains block)")
-    g = data["gains"]
-    bad = set(g) - {"K", "kappa_rel", "h_min"}
-    if bad:
-        raise ConfigError(f"{path}: gains: unknown key(s) {sorted(bad)}; allowed K, kappa_rel, h_min")
-    return data
-
-
-def tuned_design1(preset: str | Path, nominal: Any) -> Design1:
-    """Design 1 with ``preset``'s tuned gains on the nominal model ``nominal`` (a NominalModel)."""
-    g = dict(load_tuned(preset)["gains"])
-    if "K" in g:
-        k = g["K"]
-        if not (isinstance(k, list | tuple) and len(k) == 2):
-            raise ConfigError(f"{tuned_path(preset)}: gains.K must be [K_1, K_2]")
-        g["K"] = (float(k[0]), float(k[1]))
-    return nominal.design1(**g)
 
 
 # ---- the search ------------------------------------------------------------------------------

@@ -573,3 +573,50 @@ def test_design1_from_synthesis_uses_the_lmi_gains_and_p() -> None:
                         pressure_quantum=0.0, position_quantum=0.0)
     _, rms = simulate(ideal, Reference("sine", 90.0, 1.0), d1, 3.0, noise=False).metrics(1.0)
     assert rms < 1.0
+
+
+# ---- the one controller factory (baselines.controllers) -----------------------------------
+def test_factory_rules_for_the_model() -> None:
+    """PlantParams: ids on that plant, instances kept; NominalModel: everything rebased on it."""
+    from baselines.controllers import CONTROLLER_IDS, make_controller, make_controllers
+    from baselines.nominal import nominal_from_config
+    from pneumatic_env.config import EnvConfig
+
+    rig = PlantParams(stroke=0.4, supply_pressure=7e5)
+    d1 = make_controller("design1", rig)
+    assert isinstance(d1, Design1) and d1.nominal == rig and d1.K == PAPER_K
+    assert (d1.alpha_n, d1.beta_n) == (1.1999, 0.7023)
+    own = Design1(K=(300.0, 90.0))
+    assert make_controller(own, rig) is own  # an instance carries its own model
+    d2 = make_controller({"kind": "design2", "kp": 1e-5}, rig)
+    assert isinstance(d2, Design2) and d2.kp == 1e-5 and d2.nominal == rig
+    with pytest.raises(ConfigError, match="gains only"):
+        make_controller({"kind": "design1", "beta_n": 0.9}, rig)
+    nom = nominal_from_config(EnvConfig(plant=rig))
+    re1 = make_controller(own, nom)
+    assert re1.K == (300.0, 90.0) and re1.nominal == nom.plant  # gains kept, model swapped
+    assert isinstance(make_controller("none", nom), ZeroController)
+    with pytest.raises(ConfigError, match="design1_tuned"):
+        make_controller("design1_tuned", nom)
+    with pytest.raises(ConfigError, match="must be one of"):
+        make_controller("design3", rig)
+    both = make_controllers(["design2", "design1"], rig)
+    assert list(both) == ["design2", "design1"] and both["design1"].nominal == nom.plant
+    assert set(CONTROLLER_IDS) == {"design1", "design2", "design1_tuned", "none"}
+
+
+def test_old_factory_names_are_the_factory() -> None:
+    """agents.residual and the hardware loop build the very controller the factory builds."""
+    from agents.residual import make_base_controller
+    from baselines.controllers import controller_state, make_controller
+    from pneumatic_env.hardware.loop import make_base_controller as hw_make
+
+    rig = PlantParams(mass=1.0)
+    for spec in ("design1", "design2", {"kind": "design1", "K": [300.0, 90.0]}):
+        a, b = make_base_controller(spec, rig).arrays(), make_controller(spec, rig).arrays()
+        assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+        h, f = hw_make(spec, rig), controller_state(spec, rig)
+        assert np.array_equal(h.c, f.c) and np.array_equal(h.pn, f.pn)
+    assert hw_make(None, rig) is None
+    with pytest.raises(ConfigError, match="must be 'design1'"):
+        make_base_controller("none", rig)

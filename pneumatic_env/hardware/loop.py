@@ -33,6 +33,8 @@ from typing import Any
 
 import numpy as np
 
+from baselines.controllers import controller_state
+
 from .. import closed_loop as CL
 from .. import kernel as K
 from ..env import check_action  # noqa: F401  (re-exported: the one action rule)
@@ -91,24 +93,11 @@ def ingest_sample(s: np.ndarray, p: np.ndarray, r: np.ndarray, plm: float, prm: 
 
 
 def make_base_controller(base: Any, plant: Any) -> Any:
-    """Build the base controller's :class:`baselines.design1.ControllerState`.
-
-    ``base``: "design1", "design2", a Design1/Design2 instance (e.g. a policy's base), or
-    ``None`` (returns None).  Whatever the base, its nominal model is the hardware config's
-    ``plant`` (with Table 2's alpha_n, beta_n), never the one an instance or a policy's training
-    rig carried: :func:`baselines.nominal.base_on_nominal` keeps the gains and swaps the model.
-    The controller's nominal model runs on the hardware period.
+    """The base controller's :class:`baselines.design1.ControllerState` on the rig's ``plant``
+    (``None`` for ``base=None``): :func:`baselines.controllers.controller_state`, the factory's
+    rig face (gains kept, the hardware config's plant as the model, Table 2's alpha_n, beta_n).
     """
-    if base is None:
-        return None
-    from baselines.nominal import base_on_nominal, nominal_from_config
-    from pneumatic_env.config import EnvConfig
-
-    design = base_on_nominal(base, nominal_from_config(EnvConfig(plant=plant), source="the hardware config's plant"))
-    if design.nominal.control_period != plant.control_period:
-        # the controller's integrator runs at the loop's period
-        design = design.replace(nominal=design.nominal.replace(control_period=plant.control_period))
-    return design.controller()
+    return controller_state(base, plant)
 
 
 class HardwareLoop:
