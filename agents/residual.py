@@ -17,11 +17,25 @@ the last control period of the step); ``info`` carries ``u_base``, ``u_residual`
 ``u_applied`` [m].  A zero residual reproduces the base controller exactly.
 
 Registered as ``PneumaticForceResidual-v0`` (``max_episode_steps=2000``: 2 s at 1 ms).
+
+:class:`ResidualForceEnv` is the single env, :class:`ResidualForceVectorEnv` its native
+batched twin (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``: every
+sub-env runs the base controller at every 100 us control period inside the same jitted
+kernel).  Sub-env ``i`` of ``reset(seed=s)`` equals ``ResidualForceEnv`` reset with
+``seed=s + i``, bit for bit (the seeding section of :mod:`pneumatic_env.vector`).  Both are
+set up by one function, :func:`residual_setup` (the EnvConfig with ``frame_skip`` = the agent
+period, the base controller from :func:`baselines.controllers.make_controller`, the residual
+space code), and hand the residual to the loop through the same two hooks of their base
+classes (``_residual_settings``, ``_controller_arrays``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode
 
 from baselines.controllers import make_controller
 from baselines.design1 import Design1
@@ -29,10 +43,10 @@ from baselines.design2 import Design2
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.env import PneumaticForceEnv, make_config
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.vector import PneumaticForceVectorEnv
 
-from .residual_vector import ResidualForceVectorEnv  # noqa: F401  (the vector_entry_point)
-
-__all__ = ["ResidualForceEnv", "ResidualForceVectorEnv", "make_base_controller", "residual_config"]
+__all__ = ["ResidualForceEnv", "ResidualForceVectorEnv", "make_base_controller", "residual_config",
+           "residual_setup"]
 
 
 def make_base_controller(base: Any, nominal: Any = None) -> Design1 | Design2:
@@ -56,10 +70,7 @@ def residual_config(config: Any, agent_period: float, residual_scale: float,
     unknown ``residual_space`` and a ``residual_scale`` outside its range ([0, 2] fraction of
     u_max in the spool space, [0, 1e6] N/s in the v space).
     """
-    import dataclasses
-
     CL.residual_space_code(residual_space, residual_scale)
-
     cfg = make_config(config, **overrides)
     n = agent_period / cfg.plant.control_period if agent_period > 0 else 0.0
     if not agent_period > 0 or abs(n - round(n)) > 1e-6 or round(n) < 1:
@@ -70,31 +81,77 @@ def residual_config(config: Any, agent_period: float, residual_scale: float,
     return dataclasses.replace(cfg, frame_skip=int(round(n)))
 
 
-class ResidualForceEnv(PneumaticForceEnv):
+def residual_setup(env: Any, config: Any, base: Any, residual_scale: float, agent_period: float,
+                   residual_space: str, nominal: Any, overrides: dict[str, Any]) -> Any:
+    """Set the residual attributes of ``env`` (single or vector); return its EnvConfig.
+
+    ``env.base_controller`` (on ``nominal``, by default the config's plant, *not* a randomized
+    draw), ``_base_kind``, ``residual_scale``, ``residual_space``, ``agent_period`` and the
+    space code; called before the base class's ``__init__``, which reads them through the hooks.
+    """
+    cfg = residual_config(config, agent_period, residual_scale, residual_space, **overrides)
+    env.base_controller = make_base_controller(base, cfg.plant if nominal is None else nominal)
+    env._base_kind = int(env.base_controller.kind)
+    env._space = CL.residual_space_code(residual_space, residual_scale, env._base_kind)
+    env.residual_scale = float(residual_scale)
+    env.residual_space = residual_space
+    env.agent_period = float(agent_period)
+    return cfg
+
+
+class _ResidualHooks:
+    """The two hooks by which a residual env hands its controller and residual to the loop."""
+
+    base_controller: Design1 | Design2
+    residual_scale: float
+    _space: int
+
+    def _residual_settings(self) -> dict[str, Any]:
+        return {"residual_scale": self.residual_scale, "residual_space": self._space}
+
+    def _controller_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.base_controller.arrays()
+
+
+class ResidualForceEnv(_ResidualHooks, PneumaticForceEnv):
     """PneumaticForce-v0 with a base controller underneath (see the module docstring).
 
     Arguments: ``config`` and plant/env overrides as for PneumaticForce-v0; ``base``
-    ("design1", "design2" or a Design1/Design2 instance; its ``nominal`` plant is the
-    controller's model, by default the config's plant, *not* the randomized draw);
-    ``residual_scale`` the residual authority (spool space: fraction of u_max [-]; v space:
-    [N/s]); ``residual_space`` ``"spool"`` or ``"v"`` (module docstring); ``agent_period``
-    [s] (a multiple of the 100 us control period); ``nominal`` (a PlantParams, optional):
-    the base controller's model instead of the config's plant (a policy run on another
-    rig's preset uses that rig's nominal model).
+    ("design1", "design2", a Design1/Design2 instance or a mapping of gains; its ``nominal``
+    plant is the controller's model, by default the config's plant, *not* the randomized
+    draw); ``residual_scale`` the residual authority (spool space: fraction of u_max [-]; v
+    space: [N/s]); ``residual_space`` ``"spool"`` or ``"v"`` (module docstring);
+    ``agent_period`` [s] (a multiple of the 100 us control period); ``nominal`` (a
+    PlantParams, optional): the base controller's model instead of the config's plant (a
+    policy run on another rig's preset uses that rig's nominal model).
     """
 
     def __init__(self, config: Any = None, render_mode: str | None = None,
                  base: str | Design1 | Design2 = "design1", residual_scale: float = 0.2,
                  agent_period: float = 1e-3, residual_space: str = "spool", nominal: Any = None,
                  constraints: Any = None, **overrides: Any) -> None:
-        cfg = residual_config(config, agent_period, residual_scale, residual_space, **overrides)
-        self.base_controller = make_base_controller(base, cfg.plant if nominal is None else nominal)
-        self._base_kind = int(self.base_controller.kind)
-        space = CL.residual_space_code(residual_space, residual_scale, self._base_kind)
+        cfg = residual_setup(self, config, base, residual_scale, agent_period, residual_space, nominal, overrides)
         super().__init__(cfg, render_mode=render_mode, constraints=constraints)
-        self.residual_scale = float(residual_scale)
-        self.residual_space = residual_space
-        self.agent_period = float(agent_period)
-        self._pn, self._c = self.base_controller.arrays()
-        self._cfg[CL.G_SCALE] = self.residual_scale
-        self._cfg[CL.G_RSPACE] = space
+
+
+class ResidualForceVectorEnv(_ResidualHooks, PneumaticForceVectorEnv):
+    """N residual-setting plants in one jitted kernel (see the module docstring).
+
+    Arguments: ``num_envs``; ``config``, ``base``, ``residual_scale``, ``residual_space``,
+    ``nominal``, ``agent_period`` and plant/env overrides as for :class:`ResidualForceEnv`;
+    ``max_episode_steps`` (agent steps, 2000 as registered); ``autoreset_mode``,
+    ``step_info``, ``parallel``, ``render_mode``, ``constraints`` as for
+    :class:`~pneumatic_env.vector.PneumaticForceVectorEnv`.
+    """
+
+    def __init__(self, num_envs: int = 1, config: Any = None, *, base: Any = "design1",
+                 residual_scale: float = 0.2, agent_period: float = 1e-3,
+                 residual_space: str = "spool", nominal: Any = None,
+                 max_episode_steps: int | None = 2000,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+                 step_info: bool = True, parallel: bool | None = None,
+                 render_mode: str | None = None, constraints: Any = None, **overrides: Any) -> None:
+        cfg = residual_setup(self, config, base, residual_scale, agent_period, residual_space, nominal, overrides)
+        super().__init__(num_envs, cfg, max_episode_steps=max_episode_steps,
+                         autoreset_mode=autoreset_mode, step_info=step_info, parallel=parallel,
+                         render_mode=render_mode, constraints=constraints)

@@ -13,13 +13,16 @@ import numpy as np
 from numba import njit, prange
 
 from pneumatic_env import closed_loop as CL
+from pneumatic_env.config import EnvConfig
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 from pneumatic_env.stability import check_log
 
 from .controllers import ZeroController  # noqa: F401  (re-exported: its home is the factory)
 
-__all__ = ["ClosedLoopRun", "simulate", "simulate_batch", "force_metrics", "ZeroController", "step_response"]
+__all__ = ["ClosedLoopRun", "simulate", "simulate_batch", "force_metrics", "ZeroController"]
+#: The observation settings of a rollout's loop configuration (the observation is unused).
+_OBS_CONFIG = EnvConfig()
 
 
 @dataclass(frozen=True)
@@ -53,13 +56,8 @@ def _setup(plant: PlantParams, reference: Reference, controller: object, n: int,
     pn, c = controller.arrays()  # type: ignore[attr-defined]
     rng = np.random.default_rng(seed)
     nz = rng.standard_normal((n + 1, 3)) if noise else np.zeros((n + 1, 3))
-    cfg = np.zeros(CL.N_CFG)
-    cfg[CL.G_N] = n
-    cfg[CL.G_KIND] = int(controller.kind)  # type: ignore[attr-defined]
-    cfg[CL.G_SCALE] = 0.0
-    for k, v in ((CL.G_FS, 250.0), (CL.G_DS, 2000.0), (CL.G_IS, 10.0), (CL.G_PS, 6e5),
-                 (CL.G_VS, 1.0), (CL.G_OBSCLIP, 10.0)):
-        cfg[k] = v
+    # the observation is not read here: the default EnvConfig's scales, no base-command entry
+    cfg = CL.loop_config(_OBS_CONFIG, int(controller.kind), base_obs=False, n=n)  # type: ignore[attr-defined]
     return p, r, pn, c, nz, cfg
 
 
@@ -111,14 +109,3 @@ def simulate_batch(plants: list[PlantParams], references: list[Reference], contr
     for i in range(m):
         check_log(LOG[i], plants[i], f"simulate_batch row {i}")
     return LOG
-
-
-def step_response(*args: object, **kwargs: object) -> object:
-    """A force step of one controller with rise time, overshoot and settling time.
-
-    :func:`baselines.step_response.step_response` (imported on call: that module imports this
-    one); returns a :class:`~baselines.step_response.StepResult`.
-    """
-    from .step_response import step_response as _step
-
-    return _step(*args, **kwargs)  # type: ignore[arg-type]

@@ -7,8 +7,13 @@ setting); it then writes the observation.  :func:`step_batch` does the same for 
 plants in parallel.  The same code serves the single env, the residual env, the vector env
 and the benchmark's rollouts, so they cannot drift apart.
 
-Controller laws (docs/model.md sec. 11) work only on measured signals: measured pressures,
-measured position, filtered velocity, the reference and its exact derivative.
+Also the one definition of what every env derives from a step: the per-step configuration
+vector built from an :class:`~pneumatic_env.config.EnvConfig` (:func:`loop_config`), the
+reward (:func:`step_reward`), the ``info`` values (:func:`fill_info`, :func:`info_dict`) and
+the divergence-checked step (:func:`step_row_checked`).
+
+The control laws, the controller array layout and the residual rule live in
+:mod:`pneumatic_env.laws` (re-exported here under their old names).
 """
 
 from __future__ import annotations
@@ -19,34 +24,55 @@ import numpy as np
 from numba import njit, prange
 
 from . import kernel as K
+from .config import EnvConfig
+from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env.laws)
+    C_ALPHA_N,
+    C_AW,
+    C_BETA_N,
+    C_HMIN,
+    C_K1,
+    C_K2,
+    C_KAPPA,
+    C_KI,
+    C_KP,
+    C_PI10,
+    C_PI11,
+    C_THETA,
+    C_UMAX,
+    CS_G,
+    CS_H,
+    CS_I,
+    CS_SAT,
+    CS_URAW,
+    CS_V,
+    N_CSTATE,
+    N_CTRL,
+    N_ROW,
+    RESIDUAL_SPACES,
+    X_DFD,
+    X_ERR,
+    X_FD,
+    X_FM,
+    X_IERR,
+    X_UAPP,
+    X_UBASE,
+    X_URES,
+    _base_command,
+    _saturate_and_integrate,
+    control_command,
+    design1_law,
+    design1_law_dv,
+    design2_law,
+    residual_space_code,
+)
 from .references import ref_eval
+from .stability import row_finite
 
-__all__ = ["step_row", "step_batch", "design1_law", "design2_law", "control_command", "residual_space_code",
-           "RESIDUAL_SPACES", "N_CTRL", "N_CSTATE", "N_CFG"]
+__all__ = ["step_row", "step_batch", "step_row_checked", "reset_row", "fill_obs", "clip_obs", "loop_config",
+           "step_reward", "reward_weights", "fill_info", "info_dict", "INFO_KEYS", "INFO_FLOAT_KEYS", "N_INFO",
+           "design1_law", "design2_law", "control_command", "residual_space_code",
+           "RESIDUAL_SPACES", "N_CTRL", "N_CSTATE", "N_CFG", "N_ROW"]
 
-# ---- controller parameter vector c ------------------------------------------------------
-C_ALPHA_N = 0  # nominal alpha_n [-]
-C_BETA_N = 1  # nominal beta_n [-]
-C_K1 = 2  # gain on int F~ [1/s^2]
-C_K2 = 3  # gain on F~ [1/s]
-C_KAPPA = 4  # nonlinear damping gain kappa [s^2/N^2 ... see baselines.design1]
-C_PI10 = 5  # (P^-1)[1, 0] [-]
-C_PI11 = 6  # (P^-1)[1, 1] [-]
-C_THETA = 7  # Theta of eq. 17 [N/s] (0 for a pure force reference)
-C_HMIN = 8  # floor on h [N/(s m)]
-C_KP = 9  # Design 2 proportional gain [m/N]
-C_KI = 10  # Design 2 integral gain [m/(N s)]
-C_AW = 11  # anti-windup: 1 = conditional integration, 0 = none
-C_UMAX = 12  # controller's spool limit [m]
-N_CTRL = 13
-# ---- controller state cs ------------------------------------------------------------------
-CS_I = 0  # integral of the force error [N s]
-CS_URAW = 1  # last unsaturated command [m]
-CS_SAT = 2  # 1 if the last command saturated
-CS_G = 3  # last g [N/s]
-CS_H = 4  # last h [N/(s m)]
-CS_V = 5  # last outer control v [N/s]
-N_CSTATE = 6
 # ---- per-step configuration vector cfg ----------------------------------------------------
 G_N = 0  # control periods per agent step
 G_KIND = 1  # 0: agent alone, 1: Design 1 + residual, 2: Design 2 + residual
@@ -63,179 +89,108 @@ G_K0 = 11  # read position in the noise block
 G_BASEOBS = 12  # 1: include the base command in the observation
 G_RSPACE = 13  # residual space: 0 spool command, 1 Design 1's virtual input v (see control_command)
 N_CFG = 14
-#: residual spaces by name -> code of cfg[G_RSPACE]
-RESIDUAL_SPACES = {"spool": 0, "v": 1}
-# ---- extra state slots (after the plant's) -------------------------------------------------
-X_FD = K.N_STATE + 0  # reference at the last sample [N]
-X_DFD = K.N_STATE + 1  # its derivative [N/s]
-X_ERR = K.N_STATE + 2  # measured force error [N]
-X_IERR = K.N_STATE + 3  # its integral [N s] (observation)
-X_UBASE = K.N_STATE + 4  # base command [m]
-X_URES = K.N_STATE + 5  # residual command [m]
-X_UAPP = K.N_STATE + 6  # applied command [m]
-X_FM = K.N_STATE + 7  # measured force [N]
-N_ROW = K.N_STATE + 8
 #: columns of an optional trace log
 LOG_COLUMNS = ("t", "force_measured", "force_ref", "command", "p_left", "p_right", "x", "v", "force_true")
 N_LOG = len(LOG_COLUMNS)
+#: Per-step ``info`` keys (physical values, SI units) shared by the sim and hardware envs.
+INFO_KEYS: tuple[str, ...] = (
+    "time", "force_true", "force_measured", "force_ref", "force_ref_rate", "force_error",
+    "p_left", "p_right", "p_left_measured", "p_right_measured", "x", "v", "x_measured",
+    "v_filtered", "spool", "spool_command", "u_base", "u_residual", "u_applied", "alpha",
+    "beta", "action_clipped",
+)
+#: The float info keys :func:`fill_info` writes, in its order (all but ``action_clipped``,
+#: which comes from the action check, not from the state).
+INFO_FLOAT_KEYS: tuple[str, ...] = INFO_KEYS[:-1]
+N_INFO = len(INFO_FLOAT_KEYS)
 
 
-@njit(cache=True, error_model="numpy")
-def design1_law(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: float,
-                pn: np.ndarray, c: np.ndarray, cs: np.ndarray, dt: float) -> float:
-    """Design 1 (eqs. 11, 15-17) spool command [m], saturated, with anti-windup.
+def loop_config(cfg: EnvConfig, kind: int = 0, *, residual_scale: float = 0.0, residual_space: int = 0,
+                base_obs: bool | None = None, n: int | None = None) -> np.ndarray:
+    """The per-step configuration vector (``G_*`` slots, :data:`N_CFG`) of an env config.
 
-    ``pn`` is the controller's *nominal* plant model (packed PlantParams), ``c`` the gains.
+    ``kind``: the base controller run inside the loop (0 none, 1 Design 1, 2 Design 2);
+    ``residual_scale``, ``residual_space`` (a code of :data:`RESIDUAL_SPACES`, checked by
+    :func:`residual_space_code`): how the action enters on top of it; ``base_obs``: the base
+    command in the observation (default: ``kind != 0``; the hardware loop runs its base
+    controller outside the jitted loop, so it asks for it with ``kind`` 0); ``n``: control
+    periods per call of :func:`step_row` (default ``cfg.frame_skip``).  The observation scales,
+    the preview and the clip come from ``cfg``; the read position in the noise block is 0.
     """
-    return design1_law_dv(plm, prm, xm, vf, fd, dfd, pn, c, cs, dt, 0.0)
+    v = np.zeros(N_CFG)
+    v[G_N] = cfg.frame_skip if n is None else n
+    v[G_KIND] = kind
+    v[G_SCALE] = residual_scale
+    v[G_FS] = cfg.force_scale
+    v[G_DS] = cfg.force_rate_scale
+    v[G_IS] = cfg.integral_scale
+    v[G_PS] = cfg.pressure_scale
+    v[G_VS] = cfg.velocity_scale
+    v[G_NPREV] = cfg.preview_steps
+    v[G_DTPREV] = cfg.preview_dt
+    v[G_OBSCLIP] = cfg.obs_clip
+    v[G_BASEOBS] = 1.0 if (kind != 0 if base_obs is None else base_obs) else 0.0
+    v[G_RSPACE] = residual_space
+    return v
+
+
+def reward_weights(cfg: EnvConfig) -> tuple[float, float, float]:
+    """(1 / frame_skip, 1 / reward_force_scale^2 [1/N^2], action_rate_penalty) for :func:`step_reward`."""
+    return 1.0 / cfg.frame_skip, 1.0 / cfg.reward_force_scale**2, float(cfg.action_rate_penalty)
 
 
 @njit(cache=True, error_model="numpy")
-def design1_law_dv(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: float,
-                   pn: np.ndarray, c: np.ndarray, cs: np.ndarray, dt: float, dv: float) -> float:
-    """:func:`design1_law` with ``dv`` [N/s] added to the virtual input v before eq. 11.
+def step_reward(sse: float, inv_n: float, rw: float, pen: float, da: float) -> float:
+    """The reward of a step: ``-mean((F - F_d)^2) / reward_force_scale^2 - penalty (a - a_prev)^2``.
 
-    u = (v + dv + alpha_n g) / (beta_n h): on the nominal plant dF/dt = v + dv, so ``dv`` acts
-    on the force rate with the same gain at every position, supply pressure and piston area.
-    ``dv == 0`` is Design 1 exactly (the same floating-point operations).
+    ``sse`` [N^2] the step's sum of squared errors (:func:`step_row`), ``da`` the action change;
+    the weights from :func:`reward_weights`.  One definition for the single, vector and
+    hardware envs (the same floating-point operations in each).
     """
-    force = pn[K.P_SL] * plm - pn[K.P_SR] * prm
-    e = force - fd
-    integ = cs[CS_I]
-    g = K.force_g(plm, prm, xm, vf, pn)
-    v1 = dfd - c[C_K1] * integ - c[C_K2] * e
-    ptx = c[C_PI10] * integ + c[C_PI11] * e
-    vnd = -c[C_KAPPA] * (g * g + dfd * dfd + c[C_THETA] * c[C_THETA]) * ptx
-    v = v1 + vnd
-    if dv != 0.0:
-        v = v + dv
-    num = v + c[C_ALPHA_N] * g
-    direction = 1.0 if num >= 0.0 else -1.0
-    h = K.force_h(plm, prm, xm, direction, pn)
-    if h < c[C_HMIN]:
-        h = c[C_HMIN]
-    u = num / (c[C_BETA_N] * h)
-    return _saturate_and_integrate(u, e, c, cs, dt, g, h, v)
+    return -sse * inv_n * rw - pen * da * da
 
 
 @njit(cache=True, error_model="numpy")
-def design2_law(plm: float, prm: float, fd: float, pn: np.ndarray, c: np.ndarray,
-                cs: np.ndarray, dt: float) -> float:
-    """Design 2: u = -K_p F~ - K_i int F~ [m], saturated, with anti-windup."""
-    e = pn[K.P_SL] * plm - pn[K.P_SR] * prm - fd
-    u = -c[C_KP] * e - c[C_KI] * cs[CS_I]
-    return _saturate_and_integrate(u, e, c, cs, dt, 0.0, 0.0, 0.0)
+def fill_info(s: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    """Write the :data:`INFO_FLOAT_KEYS` values of state row ``s`` (plant ``p``) into ``out``.
 
-
-@njit(cache=True, error_model="numpy")
-def _saturate_and_integrate(u: float, e: float, c: np.ndarray, cs: np.ndarray, dt: float,
-                            g: float, h: float, v: float) -> float:
-    umax = c[C_UMAX]
-    if not math.isfinite(u):
-        u = 0.0
-    cs[CS_URAW] = u
-    sat = False
-    if u > umax:
-        u = umax
-        sat = True
-    elif u < -umax:
-        u = -umax
-        sat = True
-    cs[CS_SAT] = 1.0 if sat else 0.0
-    cs[CS_G] = g
-    cs[CS_H] = h
-    cs[CS_V] = v
-    # Conditional integration: while saturated, do not integrate an error that would push
-    # the command further into the limit (u > 0 saturated means the force is too low, e < 0).
-    if not (c[C_AW] > 0.0 and sat and u * e < 0.0):
-        cs[CS_I] += e * dt
-    return u
-
-
-@njit(cache=True, error_model="numpy")
-def _base_command(s: np.ndarray, r: np.ndarray, kind: int, pn: np.ndarray, c: np.ndarray,
-                  cs: np.ndarray, dt: float) -> float:
-    if kind == 1:
-        return design1_law(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
-                           pn, c, cs, dt)
-    if kind == 2:
-        return design2_law(s[K.S_PLM], s[K.S_PRM], s[X_FD], pn, c, cs, dt)
-    return 0.0
-
-
-@njit(cache=True, error_model="numpy")
-def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, space: int, scale: float,
-                    pn: np.ndarray, c: np.ndarray, cs: np.ndarray, dt: float, umax: float) -> float:
-    """The command [m] applied for one control period; writes X_UBASE, X_URES, X_UAPP of ``s``.
-
-    ``kind`` 0 (no base controller): ``u = action * umax``.  Otherwise the base controller
-    (1: Design 1, 2: Design 2) runs on the measured signals of ``s`` and the residual
-    ``action`` in [-1, 1] enters in the residual space ``space``:
-
-    * 0, spool: ``u = u_base + scale * umax * action`` (``scale`` a fraction of u_max);
-    * 1, v (Design 1 only): ``dv = scale * action`` [N/s] is added to Design 1's virtual
-      input before the division by ``beta_n h`` (see :func:`design1_law_dv`); ``u_base`` is
-      then Design 1's command without ``dv`` at the same h, ``u_res = u - u_base``.
-
-    The sum is clipped to +-``umax`` (the plant's spool limit).  A zero action gives exactly
-    the base controller's command in both spaces.
+    ``spool`` is the simulated spool position, or the command when the valve has no dynamics
+    (``valve_order`` 0).  ``out`` may be a strided column of a (N_INFO, N) array.
     """
-    if kind == 0:
-        base = 0.0
-        res = action * umax
-        u = base + res
-    elif space == 1 and kind == 1:
-        dv = scale * action
-        tot = design1_law_dv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
-                             pn, c, cs, dt, dv)
-        base = tot
-        if dv != 0.0:
-            cu = c[C_UMAX]
-            base = cs[CS_URAW] - dv / (c[C_BETA_N] * cs[CS_H])
-            if not math.isfinite(base):
-                base = 0.0
-            elif base > cu:
-                base = cu
-            elif base < -cu:
-                base = -cu
-        res = tot - base
-        u = tot
-    else:
-        base = _base_command(s, r, kind, pn, c, cs, dt)
-        res = scale * action * umax
-        u = base + res
-    if u > umax:
-        u = umax
-    elif u < -umax:
-        u = -umax
-    s[X_UBASE] = base
-    s[X_URES] = res
-    s[X_UAPP] = u
-    return u
+    out[0] = s[K.S_T]
+    out[1] = p[K.P_SL] * s[K.S_PL] - p[K.P_SR] * s[K.S_PR]
+    out[2] = s[X_FM]
+    out[3] = s[X_FD]
+    out[4] = s[X_DFD]
+    out[5] = s[X_ERR]
+    out[6] = s[K.S_PL]
+    out[7] = s[K.S_PR]
+    out[8] = s[K.S_PLM]
+    out[9] = s[K.S_PRM]
+    out[10] = s[K.S_X]
+    out[11] = s[K.S_V]
+    out[12] = s[K.S_XM]
+    out[13] = s[K.S_VF]
+    out[14] = s[K.S_SP] if p[K.P_VORD] > 0 else s[K.S_UCMD]
+    out[15] = s[K.S_UCMD]
+    out[16] = s[X_UBASE]
+    out[17] = s[X_URES]
+    out[18] = s[X_UAPP]
+    out[19] = s[K.S_ALPHA_T]
+    out[20] = s[K.S_BETA_T]
 
 
-def residual_space_code(space: str, scale: float, kind: int = 1) -> int:
-    """Check a residual space name and its authority ``scale``; return the code of cfg[G_RSPACE].
+def info_dict(s: np.ndarray, p: np.ndarray, clipped: bool, buf: np.ndarray | None = None) -> dict[str, object]:
+    """The ``info`` dict of one env step (:data:`INFO_KEYS`, Python floats); ``buf`` a scratch array."""
+    out = np.empty(N_INFO) if buf is None else buf
+    fill_info(s, p, out)
+    info: dict[str, object] = dict(zip(INFO_FLOAT_KEYS, out.tolist(), strict=True))
+    info["action_clipped"] = clipped
+    return info
 
-    ``"spool"``: ``scale`` a fraction of u_max in [0, 2]; ``"v"``: ``scale`` [N/s] in
-    [0, 1e6], only on Design 1 (``kind`` 1: Design 2 has no virtual input).
-    """
-    from .exceptions import ConfigError
 
-    if space not in RESIDUAL_SPACES:
-        raise ConfigError(f"residual_space={space!r}: must be one of {sorted(RESIDUAL_SPACES)}")
-    if isinstance(scale, bool) or not isinstance(scale, int | float | np.floating | np.integer) \
-            or not math.isfinite(float(scale)):
-        raise ConfigError(f"residual_scale={scale!r}: must be a finite number")
-    if space == "spool" and not 0.0 <= scale <= 2.0:
-        raise ConfigError(f"residual_scale={scale}: must be in [0, 2] (fraction of u_max) in the spool space")
-    if space == "v":
-        if not 0.0 <= scale <= 1e6:
-            raise ConfigError(f"residual_scale={scale}: must be in [0, 1e6] N/s in the v space")
-        if kind != 1:
-            raise ConfigError("residual_space='v' needs the Design 1 base controller (Design 2 has no "
-                              "virtual input v)")
-    return RESIDUAL_SPACES[space]
+if INFO_KEYS[-1] != "action_clipped" or N_INFO != 21:  # pragma: no cover - guards fill_info's layout
+    raise ImportError("pneumatic_env.closed_loop: INFO_KEYS layout changed; update fill_info")
 
 
 @njit(cache=True, error_model="numpy")
@@ -350,3 +305,18 @@ def step_batch(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A
     nolog = np.empty((0, N_LOG))
     for i in prange(S.shape[0]):
         SSE[i] = step_row(S[i], P[i], R[i], NOISE[i], A[i], PN[i], C[i], CS[i], CFG[i], OBS[i], nolog)
+
+
+@njit(cache=True, error_model="numpy")
+def step_row_checked(s: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, action: float,
+                     pn: np.ndarray, c: np.ndarray, cs: np.ndarray, cfg: np.ndarray, obs: np.ndarray,
+                     log: np.ndarray) -> float:
+    """:func:`step_row`, returning NaN if the state is not finite after it.
+
+    One jitted call (no second dispatch from Python) for the single env's divergence check
+    (:func:`pneumatic_env.stability.row_finite`).
+    """
+    sse = step_row(s, p, r, noise, action, pn, c, cs, cfg, obs, log)
+    if not row_finite(s):
+        return math.nan
+    return sse

@@ -82,30 +82,14 @@ from .exceptions import ActionError, ConfigError, DivergenceError
 from .params import PlantParams
 from .references import Reference, random_reference
 from .signals import NamedSignals
-from .stability import step_row_checked
+
+INFO_KEYS = CL.INFO_KEYS  # re-exported: the info layout is defined with its builder, closed_loop.fill_info
 
 __all__ = [
     "PneumaticForceEnv", "make_config", "sample_plant", "sample_reference", "check_action",
-    "resolve_reference", "INFO_KEYS",
+    "resolve_reference", "reset_options", "ResetOptions", "INFO_KEYS",
 ]
 
-#: Per-step ``info`` keys (physical values, SI units) shared by the sim and hardware envs.
-INFO_KEYS: tuple[str, ...] = (
-    "time", "force_true", "force_measured", "force_ref", "force_ref_rate", "force_error",
-    "p_left", "p_right", "p_left_measured", "p_right_measured", "x", "v", "x_measured",
-    "v_filtered", "spool", "spool_command", "u_base", "u_residual", "u_applied", "alpha",
-    "beta", "action_clipped",
-)
-#: info keys read straight from the state row, and their slots
-_INFO_SLOTS: dict[str, int] = {
-    "time": K.S_T, "force_measured": CL.X_FM, "force_ref": CL.X_FD, "force_ref_rate": CL.X_DFD,
-    "force_error": CL.X_ERR, "p_left": K.S_PL, "p_right": K.S_PR, "p_left_measured": K.S_PLM,
-    "p_right_measured": K.S_PRM, "x": K.S_X, "v": K.S_V, "x_measured": K.S_XM,
-    "v_filtered": K.S_VF, "spool_command": K.S_UCMD, "u_base": CL.X_UBASE,
-    "u_residual": CL.X_URES, "u_applied": CL.X_UAPP, "alpha": K.S_ALPHA_T, "beta": K.S_BETA_T,
-}
-_INFO_FROM_STATE = tuple(_INFO_SLOTS)
-_INFO_IDX = np.array(list(_INFO_SLOTS.values()), dtype=np.intp)
 _NOISE_ROWS = 4096
 _PLANT_NAMES = {f.name for f in dataclasses.fields(PlantParams)}
 _ENV_NAMES = {f.name for f in dataclasses.fields(EnvConfig)} - {"plant", "randomize", "reference"}
@@ -216,6 +200,75 @@ def resolve_reference(ref: Reference | dict | None, drawn: Reference | None = No
     raise ConfigError("reset options['reference'] must be a Reference or a dict")
 
 
+@dataclasses.dataclass
+class ResetOptions:
+    """The parsed ``reset(options=...)`` of an env (:func:`reset_options`).
+
+    Single env: ``plant`` (PlantParams or None), ``reference`` (as given: resolve it with
+    :func:`resolve_reference` or the env's own resolver), ``noise_seed`` (int or None),
+    ``pinned`` (PlantParams field -> value).  Vector env: each of these holds one value per
+    sub-env being reset (lists; ``pinned`` a dict of lists).
+    """
+
+    plant: Any = None
+    reference: Any = None
+    noise_seed: Any = None
+    pinned: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+
+def _per_env(name: str, value: Any, n: int, idx: Any) -> list[Any]:
+    """``value`` for every reset sub-env: a sequence of length ``n`` gives one per sub-env."""
+    if isinstance(value, list | tuple | np.ndarray):
+        if len(value) != n:
+            raise ConfigError(
+                f"reset options[{name!r}]: a sequence must have one value per sub-env "
+                f"(num_envs={n}), got {len(value)}"
+            )
+        return [value[i] for i in idx]
+    return [value] * len(idx)
+
+
+def reset_options(options: dict[str, Any] | None, *, num_envs: int | None = None, idx: Any = None,
+                  rig: bool = False) -> ResetOptions:
+    """Parse and check ``reset(options=...)``; the one reading of reset options of every env.
+
+    Keys: any PlantParams field (pins it), ``"plant"`` (a PlantParams), ``"reference"``,
+    ``"noise_seed"`` (an int).  ``num_envs``/``idx``: a vector env resetting sub-envs ``idx``
+    (each value may then be a sequence of ``num_envs`` values, one per sub-env); ``rig``: the
+    hardware env, where plant keys are refused (a rig's plant cannot be set).  Raises
+    :class:`~pneumatic_env.exceptions.ConfigError` on an unknown key or a wrong type before
+    anything is drawn, so a refused reset leaves the env as it was.
+    """
+    opts = dict(options or {})
+    plant = opts.pop("plant", None) if not rig else None
+    ref = opts.pop("reference", None)
+    noise_seed = opts.pop("noise_seed", None)
+    pinned = {} if rig else {k: opts.pop(k) for k in list(opts) if k in _PLANT_NAMES}
+    if opts:
+        if rig:
+            raise ConfigError(f"reset options: unknown or rig-impossible key(s) {sorted(opts)} "
+                              "(a rig's plant parameters cannot be set)")
+        raise ConfigError(f"reset options: unknown key(s) {sorted(opts)}")
+    each = "" if num_envs is None else " (or one per sub-env)"
+    if num_envs is None:
+        out = ResetOptions(plant, ref, noise_seed, pinned)
+        plants, seeds = [plant], [noise_seed]
+    else:
+        def spread(name: str, value: Any) -> list[Any]:
+            return _per_env(name, value, num_envs, idx) if value is not None else [None] * len(idx)
+
+        out = ResetOptions(spread("plant", plant), spread("reference", ref), spread("noise_seed", noise_seed),
+                           {k: _per_env(k, v, num_envs, idx) for k, v in pinned.items()})
+        plants, seeds = out.plant, out.noise_seed
+    for pl in plants:
+        if pl is not None and not isinstance(pl, PlantParams):
+            raise ConfigError(f"reset options['plant'] must be a PlantParams{each}")
+    for ns in seeds:
+        if ns is not None and (isinstance(ns, bool) or not isinstance(ns, int | np.integer)):
+            raise ConfigError(f"reset options['noise_seed']={ns!r}: must be an int{each}")
+    return out
+
+
 class PneumaticForceEnv(NamedSignals, gym.Env):
     """Force tracking with a pneumatic servo actuator (see the module docstring).
 
@@ -247,27 +300,15 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._r = self.reference.to_array()
         self._noise_rows = max(_NOISE_ROWS, 4 * cfg.frame_skip)
         self._noise = np.zeros((self._noise_rows, 3))
-        self._cfg = np.zeros(CL.N_CFG)
-        self._cfg[CL.G_N] = cfg.frame_skip
-        self._cfg[CL.G_KIND] = self._base_kind
-        self._cfg[CL.G_FS] = cfg.force_scale
-        self._cfg[CL.G_DS] = cfg.force_rate_scale
-        self._cfg[CL.G_IS] = cfg.integral_scale
-        self._cfg[CL.G_PS] = cfg.pressure_scale
-        self._cfg[CL.G_VS] = cfg.velocity_scale
-        self._cfg[CL.G_NPREV] = cfg.preview_steps
-        self._cfg[CL.G_DTPREV] = cfg.preview_dt
-        self._cfg[CL.G_OBSCLIP] = cfg.obs_clip
-        self._cfg[CL.G_BASEOBS] = 1.0 if self._base_kind else 0.0
-        self._pn = self._p.copy()  # controller's nominal model (residual env)
-        self._c = np.zeros(CL.N_CTRL)
+        self._cfg = CL.loop_config(cfg, self._base_kind, **self._residual_settings())
+        self._pn, self._c = self._controller_arrays()
         self._cs = np.zeros(CL.N_CSTATE)
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._steplog = np.empty((0, CL.N_LOG))
         self._tracelog: list[np.ndarray] | None = None
         self._prev_action = 0.0
-        self._inv_n = 1.0 / cfg.frame_skip
-        self._rw = 1.0 / cfg.reward_force_scale**2
+        self._inv_n, self._rw, self._pen = CL.reward_weights(cfg)
+        self._infobuf = np.empty(CL.N_INFO)
         self._trace: deque[tuple[float, ...]] = deque(maxlen=2000)
         self._noise_rng: np.random.Generator = np.random.default_rng(0)
         self._has_reset = False
@@ -285,18 +326,9 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         the same stream as :func:`baselines.rollout.simulate` with that seed, so a policy
         and the classical controllers can be compared on identical noise).
         """
-        options = dict(options or {})
-        plant = options.pop("plant", None)
-        ref = options.pop("reference", None)
-        noise_seed = options.pop("noise_seed", None)
-        pinned = {k: options.pop(k) for k in list(options) if k in _PLANT_NAMES}
-        # validate every option before anything changes (a refused reset leaves the env as it was)
-        if options:
-            raise ConfigError(f"reset options: unknown key(s) {sorted(options)}")
-        if plant is not None and not isinstance(plant, PlantParams):
-            raise ConfigError("reset options['plant'] must be a PlantParams")
-        if noise_seed is not None and (isinstance(noise_seed, bool) or not isinstance(noise_seed, int | np.integer)):
-            raise ConfigError(f"reset options['noise_seed']={noise_seed!r}: must be an int")
+        opts = reset_options(options)
+        plant, pinned, noise_seed = opts.plant, opts.pinned, opts.noise_seed
+        ref = resolve_reference(opts.reference)  # checked before anything is drawn
         saved_rng = (self._np_random, self._np_random_seed,
                      self._np_random.bit_generator.state if self._np_random is not None else None)
         super().reset(seed=seed)
@@ -322,7 +354,6 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         else:
             self._noise_rng = self.np_random
         self._noise[:] = self._noise_rng.standard_normal((self._noise_rows, 3))
-        self._on_reset()
         CL.reset_row(self._s, self._p, self._r, self._noise[0], self._cs)
         self._cfg[CL.G_K0] = 1
         self._prev_action = 0.0
@@ -337,8 +368,14 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._last_obs = self._obs.copy()
         return self._last_obs.copy(), info
 
-    def _on_reset(self) -> None:
-        """Hook for subclasses (the residual env sets its controller arrays here)."""
+    # ---- hooks of the residual env (agents.residual) -----------------------------------
+    def _residual_settings(self) -> dict[str, Any]:
+        """Keyword arguments of :func:`closed_loop.loop_config` for the residual (none here)."""
+        return {}
+
+    def _controller_arrays(self) -> tuple[Any, Any]:
+        """(nominal plant vector, controller vector) of the base controller (none here)."""
+        return self._p.copy(), np.zeros(CL.N_CTRL)
 
     def _refill_noise(self) -> None:
         # keep one continuous stream: move the unread rows to the front, draw the rest
@@ -356,14 +393,14 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
             self._refill_noise()
         if self._diverged:
             raise DivergenceError(f"the simulation diverged at t = {self._s[K.S_T]:.6g} s; call reset()")
-        sse = step_row_checked(self._s, self._p, self._r, self._noise, a, self._pn, self._c,
-                               self._cs, self._cfg, self._obs, self._steplog)
+        sse = CL.step_row_checked(self._s, self._p, self._r, self._noise, a, self._pn, self._c,
+                                  self._cs, self._cfg, self._obs, self._steplog)
         if not math.isfinite(sse):  # NaN if the state went non-finite
             return self._diverge(clipped)
         if self._tracelog is not None:
             self._tracelog.append(self._steplog.copy())
         da = a - self._prev_action
-        reward = -sse * self._inv_n * self._rw - self.config.action_rate_penalty * da * da
+        reward = CL.step_reward(sse, self._inv_n, self._rw, self._pen, da)
         self._prev_action = a
         if self.render_mode is not None:
             s = self._s
@@ -391,13 +428,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         return prev_obs, divergence_reward(self.config), True, False, info
 
     def _info(self, clipped: bool) -> dict[str, Any]:
-        s = self._s
-        info = dict(zip(_INFO_FROM_STATE, s.take(_INFO_IDX).tolist(), strict=True))
-        p = self._p
-        info["force_true"] = p[K.P_SL] * s[K.S_PL] - p[K.P_SR] * s[K.S_PR]
-        info["spool"] = s[K.S_SP] if p[K.P_VORD] > 0 else s[K.S_UCMD]
-        info["action_clipped"] = clipped
-        return info
+        return CL.info_dict(self._s, self._p, clipped, self._infobuf)
 
     def set_trace_logging(self, enabled: bool = True) -> None:
         """Record every 100 us control period (columns ``closed_loop.LOG_COLUMNS``, SI units).

@@ -39,10 +39,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from . import closed_loop as CL
-
 __all__ = ["rk4_radius", "stiff_modes", "check_stability", "rows_finite", "row_finite", "check_log", "plant_summary",
-           "step_row_checked", "N_CHECK"]
+           "N_CHECK"]
 
 #: state columns checked for finiteness: the 7 continuous states (x, v, P_l, P_r, z, spool,
 #: spool rate), then the measured pressures and position
@@ -164,17 +162,3 @@ def check_log(log: np.ndarray, plant: Any, what: str = "simulation", t_col: int 
     t_txt = f"{t:.6g} s" if np.isfinite(t) else f"sample {k}"
     raise DivergenceError(f"{what}: the plant's state became non-finite at t = {t_txt} (the integrator "
                           f"diverged) on the plant with {plant_summary(plant)}; see docs/reliability.md")
-
-
-@njit(cache=True, error_model="numpy")
-def step_row_checked(s: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, action: float,
-                     pn: np.ndarray, c: np.ndarray, cs: np.ndarray, cfg: np.ndarray, obs: np.ndarray,
-                     log: np.ndarray) -> float:
-    """:func:`pneumatic_env.closed_loop.step_row`, returning NaN if the state is not finite after it.
-
-    One jitted call (no second dispatch from Python) for the single env's divergence check.
-    """
-    sse = CL.step_row(s, p, r, noise, action, pn, c, cs, cfg, obs, log)
-    if not row_finite(s):
-        return math.nan
-    return sse

@@ -84,10 +84,10 @@ from .config import EnvConfig
 from .constraints import apply_batch, make_constraints
 from .env import (
     _NOISE_ROWS,
-    _PLANT_NAMES,
     INFO_KEYS,
     divergence_reward,
     make_config,
+    reset_options,
     resolve_reference,
     sample_plant,
     sample_reference,
@@ -108,44 +108,16 @@ __all__ = ["PneumaticForceVectorEnv", "INFO_FLOAT_KEYS", "PARALLEL_MIN_ENVS"]
 # OpenMP runtime has started in this process yet.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-#: The float info keys the kernel writes, in row order of the info array (all but the last
-#: of INFO_KEYS, ``action_clipped``, which is computed from the actions).
-INFO_FLOAT_KEYS: tuple[str, ...] = INFO_KEYS[:-1]
-if INFO_KEYS[-1] != "action_clipped":  # pragma: no cover - guards the layout below
-    raise ImportError("pneumatic_env.vector: INFO_KEYS layout changed; update _fill_info")
-N_INFO = len(INFO_FLOAT_KEYS)
+#: The float info keys the kernel writes, in row order of the info array (re-exported from
+#: :mod:`pneumatic_env.closed_loop`, where :func:`~pneumatic_env.closed_loop.fill_info` writes them).
+INFO_FLOAT_KEYS: tuple[str, ...] = CL.INFO_FLOAT_KEYS
+N_INFO = CL.N_INFO
 #: Below this many sub-envs the serial kernel is used (a parallel region costs ~10 us).
 PARALLEL_MIN_ENVS = 8
 
 
 # ------------------------------------------------------------------------------------------
 # jitted kernels
-@njit(cache=True, error_model="numpy")
-def _fill_info(s: np.ndarray, p: np.ndarray, info: np.ndarray, i: int) -> None:
-    """Column ``i`` of the (N_INFO, N) info array, in INFO_FLOAT_KEYS order (as env._info)."""
-    info[0, i] = s[K.S_T]
-    info[1, i] = p[K.P_SL] * s[K.S_PL] - p[K.P_SR] * s[K.S_PR]
-    info[2, i] = s[CL.X_FM]
-    info[3, i] = s[CL.X_FD]
-    info[4, i] = s[CL.X_DFD]
-    info[5, i] = s[CL.X_ERR]
-    info[6, i] = s[K.S_PL]
-    info[7, i] = s[K.S_PR]
-    info[8, i] = s[K.S_PLM]
-    info[9, i] = s[K.S_PRM]
-    info[10, i] = s[K.S_X]
-    info[11, i] = s[K.S_V]
-    info[12, i] = s[K.S_XM]
-    info[13, i] = s[K.S_VF]
-    info[14, i] = s[K.S_SP] if p[K.P_VORD] > 0 else s[K.S_UCMD]
-    info[15, i] = s[K.S_UCMD]
-    info[16, i] = s[CL.X_UBASE]
-    info[17, i] = s[CL.X_URES]
-    info[18, i] = s[CL.X_UAPP]
-    info[19, i] = s[K.S_ALPHA_T]
-    info[20, i] = s[K.S_BETA_T]
-
-
 @njit(cache=True, error_model="numpy")
 def _step_one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
               A: np.ndarray, PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray,
@@ -158,8 +130,7 @@ def _step_one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.nda
         OBSPREV[i, j] = OBS[i, j]
     sse = CL.step_row(S[i], P[i], R[i], NOISE[i], a, PN[i], C[i], CS[i], CFG[i], OBS[i], nolog)
     da = a - PREV[i]
-    # same expression (and evaluation order) as PneumaticForceEnv.step
-    REW[i] = -sse * inv_n * rw - pen * da * da
+    REW[i] = CL.step_reward(sse, inv_n, rw, pen, da)  # the reward of PneumaticForceEnv.step
     if not (math.isfinite(sse) and row_finite(S[i])):
         # diverged (as PneumaticForceEnv._diverge): last finite observation, worst reward
         DIV[i] = True
@@ -170,7 +141,7 @@ def _step_one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.nda
     STEPS[i] += 1
     TRUNC[i] = max_steps > 0 and STEPS[i] >= max_steps
     if INFO.shape[0] > 0:
-        _fill_info(S[i], P[i], INFO, i)
+        CL.fill_info(S[i], P[i], INFO[:, i])
     # 1 if the next step would read past the noise block (the caller refills it first)
     return 1 if CFG[i, CL.G_K0] + CFG[i, CL.G_N] > NOISE.shape[1] else 0
 
@@ -250,22 +221,10 @@ def _reset_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, 
         STEPS[i] = 0
         CL.fill_obs(S[i], P[i], R[i], CFG[i], 0.0, OBS[i])
         if INFO.shape[0] > 0:
-            _fill_info(S[i], P[i], INFO, i)
+            CL.fill_info(S[i], P[i], INFO[:, i])
 
 
 # ------------------------------------------------------------------------------------------
-def _per_env(name: str, value: Any, n: int, idx: np.ndarray) -> list[Any]:
-    """``value`` for every reset sub-env: a sequence of length ``n`` gives one per sub-env."""
-    if isinstance(value, list | tuple | np.ndarray):
-        if len(value) != n:
-            raise ConfigError(
-                f"reset options[{name!r}]: a sequence must have one value per sub-env "
-                f"(num_envs={n}), got {len(value)}"
-            )
-        return [value[i] for i in idx]
-    return [value] * len(idx)
-
-
 def _batched_dict(records: list[dict[str, Any]], idx: np.ndarray, n: int, mask: np.ndarray) -> dict[str, Any]:
     """Gymnasium's vector-info layout for per-env dicts ``records`` of sub-envs ``idx``."""
     out: dict[str, Any] = {}
@@ -367,20 +326,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         # same block size as the single env, so the random streams stay aligned across resets
         self._noise_rows = max(_NOISE_ROWS, 4 * cfg.frame_skip)
         self._noise = np.zeros((n, self._noise_rows, 3))
-        row = np.zeros(CL.N_CFG)
-        row[CL.G_N] = cfg.frame_skip
-        row[CL.G_KIND] = self._base_kind
-        row[CL.G_FS] = cfg.force_scale
-        row[CL.G_DS] = cfg.force_rate_scale
-        row[CL.G_IS] = cfg.integral_scale
-        row[CL.G_PS] = cfg.pressure_scale
-        row[CL.G_VS] = cfg.velocity_scale
-        row[CL.G_NPREV] = cfg.preview_steps
-        row[CL.G_DTPREV] = cfg.preview_dt
-        row[CL.G_OBSCLIP] = cfg.obs_clip
-        row[CL.G_BASEOBS] = 1.0 if self._base_kind else 0.0
-        row[CL.G_SCALE] = self._residual_scale()
-        self._cfg = np.tile(row, (n, 1))
+        self._cfg = np.tile(CL.loop_config(cfg, self._base_kind, **self._residual_settings()), (n, 1))
         pn, c = self._controller_arrays()
         self._pn = np.tile(pn, (n, 1))
         self._c = np.tile(c, (n, 1))
@@ -394,9 +340,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         self._refill_pending = False
         self._mask_keys = ["_" + k for k in INFO_KEYS]
         self._noinfo = np.zeros((0, n))
-        self._inv_n = 1.0 / cfg.frame_skip
-        self._rw = 1.0 / cfg.reward_force_scale**2
-        self._pen = float(cfg.action_rate_penalty)
+        self._inv_n, self._rw, self._pen = CL.reward_weights(cfg)
         self._obsprev = np.zeros_like(self._obs)
         self._div_rew = divergence_reward(cfg)
         self._rngs: list[np.random.Generator | None] = [None] * n
@@ -404,13 +348,14 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         self._noise_rngs: list[np.random.Generator] = [np.random.default_rng(0)] * n
         self._has_reset = False
 
-    # ---- hooks for the residual vector env ---------------------------------------------
+    # ---- hooks of the residual vector env (agents.residual) ------------------------------
+    def _residual_settings(self) -> dict[str, Any]:
+        """Keyword arguments of :func:`closed_loop.loop_config` for the residual (none here)."""
+        return {}
+
     def _controller_arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """(nominal plant vector, controller vector) of the base controller (none here)."""
         return self.config.plant.to_array(), np.zeros(CL.N_CTRL)
-
-    def _residual_scale(self) -> float:
-        return 0.0
 
     # ------------------------------------------------------------------------------------
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
@@ -457,25 +402,9 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
     def _reset_envs(self, idx: np.ndarray, seeds: list[int | None], opts: dict[str, Any],
                     info_arr: np.ndarray) -> list[tuple[PlantParams, Reference]]:
         """Draw plants, references and noise for sub-envs ``idx`` and reset their rows."""
-        n = self.num_envs
-        opts = dict(opts)
-        plant_opt = opts.pop("plant", None)
-        ref_opt = opts.pop("reference", None)
-        ns_opt = opts.pop("noise_seed", None)
-        pinned = {k: opts.pop(k) for k in list(opts) if k in _PLANT_NAMES}
-        if opts:
-            raise ConfigError(f"reset options: unknown key(s) {sorted(opts)}")
-        plants = _per_env("plant", plant_opt, n, idx) if plant_opt is not None else [None] * len(idx)
-        refs = _per_env("reference", ref_opt, n, idx) if ref_opt is not None else [None] * len(idx)
-        nseeds = _per_env("noise_seed", ns_opt, n, idx) if ns_opt is not None else [None] * len(idx)
-        pins = {k: _per_env(k, v, n, idx) for k, v in pinned.items()}
-        for pl in plants:
-            if pl is not None and not isinstance(pl, PlantParams):
-                raise ConfigError("reset options['plant'] must be a PlantParams (or one per sub-env)")
-        refs = [resolve_reference(r) for r in refs]
-        for ns in nseeds:
-            if ns is not None and (isinstance(ns, bool) or not isinstance(ns, int | np.integer)):
-                raise ConfigError(f"reset options['noise_seed']={ns!r}: must be an int (or one per sub-env)")
+        parsed = reset_options(opts, num_envs=self.num_envs, idx=idx)
+        plants, nseeds, pins = parsed.plant, parsed.noise_seed, parsed.pinned
+        refs = [resolve_reference(r) for r in parsed.reference]
 
         records: list[tuple[PlantParams, Reference]] = []
         cfg = self.config

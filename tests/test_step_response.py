@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from baselines.rollout import step_response as rollout_step_response
 from baselines.step_response import step_metrics, step_response
+from baselines.step_response import step_response as rollout_step_response
 from pneumatic_env.cli import main as cli_main
 from pneumatic_env.exceptions import ConfigError
 

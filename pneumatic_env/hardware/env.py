@@ -72,7 +72,7 @@ from gymnasium import spaces
 
 from .. import closed_loop as CL
 from .. import kernel as K
-from ..env import INFO_KEYS, resolve_reference, sample_reference
+from ..env import INFO_KEYS, reset_options, resolve_reference, sample_reference
 from ..exceptions import ActionError, ConfigError
 from ..references import Reference
 from ..signals import NamedSignals
@@ -85,23 +85,6 @@ __all__ = ["PneumaticForceHardwareEnv", "HARDWARE_INFO_KEYS"]
 
 #: Every per-step ``info`` key of the hardware env.
 HARDWARE_INFO_KEYS: tuple[str, ...] = INFO_KEYS + HARDWARE_INFO_EXTRAS
-
-
-def _obs_cfg(hw: HardwareConfig, base_obs: bool) -> np.ndarray:
-    cfg = hw.env
-    v = np.zeros(CL.N_CFG)
-    v[CL.G_N] = cfg.frame_skip
-    v[CL.G_KIND] = 0  # the base controller runs in Python, not in the jitted loop
-    v[CL.G_FS] = cfg.force_scale
-    v[CL.G_DS] = cfg.force_rate_scale
-    v[CL.G_IS] = cfg.integral_scale
-    v[CL.G_PS] = cfg.pressure_scale
-    v[CL.G_VS] = cfg.velocity_scale
-    v[CL.G_NPREV] = cfg.preview_steps
-    v[CL.G_DTPREV] = cfg.preview_dt
-    v[CL.G_OBSCLIP] = cfg.obs_clip
-    v[CL.G_BASEOBS] = 1.0 if base_obs else 0.0
-    return v
 
 
 class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
@@ -127,11 +110,11 @@ class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
         self.driver = driver if driver is not None else make_driver(self.hw, nidaqmx_module)
         self.loop = HardwareLoop(self.driver, self.hw, base=base, residual_scale=residual_scale,
                                  residual_space=residual_space)
-        self._cfg = _obs_cfg(self.hw, base is not None)
+        # the base controller runs in Python (the hardware loop), not in the jitted loop: kind 0
+        self._cfg = CL.loop_config(cfg, 0, base_obs=base is not None)
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._prev_action = 0.0
-        self._inv_n = 1.0 / cfg.frame_skip
-        self._rw = 1.0 / cfg.reward_force_scale**2
+        self._inv_n, self._rw, self._pen = CL.reward_weights(cfg)
         self._trace: deque[tuple[float, ...]] = deque(maxlen=2000)
         self._needs_reset = True
         try:
@@ -145,12 +128,8 @@ class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
               ) -> tuple[np.ndarray, dict[str, Any]]:
         """Valve neutral, (emulator) plant to its initial state, first sample; see the docstring."""
         super().reset(seed=seed)
-        options = dict(options or {})
-        ref = options.pop("reference", None)
-        noise_seed = options.pop("noise_seed", None)
-        if options:
-            raise ConfigError(f"reset options: unknown or rig-impossible key(s) {sorted(options)} "
-                              "(a rig's plant parameters cannot be set)")
+        opts = reset_options(options, rig=True)
+        ref, noise_seed = resolve_reference(opts.reference), opts.noise_seed
         self.reference = resolve_reference(ref, sample_reference(self.config.reference, self.np_random))
         if noise_seed is None:
             noise_seed = int(self.np_random.integers(2**31))
@@ -176,7 +155,7 @@ class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
             raise
         sse, terminated = self.loop.run(a, self.config.frame_skip)
         da = a - self._prev_action
-        reward = -sse * self._inv_n * self._rw - self.config.action_rate_penalty * da * da
+        reward = CL.step_reward(sse, self._inv_n, self._rw, self._pen, da)
         self._prev_action = a
         s = self.loop.s
         CL.fill_obs(s, self.loop.p, self.loop.r, self._cfg, a, self._obs)

@@ -136,6 +136,7 @@ class HardwareLoop:
         self.residual_scale = float(residual_scale)
         self.residual_space = residual_space
         self.s = np.full(CL.N_ROW, 0.0)
+        self._infobuf = np.empty(CL.N_INFO)
         self.r = np.zeros(1)
         self.umax = self.plant.spool_max
         self.valve_volts = self.valve.v_neutral
@@ -299,15 +300,16 @@ class HardwareLoop:
             for _ in range(n):
                 self.latch.raise_if_tripped("step()")  # the watchdog thread may have tripped it
                 ctrl = self.controller
-                if ctrl is None:
-                    u = CL.control_command(s, self.r, action, 0, 0, 0.0, self._pn0, self._c0, self._cs0,
-                                           self.period, umax)
-                else:
+                if ctrl is not None:  # the base controller reads these: a non-finite one is a fault
                     meas = (s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[CL.X_FD], s[CL.X_DFD])
                     if not all(math.isfinite(q) for q in meas):
                         raise ValueError(f"non-finite measurement {meas}")
-                    u = CL.control_command(s, self.r, action, self._kind, self._space, self.residual_scale,
-                                           ctrl.pn, ctrl.c, ctrl.cs, ctrl.dt, umax)
+                    pn, c, cs, dt = ctrl.pn, ctrl.c, ctrl.cs, ctrl.dt
+                else:
+                    pn, c, cs, dt = self._pn0, self._c0, self._cs0, self.period
+                # the simulation's residual rule (pneumatic_env.laws.control_command), not a copy
+                u = CL.control_command(s, self.r, action, self._kind, self._space, self.residual_scale,
+                                       pn, c, cs, dt, umax)
                 if not math.isfinite(u) or not math.isfinite(s[CL.X_UBASE]):
                     raise HardwareError(f"base controller returned a non-finite command {u!r} m")
                 self._write(u)
@@ -367,38 +369,13 @@ class HardwareLoop:
 
         True plant values come from the emulator; they are NaN on a real rig.
         """
-        s = self.s
-        p = self.p
-        return {
-            "time": s[K.S_T],
-            "force_true": p[K.P_SL] * s[K.S_PL] - p[K.P_SR] * s[K.S_PR],
-            "force_measured": s[CL.X_FM],
-            "force_ref": s[CL.X_FD],
-            "force_ref_rate": s[CL.X_DFD],
-            "force_error": s[CL.X_ERR],
-            "p_left": s[K.S_PL],
-            "p_right": s[K.S_PR],
-            "p_left_measured": s[K.S_PLM],
-            "p_right_measured": s[K.S_PRM],
-            "x": s[K.S_X],
-            "v": s[K.S_V],
-            "x_measured": s[K.S_XM],
-            "v_filtered": s[K.S_VF],
-            "spool": s[K.S_SP],
-            "spool_command": s[K.S_UCMD],
-            "u_base": s[CL.X_UBASE],
-            "u_residual": s[CL.X_URES],
-            "u_applied": s[CL.X_UAPP],
-            "alpha": s[K.S_ALPHA_T],
-            "beta": s[K.S_BETA_T],
-            "action_clipped": clipped,
-            "period_achieved": self.period_achieved,
-            "jitter": self.jitter,
-            "overruns": self.overruns,
-            "watchdog_trips": self.watchdog_trips,
-            "fault": self.fault,
-            "valve_volts": self.valve_volts,
-        }
+        info = CL.info_dict(self.s, self.p, clipped, self._infobuf)
+        # a rig's spool is its truth (the emulator's, NaN on a real rig) whatever the model's
+        # valve order: the simulation's "the command when valve_order is 0" does not apply
+        info["spool"] = self.s[K.S_SP]
+        info.update(period_achieved=self.period_achieved, jitter=self.jitter, overruns=self.overruns,
+                    watchdog_trips=self.watchdog_trips, fault=self.fault, valve_volts=self.valve_volts)
+        return info
 
 
 def rearm_hint(reason: str) -> str:

@@ -1,0 +1,227 @@
+"""The control laws: Design 1 and Design 2, saturation and anti-windup, and the residual rule.
+
+Framework free and jitted (numba only): the single, vector and residual envs, the rollouts,
+the benchmark and the hardware loop all run these very functions (the loop through
+:func:`pneumatic_env.closed_loop.step_row`, the rig through :func:`control_command` called
+from :mod:`pneumatic_env.hardware.loop`).  docs/model.md sec. 11 gives the equations.
+
+What lives here:
+
+* the **controller parameter vector** ``c`` (slots ``C_*``, :data:`N_CTRL`; filled by
+  ``baselines.design1.Design1.arrays`` / ``baselines.design2.Design2.arrays``) and the
+  **controller state** ``cs`` (slots ``CS_*``, :data:`N_CSTATE`: the integral, the last raw
+  command, the saturation flag, g, h, v);
+* the **state row's loop slots** ``X_*`` after the plant's ``kernel.S_*`` (:data:`N_ROW`):
+  the reference sample, the error and its integral, the base / residual / applied commands;
+* :func:`design1_law` (:func:`design1_law_dv` with a virtual-input offset), :func:`design2_law`,
+  their shared saturation and conditional-integration anti-windup;
+* the **residual rule** :func:`control_command` (base controller + residual in the spool or
+  the v space, clipped to +-u_max) and :func:`residual_space_code`, its argument check.
+
+The laws work only on measured signals: measured pressures, measured position, filtered
+velocity, the reference and its exact derivative.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import kernel as K
+from .exceptions import ConfigError
+
+__all__ = ["design1_law", "design1_law_dv", "design2_law", "control_command", "residual_space_code",
+           "RESIDUAL_SPACES", "N_CTRL", "N_CSTATE", "N_ROW"]
+
+# ---- controller parameter vector c ------------------------------------------------------
+C_ALPHA_N = 0  # nominal alpha_n [-]
+C_BETA_N = 1  # nominal beta_n [-]
+C_K1 = 2  # gain on int F~ [1/s^2]
+C_K2 = 3  # gain on F~ [1/s]
+C_KAPPA = 4  # nonlinear damping gain kappa [s^2/N^2 ... see baselines.design1]
+C_PI10 = 5  # (P^-1)[1, 0] [-]
+C_PI11 = 6  # (P^-1)[1, 1] [-]
+C_THETA = 7  # Theta of eq. 17 [N/s] (0 for a pure force reference)
+C_HMIN = 8  # floor on h [N/(s m)]
+C_KP = 9  # Design 2 proportional gain [m/N]
+C_KI = 10  # Design 2 integral gain [m/(N s)]
+C_AW = 11  # anti-windup: 1 = conditional integration, 0 = none
+C_UMAX = 12  # controller's spool limit [m]
+N_CTRL = 13
+# ---- controller state cs ------------------------------------------------------------------
+CS_I = 0  # integral of the force error [N s]
+CS_URAW = 1  # last unsaturated command [m]
+CS_SAT = 2  # 1 if the last command saturated
+CS_G = 3  # last g [N/s]
+CS_H = 4  # last h [N/(s m)]
+CS_V = 5  # last outer control v [N/s]
+N_CSTATE = 6
+#: residual spaces by name -> code of cfg[G_RSPACE]
+RESIDUAL_SPACES = {"spool": 0, "v": 1}
+# ---- extra state slots (after the plant's) -------------------------------------------------
+X_FD = K.N_STATE + 0  # reference at the last sample [N]
+X_DFD = K.N_STATE + 1  # its derivative [N/s]
+X_ERR = K.N_STATE + 2  # measured force error [N]
+X_IERR = K.N_STATE + 3  # its integral [N s] (observation)
+X_UBASE = K.N_STATE + 4  # base command [m]
+X_URES = K.N_STATE + 5  # residual command [m]
+X_UAPP = K.N_STATE + 6  # applied command [m]
+X_FM = K.N_STATE + 7  # measured force [N]
+N_ROW = K.N_STATE + 8
+
+@njit(cache=True, error_model="numpy")
+def design1_law(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: float,
+                pn: np.ndarray, c: np.ndarray, cs: np.ndarray, dt: float) -> float:
+    """Design 1 (eqs. 11, 15-17) spool command [m], saturated, with anti-windup.
+
+    ``pn`` is the controller's *nominal* plant model (packed PlantParams), ``c`` the gains.
+    """
+    return design1_law_dv(plm, prm, xm, vf, fd, dfd, pn, c, cs, dt, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def design1_law_dv(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: float,
+                   pn: np.ndarray, c: np.ndarray, cs: np.ndarray, dt: float, dv: float) -> float:
+    """:func:`design1_law` with ``dv`` [N/s] added to the virtual input v before eq. 11.
+
+    u = (v + dv + alpha_n g) / (beta_n h): on the nominal plant dF/dt = v + dv, so ``dv`` acts
+    on the force rate with the same gain at every position, supply pressure and piston area.
+    ``dv == 0`` is Design 1 exactly (the same floating-point operations).
+    """
+    force = pn[K.P_SL] * plm - pn[K.P_SR] * prm
+    e = force - fd
+    integ = cs[CS_I]
+    g = K.force_g(plm, prm, xm, vf, pn)
+    v1 = dfd - c[C_K1] * integ - c[C_K2] * e
+    ptx = c[C_PI10] * integ + c[C_PI11] * e
+    vnd = -c[C_KAPPA] * (g * g + dfd * dfd + c[C_THETA] * c[C_THETA]) * ptx
+    v = v1 + vnd
+    if dv != 0.0:
+        v = v + dv
+    num = v + c[C_ALPHA_N] * g
+    direction = 1.0 if num >= 0.0 else -1.0
+    h = K.force_h(plm, prm, xm, direction, pn)
+    if h < c[C_HMIN]:
+        h = c[C_HMIN]
+    u = num / (c[C_BETA_N] * h)
+    return _saturate_and_integrate(u, e, c, cs, dt, g, h, v)
+
+
+@njit(cache=True, error_model="numpy")
+def design2_law(plm: float, prm: float, fd: float, pn: np.ndarray, c: np.ndarray,
+                cs: np.ndarray, dt: float) -> float:
+    """Design 2: u = -K_p F~ - K_i int F~ [m], saturated, with anti-windup."""
+    e = pn[K.P_SL] * plm - pn[K.P_SR] * prm - fd
+    u = -c[C_KP] * e - c[C_KI] * cs[CS_I]
+    return _saturate_and_integrate(u, e, c, cs, dt, 0.0, 0.0, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _saturate_and_integrate(u: float, e: float, c: np.ndarray, cs: np.ndarray, dt: float,
+                            g: float, h: float, v: float) -> float:
+    umax = c[C_UMAX]
+    if not math.isfinite(u):
+        u = 0.0
+    cs[CS_URAW] = u
+    sat = False
+    if u > umax:
+        u = umax
+        sat = True
+    elif u < -umax:
+        u = -umax
+        sat = True
+    cs[CS_SAT] = 1.0 if sat else 0.0
+    cs[CS_G] = g
+    cs[CS_H] = h
+    cs[CS_V] = v
+    # Conditional integration: while saturated, do not integrate an error that would push
+    # the command further into the limit (u > 0 saturated means the force is too low, e < 0).
+    if not (c[C_AW] > 0.0 and sat and u * e < 0.0):
+        cs[CS_I] += e * dt
+    return u
+
+
+@njit(cache=True, error_model="numpy")
+def _base_command(s: np.ndarray, r: np.ndarray, kind: int, pn: np.ndarray, c: np.ndarray,
+                  cs: np.ndarray, dt: float) -> float:
+    if kind == 1:
+        return design1_law(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
+                           pn, c, cs, dt)
+    if kind == 2:
+        return design2_law(s[K.S_PLM], s[K.S_PRM], s[X_FD], pn, c, cs, dt)
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, space: int, scale: float,
+                    pn: np.ndarray, c: np.ndarray, cs: np.ndarray, dt: float, umax: float) -> float:
+    """The command [m] applied for one control period; writes X_UBASE, X_URES, X_UAPP of ``s``.
+
+    ``kind`` 0 (no base controller): ``u = action * umax``.  Otherwise the base controller
+    (1: Design 1, 2: Design 2) runs on the measured signals of ``s`` and the residual
+    ``action`` in [-1, 1] enters in the residual space ``space``:
+
+    * 0, spool: ``u = u_base + scale * umax * action`` (``scale`` a fraction of u_max);
+    * 1, v (Design 1 only): ``dv = scale * action`` [N/s] is added to Design 1's virtual
+      input before the division by ``beta_n h`` (see :func:`design1_law_dv`); ``u_base`` is
+      then Design 1's command without ``dv`` at the same h, ``u_res = u - u_base``.
+
+    The sum is clipped to +-``umax`` (the plant's spool limit).  A zero action gives exactly
+    the base controller's command in both spaces.
+    """
+    if kind == 0:
+        base = 0.0
+        res = action * umax
+        u = base + res
+    elif space == 1 and kind == 1:
+        dv = scale * action
+        tot = design1_law_dv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
+                             pn, c, cs, dt, dv)
+        base = tot
+        if dv != 0.0:
+            cu = c[C_UMAX]
+            base = cs[CS_URAW] - dv / (c[C_BETA_N] * cs[CS_H])
+            if not math.isfinite(base):
+                base = 0.0
+            elif base > cu:
+                base = cu
+            elif base < -cu:
+                base = -cu
+        res = tot - base
+        u = tot
+    else:
+        base = _base_command(s, r, kind, pn, c, cs, dt)
+        res = scale * action * umax
+        u = base + res
+    if u > umax:
+        u = umax
+    elif u < -umax:
+        u = -umax
+    s[X_UBASE] = base
+    s[X_URES] = res
+    s[X_UAPP] = u
+    return u
+
+
+def residual_space_code(space: str, scale: float, kind: int = 1) -> int:
+    """Check a residual space name and its authority ``scale``; return the code of cfg[G_RSPACE].
+
+    ``"spool"``: ``scale`` a fraction of u_max in [0, 2]; ``"v"``: ``scale`` [N/s] in
+    [0, 1e6], only on Design 1 (``kind`` 1: Design 2 has no virtual input).
+    """
+    if space not in RESIDUAL_SPACES:
+        raise ConfigError(f"residual_space={space!r}: must be one of {sorted(RESIDUAL_SPACES)}")
+    if isinstance(scale, bool) or not isinstance(scale, int | float | np.floating | np.integer) \
+            or not math.isfinite(float(scale)):
+        raise ConfigError(f"residual_scale={scale!r}: must be a finite number")
+    if space == "spool" and not 0.0 <= scale <= 2.0:
+        raise ConfigError(f"residual_scale={scale}: must be in [0, 2] (fraction of u_max) in the spool space")
+    if space == "v":
+        if not 0.0 <= scale <= 1e6:
+            raise ConfigError(f"residual_scale={scale}: must be in [0, 1e6] N/s in the v space")
+        if kind != 1:
+            raise ConfigError("residual_space='v' needs the Design 1 base controller (Design 2 has no "
+                              "virtual input v)")
+    return RESIDUAL_SPACES[space]

@@ -1,0 +1,213 @@
+"""The architecture rules (docs/architecture.md), read from the source with ``ast``.
+
+* **No import circles** among the modules of ``pneumatic_env/``, ``baselines/`` and ``agents/``.
+  Every ``import`` counts, at the top of a file *and* inside functions (an import in a function
+  is still a dependency; it only runs later), with relative imports resolved.  An edge goes to
+  the module named: ``from a.b import c`` is an edge to ``a.b.c`` when that is a module, else
+  to ``a.b``.  Parent packages are not counted (importing ``a.b.c`` runs ``a/__init__``, but a
+  package's ``__init__`` re-exporting its modules is not a circle of design).  Imports under
+  ``if TYPE_CHECKING:`` are left out (they never run).
+* **Module size**: a module over :data:`MAX_LINES` lines states why in its docstring, on a
+  line starting with ``size:`` (e.g. ``size: one jitted kernel and its layout, kept together``).
+* **Framework-free core**: ``pneumatic_env.kernel`` and ``pneumatic_env.laws``, and every
+  project module they import (transitively), import none of gymnasium, torch,
+  stable_baselines3.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("pneumatic_env", "baselines", "agents")
+#: Lines above which a module must state a reason (``size:`` in its docstring).
+MAX_LINES = 500
+FRAMEWORKS = ("gymnasium", "torch", "stable_baselines3")
+CORE = ("pneumatic_env.kernel", "pneumatic_env.laws")
+
+
+def module_files(root: Path = ROOT) -> dict[str, Path]:
+    """Module name -> file, for every .py file of the three packages (``__init__`` = the package)."""
+    out: dict[str, Path] = {}
+    for pkg in PACKAGES:
+        for path in sorted((root / pkg).rglob("*.py")):
+            parts = list(path.relative_to(root).with_suffix("").parts)
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            out[".".join(parts)] = path
+    return out
+
+
+def _is_type_checking(node: ast.If) -> bool:
+    t = node.test
+    return (isinstance(t, ast.Name) and t.id == "TYPE_CHECKING") or (
+        isinstance(t, ast.Attribute) and t.attr == "TYPE_CHECKING")
+
+
+def imported_names(module: str, path: Path, known: dict[str, Path] | None = None) -> set[str]:
+    """Every absolute module name ``module`` (file ``path``) imports, anywhere in the file.
+
+    ``from a.b import c`` gives ``a.b.c`` if that is a module of ``known``, else ``a.b``
+    (without ``known``: ``a.b``).
+    """
+    tree = ast.parse(path.read_text(), filename=str(path))
+    base = module.split(".") if path.name == "__init__.py" else module.split(".")[:-1]
+    names: set[str] = set()
+
+    def visit(node: ast.AST) -> None:
+        if isinstance(node, ast.If) and _is_type_checking(node):
+            for child in node.orelse:
+                visit(child)
+            return
+        if isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            up = base[:len(base) - node.level + 1] if node.level else []
+            stem = ".".join(up + ([node.module] if node.module else []))
+            for a in node.names:
+                sub = f"{stem}.{a.name}"
+                names.add(sub if known is not None and sub in known else stem)
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+
+    visit(tree)
+    return names
+
+
+def import_graph(files: dict[str, Path] | None = None) -> dict[str, set[str]]:
+    """module -> the project modules it imports (edges as in the module docstring)."""
+    files = module_files() if files is None else files
+    return {mod: {n for n in imported_names(mod, path, files) if n in files and n != mod}
+            for mod, path in files.items()}
+
+
+def strongly_connected(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Tarjan's strongly connected components with more than one module (each an import circle)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[list[str]] = []
+    counter = [0]
+
+    def strong(v: str) -> None:
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                strong(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            strong(v)
+    return out
+
+
+def one_cycle(graph: dict[str, set[str]], comp: list[str]) -> list[str]:
+    """A concrete circle a -> b -> ... -> a inside the component ``comp`` (for the message)."""
+    members = set(comp)
+    start = comp[0]
+    prev: dict[str, str] = {}
+    frontier = [start]
+    while frontier:
+        nxt = []
+        for v in frontier:
+            for w in sorted(graph[v] & members):
+                if w == start:
+                    path = [v]
+                    while path[-1] != start:
+                        path.append(prev[path[-1]])
+                    return [start, *reversed(path[:-1]), start] if len(path) > 1 else [start, v, start]
+                if w not in prev:
+                    prev[w] = v
+                    nxt.append(w)
+        frontier = nxt
+    return comp  # pragma: no cover - a component always has a circle through its first node
+
+
+def circles() -> list[str]:
+    """One line per import circle: ``a -> b -> a (component: ...)``."""
+    graph = import_graph()
+    return [" -> ".join(one_cycle(graph, c)) + (f" (component of {len(c)}: {', '.join(c)})" if len(c) > 2 else "")
+            for c in strongly_connected(graph)]
+
+
+def oversized() -> list[str]:
+    """Modules over MAX_LINES lines without a ``size:`` line in their docstring."""
+    out = []
+    for mod, path in module_files().items():
+        text = path.read_text()
+        n = text.count("\n")
+        if n <= MAX_LINES:
+            continue
+        doc = ast.get_docstring(ast.parse(text)) or ""
+        if not any(line.strip().lower().startswith("size:") for line in doc.splitlines()):
+            out.append(f"{mod} ({n} lines)")
+    return out
+
+
+# ---- the rules ----------------------------------------------------------------------------
+def test_no_import_circles() -> None:
+    """No circle in the module graph of pneumatic_env/, baselines/, agents/ (in-function imports too)."""
+    found = circles()
+    assert not found, f"{len(found)} import circle(s):\n" + "\n".join(found)
+
+
+def test_modules_over_the_size_limit_state_a_reason() -> None:
+    """A module over MAX_LINES lines has a ``size:`` line in its docstring saying why."""
+    big = oversized()
+    assert not big, (f"module(s) over {MAX_LINES} lines without a 'size:' reason line in the docstring: "
+                     + ", ".join(big))
+
+
+@pytest.mark.parametrize("core", CORE)
+def test_core_imports_no_framework(core: str) -> None:
+    """kernel and laws (and the project modules they import) import no gymnasium/torch/sb3."""
+    files = module_files()
+    assert core in files, f"{core} is missing"
+    graph = import_graph(files)
+    seen, todo = set(), [core]
+    while todo:
+        m = todo.pop()
+        if m in seen:
+            continue
+        seen.add(m)
+        todo.extend(graph[m])
+    bad = sorted(f"{m} imports {name}" for m in seen for name in imported_names(m, files[m])
+                 if name.split(".")[0] in FRAMEWORKS)
+    assert not bad, f"{core} must stay framework free: " + "; ".join(bad)
+
+
+# ---- the checker itself -------------------------------------------------------------------
+def test_checker_finds_a_circle_through_a_function_import(tmp_path: Path) -> None:
+    """A relative import inside a function closes a circle; the checker names it."""
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("from . import b\n")
+    (pkg / "b.py").write_text("def f():\n    from .a import x\n    return x\n")
+    (pkg / "c.py").write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from . import a\n")
+    files = {"pkg": pkg / "__init__.py", "pkg.a": pkg / "a.py", "pkg.b": pkg / "b.py", "pkg.c": pkg / "c.py"}
+    graph = import_graph(files)
+    assert graph["pkg.a"] == {"pkg.b"} and graph["pkg.b"] == {"pkg.a"} and graph["pkg.c"] == set()
+    comps = strongly_connected(graph)
+    assert comps == [["pkg.a", "pkg.b"]]
+    assert one_cycle(graph, comps[0]) == ["pkg.a", "pkg.b", "pkg.a"]
