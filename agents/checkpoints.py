@@ -233,7 +233,7 @@ def read_state(zip_path: str | Path) -> dict[str, Any]:
         if any(p.exists() for p in old):
             raise ConfigError(f"--resume {zp}: written by an older version of this tool (VecNormalize in "
                               "a pickle .pkl); refused, since unpickling a file can run code from it. "
-                              "Start a new run, or export its policy with agents.policy.export_sb3")
+                              "Start a new run, or export its policy with agents.export.export_sb3")
         raise ConfigError(f"--resume {zp}: no run state {sj.name} beside it (an incomplete checkpoint, "
                           "e.g. a save that was killed; resume from the previous one)")
     try:

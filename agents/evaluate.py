@@ -30,6 +30,8 @@ from numba import njit, prange
 
 from baselines.controllers import make_controller
 from pneumatic_env import closed_loop as CL
+from pneumatic_env.config import load_config
+from pneumatic_env.env import make_config
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
@@ -150,13 +152,9 @@ def metrics_from_logs(logs: np.ndarray, t_start: float = 1.0) -> np.ndarray:
 
 
 def _resolve(config: Any) -> Any:
-    """EnvConfig from a preset name/path (YAML 1.2 floats), a config block or an EnvConfig."""
-    from pneumatic_env.env import make_config
-
+    """EnvConfig from a preset name/path, a config block or an EnvConfig."""
     if isinstance(config, str):
-        from agents.train import read_env_preset
-
-        return read_env_preset(config)
+        return load_config(config)
     return make_config(config)
 
 

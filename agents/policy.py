@@ -32,14 +32,13 @@ The action is the normalised residual in [-1, 1] of
 ``residual_scale * u_max * a`` to the spool command; ``"v"`` adds ``residual_scale * a``
 [N/s] to Design 1's virtual input before its feedback linearization).
 
-:func:`export_sb3` writes this format from a stable-baselines3 PPO or SAC model (and its
+:func:`agents.export.export_sb3` writes this format from a stable-baselines3 PPO or SAC model (and its
 ``VecNormalize``); :func:`load_policy` reads it back and checks it.
 """
 
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,7 +55,6 @@ __all__ = [
     "LoadedPolicy",
     "load_policy",
     "save_policy",
-    "export_sb3",
     "feature_map",
     "FeatureObservation",
     "make_residual_env",
@@ -294,10 +292,10 @@ class LoadedPolicy:
     def make_vector_env(self, num_envs: int, nominal: Any = None, **kwargs: Any) -> gym.vector.VectorEnv:
         """Build the native vector env of the policy's residual env (``num_envs`` plants).
 
-        ``kwargs`` go to :class:`agents.residual_vector.ResidualForceVectorEnv`
+        ``kwargs`` go to :class:`agents.residual.ResidualForceVectorEnv`
         (``max_episode_steps``, ``autoreset_mode``, ...).
         """
-        from agents.residual_vector import ResidualForceVectorEnv
+        from agents.residual import ResidualForceVectorEnv
 
         return ResidualForceVectorEnv(num_envs, nominal=nominal, **{**self.env_kwargs, **kwargs})
 
@@ -456,72 +454,3 @@ def _check_env_fit(pol: LoadedPolicy, path: str | Path) -> None:
     env.close()
     if n != pol.n_obs:
         raise PolicyLoadError(f"{path}: the policy takes {pol.n_obs} observations, its env gives {n}")
-
-
-# ------------------------------------------------------------------------------------------
-def _linear_layers(seq: Any) -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
-    import torch.nn as nn
-
-    layers: list[tuple[np.ndarray, np.ndarray]] = []
-    act = "identity"
-    names = {nn.Tanh: "tanh", nn.ReLU: "relu", nn.ELU: "elu"}
-    for m in seq.modules() if not isinstance(seq, nn.Linear) else [seq]:
-        if isinstance(m, nn.Linear):
-            layers.append((m.weight.detach().cpu().numpy().astype(np.float64),
-                           m.bias.detach().cpu().numpy().astype(np.float64)))
-        elif type(m) in names:
-            if act not in ("identity", names[type(m)]):
-                raise PolicyLoadError("mixed activations are not supported by the export")
-            act = names[type(m)]
-    return layers, act
-
-
-def export_sb3(model: Any, vecnormalize: Any, env_kwargs: Mapping[str, Any],
-               meta: Mapping[str, Any] | None = None, history: tuple[int, int] = (1, 1)) -> LoadedPolicy:
-    """Export a stable-baselines3 PPO/SAC model (MlpPolicy) to a :class:`LoadedPolicy`.
-
-    ``vecnormalize``: the ``VecNormalize`` wrapper used in training (or ``None`` for no
-    normalisation); ``env_kwargs``: what :class:`~agents.residual.ResidualForceEnv` takes;
-    ``history``: (frames, stride) of the observation history the model was trained on.
-    """
-    from stable_baselines3 import PPO, SAC
-
-    frames, stride = history
-    n_in = int(model.observation_space.shape[0])
-    if n_in % frames:
-        raise PolicyLoadError(f"model input of {n_in} features is not {frames} history frames")
-    n_obs = n_in // frames
-    if env_kwargs.get("task") == "position":  # no preview samples: the identity
-        fmap = np.eye(n_obs)
-    else:
-        fmap = feature_map(n_obs, int(env_kwargs.get("preview_steps", 0)))
-    if vecnormalize is not None and getattr(vecnormalize, "norm_obs", False):
-        mean = np.asarray(vecnormalize.obs_rms.mean, dtype=np.float64)
-        var = np.asarray(vecnormalize.obs_rms.var, dtype=np.float64)
-        clip_obs, eps = float(vecnormalize.clip_obs), float(vecnormalize.epsilon)
-    else:
-        mean, var, clip_obs, eps = np.zeros(n_in), np.ones(n_in), math.inf, 0.0
-    log_std = head = None
-    if isinstance(model, PPO):
-        pol = model.policy
-        hidden, act = _linear_layers(pol.mlp_extractor.policy_net)
-        out, _ = _linear_layers(pol.action_net)
-        squash = "clip"
-        log_std = pol.log_std.detach().cpu().numpy().astype(np.float64)
-        algo = "ppo"
-    elif isinstance(model, SAC):
-        actor = model.policy.actor
-        hidden, act = _linear_layers(actor.latent_pi)
-        out, _ = _linear_layers(actor.mu)
-        hs, _ = _linear_layers(actor.log_std)
-        head = hs[0]
-        squash = "tanh"
-        algo = "sac"
-    else:
-        raise PolicyLoadError(f"cannot export a {type(model).__name__}: PPO or SAC only")
-    m = dict(meta or {})
-    m.setdefault("algo", algo)
-    return LoadedPolicy(env_kwargs=dict(env_kwargs), feature_matrix=fmap, obs_mean=mean, obs_var=var,
-                        clip_obs=clip_obs if math.isfinite(clip_obs) else 1e30, epsilon=eps,
-                        layers=hidden + out, activation=act, squash=squash, log_std=log_std,
-                        log_std_head=head, meta=m, history_frames=frames, history_stride=stride)

@@ -65,7 +65,8 @@ def train_position_residual(total_timesteps: int, output: str | Path, seed: int 
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    from agents.policy import export_sb3, make_residual_env, save_policy
+    from agents.export import export_sb3
+    from agents.policy import make_residual_env, save_policy
 
     for name, v, lo in (("total_timesteps", total_timesteps, 1), ("n_envs", n_envs, 1),
                         ("max_episode_steps", max_episode_steps, 1), ("n_steps", n_steps, 2), ("seed", seed, 0)):

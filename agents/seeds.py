@@ -121,9 +121,9 @@ def _train_task(cfg: Any, num_cpus: float) -> dict[str, Any]:
     import socket
     import tempfile
 
-    from agents.train import _passive_omp
+    from pneumatic_env.threads import omp_passive_default
 
-    _passive_omp()  # before torch loads in this worker (see agents.train)
+    omp_passive_default()  # before torch loads in this worker (see agents.train_cli)
     import pneumatic_env  # noqa: F401  (registers the envs, numba cache folder)
     from agents.train import train
     from pneumatic_env.engines import pack_folder, worker_threads
@@ -389,7 +389,7 @@ def train_seeds(cfg: Any, seeds: Sequence[int], output: str | Path | None = None
 
 
 def main_seeds(cfg: Any, args: Any) -> int:
-    """``train --seeds`` (called by :func:`agents.train.main`, which has read the config)."""
+    """``train --seeds`` (called by :func:`agents.train_cli.main`, which has read the config)."""
     from pneumatic_env.engines import check_engine
 
     if args.seeds is None:

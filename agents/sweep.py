@@ -91,12 +91,12 @@ def _int_ok(v: Any) -> bool:
 
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read and check a sweep file; every trial's training config is validated here."""
-    from agents.train import _load_yaml
+    from agents.config import load_yaml
 
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"sweep config {str(path)!r}: no such file")
-    data = _load_yaml(p)
+    data = load_yaml(p)
     if not isinstance(data, dict):
         raise ConfigError(f"{p}: must be a mapping with train_config and parameters")
     unknown = set(data) - _KEYS
@@ -176,11 +176,11 @@ def trial_params(spec: SweepSpec) -> list[dict[str, Any]]:
 
 
 def _base_mapping(spec: SweepSpec) -> dict[str, Any]:
-    from agents.train import _load_yaml
+    from agents.config import load_yaml
 
     if not spec.train_config.is_file():
         raise ConfigError(f"{spec.path}: train_config {str(spec.train_config)!r}: no such file")
-    data = _load_yaml(spec.train_config) or {}
+    data = load_yaml(spec.train_config) or {}
     if not isinstance(data, dict):
         raise ConfigError(f"{spec.train_config}: must be a mapping")
     return data
@@ -188,10 +188,10 @@ def _base_mapping(spec: SweepSpec) -> dict[str, Any]:
 
 def trial_config(spec: SweepSpec, k: int, params: dict[str, Any], base: dict[str, Any] | None = None,
                  total_timesteps: int | None = None) -> Any:
-    """The validated :class:`~agents.train.TrainConfig` of trial ``k``."""
+    """The validated :class:`~agents.config.TrainConfig` of trial ``k``."""
     import copy
 
-    from agents.train import config_from_mapping
+    from agents.config import config_from_mapping
 
     data = copy.deepcopy(base if base is not None else _base_mapping(spec))
     for key, val in params.items():
@@ -340,10 +340,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Entry point of ``pneumatic-force sweep``."""
-    from agents.train import _passive_omp
     from pneumatic_env.engines import check_engine
+    from pneumatic_env.threads import omp_passive_default
 
-    _passive_omp()
+    omp_passive_default()  # before torch loads (the trials train in this process)
     if args.total_timesteps is not None and args.total_timesteps <= 0:
         raise ConfigError(f"--total-timesteps={args.total_timesteps}: must be > 0")
     if not (math.isfinite(args.cpus_per_task) and args.cpus_per_task > 0):

@@ -7,7 +7,7 @@
   ``-|e| / scale - action_rate_penalty * (a - a_prev)^2`` with e [N] the measured force error
   at the end of the step, instead of the env's ``-mean(e^2) / (10 N)^2``;
 * the **policy's feature map** (:func:`agents.policy.feature_map`): reference-preview samples
-  minus the current reference, which :func:`agents.policy.export_sb3` stores in the exported
+  minus the current reference, which :func:`agents.export.export_sb3` stores in the exported
   policy.
 
 :class:`TrainingReward` and :class:`agents.policy.FeatureObservation` are those two as
@@ -89,7 +89,7 @@ class TrainingReward(gym.Wrapper):
 
 def training_env_kwargs(config: str | Path) -> tuple[dict[str, Any], Any]:
     """``(env_kwargs, TrainConfig)`` of a training config (name in ``configs/train/`` or a path)."""
-    from agents.train import env_kwargs_of, load_train_config
+    from agents.config import env_kwargs_of, load_train_config
 
     cfg = load_train_config(config)
     return env_kwargs_of(cfg), cfg

@@ -4,10 +4,12 @@
     v   = F'_d - K X - kappa (g^2 + F'_d^2 + Theta^2) B^T P^-1 X   (eqs. 15-17)
     X   = (int F~ dt, F~),  F~ = F - F_d
 
-The law itself is the jitted :func:`pneumatic_env.closed_loop.design1_law`, so it runs inside
-the simulation's 100 us loop; this class holds the typed parameters and offers a thin Python
-face (:meth:`Design1.command`) that works from measured signals only, so the same object
-drives the simulated and the hardware environments.
+The law itself is the jitted :func:`pneumatic_env.laws.design1_law`, so it runs inside the
+simulation's 100 us loop; this class holds the typed parameters (:meth:`Design1.arrays` packs
+them for the loop) and :meth:`Design1.controller` gives a stateful Python face,
+:class:`ControllerState` (:meth:`ControllerState.command`), that works from measured signals
+only, so the same object drives the simulated and the hardware environments.  Build one by id
+or spec with :func:`baselines.controllers.make_controller`.
 """
 
 from __future__ import annotations

@@ -106,7 +106,7 @@ def _vector_runner(env_id: str, n: int, chunk: int, **kwargs: object) -> Callabl
 
 
 def _residual_vector_runner(n: int, chunk: int) -> Callable[[], int]:
-    from agents.residual_vector import ResidualForceVectorEnv
+    from agents.residual import ResidualForceVectorEnv
 
     venv = ResidualForceVectorEnv(num_envs=n)
     venv.reset(seed=0)

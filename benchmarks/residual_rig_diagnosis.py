@@ -30,7 +30,7 @@ def main() -> int:
 
     from agents.evaluate import design1_logs, metrics_from_logs, policy_logs
     from agents.policy import load_policy
-    from agents.train import read_env_preset
+    from pneumatic_env.config import load_config
     from pneumatic_env.references import Reference
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -39,7 +39,7 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=5)
     args = ap.parse_args()
     pol = load_policy(args.policy)
-    cfg = read_env_preset(args.preset)
+    cfg = load_config(args.preset)
     refs = [Reference("sine", 90.0, 0.5), Reference("sine", 90.0, 1.0), Reference("triangle", 90.0, 1.0)]
     seeds = [7_000_000 + i for i in range(args.seeds)]
     print("| pressure noise [Pa] | reference | D1 peak | policy peak | D1 rms | policy rms |")

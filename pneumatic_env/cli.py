@@ -1,13 +1,15 @@
 """The ``pneumatic-force`` command line.
 
 Subcommands (each lives in its own module, which provides ``add_arguments(parser)`` and
-``main(args) -> int`` and keeps heavy imports inside ``main``):
+``main(args) -> int``).  Only the chosen subcommand's module is imported (``pneumatic-force
+--help`` imports none), so the libraries behind them import at the top of their files and
+the help stays fast:
 
 * ``simulate``   replay a logged spool-command CSV open loop (:mod:`pneumatic_env.replay`)
 * ``synthesize`` LMI gain synthesis, poles and D-region plots (:mod:`baselines.synthesize_cli`)
 * ``benchmark``  the paper benchmark, tables and figures (:mod:`baselines.benchmark`)
 * ``tune``       retune Design 1's gains for a preset (:mod:`baselines.tuning`)
-* ``train``      train a residual policy with stable-baselines3 (:mod:`agents.train`)
+* ``train``      train a residual policy with stable-baselines3 (:mod:`agents.train_cli`)
 * ``sweep``      a resumable hyperparameter sweep of a training config (:mod:`agents.sweep`)
 * ``hardware``   sensor read-out and a first safe run on a rig (:mod:`pneumatic_env.hardware.cli`)
 * ``freqresp``   Bode plot of the nonlinear plant, open or closed loop (:mod:`baselines.freqresp`)
@@ -28,7 +30,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "simulate": ("pneumatic_env.replay", "replay a spool-command CSV open loop through the model"),
     "synthesize": ("baselines.synthesize_cli", "synthesise LMI gains, print K, P, poles, plot D-region"),
     "tune": ("baselines.tuning", "retune Design 1's gains for a preset (the benchmark's design1_tuned)"),
-    "train": ("agents.train", "train a residual policy (stable-baselines3)"),
+    "train": ("agents.train_cli", "train a residual policy (stable-baselines3)"),
     "sweep": ("agents.sweep", "hyperparameter sweep of a training config, resumable (local or Ray)"),
     "hardware": ("pneumatic_env.hardware.cli", "sensor read-out and a first safe run on a rig (emulated or NI-DAQmx)"),
     "freqresp": ("baselines.freqresp", "frequency response (Bode) of the nonlinear plant, open or closed loop"),
@@ -36,14 +38,21 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every available subcommand."""
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser with every available subcommand.
+
+    ``only``: import just that subcommand's module for its arguments (the others are listed
+    with their help line); ``None`` imports them all (a full parser, e.g. for docs and tests).
+    """
     from . import __version__
 
     parser = argparse.ArgumentParser(prog="pneumatic-force", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"pneumatic-force {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for name, (modname, help_) in SUBCOMMANDS.items():
+        if only is not None and name != only:
+            sub.add_parser(name, help=help_, description=help_)  # listed; arguments loaded when chosen
+            continue
         try:
             mod = importlib.import_module(modname)
         except ModuleNotFoundError as exc:
@@ -56,13 +65,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _chosen(argv: list[str]) -> str:
+    """The subcommand named in ``argv`` ('' if none: ``--help``, ``--version`` or an error)."""
+    return next((a for a in argv if not a.startswith("-")), "")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``pneumatic-force``."""
     from .exceptions import PneumaticForceError
     from .threads import omp_passive_default
 
     omp_passive_default()  # before any subcommand loads torch or numba's OpenMP layer
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser(_chosen(argv)).parse_args(argv)
     try:
         return int(args._main(args) or 0)
     except PneumaticForceError as exc:

@@ -41,11 +41,11 @@ _A = "ASSUMPTION (docs/model.md sec. 10)"
 class PlantParams:
     """Physical parameters of the cylinder, valve, load, sensors and integrator.
 
-    All values in SI units (the unit of each field is in its metadata and in
-    ``docs/parameters.md``).  Construct with keyword arguments or from a YAML preset via
-    :func:`pneumatic_env.config.load_config`; :meth:`validate` runs on construction and refuses
-    physically impossible values with a :class:`~pneumatic_env.exceptions.ConfigError` that
-    names the field.
+    All values in SI units (the unit of each field is in its metadata and in the parameter
+    table of ``docs/model.md``, kept equal to these fields by a test).  Construct with keyword
+    arguments or from a YAML preset via :func:`pneumatic_env.config.load_config`;
+    :meth:`validate` runs on construction and refuses physically impossible values with a
+    :class:`~pneumatic_env.exceptions.ConfigError` that names the field.
     """
 
     # --- cylinder -------------------------------------------------------------------------

@@ -84,7 +84,7 @@ from . import closed_loop as CL
 from . import kernel as K
 from . import position_loop as PL
 from .config import CONFIG_DIR, EnvConfig, config_from_dict, load_config, preset_path, read_block
-from .env import _NOISE_ROWS, _PLANT_NAMES, check_action, sample_plant
+from .env import _NOISE_ROWS, _PLANT_NAMES, check_action, reset_options, sample_plant
 from .exceptions import ConfigError
 from .params import PlantParams
 from .position_refs import PositionReference, PositionTaskSpec, sample_position_reference
@@ -264,17 +264,7 @@ class PneumaticPositionEnv(gym.Env):
         self._s = np.zeros(PL.N_PROW)
         self._noise_rows = max(_NOISE_ROWS, 4 * cfg.frame_skip)
         self._noise = np.zeros((self._noise_rows, 3))
-        q = np.zeros(PL.N_QCFG)
-        q[PL.Q_N] = cfg.frame_skip
-        q[PL.Q_KIND] = kind
-        q[PL.Q_RFORCE] = self.residual_force
-        q[PL.Q_RSPOOL] = self.residual_spool
-        for k, v in ((PL.Q_ES, cfg.error_scale), (PL.Q_IS, cfg.integral_scale), (PL.Q_VS, cfg.velocity_scale),
-                     (PL.Q_AS, cfg.acceleration_scale), (PL.Q_PS, cfg.pressure_scale),
-                     (PL.Q_FS, cfg.force_scale), (PL.Q_OBSCLIP, cfg.obs_clip)):
-            q[k] = v
-        q[PL.Q_BASEOBS] = 1.0 if kind else 0.0
-        self._cfg = q
+        self._cfg = PL.loop_config(cfg, kind, self.residual_force, self.residual_spool)
         if self.base_controller is not None:
             self._pn, self._c0, self._pc = self.base_controller.arrays()
         else:
@@ -295,17 +285,10 @@ class PneumaticPositionEnv(gym.Env):
               ) -> tuple[np.ndarray, dict[str, Any]]:
         """Draw a plant and a reference (``options`` pins them); return the first observation."""
         super().reset(seed=seed)
-        options = dict(options or {})
+        opts = reset_options(options)  # the force envs' reading of the options
+        plant, ref, noise_seed, pinned = opts.plant, opts.reference, opts.noise_seed, opts.pinned
         rng = self.np_random
-        plant = options.pop("plant", None)
-        ref = options.pop("reference", None)
-        noise_seed = options.pop("noise_seed", None)
-        pinned = {k: options.pop(k) for k in list(options) if k in _PLANT_NAMES}
-        if options:
-            raise ConfigError(f"reset options: unknown key(s) {sorted(options)}")
         if plant is not None:
-            if not isinstance(plant, PlantParams):
-                raise ConfigError("reset options['plant'] must be a PlantParams")
             self.plant = plant.replace(**pinned) if pinned else plant
             sample_plant(self.config.base, rng)  # keep the random stream aligned with a draw
         else:
@@ -329,8 +312,6 @@ class PneumaticPositionEnv(gym.Env):
         self.plant.fill_array(self._p)
         self._r[:] = self.reference.to_array()
         if noise_seed is not None:
-            if isinstance(noise_seed, bool) or not isinstance(noise_seed, int | np.integer):
-                raise ConfigError(f"reset options['noise_seed']={noise_seed!r}: must be an int")
             self._noise_rng = np.random.default_rng(int(noise_seed))
         else:
             self._noise_rng = self.np_random

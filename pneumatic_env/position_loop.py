@@ -25,6 +25,7 @@ difference to the inner loop as a bounded disturbance (docs/position.md).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit, prange
@@ -34,7 +35,7 @@ from . import kernel as K
 from .position_refs import pos_ref_eval
 
 __all__ = [
-    "step_row", "step_batch", "reset_row", "fill_obs", "cascade_objective", "pid_spool_law",
+    "step_row", "step_batch", "reset_row", "fill_obs", "loop_config", "cascade_objective", "pid_spool_law",
     "observer_zss", "N_PC", "N_PCS", "N_QCFG", "N_PROW", "LOG_COLUMNS", "N_LOG", "N_OBS_BASE",
 ]
 
@@ -96,6 +97,29 @@ Y_UAPP = K.N_STATE + 11  # applied command [m]
 Y_FM = K.N_STATE + 12  # measured force [N]
 Y_FRES = K.N_STATE + 13  # residual force [N]
 N_PROW = K.N_STATE + 14
+
+
+def loop_config(cfg: Any, kind: int, residual_force: float, residual_spool: float) -> np.ndarray:
+    """The position loop's per-step configuration vector (``Q_*`` slots, :data:`N_QCFG`).
+
+    ``cfg`` a :class:`~pneumatic_env.position.PositionConfig` (frame skip, observation scales,
+    clip); ``kind`` 0 agent alone, 1 cascade, 2 PID on spool; ``residual_force`` [N] and
+    ``residual_spool`` [fraction of u_max] the residual authorities.  The position twin of
+    :func:`pneumatic_env.closed_loop.loop_config` (its own layout).
+    """
+    q = np.zeros(N_QCFG)
+    q[Q_N] = cfg.frame_skip
+    q[Q_KIND] = kind
+    q[Q_RFORCE] = residual_force
+    q[Q_RSPOOL] = residual_spool
+    for k, v in ((Q_ES, cfg.error_scale), (Q_IS, cfg.integral_scale), (Q_VS, cfg.velocity_scale),
+                 (Q_AS, cfg.acceleration_scale), (Q_PS, cfg.pressure_scale),
+                 (Q_FS, cfg.force_scale), (Q_OBSCLIP, cfg.obs_clip)):
+        q[k] = v
+    q[Q_BASEOBS] = 1.0 if kind else 0.0
+    return q
+
+
 #: columns of a trace log (SI units)
 LOG_COLUMNS = ("t", "x", "x_ref", "x_measured", "v", "force_measured", "force_ref", "command",
                "p_left", "p_right", "friction", "friction_est")

@@ -65,7 +65,6 @@ take about 100 MB.
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 from collections.abc import Sequence
 from typing import Any
@@ -76,7 +75,6 @@ from gymnasium.error import ResetNeeded
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
-from numba import njit, prange
 
 from . import closed_loop as CL
 from . import kernel as K
@@ -96,7 +94,7 @@ from .exceptions import ActionError, ConfigError
 from .params import N_PARAMS, PlantParams
 from .references import N_REF, Reference
 from .signals import NamedSignals
-from .stability import row_finite
+from .vector_kernels import batched_dict, prepare_actions, reset_rows, step_parallel, step_serial
 
 __all__ = ["PneumaticForceVectorEnv", "INFO_FLOAT_KEYS", "PARALLEL_MIN_ENVS"]
 
@@ -114,134 +112,6 @@ INFO_FLOAT_KEYS: tuple[str, ...] = CL.INFO_FLOAT_KEYS
 N_INFO = CL.N_INFO
 #: Below this many sub-envs the serial kernel is used (a parallel region costs ~10 us).
 PARALLEL_MIN_ENVS = 8
-
-
-# ------------------------------------------------------------------------------------------
-# jitted kernels
-@njit(cache=True, error_model="numpy")
-def _step_one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
-              A: np.ndarray, PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray,
-              OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray, max_steps: int,
-              inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-              INFO: np.ndarray, nolog: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray,
-              div_rew: float) -> int:
-    a = A[i]
-    for j in range(OBS.shape[1]):
-        OBSPREV[i, j] = OBS[i, j]
-    sse = CL.step_row(S[i], P[i], R[i], NOISE[i], a, PN[i], C[i], CS[i], CFG[i], OBS[i], nolog)
-    da = a - PREV[i]
-    REW[i] = CL.step_reward(sse, inv_n, rw, pen, da)  # the reward of PneumaticForceEnv.step
-    if not (math.isfinite(sse) and row_finite(S[i])):
-        # diverged (as PneumaticForceEnv._diverge): last finite observation, worst reward
-        DIV[i] = True
-        REW[i] = div_rew
-        for j in range(OBS.shape[1]):
-            OBS[i, j] = OBSPREV[i, j]
-    PREV[i] = a
-    STEPS[i] += 1
-    TRUNC[i] = max_steps > 0 and STEPS[i] >= max_steps
-    if INFO.shape[0] > 0:
-        CL.fill_info(S[i], P[i], INFO[:, i])
-    # 1 if the next step would read past the noise block (the caller refills it first)
-    return 1 if CFG[i, CL.G_K0] + CFG[i, CL.G_N] > NOISE.shape[1] else 0
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def _step_parallel(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
-                   PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
-                   PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
-                   inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-                   INFO: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray, div_rew: float) -> int:
-    """One agent step of every active sub-env, in parallel over cores.
-
-    Returns how many sub-envs need a noise refill before their next step.
-    """
-    nolog = np.empty((0, CL.N_LOG))
-    refill = 0
-    for i in prange(S.shape[0]):
-        if ACTIVE[i]:
-            refill += _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
-                                inv_n, rw, pen, REW, TRUNC, INFO, nolog, OBSPREV, DIV, div_rew)
-    return refill
-
-
-@njit(cache=True, error_model="numpy")
-def _step_serial(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
-                 PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
-                 PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
-                 inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-                 INFO: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray, div_rew: float) -> int:
-    """:func:`_step_parallel` on one core (no parallel-region cost, for small batches)."""
-    nolog = np.empty((0, CL.N_LOG))
-    refill = 0
-    for i in range(S.shape[0]):
-        if ACTIVE[i]:
-            refill += _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
-                                inv_n, rw, pen, REW, TRUNC, INFO, nolog, OBSPREV, DIV, div_rew)
-    return refill
-
-
-@njit(cache=True, error_model="numpy")
-def _prepare_actions(raw: np.ndarray, skip: np.ndarray, a: np.ndarray, clipped: np.ndarray) -> int:
-    """Clip ``raw`` into ``a`` (float64) and flag ``clipped``; return the bad index or -1.
-
-    The bad index is the first non-finite action of a sub-env that is not skipped (skipped:
-    autoreset this step, its action is ignored); ``a`` is only meaningful if -1 is returned.
-    """
-    bad = -1
-    for i in range(raw.shape[0]):
-        x = np.float64(raw[i])
-        if not math.isfinite(x):
-            if skip[i]:
-                x = 0.0
-            elif bad < 0:
-                bad = i
-        if x > 1.0:
-            a[i] = 1.0
-            clipped[i] = True
-        elif x < -1.0:
-            a[i] = -1.0
-            clipped[i] = True
-        else:
-            a[i] = x
-            clipped[i] = False
-    return bad
-
-
-@njit(cache=True, error_model="numpy")
-def _reset_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, CS: np.ndarray,
-                CFG: np.ndarray, OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray,
-                IDX: np.ndarray, INFO: np.ndarray) -> None:
-    """Set the initial state, first sample and observation of rows ``IDX`` (as env.reset)."""
-    for j in range(IDX.shape[0]):
-        i = IDX[j]
-        CL.reset_row(S[i], P[i], R[i], NOISE[i, 0], CS[i])
-        CFG[i, CL.G_K0] = 1.0
-        PREV[i] = 0.0
-        STEPS[i] = 0
-        CL.fill_obs(S[i], P[i], R[i], CFG[i], 0.0, OBS[i])
-        if INFO.shape[0] > 0:
-            CL.fill_info(S[i], P[i], INFO[:, i])
-
-
-# ------------------------------------------------------------------------------------------
-def _batched_dict(records: list[dict[str, Any]], idx: np.ndarray, n: int, mask: np.ndarray) -> dict[str, Any]:
-    """Gymnasium's vector-info layout for per-env dicts ``records`` of sub-envs ``idx``."""
-    out: dict[str, Any] = {}
-    if not records:
-        return out
-    for key in records[0]:
-        vals = [r[key] for r in records]
-        v0 = vals[0]
-        if type(v0) in (int, float, bool) or isinstance(v0, np.number):
-            arr = np.zeros(n, dtype=type(v0))
-        else:
-            arr = np.full(n, None, dtype=object)
-        for i, v in zip(idx, vals, strict=True):
-            arr[i] = v
-        out[key] = arr
-        out["_" + key] = mask
-    return out
 
 
 def _autoreset_mode(value: AutoresetMode | str) -> AutoresetMode:
@@ -309,7 +179,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         self.render_mode = None
         self.step_info = bool(step_info)
         self._parallel = (n >= PARALLEL_MIN_ENVS) if parallel is None else bool(parallel)
-        self._kernel = _step_parallel if self._parallel else _step_serial
+        self._kernel = step_parallel if self._parallel else step_serial
 
         n_obs = 10 + (1 if self._base_kind else 0) + cfg.preview_steps
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
@@ -448,7 +318,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
             self._noise_rngs[i] = nrng
             self.plants[i] = plant
             self.references[i] = ref
-        _reset_rows(self._s, self._p, self._r, self._noise, self._cs, self._cfg, self._obs,
+        reset_rows(self._s, self._p, self._r, self._noise, self._cs, self._cfg, self._obs,
                     self._prev, self.elapsed_steps, np.ascontiguousarray(idx, dtype=np.int64), info_arr)
         return records
 
@@ -556,7 +426,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
             raise ActionError(f"actions shape {arr.shape}: expected ({n}, 1) (one normalised spool command per sub-env)")
         a = np.empty(n)
         clipped = np.empty(n, dtype=np.bool_)
-        bad = _prepare_actions(arr, skip, a, clipped)
+        bad = prepare_actions(arr, skip, a, clipped)
         if bad >= 0:
             raise ActionError(
                 f"actions of sub-env(s) {[bad]} (and maybe others) are not finite; the state was not advanced"
@@ -583,7 +453,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         plants = [p.to_dict() for p, _ in records]
         refs = [dataclasses.asdict(r) for _, r in records]
         for key, recs in (("plant", plants), ("reference", refs)):
-            sub = _batched_dict(recs, idx, n, mask)
+            sub = batched_dict(recs, idx, n, mask)
             if key in info:  # same-step mode: a next-step reset cannot coincide, but be safe
                 for k, v in sub.items():
                     if not k.startswith("_"):

@@ -19,9 +19,9 @@ from agents.train import (
     config_from_mapping,
     env_kwargs_of,
     load_train_config,
-    read_env_preset,
     train,
 )
+from pneumatic_env.config import load_config
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -31,7 +31,7 @@ TINY = ROOT / "configs" / "train" / "tiny.yaml"
 def _zero_policy(preview_steps: int = 3, residual_scale: float = 1.0, hidden: int = 0) -> LoadedPolicy:
     from agents.policy import config_block
 
-    cfg = read_env_preset("wide")
+    cfg = load_config("wide")
     n = 11 + preview_steps
     kw = {"config": config_block(cfg), "base": "design1", "residual_scale": residual_scale,
           "agent_period": 1e-3, "preview_steps": preview_steps, "preview_dt": 5e-3}
@@ -75,7 +75,7 @@ def test_zero_residual_reproduces_design1_bit_for_bit() -> None:
     refs = [PAPER_SUITE[0][2], PAPER_SUITE[9][2], PAPER_SUITE[-1][2]]
     seeds = [101, 102, 103]
     a = policy_logs(pol, plants, refs, seeds, duration=0.6)
-    b = design1_logs(plants, refs, seeds, duration=0.6, nominal=read_env_preset("wide").plant)
+    b = design1_logs(plants, refs, seeds, duration=0.6, nominal=load_config("wide").plant)
     assert a.shape == b.shape == (3, 6000, 9)
     assert np.array_equal(a, b)
 
@@ -88,7 +88,7 @@ def test_nonzero_residual_changes_the_trajectory() -> None:
     plants = draw_plants("wide", 1, seed=11)
     ref = [PAPER_SUITE[0][2]]
     a = policy_logs(pol, plants, ref, [5], duration=0.1)
-    b = design1_logs(plants, ref, [5], duration=0.1, nominal=read_env_preset("wide").plant)
+    b = design1_logs(plants, ref, [5], duration=0.1, nominal=load_config("wide").plant)
     assert not np.allclose(a[..., 3], b[..., 3])
 
 
@@ -200,7 +200,7 @@ def test_zero_init_starts_at_design1(tmp_path: Path) -> None:
     """Before any update the exported actor outputs exactly 0: training starts at Design 1."""
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.policy import export_sb3
+    from agents.export import export_sb3
     from agents.train import _build_model, _make_vec_env
 
     for algo, extra in (("ppo", {"n_steps": 16, "batch_size": 16}), ("sac", {"learning_starts": 10, "buffer_size": 1000})):
@@ -339,7 +339,7 @@ def test_shipped_policy_loads_and_beats_design1_on_held_out_plants() -> None:
 
     m_pol = metrics_from_logs(policy_logs(pol, plants, refs, seeds, duration=2.0), t_start=1.0)
     m_d1 = metrics_from_logs(design1_logs(plants, refs, seeds, duration=2.0,
-                                          nominal=read_env_preset("wide").plant), t_start=1.0)
+                                          nominal=load_config("wide").plant), t_start=1.0)
     assert m_pol[:, 1].mean() < 0.8 * m_d1[:, 1].mean()
     assert m_pol[:, 0].mean() < m_d1[:, 0].mean()
 

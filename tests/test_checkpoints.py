@@ -118,10 +118,10 @@ def test_vecnormalize_npz_is_checked(run: Path, tmp_path: Path) -> None:
 # ---- the numpy policy format: its three guards ------------------------------------------------
 def _policy(hidden: int = 4) -> LoadedPolicy:
     from agents.policy import config_block
-    from agents.train import read_env_preset
+    from pneumatic_env.config import load_config
 
     n = 13
-    kw = {"config": config_block(read_env_preset("wide")), "base": "design1", "residual_scale": 0.5,
+    kw = {"config": config_block(load_config("wide")), "base": "design1", "residual_scale": 0.5,
           "agent_period": 1e-3, "preview_steps": 2, "preview_dt": 5e-3}
     rng = np.random.default_rng(0)
     return LoadedPolicy(env_kwargs=kw, feature_matrix=feature_map(n, 2), obs_mean=np.zeros(n), obs_var=np.ones(n),

@@ -204,7 +204,7 @@ def test_training_reward_refuses_bad_settings() -> None:
 def test_plain_ppo_on_the_training_env_exports_the_same_policy() -> None:
     from stable_baselines3 import PPO
 
-    from agents.policy import export_sb3
+    from agents.export import export_sb3
     from agents.wrappers import make_training_env, training_env_kwargs
 
     env = make_training_env("tiny")

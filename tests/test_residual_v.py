@@ -19,8 +19,8 @@ from agents.history import History
 from agents.policy import LoadedPolicy, config_block, feature_map, load_policy, save_policy
 from agents.residual import ResidualForceEnv
 from agents.residual_vector import ResidualForceVectorEnv
-from agents.train import read_env_preset
 from pneumatic_env import closed_loop as CL
+from pneumatic_env.config import load_config
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.references import Reference
 
@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def _policy(space: str = "v", scale: float = 5000.0, frames: int = 1, stride: int = 1, bias: float = 0.0,
             preview_steps: int = 2, hidden: int = 8) -> LoadedPolicy:
-    cfg = read_env_preset("wide")
+    cfg = load_config("wide")
     n = 11 + preview_steps
     kw = {"config": config_block(cfg), "base": "design1", "residual_scale": scale, "agent_period": 1e-3,
           "preview_steps": preview_steps, "preview_dt": 5e-3, "residual_space": space}
@@ -48,7 +48,7 @@ def test_zero_v_residual_reproduces_design1_bit_for_bit(frames: int) -> None:
     plants = draw_plants("wide", 2, seed=21)
     refs = [Reference("sine", 90.0, 3.0), Reference("tooth", 90.0, 1.0)]
     a = policy_logs(pol, plants, refs, [7, 8], duration=0.4)
-    b = design1_logs(plants, refs, [7, 8], duration=0.4, nominal=read_env_preset("wide").plant)
+    b = design1_logs(plants, refs, [7, 8], duration=0.4, nominal=load_config("wide").plant)
     assert np.array_equal(a, b)
 
 
@@ -57,7 +57,7 @@ def test_nonzero_v_residual_changes_the_command() -> None:
     plants = draw_plants("wide", 1, seed=21)
     ref = [Reference("sine", 90.0, 1.0)]
     a = policy_logs(pol, plants, ref, [7], duration=0.05)
-    b = design1_logs(plants, ref, [7], duration=0.05, nominal=read_env_preset("wide").plant)
+    b = design1_logs(plants, ref, [7], duration=0.05, nominal=load_config("wide").plant)
     assert not np.allclose(a[..., 3], b[..., 3])
 
 
@@ -240,7 +240,7 @@ def test_old_spool_policy_file_still_loads_and_runs(tmp_path: Path) -> None:
     plants = draw_plants("wide", 1, seed=3)
     ref = [Reference("sine", 90.0, 1.0)]
     assert np.array_equal(policy_logs(back, plants, ref, [1], duration=0.05),
-                          design1_logs(plants, ref, [1], duration=0.05, nominal=read_env_preset("wide").plant))
+                          design1_logs(plants, ref, [1], duration=0.05, nominal=load_config("wide").plant))
     shipped = tmp_path / "shipped"
     shipped.mkdir()
     for name in ("policy.json", "policy.npz"):

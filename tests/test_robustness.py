@@ -299,7 +299,7 @@ def test_committed_tuned_gains_load(preset: str) -> None:
 # ---- seeds ---------------------------------------------------------------------------------
 def test_default_seed_streams_are_disjoint() -> None:
     """Training, validation, tuning and test streams (and the plants drawn) never coincide."""
-    from agents.train import TrainConfig, ValidationSection  # the defaults (no SB3 import)
+    from agents.config import TrainConfig, ValidationSection  # the defaults
 
     top, val = TrainConfig(), ValidationSection()
     train: set[int] = set()

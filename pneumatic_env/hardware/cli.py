@@ -68,8 +68,7 @@ def _read(env: object, seconds: float) -> int:
 def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
     import numpy as np
 
-    from baselines.design1 import Design1
-    from baselines.design2 import Design2
+    from baselines.controllers import make_controller
     from pneumatic_env.references import Reference
 
     cfg = env.config  # type: ignore[attr-defined]
@@ -78,8 +77,7 @@ def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
     freq = args.frequency if args.frequency is not None else spec.frequency[0]
     ref = Reference(kind="sine", amplitude=amp, frequency=freq, offset=args.offset)
     plant = env.plant  # type: ignore[attr-defined]
-    design = Design1(nominal=plant) if args.controller == "design1" else Design2(nominal=plant)
-    ctrl = design.controller()
+    ctrl = make_controller(args.controller, plant).controller()
     _, info = env.reset(seed=0, options={"reference": ref})  # type: ignore[attr-defined]
     ctrl.reset()
     n = int(round(seconds / (env.hw.control_period * cfg.frame_skip)))  # type: ignore[attr-defined]

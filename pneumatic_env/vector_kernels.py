@@ -1,0 +1,149 @@
+"""The jitted kernels of :class:`pneumatic_env.vector.PneumaticForceVectorEnv`.
+
+One agent step of every active sub-env (:func:`step_parallel` over cores, :func:`step_serial`
+on one), the action check and clip of a batch (:func:`prepare_actions`), the reset of chosen
+rows (:func:`reset_rows`), and the vector-info layout of per-env records
+(:func:`batched_dict`).  Each sub-env's step is :func:`pneumatic_env.closed_loop.step_row`
+with the reward of :func:`~pneumatic_env.closed_loop.step_reward` and the ``info`` values of
+:func:`~pneumatic_env.closed_loop.fill_info`: the single env's, so the two agree bit for bit.
+Framework free.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numba import njit, prange
+
+from . import closed_loop as CL
+from .stability import row_finite
+
+__all__ = ["step_parallel", "step_serial", "prepare_actions", "reset_rows", "batched_dict"]
+
+
+@njit(cache=True, error_model="numpy")
+def _step_one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
+              A: np.ndarray, PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray,
+              OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray, max_steps: int,
+              inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
+              INFO: np.ndarray, nolog: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray,
+              div_rew: float) -> int:
+    a = A[i]
+    for j in range(OBS.shape[1]):
+        OBSPREV[i, j] = OBS[i, j]
+    sse = CL.step_row(S[i], P[i], R[i], NOISE[i], a, PN[i], C[i], CS[i], CFG[i], OBS[i], nolog)
+    da = a - PREV[i]
+    REW[i] = CL.step_reward(sse, inv_n, rw, pen, da)  # the reward of PneumaticForceEnv.step
+    if not (math.isfinite(sse) and row_finite(S[i])):
+        # diverged (as PneumaticForceEnv._diverge): last finite observation, worst reward
+        DIV[i] = True
+        REW[i] = div_rew
+        for j in range(OBS.shape[1]):
+            OBS[i, j] = OBSPREV[i, j]
+    PREV[i] = a
+    STEPS[i] += 1
+    TRUNC[i] = max_steps > 0 and STEPS[i] >= max_steps
+    if INFO.shape[0] > 0:
+        CL.fill_info(S[i], P[i], INFO[:, i])
+    # 1 if the next step would read past the noise block (the caller refills it first)
+    return 1 if CFG[i, CL.G_K0] + CFG[i, CL.G_N] > NOISE.shape[1] else 0
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def step_parallel(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
+                   PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
+                   PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
+                   inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
+                   INFO: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray, div_rew: float) -> int:
+    """One agent step of every active sub-env, in parallel over cores.
+
+    Returns how many sub-envs need a noise refill before their next step.
+    """
+    nolog = np.empty((0, CL.N_LOG))
+    refill = 0
+    for i in prange(S.shape[0]):
+        if ACTIVE[i]:
+            refill += _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
+                                inv_n, rw, pen, REW, TRUNC, INFO, nolog, OBSPREV, DIV, div_rew)
+    return refill
+
+
+@njit(cache=True, error_model="numpy")
+def step_serial(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
+                 PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
+                 PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
+                 inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
+                 INFO: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray, div_rew: float) -> int:
+    """:func:`step_parallel` on one core (no parallel-region cost, for small batches)."""
+    nolog = np.empty((0, CL.N_LOG))
+    refill = 0
+    for i in range(S.shape[0]):
+        if ACTIVE[i]:
+            refill += _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
+                                inv_n, rw, pen, REW, TRUNC, INFO, nolog, OBSPREV, DIV, div_rew)
+    return refill
+
+
+@njit(cache=True, error_model="numpy")
+def prepare_actions(raw: np.ndarray, skip: np.ndarray, a: np.ndarray, clipped: np.ndarray) -> int:
+    """Clip ``raw`` into ``a`` (float64) and flag ``clipped``; return the bad index or -1.
+
+    The bad index is the first non-finite action of a sub-env that is not skipped (skipped:
+    autoreset this step, its action is ignored); ``a`` is only meaningful if -1 is returned.
+    """
+    bad = -1
+    for i in range(raw.shape[0]):
+        x = np.float64(raw[i])
+        if not math.isfinite(x):
+            if skip[i]:
+                x = 0.0
+            elif bad < 0:
+                bad = i
+        if x > 1.0:
+            a[i] = 1.0
+            clipped[i] = True
+        elif x < -1.0:
+            a[i] = -1.0
+            clipped[i] = True
+        else:
+            a[i] = x
+            clipped[i] = False
+    return bad
+
+
+@njit(cache=True, error_model="numpy")
+def reset_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, CS: np.ndarray,
+                CFG: np.ndarray, OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray,
+                IDX: np.ndarray, INFO: np.ndarray) -> None:
+    """Set the initial state, first sample and observation of rows ``IDX`` (as env.reset)."""
+    for j in range(IDX.shape[0]):
+        i = IDX[j]
+        CL.reset_row(S[i], P[i], R[i], NOISE[i, 0], CS[i])
+        CFG[i, CL.G_K0] = 1.0
+        PREV[i] = 0.0
+        STEPS[i] = 0
+        CL.fill_obs(S[i], P[i], R[i], CFG[i], 0.0, OBS[i])
+        if INFO.shape[0] > 0:
+            CL.fill_info(S[i], P[i], INFO[:, i])
+
+
+# ------------------------------------------------------------------------------------------
+def batched_dict(records: list[dict[str, Any]], idx: np.ndarray, n: int, mask: np.ndarray) -> dict[str, Any]:
+    """Gymnasium's vector-info layout for per-env dicts ``records`` of sub-envs ``idx``."""
+    out: dict[str, Any] = {}
+    if not records:
+        return out
+    for key in records[0]:
+        vals = [r[key] for r in records]
+        v0 = vals[0]
+        if type(v0) in (int, float, bool) or isinstance(v0, np.number):
+            arr = np.zeros(n, dtype=type(v0))
+        else:
+            arr = np.full(n, None, dtype=object)
+        for i, v in zip(idx, vals, strict=True):
+            arr[i] = v
+        out[key] = arr
+        out["_" + key] = mask
+    return out
