@@ -181,7 +181,7 @@ class TrainConfig:
 _SECTIONS = {"env": EnvSection, "normalize": NormalizeSection, "reward": RewardSection, "policy": PolicySection,
              "validation": ValidationSection, "checkpoint": CheckpointSection, "logging": LoggingSection}
 _CHOICES = {"lr_schedule": ("constant", "linear"), "algo": ("ppo", "sac"), "vec_env": ("dummy", "subproc", "native"), "env.base": ("design1", "design2"),
-            "env.residual_space": ("spool", "v"), "validation.selection": ("mean", "worst_row"),
+            "env.residual_space": ("spool", "v", "gain"), "validation.selection": ("mean", "worst_row"),
             "policy.activation": ("tanh", "relu", "elu"), "reward.kind": ("env", "abs")}
 _POSITIVE = {"total_timesteps", "n_envs", "torch_threads", "env.residual_scale", "env.agent_period",
              "env.max_episode_steps", "normalize.clip_obs", "normalize.clip_reward",

@@ -26,8 +26,10 @@ A training config (``configs/train/<name>.yaml``) is checked key by key by
       base_gains: {}            # other gains of the base controller, e.g. {K: [K_1, K_2]}
                                 # (Design1/Design2 fields; stored in the policy file)
       residual_space: spool     # spool (added to the spool command) | v (added to Design 1's
-                                # virtual input before the feedback linearization)
-      residual_scale: 1.0       # residual authority: fraction of u_max [-] (spool) or N/s (v)
+                                # virtual input before the feedback linearization) | gain
+                                # (Design 1's linearizing command times residual_scale ** a)
+      residual_scale: 1.0       # residual authority: fraction of u_max [-] (spool), N/s (v) or
+                                # the largest gain factor [-] (gain)
       agent_period: 0.001       # [s], a multiple of the 100 us control period
       max_episode_steps: 2000
       overrides: {preview_steps: 8, preview_dt: 0.005}   # EnvConfig / PlantParams fields

@@ -62,6 +62,7 @@ from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env
     control_command,
     design1_law,
     design1_law_dv,
+    design1_law_kv,
     design2_law,
     residual_space_code,
 )
@@ -76,7 +77,7 @@ __all__ = ["step_row", "step_batch", "step_row_checked", "reset_row", "fill_obs"
 # ---- per-step configuration vector cfg ----------------------------------------------------
 G_N = 0  # control periods per agent step
 G_KIND = 1  # 0: agent alone, 1: Design 1 + residual, 2: Design 2 + residual
-G_SCALE = 2  # residual authority: fraction of u_max (spool space) or N/s (v space)
+G_SCALE = 2  # residual authority: fraction of u_max (spool), N/s (v) or the largest gain factor (gain)
 G_FS = 3  # observation force scale [N]
 G_DS = 4  # observation force-rate scale [N/s]
 G_IS = 5  # observation error-integral scale [N s]
@@ -87,7 +88,7 @@ G_DTPREV = 9  # preview spacing [s]
 G_OBSCLIP = 10  # observation clip
 G_K0 = 11  # read position in the noise block
 G_BASEOBS = 12  # 1: include the base command in the observation
-G_RSPACE = 13  # residual space: 0 spool command, 1 Design 1's virtual input v (see control_command)
+G_RSPACE = 13  # residual space: 0 spool command, 1 Design 1's virtual input v, 2 Design 1's gain (control_command)
 N_CFG = 14
 #: columns of an optional trace log
 LOG_COLUMNS = ("t", "force_measured", "force_ref", "command", "p_left", "p_right", "x", "v", "force_true")
