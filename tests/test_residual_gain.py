@@ -18,17 +18,17 @@ from agents.evaluate import design1_logs, draw_plants, policy_logs
 from agents.policy import LoadedPolicy, config_block, feature_map
 from agents.residual import ResidualForceEnv
 from agents.residual_vector import ResidualForceVectorEnv
-from agents.train import read_env_preset
 from baselines.design1 import Design1
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
+from pneumatic_env.config import load_config
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.references import Reference
 
 
 def _policy(bias: float = 0.0, scale: float = 10.0, preview_steps: int = 2, hidden: int = 8) -> LoadedPolicy:
     """A policy whose action is the constant ``bias`` (zero output weights)."""
-    cfg = read_env_preset("wide")
+    cfg = load_config("wide")
     n = 11 + preview_steps
     kw = {"config": config_block(cfg), "base": "design1", "residual_scale": scale, "agent_period": 1e-3,
           "preview_steps": preview_steps, "preview_dt": 5e-3, "residual_space": "gain"}
@@ -42,7 +42,7 @@ def test_zero_gain_residual_reproduces_design1_bit_for_bit() -> None:
     plants = draw_plants("wide", 2, seed=21)
     refs = [Reference("sine", 90.0, 3.0), Reference("tooth", 90.0, 1.0)]
     a = policy_logs(_policy(), plants, refs, [7, 8], duration=0.4)
-    b = design1_logs(plants, refs, [7, 8], duration=0.4, nominal=read_env_preset("wide").plant)
+    b = design1_logs(plants, refs, [7, 8], duration=0.4, nominal=load_config("wide").plant)
     assert np.array_equal(a, b)
 
 
@@ -79,7 +79,7 @@ def test_the_exact_correction_restores_the_nominal_closed_loop() -> None:
     the correction the low-beta plant tracks clearly worse, so the comparison can fail.
     """
     kg = 4.0
-    base = read_env_preset("wide").plant
+    base = load_config("wide").plant
     nominal = dataclasses.replace(base, alpha=1.1999, beta=0.7023, initial_position=0.25)
     low = dataclasses.replace(nominal, beta=0.7023 / kg)
     ref = [Reference("sine", 90.0, 2.0)]
