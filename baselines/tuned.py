@@ -1,9 +1,9 @@
-"""The tuned-gains files of ``design1_tuned``: where they live, how one is read, the Design 1 it gives.
+"""The tuned-gains files of ``design1_tuned``: ``configs/tuned/design1_<preset>.yaml``.
 
-``configs/tuned/design1_<preset>.yaml`` is written by ``pneumatic-force tune``
-(:mod:`baselines.tuning`, the search) and read here by the controller factory
-(:func:`baselines.controllers.make_controller`, id ``design1_tuned``) and the benchmark.  Kept
-apart from the search so that building a controller never imports the benchmark.
+Written by ``pneumatic-force tune`` (:mod:`baselines.tuning`, which holds the search and its
+command line) and read by the benchmark's ``design1_tuned`` controller: the file's gains on
+the preset's nominal model (:mod:`baselines.nominal`).  Kept apart from the search so that the
+benchmark, which the search runs, can read the files without importing the search.
 """
 
 from __future__ import annotations
@@ -18,12 +18,12 @@ from pneumatic_env.exceptions import ConfigError
 
 from .design1 import Design1
 
-__all__ = ["TUNED_DIR", "tuned_path", "load_tuned", "tuned_design1"]
+__all__ = ["TUNED_DIR", "TUNED_FORMAT", "tuned_path", "load_tuned", "tuned_design1", "write_tuned"]
 
 #: Folder of the tuned-gains files.
 TUNED_DIR = CONFIG_DIR / "tuned"
-#: The ``format`` line of a tuned-gains file.
-_FORMAT = "pneumatic-force design1_tuned gains"
+#: The ``format`` field every tuned-gains file carries.
+TUNED_FORMAT = "pneumatic-force design1_tuned gains"
 
 
 def tuned_path(preset: str | Path) -> Path:
@@ -43,8 +43,8 @@ def load_tuned(preset: str | Path) -> dict[str, Any]:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
-    if not isinstance(data, dict) or data.get("format") != _FORMAT or not isinstance(data.get("gains"), dict):
-        raise ConfigError(f"{path}: not a design1_tuned gains file (format {_FORMAT!r} with a gains block)")
+    if not isinstance(data, dict) or data.get("format") != TUNED_FORMAT or not isinstance(data.get("gains"), dict):
+        raise ConfigError(f"{path}: not a design1_tuned gains file (format {TUNED_FORMAT!r} with a gains block)")
     g = data["gains"]
     bad = set(g) - {"K", "kappa_rel", "h_min"}
     if bad:
@@ -61,3 +61,14 @@ def tuned_design1(preset: str | Path, nominal: Any) -> Design1:
             raise ConfigError(f"{tuned_path(preset)}: gains.K must be [K_1, K_2]")
         g["K"] = (float(k[0]), float(k[1]))
     return nominal.design1(**g)
+
+
+def write_tuned(data: dict[str, Any], path: Path) -> Path:
+    """Write a tuned-gains file (atomic: a temporary file renamed into place)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    head = (f"# Design 1 gains tuned for preset {data['preset']!r} by `{' '.join(data['command'])}`\n"
+            "# (procedure: baselines/tuning.py, docs/benchmark.md). Read by the benchmark's design1_tuned.\n")
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(head + yaml.safe_dump(data, sort_keys=False, width=110))
+    tmp.replace(path)
+    return path

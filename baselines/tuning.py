@@ -28,7 +28,8 @@ by tuning its gains on the same plant distribution, not only with the paper's. T
 
 The result goes to ``configs/tuned/design1_<preset>.yaml`` (the gains, the command, seed, plant
 count, scenarios, both scores and the best candidates), which the benchmark's
-``design1_tuned`` controller reads.
+``design1_tuned`` controller reads (the file format, reading and writing: :mod:`baselines.tuned`,
+whose names this module re-exports).
 """
 
 from __future__ import annotations
@@ -49,13 +50,15 @@ import yaml
 
 from pneumatic_env.config import load_config, preset_path
 from pneumatic_env.exceptions import ConfigError
-from pneumatic_env.seeds import TUNE_SEED
+from pneumatic_env.seeds import TUNE_SEED, seed_role
 
 from .design1 import PAPER_K, Design1
-from .tuned import _FORMAT, TUNED_DIR, load_tuned, tuned_design1, tuned_path  # noqa: F401  (re-exported)
+from .nominal import nominal_model
+from .tuned import TUNED_DIR, TUNED_FORMAT, load_tuned, tuned_design1, tuned_path, write_tuned
 
-__all__ = ["TUNED_DIR", "WORST_TOLERANCE", "Candidate", "tuned_path", "load_tuned", "tuned_design1",
-           "STAGE1_K1", "STAGE1_K2", "STAGE1_KAPPA", "stage1_grid", "stage2_grid", "score", "select", "tune", "add_arguments", "main"]
+__all__ = ["TUNED_DIR", "WORST_TOLERANCE", "Candidate", "tuned_path", "load_tuned", "tuned_design1", "write_tuned",
+           "STAGE1_K1", "STAGE1_K2", "STAGE1_KAPPA", "stage1_grid", "stage2_grid", "score", "select", "tune",
+           "add_arguments", "main"]
 
 #: Shortlist: candidates whose worst-row ratio is within this of the best one [-].
 WORST_TOLERANCE = 0.02
@@ -131,13 +134,15 @@ def select(scores: Sequence[tuple[float, float]], tolerance: float = WORST_TOLER
 def _evaluate(cands: Sequence[Candidate], nominal: Any, scenarios: Sequence[Any], plants: Sequence[Any],
               seeds: Sequence[int], progress: bool, base: tuple[np.ndarray, np.ndarray] | None
               ) -> tuple[list[tuple[float, float]], tuple[np.ndarray, np.ndarray], np.ndarray]:
-    from .benchmark import run_classical
-
     ctrls: dict[str, Design1] = {}
     if base is None:
         ctrls["design1"] = nominal.design1()
     for c in cands:
         ctrls[c.name] = nominal.design1(**c.gains())
+    from .benchmark import (
+        run_classical,  # the benchmark runs the search (issue 15: benchmark package on branch i15a)
+    )
+
     res = run_classical(ctrls, scenarios, plants, seeds, progress=progress)
     rms = res.rms.mean(axis=2)  # [controller, scenario]
     peak = res.peak.mean(axis=2)
@@ -152,14 +157,11 @@ def _evaluate(cands: Sequence[Candidate], nominal: Any, scenarios: Sequence[Any]
 def tune(preset: str, n_plants: int, seed: int, scenarios: str = "all", progress: bool = True,
          log: Any = print) -> dict[str, Any]:
     """Run the two-stage search (module docstring); return the file's content (not written)."""
-    from pneumatic_env.seeds import seed_role
-
-    from .benchmark import draw_plants, noise_seeds, resolve_scenarios
-    from .nominal import nominal_model
-
     path = preset_path(preset)
     cfg = load_config(path)
     nominal = nominal_model(path)
+    from .benchmark import draw_plants, noise_seeds, resolve_scenarios  # as above
+
     scs = resolve_scenarios(scenarios)
     plants = draw_plants(cfg, n_plants, seed)
     seeds = noise_seeds(seed, n_plants)
@@ -183,7 +185,7 @@ def tune(preset: str, n_plants: int, seed: int, scenarios: str = "all", progress
     order = sorted(range(len(cands)), key=lambda i: (scores[i][0] > min(w for w, _ in scores) + WORST_TOLERANCE,
                                                       scores[i][1]))
     return {
-        "format": _FORMAT,
+        "format": TUNED_FORMAT,
         "preset": path.stem,
         "command": ["pneumatic-force", "tune", "--preset", str(preset), "--plants", str(n_plants), "--seed",
                     str(seed), "--scenarios", scenarios],
@@ -216,17 +218,6 @@ def _commit() -> str | None:
         return None
 
 
-def write_tuned(data: dict[str, Any], path: Path) -> Path:
-    """Write a tuned-gains file (atomic: a temporary file renamed into place)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    head = (f"# Design 1 gains tuned for preset {data['preset']!r} by `{' '.join(data['command'])}`\n"
-            "# (procedure: baselines/tuning.py, docs/benchmark.md). Read by the benchmark's design1_tuned.\n")
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(head + yaml.safe_dump(data, sort_keys=False, width=110))
-    tmp.replace(path)
-    return path
-
-
 # ---- command line ----------------------------------------------------------------------------
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``pneumatic-force tune``."""
@@ -247,7 +238,7 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError(f"--plants={args.plants}: must be an integer >= 1")
     if args.seed < 0:
         raise ConfigError(f"--seed={args.seed}: must be >= 0")
-    from .benchmark import resolve_scenarios
+    from .benchmark import resolve_scenarios  # as above
 
     resolve_scenarios(args.scenarios)
     preset_path(args.preset)

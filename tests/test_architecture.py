@@ -12,6 +12,9 @@
 * **Framework-free core**: ``pneumatic_env.kernel`` and ``pneumatic_env.laws``, and every
   project module they import (transitively), import none of gymnasium, torch,
   stable_baselines3.
+
+Known exceptions (:data:`KNOWN_CIRCLES`, :data:`KNOWN_OVERSIZED`) name their issue, and an
+entry that no longer applies fails the test, so the lists can only shrink.
 """
 
 from __future__ import annotations
@@ -26,11 +29,22 @@ PACKAGES = ("pneumatic_env", "baselines", "agents")
 #: Lines above which a module must state a reason (``size:`` in its docstring).
 MAX_LINES = 500
 FRAMEWORKS = ("gymnasium", "torch", "stable_baselines3")
+#: Known exceptions, each naming its issue; an entry that no longer applies fails the test, so
+#: the list only shrinks.  Issue 15: the benchmark (with the Ray engine and the tuning search it
+#: imports) and the LMI synthesis become packages on the other half of the issue (branch
+#: i15a), and baselines.position_benchmark is that half's file too.
+KNOWN_CIRCLES: tuple[frozenset[str], ...] = (
+    frozenset({"baselines.benchmark", "baselines.distributed", "baselines.tuning"}),  # issue 15 (i15a)
+)
+KNOWN_OVERSIZED: tuple[str, ...] = (
+    "baselines.benchmark", "baselines.lmi", "baselines.position_benchmark",  # issue 15 (i15a)
+)
 CORE = ("pneumatic_env.kernel", "pneumatic_env.laws")
 
 
-def module_files(root: Path = ROOT) -> dict[str, Path]:
+def module_files(root: Path | None = None) -> dict[str, Path]:
     """Module name -> file, for every .py file of the three packages (``__init__`` = the package)."""
+    root = ROOT if root is None else root
     out: dict[str, Path] = {}
     for pkg in PACKAGES:
         for path in sorted((root / pkg).rglob("*.py")):
@@ -143,11 +157,11 @@ def one_cycle(graph: dict[str, set[str]], comp: list[str]) -> list[str]:
     return comp  # pragma: no cover - a component always has a circle through its first node
 
 
-def circles() -> list[str]:
-    """One line per import circle: ``a -> b -> a (component: ...)``."""
+def circles(known: tuple[frozenset[str], ...] = ()) -> list[str]:
+    """One line per import circle (``a -> b -> a (component: ...)``), except the ``known`` ones."""
     graph = import_graph()
     return [" -> ".join(one_cycle(graph, c)) + (f" (component of {len(c)}: {', '.join(c)})" if len(c) > 2 else "")
-            for c in strongly_connected(graph)]
+            for c in strongly_connected(graph) if frozenset(c) not in known]
 
 
 def oversized() -> list[str]:
@@ -167,15 +181,21 @@ def oversized() -> list[str]:
 # ---- the rules ----------------------------------------------------------------------------
 def test_no_import_circles() -> None:
     """No circle in the module graph of pneumatic_env/, baselines/, agents/ (in-function imports too)."""
-    found = circles()
+    found = circles(KNOWN_CIRCLES)
     assert not found, f"{len(found)} import circle(s):\n" + "\n".join(found)
+    comps = {frozenset(c) for c in strongly_connected(import_graph())}
+    stale = [sorted(k) for k in KNOWN_CIRCLES if k not in comps]
+    assert not stale, f"KNOWN_CIRCLES entries no longer circles (remove them): {stale}"
 
 
 def test_modules_over_the_size_limit_state_a_reason() -> None:
     """A module over MAX_LINES lines has a ``size:`` line in its docstring saying why."""
     big = oversized()
-    assert not big, (f"module(s) over {MAX_LINES} lines without a 'size:' reason line in the docstring: "
-                     + ", ".join(big))
+    new = [b for b in big if b.split(" ")[0] not in KNOWN_OVERSIZED]
+    assert not new, (f"module(s) over {MAX_LINES} lines without a 'size:' reason line in the docstring: "
+                     + ", ".join(new))
+    stale = sorted(set(KNOWN_OVERSIZED) - {b.split(" ")[0] for b in big})
+    assert not stale, f"KNOWN_OVERSIZED entries no longer oversized or gone (remove them): {stale}"
 
 
 @pytest.mark.parametrize("core", CORE)

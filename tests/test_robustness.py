@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 import yaml
 
-import baselines.tuned
 from baselines import benchmark as B
+from baselines import tuned as TD
 from baselines import tuning as T
 from baselines.design1 import Design1
 from baselines.nominal import base_on_nominal, nominal_from_config, nominal_model, policy_on_nominal
@@ -262,7 +262,7 @@ def test_tuning_score_and_select_on_crafted_numbers() -> None:
 
 def test_design1_tuned_reads_its_file_and_errors_clearly(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Missing file: a ConfigError naming the tune command; present: the gains are used."""
-    monkeypatch.setattr(baselines.tuned, "TUNED_DIR", tmp_path / "tuned")
+    monkeypatch.setattr(TD, "TUNED_DIR", tmp_path / "tuned")
     nom = nominal_model("paper_rig")
     with pytest.raises(ConfigError, match="pneumatic-force tune --preset paper_rig"):
         T.tuned_design1("paper_rig", nom)
