@@ -21,6 +21,7 @@ in ``best_policy/`` by one of two rules (``selection``):
 from __future__ import annotations
 
 import csv
+import json
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -29,6 +30,9 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from agents.evaluate import design1_logs, metrics_from_logs, policy_logs
+from agents.policy import save_policy
+from pneumatic_env.env import make_config
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 
@@ -74,9 +78,6 @@ class ValidationCallback(BaseCallback):
         self.history: list[dict[str, float]] = []
 
     def _init_callback(self) -> None:
-        from agents.evaluate import design1_logs, metrics_from_logs
-        from pneumatic_env.env import make_config
-
         self.out_dir.mkdir(parents=True, exist_ok=True)
         cfg = make_config(self.env_kwargs["config"])
         m = metrics_from_logs(design1_logs(self.plants, self.references, self.seeds, self.duration,
@@ -91,7 +92,6 @@ class ValidationCallback(BaseCallback):
                 csv.writer(f).writerow(EVAL_COLUMNS)
         best = self.out_dir / "best_policy" / "policy.json"
         if best.exists():  # resumed run: keep the best so far
-            import json
 
             val = json.loads(best.read_text()).get("validation", {})
             self.best_rms = float(val.get("rms", np.inf))
@@ -100,9 +100,6 @@ class ValidationCallback(BaseCallback):
 
     def evaluate(self) -> dict[str, float]:
         """Run the validation now; return and log the metrics."""
-        from agents.evaluate import metrics_from_logs, policy_logs
-        from agents.policy import save_policy
-
         pol = self.export(self.model)
         m = metrics_from_logs(policy_logs(pol, self.plants, self.references, self.seeds, self.duration),
                               self.t_start)

@@ -28,10 +28,12 @@ from typing import Any, Protocol
 import numpy as np
 from numba import njit, prange
 
+from agents.policy import make_residual_env
 from baselines.controllers import make_controller
+from baselines.rollout import force_metrics, simulate_batch
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.config import load_config
-from pneumatic_env.env import make_config
+from pneumatic_env.env import make_config, sample_plant
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
@@ -82,8 +84,6 @@ def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequ
     nominal plant when the rows come from another rig.  A policy with an observation history
     is reset before the run.
     """
-    from agents.policy import make_residual_env
-
     m = len(plants)
     if not (len(references) == len(seeds) == m) or m == 0:
         raise ConfigError("policy_logs: plants, references and seeds must be non-empty and of one length")
@@ -138,16 +138,12 @@ def _step_logged(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
 def design1_logs(plants: Sequence[PlantParams], references: Sequence[Reference], seeds: Sequence[int],
                  duration: float = 3.0, base: Any = "design1", nominal: PlantParams | None = None) -> np.ndarray:
     """Run the base controller alone on the same rows (``baselines.rollout.simulate_batch``)."""
-    from baselines.rollout import simulate_batch
-
     ctrl = make_controller(base, nominal)
     return simulate_batch(list(plants), list(references), [ctrl] * len(plants), duration, list(seeds))
 
 
 def metrics_from_logs(logs: np.ndarray, t_start: float = 1.0) -> np.ndarray:
     """(N, 2) array of (peak, rms) measured force error [N] over ``t >= t_start`` [s]."""
-    from baselines.rollout import force_metrics
-
     return np.array([force_metrics(log, t_start) for log in logs])
 
 
@@ -160,8 +156,6 @@ def _resolve(config: Any) -> Any:
 
 def draw_plants(config: Any = "wide", n: int = 20, seed: int = TEST_PLANT_SEED) -> list[PlantParams]:
     """``n`` plants from the randomization ranges of ``config`` (preset, path, EnvConfig)."""
-    from pneumatic_env.env import sample_plant
-
     cfg = _resolve(config)
     rng = np.random.default_rng(seed)
     return [sample_plant(cfg, rng) for _ in range(n)]

@@ -38,6 +38,7 @@ The action is the normalised residual in [-1, 1] of
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -47,7 +48,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from pneumatic_env.exceptions import PolicyLoadError
+from agents.checkpoints import atomic_write
+from agents.history import History, check_history
+from agents.residual import ResidualForceEnv, ResidualForceVectorEnv
+from pneumatic_env.exceptions import ConfigError, PolicyLoadError
+from pneumatic_env.params import PlantParams
+from pneumatic_env.position import PneumaticPositionEnv
 
 __all__ = [
     "FORMAT",
@@ -101,8 +107,6 @@ def config_block(cfg: Any) -> dict[str, Any]:
     The block (plant / randomize / reference / env) is what
     :func:`pneumatic_env.config.config_from_dict` reads back to an equal config.
     """
-    import dataclasses
-
     env = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)
            if f.name not in ("plant", "randomize", "reference")}
     ref = dataclasses.asdict(cfg.reference)
@@ -138,12 +142,9 @@ def make_residual_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | No
     """
     kw = dict(env_kwargs)
     if kw.pop("task", "force") == "position":  # PneumaticPositionResidual-v0 (agents.position_residual)
-        from pneumatic_env.position import PneumaticPositionEnv
 
         env: gym.Env = PneumaticPositionEnv(**kw)
     else:
-        from agents.residual import ResidualForceEnv
-
         env = ResidualForceEnv(**kw, nominal=nominal)
     if max_episode_steps is not None:
         env = gym.wrappers.TimeLimit(env, max_episode_steps)
@@ -187,7 +188,6 @@ class LoadedPolicy:
         n = self.feature_matrix.shape[1] if self.feature_matrix.ndim == 2 else -1
         if self.feature_matrix.ndim != 2 or self.obs_mean.ndim != 1 or self.obs_var.shape != self.obs_mean.shape:
             raise PolicyLoadError("feature map / normalisation statistics have inconsistent shapes")
-        from agents.history import check_history
 
         try:
             self.history_frames, self.history_stride = check_history(self.history_frames, self.history_stride)
@@ -227,7 +227,6 @@ class LoadedPolicy:
     def _stack(self, x: np.ndarray, episode_start: np.ndarray | None) -> np.ndarray:
         if self.history_frames == 1:
             return x
-        from agents.history import History
 
         h = self._history
         if h is None or h.n_envs != x.shape[0]:
@@ -295,8 +294,6 @@ class LoadedPolicy:
         ``kwargs`` go to :class:`agents.residual.ResidualForceVectorEnv`
         (``max_episode_steps``, ``autoreset_mode``, ...).
         """
-        from agents.residual import ResidualForceVectorEnv
-
         return ResidualForceVectorEnv(num_envs, nominal=nominal, **{**self.env_kwargs, **kwargs})
 
     #: EnvConfig fields that shape the observation the policy reads (scales, clip, preview)
@@ -323,8 +320,6 @@ class LoadedPolicy:
             elif name in env_block:
                 out[name] = env_block[name]
         if "agent_period" in kw:
-            from pneumatic_env.params import PlantParams
-
             plant_block = (kw.get("config") or {}).get("plant") or {} if isinstance(kw.get("config"), dict) else {}
             dt = float(plant_block.get("control_period", PlantParams().control_period))  # as trained [s]
             out["frame_skip"] = int(round(float(kw["agent_period"]) / dt))
@@ -357,7 +352,6 @@ def save_policy(policy: LoadedPolicy, path: str | Path) -> Path:
         arrays["log_std"] = np.asarray(policy.log_std)
     if policy.log_std_head is not None:
         arrays["log_std_w"], arrays["log_std_b"] = policy.log_std_head
-    from agents.checkpoints import atomic_write
 
     with atomic_write(folder / "policy.npz") as f:  # a kill mid-save keeps the previous policy
         np.savez_compressed(f, **{k: np.asarray(v, dtype=np.float32) for k, v in arrays.items()})
@@ -444,8 +438,6 @@ def load_policy(path: str | Path) -> LoadedPolicy:
 
 def _check_env_fit(pol: LoadedPolicy, path: str | Path) -> None:
     """Build the env once to check that the policy's input size fits its observation."""
-    from pneumatic_env.exceptions import ConfigError
-
     try:
         env = pol.make_env()
     except (ConfigError, TypeError) as exc:

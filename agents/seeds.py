@@ -48,7 +48,10 @@ import csv
 import dataclasses
 import json
 import math
+import os
 import shutil
+import socket
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -56,7 +59,16 @@ from typing import Any
 
 import numpy as np
 import yaml
+from scipy import stats
+from tqdm.auto import tqdm
 
+from pneumatic_env.engines import (
+    check_engine,
+    pack_folder,
+    ray_session,
+    unpack_folder,
+    worker_threads,
+)
 from pneumatic_env.exceptions import ConfigError
 
 __all__ = [
@@ -101,8 +113,6 @@ def t_interval(values: Sequence[float], confidence: float = CONFIDENCE) -> dict[
     ``{"n", "mean", "std", "half_width", "low", "high"}``; std and the interval are None for
     fewer than 2 values (no spread can be estimated).
     """
-    from scipy import stats
-
     v = np.asarray([float(x) for x in values], dtype=float)
     n = int(v.size)
     out: dict[str, Any] = {"n": n, "mean": float(v.mean()) if n else None, "std": None,
@@ -117,16 +127,11 @@ def t_interval(values: Sequence[float], confidence: float = CONFIDENCE) -> dict[
 # ---- one training, in this process or in a Ray worker ------------------------------------
 def _train_task(cfg: Any, num_cpus: float) -> dict[str, Any]:
     """Train ``cfg`` in a worker into a temporary folder; return its summary and bytes."""
-    import os
-    import socket
-    import tempfile
-
     from pneumatic_env.threads import omp_passive_default
 
     omp_passive_default()  # before torch loads in this worker (see agents.train_cli)
     import pneumatic_env  # noqa: F401  (registers the envs, numba cache folder)
     from agents.train import train
-    from pneumatic_env.engines import pack_folder, worker_threads
 
     worker_threads(num_cpus)
     with tempfile.TemporaryDirectory(prefix="pneumatic-train-") as tmp:
@@ -215,13 +220,9 @@ def run_trainings(jobs: Sequence[tuple[Any, Any, Path]], engine: str = "local", 
         raise ConfigError(f"engine {engine!r}: must be local or ray")
     if not todo:
         return out
-    from pneumatic_env.engines import ray_session, unpack_folder
-
     with ray_session(address) as ray:
         remote = ray.remote(_train_task).options(num_cpus=cpus_per_task, max_retries=0)
         refs = {remote.remote(cfg, cpus_per_task): (key, cfg, dest) for key, cfg, dest in todo}
-        from tqdm.auto import tqdm
-
         bar = tqdm(total=sum(int(c.total_timesteps) for _, c, _ in todo), unit="step", unit_scale=True,
                    desc=f"ray: {len(todo)} trainings", disable=not progress, leave=False)
         pending = list(refs)
@@ -390,8 +391,6 @@ def train_seeds(cfg: Any, seeds: Sequence[int], output: str | Path | None = None
 
 def main_seeds(cfg: Any, args: Any) -> int:
     """``train --seeds`` (called by :func:`agents.train_cli.main`, which has read the config)."""
-    from pneumatic_env.engines import check_engine
-
     if args.seeds is None:
         raise ConfigError("--engine and --address apply to --seeds runs: give --seeds S0,S1,...")
     if args.seed is not None:

@@ -42,10 +42,12 @@ this machine.  (Optuna's samplers are not wired in: grid and random need no extr
 from __future__ import annotations
 
 import argparse
+import copy
 import csv
 import itertools
 import json
 import math
+import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -53,6 +55,9 @@ from typing import Any
 import numpy as np
 import yaml
 
+from agents.config import config_from_mapping, load_yaml
+from agents.seeds import _final_refs, run_trainings
+from pneumatic_env.engines import add_engine_arguments, check_engine
 from pneumatic_env.exceptions import ConfigError
 
 __all__ = ["METRICS", "SweepSpec", "load_sweep", "trial_params", "trial_config", "score_run", "run_sweep",
@@ -91,8 +96,6 @@ def _int_ok(v: Any) -> bool:
 
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read and check a sweep file; every trial's training config is validated here."""
-    from agents.config import load_yaml
-
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"sweep config {str(path)!r}: no such file")
@@ -176,8 +179,6 @@ def trial_params(spec: SweepSpec) -> list[dict[str, Any]]:
 
 
 def _base_mapping(spec: SweepSpec) -> dict[str, Any]:
-    from agents.config import load_yaml
-
     if not spec.train_config.is_file():
         raise ConfigError(f"{spec.path}: train_config {str(spec.train_config)!r}: no such file")
     data = load_yaml(spec.train_config) or {}
@@ -189,10 +190,6 @@ def _base_mapping(spec: SweepSpec) -> dict[str, Any]:
 def trial_config(spec: SweepSpec, k: int, params: dict[str, Any], base: dict[str, Any] | None = None,
                  total_timesteps: int | None = None) -> Any:
     """The validated :class:`~agents.config.TrainConfig` of trial ``k``."""
-    import copy
-
-    from agents.config import config_from_mapping
-
     data = copy.deepcopy(base if base is not None else _base_mapping(spec))
     for key, val in params.items():
         node = data
@@ -213,8 +210,6 @@ def trial_config(spec: SweepSpec, k: int, params: dict[str, Any], base: dict[str
 
 def score_run(run: str | Path, metric: str) -> dict[str, float]:
     """Figures of a finished trial folder: every metric of :data:`METRICS` (``score`` = ``metric``'s)."""
-    from agents.seeds import _final_refs
-
     run = Path(run)
     refs = _final_refs(run)
     if not refs:
@@ -240,8 +235,6 @@ def _spec_record(spec: SweepSpec, trials: list[dict[str, Any]], total_timesteps:
 
 
 def _append_line(path: Path, row: dict[str, Any]) -> None:
-    import os
-
     with path.open("a") as fh:
         fh.write(json.dumps(row, default=float) + "\n")
         fh.flush()
@@ -264,8 +257,6 @@ def run_sweep(spec: SweepSpec, output: str | Path | None = None, engine: str = "
               address: str | None = None, cpus_per_task: float = 1.0, progress: bool = True,
               total_timesteps: int | None = None) -> list[dict[str, Any]]:
     """Run (or resume) the sweep; return the finished trials' rows, best first."""
-    from agents.seeds import run_trainings
-
     out = Path(output or spec.output)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--output {str(out)!r}: exists and is not a folder")
@@ -328,8 +319,6 @@ def _write_results(out: Path, spec: SweepSpec, trials: Sequence[dict[str, Any]],
 # ---- CLI --------------------------------------------------------------------------------
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``pneumatic-force sweep``."""
-    from pneumatic_env.engines import add_engine_arguments
-
     parser.add_argument("--config", required=True, help="sweep file (configs/sweep/<name>.yaml)")
     parser.add_argument("--output", "-o", default=None, help="sweep folder (default: output of the file, "
                                                              "else runs/sweep_<name>)")
@@ -339,11 +328,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    """Entry point of ``pneumatic-force sweep``."""
-    from pneumatic_env.engines import check_engine
-    from pneumatic_env.threads import omp_passive_default
-
-    omp_passive_default()  # before torch loads (the trials train in this process)
+    """Entry point of ``pneumatic-force sweep`` (``pneumatic_env.cli.main`` has set
+    ``OMP_WAIT_POLICY=PASSIVE`` before this module, which loads torch, was imported).
+    """
     if args.total_timesteps is not None and args.total_timesteps <= 0:
         raise ConfigError(f"--total-timesteps={args.total_timesteps}: must be > 0")
     if not (math.isfinite(args.cpus_per_task) and args.cpus_per_task > 0):

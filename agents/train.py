@@ -209,7 +209,6 @@ class _TrainingWrapper(VecEnvWrapper):
 
 
 def _zero_init(model: Any, cfg: TrainConfig) -> None:
-
     with torch.no_grad():
         if cfg.algo == "ppo":
             model.policy.action_net.weight.zero_()
@@ -223,7 +222,6 @@ def _zero_init(model: Any, cfg: TrainConfig) -> None:
 
 
 def _build_model(cfg: TrainConfig, venv: Any, tb_dir: str | None) -> Any:
-
     act = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}[cfg.policy.activation]
     pk: dict[str, Any] = {"net_arch": list(cfg.policy.net_arch), "activation_fn": act}
     if cfg.algo == "ppo":
