@@ -27,6 +27,7 @@ from .exceptions import ConfigError
 from .params import LOAD_MODES, PlantParams
 from .references import N_COMP_MAX, REF_KINDS
 from .resources import config_dir
+from .stability import check_stability
 
 __all__ = [
     "EnvConfig", "ReferenceSpec", "load_config", "config_from_dict", "CONFIG_DIR", "preset_path",
@@ -172,8 +173,6 @@ class EnvConfig:
             raise ConfigError(f"randomize: a corner of the ranges is not a valid plant: {exc}") from exc
         # the stiffest corner (lightest mass, every stiffness, damping and frequency at its top)
         # must keep the integrator stable: a draw anywhere inside the box then does too
-        from .stability import check_stability
-
         worst = {**self.plant.to_dict(), **hi}
         if "mass" in checked:
             worst["mass"] = checked["mass"][0]

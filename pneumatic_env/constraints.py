@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from . import closed_loop as CL
+from . import kernel as K
 from .exceptions import ConfigError
 
 __all__ = ["Constraints", "make_constraints", "apply_batch", "CONSTRAINT_NAMES"]
@@ -107,9 +109,6 @@ def apply_batch(c: Constraints, S: np.ndarray, stroke: np.ndarray, active: np.nd
     ``rew``, sets ``term`` (terminate mode) and, if ``info`` is a dict, adds the report keys
     as arrays (``constraint_violations``: an object array of name tuples) with their masks.
     """
-    from . import closed_loop as CL
-    from . import kernel as K
-
     plm, prm, xm, err = S[:, K.S_PLM], S[:, K.S_PRM], S[:, K.S_XM], S[:, CL.X_ERR]
     hits = {
         "pressure_max": None if c.pressure_max is None else np.maximum(plm, prm) > c.pressure_max,

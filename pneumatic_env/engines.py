@@ -26,6 +26,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numba
+
 from .exceptions import ConfigError, PneumaticForceError
 
 __all__ = [
@@ -157,8 +159,6 @@ def _cpu_threads(num_cpus: float) -> int:
 
 def worker_threads(num_cpus: float) -> None:
     """Limit numba's parallel loops in a worker to its CPU reservation (no oversubscription)."""
-    import numba
-
     n = min(_cpu_threads(num_cpus), numba.config.NUMBA_NUM_THREADS)
     numba.set_num_threads(n)
     os.environ["OMP_NUM_THREADS"] = str(n)

@@ -76,7 +76,7 @@ from gymnasium import spaces
 
 from . import closed_loop as CL
 from . import kernel as K
-from .config import EnvConfig, ReferenceSpec, config_from_dict, load_config
+from .config import EnvConfig, ReferenceSpec, _reference_spec, config_from_dict, load_config
 from .constraints import Constraints, make_constraints
 from .exceptions import ActionError, ConfigError, DivergenceError
 from .params import PlantParams
@@ -113,8 +113,6 @@ def make_config(config: str | EnvConfig | dict | None = None, **overrides: Any) 
     if unknown:
         raise ConfigError(f"unknown argument(s) {sorted(unknown)}: not an env or plant parameter")
     if "reference" in env_kw and isinstance(env_kw["reference"], dict):
-        from .config import _reference_spec
-
         env_kw["reference"] = _reference_spec(env_kw["reference"])
     plant = cfg.plant.replace(**plant_kw) if plant_kw else cfg.plant
     return dataclasses.replace(cfg, plant=plant, **env_kw)

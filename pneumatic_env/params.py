@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from .exceptions import ConfigError
+from .stability import check_stability
 
 __all__ = [
     "PlantParams",
@@ -183,9 +184,7 @@ class PlantParams:
                 raise ConfigError(
                     f"imposed motion [{lo}, {hi}] m leaves the stroke [0, {self.stroke}] m"
                 )
-        from .stability import check_stability  # the RK4 step must be stable on every stiff mode
-
-        reason = check_stability(self.to_dict())
+        reason = check_stability(self.to_dict())  # the RK4 step must be stable on every stiff mode
         if reason is not None:
             raise ConfigError(reason)
 

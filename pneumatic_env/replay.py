@@ -92,8 +92,10 @@ import numpy as np
 from numba import njit
 
 from . import kernel as K
+from .env import make_config
 from .exceptions import ConfigError
 from .params import PlantParams
+from .stability import check_log
 
 __all__ = [
     "OUTPUT_COLUMNS",
@@ -366,7 +368,6 @@ def replay(plant: PlantParams, log: CommandLog, noise: bool = False, seed: int =
         nz = rng.standard_normal((n_per, 3)) if rng is not None else np.zeros((n_per, 3))
         _replay_block(s, p, log.u, load, use_load, log.periods, nz, r0, r1, sim)
         out[r0:r1, 4:] = sim[: r1 - r0]
-    from .stability import check_log
 
     check_log(out, plant, "simulate")  # never a CSV with NaN cells: DivergenceError (plant, time)
     return out
@@ -455,8 +456,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run ``pneumatic-force simulate``; returns the exit code."""
-    from .env import make_config
-
     inp, outp = Path(args.input), Path(args.output)
     if inp.resolve() == outp.resolve():
         raise ConfigError(f"--output {outp} is the input file: refusing to overwrite the log")

@@ -39,6 +39,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from .exceptions import DivergenceError
+
 __all__ = ["rk4_radius", "stiff_modes", "check_stability", "rows_finite", "row_finite", "check_log", "plant_summary",
            "N_CHECK"]
 
@@ -151,8 +153,6 @@ def check_log(log: np.ndarray, plant: Any, what: str = "simulation", t_col: int 
     """Raise :class:`DivergenceError` if ``log`` (rows of samples, time in ``t_col``) has a
     non-finite value in ``cols`` (default: all); the message names the plant and the time.
     """
-    from .exceptions import DivergenceError
-
     sel = log if cols is None else log[:, cols]
     ok = np.isfinite(sel).all(axis=1)
     if ok.all():

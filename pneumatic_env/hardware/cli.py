@@ -18,6 +18,14 @@ from __future__ import annotations
 import argparse
 import sys
 
+import numpy as np
+
+from baselines.controllers import make_controller
+from pneumatic_env.references import Reference
+
+from ..exceptions import ConfigError
+from .env import PneumaticForceHardwareEnv
+
 __all__ = ["add_arguments", "main"]
 
 
@@ -42,8 +50,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _read(env: object, seconds: float) -> int:
-    import numpy as np
-
     drv = env.driver  # type: ignore[attr-defined]
     loop = env.loop  # type: ignore[attr-defined]
     loop.neutral()
@@ -66,11 +72,6 @@ def _read(env: object, seconds: float) -> int:
 
 
 def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
-    import numpy as np
-
-    from baselines.controllers import make_controller
-    from pneumatic_env.references import Reference
-
     cfg = env.config  # type: ignore[attr-defined]
     spec = cfg.reference
     amp = args.amplitude if args.amplitude is not None else spec.amplitude[0]
@@ -119,12 +120,8 @@ def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
 
 def main(args: argparse.Namespace) -> int:
     """Run the chosen action; the environment (and the valve) is closed on every path."""
-    from .env import PneumaticForceHardwareEnv
-
     seconds = args.seconds if args.seconds is not None else (2.0 if args.action == "read" else 5.0)
     if not seconds > 0:
-        from ..exceptions import ConfigError
-
         raise ConfigError(f"--seconds={seconds}: must be > 0")
     env = PneumaticForceHardwareEnv(args.config)
     try:
