@@ -38,10 +38,6 @@ from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 
-from .controllers import make_controller
-from .design1 import Design1
-from .design2 import Design2
-
 __all__ = ["StepMetrics", "StepResult", "step_metrics", "step_response", "add_arguments", "main"]
 
 
@@ -120,12 +116,18 @@ def step_metrics(t: np.ndarray, y: np.ndarray, y0: float, y1: float, t_step: flo
 
 
 def _controller(spec: Any, nominal: PlantParams) -> tuple[str, Any]:
+    from .design1 import Design1
+    from .design2 import Design2
+
+    if spec == "design1":
+        return "design1", Design1(nominal=nominal)
+    if spec == "design2":
+        return "design2", Design2(nominal=nominal)
+    if isinstance(spec, Design1 | Design2):
+        return f"design{spec.kind}", spec
     if hasattr(spec, "predict") and hasattr(spec, "env_kwargs"):
         return "policy", spec
-    if not (isinstance(spec, Design1 | Design2) or spec in ("design1", "design2")):
-        raise ConfigError(f"controller {spec!r}: 'design1', 'design2', a Design1/Design2 or a loaded policy")
-    ctrl = make_controller(spec, nominal)
-    return f"design{ctrl.kind}", ctrl
+    raise ConfigError(f"controller {spec!r}: 'design1', 'design2', a Design1/Design2 or a loaded policy")
 
 
 def step_response(controller: Any = "design1", plant: PlantParams | None = None, amplitude: float = 20.0,
