@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from .exceptions import ConfigError
+from .stability import check_stability
 
 __all__ = [
     "PlantParams",
@@ -41,11 +42,11 @@ _A = "ASSUMPTION (docs/model.md sec. 10)"
 class PlantParams:
     """Physical parameters of the cylinder, valve, load, sensors and integrator.
 
-    All values in SI units (the unit of each field is in its metadata and in
-    ``docs/parameters.md``).  Construct with keyword arguments or from a YAML preset via
-    :func:`pneumatic_env.config.load_config`; :meth:`validate` runs on construction and refuses
-    physically impossible values with a :class:`~pneumatic_env.exceptions.ConfigError` that
-    names the field.
+    All values in SI units (the unit of each field is in its metadata and in the parameter
+    table of ``docs/model.md``, kept equal to these fields by a test).  Construct with keyword
+    arguments or from a YAML preset via :func:`pneumatic_env.config.load_config`;
+    :meth:`validate` runs on construction and refuses physically impossible values with a
+    :class:`~pneumatic_env.exceptions.ConfigError` that names the field.
     """
 
     # --- cylinder -------------------------------------------------------------------------
@@ -183,9 +184,7 @@ class PlantParams:
                 raise ConfigError(
                     f"imposed motion [{lo}, {hi}] m leaves the stroke [0, {self.stroke}] m"
                 )
-        from .stability import check_stability  # the RK4 step must be stable on every stiff mode
-
-        reason = check_stability(self.to_dict())
+        reason = check_stability(self.to_dict())  # the RK4 step must be stable on every stiff mode
         if reason is not None:
             raise ConfigError(reason)
 

@@ -9,6 +9,7 @@ stream ``numpy.random.default_rng(seeds[j])`` exactly as :func:`baselines.rollou
 draws it, so ``simulate(plant_j, reference, controller, duration, seeds[j])`` reproduces a
 row's trace.
 
+The controllers come from the one factory, :func:`baselines.controllers.make_controllers`.
 A learned policy (:func:`run_policy`) runs through :func:`agents.evaluate.policy_logs` (the
 residual env's own arrays and loop) a few rows at a time; :func:`policy_rows` is that loop,
 shared with the Ray engine (:mod:`baselines.benchmark.distributed`).
@@ -40,10 +41,8 @@ from pneumatic_env.params import PlantParams
 from pneumatic_env.resources import resolve_policy_path
 from pneumatic_env.stability import check_log, plant_summary, rows_finite
 
-from ..nominal import nominal_from_config
-from ..rollout import ZeroController
+from ..controllers import make_controllers
 from ..scenarios import Scenario
-from ..tuned import tuned_design1
 from .suite import DEFAULT_DURATION, DEFAULT_WINDOW_START, POLICY_ID
 
 __all__ = ["SuiteResult", "make_controllers", "run_classical", "run_policy", "policy_rows", "load_policy_arg"]
@@ -52,20 +51,6 @@ __all__ = ["SuiteResult", "make_controllers", "run_classical", "run_policy", "po
 _CHUNK = 1000
 #: Rows per call of the policy evaluator (bounds the memory of its full logs).
 POLICY_CHUNK = 16
-
-
-def make_controllers(ids: Sequence[str], nominal: Any, preset: str | None = None) -> dict[str, Any]:
-    """Build the controllers by id on the nominal model ``nominal``.
-
-    ``nominal``: a :class:`baselines.nominal.NominalModel` (or a PlantParams, taken with Table
-    2's alpha_n, beta_n).  ``design1``/``design2`` have the paper's gains, ``design1_tuned``
-    the gains tuned for ``preset`` (``configs/tuned/design1_<preset>.yaml``).
-    """
-    if isinstance(nominal, PlantParams):
-        nominal = nominal_from_config(EnvConfig(plant=nominal))
-    make = {"design1": nominal.design1, "design2": nominal.design2, "none": ZeroController,
-            "design1_tuned": lambda: tuned_design1(preset or "", nominal)}
-    return {i: make[i]() for i in ids}
 
 
 # ---- jitted batch rollout with on-the-fly statistics --------------------------------------
@@ -126,13 +111,8 @@ def _check_finite(S: np.ndarray, k0: int, m: int, dt: float, ids: Sequence[str],
 
 
 def _cfg_row(kind: int) -> np.ndarray:
-    # observation scales as in baselines.rollout (the observation is not used here)
-    cfg = np.zeros(CL.N_CFG)
-    cfg[CL.G_KIND] = kind
-    for k, v in ((CL.G_FS, 250.0), (CL.G_DS, 2000.0), (CL.G_IS, 10.0), (CL.G_PS, 6e5),
-                 (CL.G_VS, 1.0), (CL.G_OBSCLIP, 10.0)):
-        cfg[k] = v
-    return cfg
+    # the loop configuration of a rollout (baselines.rollout's): the observation is not read here
+    return CL.loop_config(EnvConfig(), kind, base_obs=False)
 
 
 @dataclass

@@ -17,6 +17,7 @@ from pneumatic_env.env import sample_plant
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 
+from ..controllers import CONTROLLER_IDS as FACTORY_IDS
 from ..scenarios import ALL_SCENARIOS, PAPER_SCENARIOS, ROBUSTNESS_SCENARIOS, Scenario
 
 __all__ = [
@@ -49,9 +50,10 @@ SCENARIO_GROUPS: dict[str, tuple[str, ...]] = {
     "robustness": tuple(s.id for s in ROBUSTNESS_SCENARIOS),
     "all": tuple(s.id for s in ALL_SCENARIOS),
 }
-#: Controller ids of ``--controllers``; "none" is the sanity row (valve held centred).
-#: A learned policy enters with ``--policy PATH`` under the id "policy".
-CONTROLLER_IDS: tuple[str, ...] = ("design1", "design2", "none", "design1_tuned")
+#: Controller ids of ``--controllers``: the factory's (:data:`baselines.controllers.CONTROLLER_IDS`;
+#: "none" is the sanity row, valve held centred).  A learned policy enters with ``--policy PATH``
+#: under the id "policy".
+CONTROLLER_IDS: tuple[str, ...] = FACTORY_IDS
 POLICY_ID = "policy"
 
 
