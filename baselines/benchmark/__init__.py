@@ -107,10 +107,8 @@ from .suite import (
     resolve_scenarios,
 )
 
-#: The names these had when the benchmark was one module.
+#: The name ``load_policy_arg`` had when the benchmark was one module.
 _load_policy = load_policy_arg
-_POLICY_ID = POLICY_ID
-_POLICY_CHUNK = POLICY_CHUNK
 
 __all__ = [
     "PAPER_TABLE3",
