@@ -55,8 +55,7 @@ from pneumatic_env.params import PlantParams
 from pneumatic_env.references import N_REF, Reference
 
 from .benchmark.run import load_policy_arg
-from .design1 import Design1
-from .design2 import Design2
+from .controllers import make_controller
 from .linear_control import closed_loop_response as lin_resp
 from .linear_control import linear_design, zoh_factor
 from .rollout import simulate_batch
@@ -281,7 +280,7 @@ def closed_loop_response(plant: PlantParams, loop: str, freqs: np.ndarray, ampli
         plants = [pl if noise else pl.replace(pressure_noise=0.0, position_noise=0.0)] * len(freqs)
         logs = policy_logs(policy, plants, refs, seeds, n_agent * period)
     elif loop in ("design1", "design2"):
-        ctrl = Design1(nominal=nominal) if loop == "design1" else Design2(nominal=nominal)
+        ctrl = make_controller(loop, nominal)
         logs = simulate_batch([pl] * len(freqs), refs, [ctrl] * len(freqs), n * dt, seeds, noise)
     else:
         raise ConfigError(f"loop {loop!r}: must be one of {LOOPS}")

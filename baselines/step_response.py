@@ -44,6 +44,7 @@ from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 
 from .benchmark.run import load_policy_arg
+from .controllers import make_controller
 from .design1 import Design1
 from .design2 import Design2
 from .linear_control import closed_loop_tf, linear_design
@@ -127,14 +128,11 @@ def step_metrics(t: np.ndarray, y: np.ndarray, y0: float, y1: float, t_step: flo
 
 
 def _controller(spec: Any, nominal: PlantParams) -> tuple[str, Any]:
-    if spec == "design1":
-        return "design1", Design1(nominal=nominal)
-    if spec == "design2":
-        return "design2", Design2(nominal=nominal)
-    if isinstance(spec, Design1 | Design2):
-        return f"design{spec.kind}", spec
     if hasattr(spec, "predict") and hasattr(spec, "env_kwargs"):
         return "policy", spec
+    if (isinstance(spec, str) and spec in ("design1", "design2")) or isinstance(spec, Design1 | Design2):
+        ctrl = make_controller(spec, nominal)  # the one factory (an instance keeps its own model)
+        return f"design{ctrl.kind}", ctrl
     raise ConfigError(f"controller {spec!r}: 'design1', 'design2', a Design1/Design2 or a loaded policy")
 
 
