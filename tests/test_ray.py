@@ -25,6 +25,7 @@ ray = pytest.importorskip("ray")
 
 from baselines import benchmark as B  # noqa: E402
 from baselines.benchmark.distributed import run_suite_ray  # noqa: E402
+from baselines.nominal import policy_on_nominal  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "configs" / "train" / "tiny.yaml"
@@ -76,6 +77,22 @@ def test_benchmark_on_ray_is_bit_identical_to_local(ray_cluster: object, tmp_pat
             first_per_pid[d["pid"]] = first_per_pid.get(d["pid"], 0) + 1
     assert all(v == 1 for v in first_per_pid.values())
     assert len({d["numba_cache_dir"] for d in diag}) == 1 and "pneumatic-force" in diag[0]["numba_cache_dir"]
+
+
+def test_ray_policy_rows_run_on_the_scenarios_plant_overrides(ray_cluster: object, tmp_path: Path) -> None:
+    """A load case (plant overrides) reaches the policy's rows on Ray as locally, bit for bit."""
+    plan = _plan(tmp_path, "--policy", str(POLICY), "--scenarios", "load_const_40N_sine_90N_1Hz",
+                 "--controllers", "design1", "--plants", "2")
+    plants = B.draw_plants(plan.config, plan.n_plants, plan.seed)
+    seeds = B.noise_seeds(plan.seed, plan.n_plants)
+    local = B.run_policy(policy_on_nominal(plan.policy, plan.nominal), plan.scenarios, plants, seeds,
+                         plan.duration, plan.window_start)
+    res, _ = run_suite_ray(plan, plants, seeds, [], chunk_plants=1)
+    pol = res.controllers.index("policy")
+    assert np.array_equal(res.rms[pol:pol + 1], local.rms) and np.array_equal(res.peak[pol:pol + 1], local.peak)
+    free = B.run_policy(policy_on_nominal(plan.policy, plan.nominal), B.resolve_scenarios("sine_90N_1Hz"),
+                        plants, seeds, plan.duration, plan.window_start)
+    assert not np.array_equal(free.rms, local.rms)  # the load case changes the rows
 
 
 def test_benchmark_cli_with_engine_ray(ray_cluster: object, tmp_path: Path) -> None:
