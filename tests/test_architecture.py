@@ -9,6 +9,9 @@
   ``if TYPE_CHECKING:`` are left out (they never run).
 * **Module size**: a module over :data:`MAX_LINES` lines states why in its docstring, on a
   line starting with ``size:`` (e.g. ``size: one jitted kernel and its layout, kept together``).
+* **Layers**: no module of ``pneumatic_env`` (the simulation, the envs, the rig package
+  ``pneumatic_env.hardware``) imports ``agents`` (the RL package); the rig builds its classical
+  controller through the factory ``baselines.controllers``.
 * **Framework-free core**: ``pneumatic_env.kernel`` and ``pneumatic_env.laws``, and every
   project module they import (transitively), import none of gymnasium, torch,
   stable_baselines3.
@@ -214,6 +217,14 @@ def test_core_imports_no_framework(core: str) -> None:
     bad = sorted(f"{m} imports {name}" for m in seen for name in imported_names(m, files[m])
                  if name.split(".")[0] in FRAMEWORKS)
     assert not bad, f"{core} must stay framework free: " + "; ".join(bad)
+
+
+def test_pneumatic_env_imports_no_agents() -> None:
+    """The simulation and rig packages never import the RL package (in-function imports too)."""
+    graph = import_graph()
+    bad = sorted(f"{m} -> {t}" for m, ts in graph.items() if m.split(".")[0] == "pneumatic_env"
+                 for t in ts if t.split(".")[0] == "agents")
+    assert not bad, "pneumatic_env imports agents: " + ", ".join(bad)
 
 
 # ---- the checker itself -------------------------------------------------------------------
