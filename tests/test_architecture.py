@@ -227,6 +227,20 @@ def test_pneumatic_env_imports_no_agents() -> None:
     assert not bad, "pneumatic_env imports agents: " + ", ".join(bad)
 
 
+def test_cli_help_imports_no_subcommand_module() -> None:
+    """``pneumatic-force --help`` lists the subcommands without importing their modules."""
+    import subprocess
+    import sys
+
+    code = ("import sys, contextlib, io\n"
+            "from pneumatic_env import cli\n"
+            "with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):\n"
+            "    cli.main(['--help'])\n"
+            "print(sorted(m for m, _ in cli.SUBCOMMANDS.values() if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
+    assert out.stdout.strip() == "[]", f"--help imported subcommand modules: {out.stdout.strip()}"
+
+
 # ---- the checker itself -------------------------------------------------------------------
 def test_checker_finds_a_circle_through_a_function_import(tmp_path: Path) -> None:
     """A relative import inside a function closes a circle; the checker names it."""
