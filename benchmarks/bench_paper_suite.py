@@ -27,12 +27,13 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from baselines import benchmark as B  # noqa: E402
+from pneumatic_env.config import load_config  # noqa: E402
 
 
 def _args(out: Path, **kw: object) -> argparse.Namespace:
     parser = argparse.ArgumentParser()
     B.add_arguments(parser)
-    argv = ["--out", str(out), "--no-progress"]
+    argv = ["--out", str(out), "--no-progress", "--overwrite"]  # every repeat writes into the same folder
     for k, v in kw.items():
         flag = "--" + k.replace("_", "-")
         argv += [flag] if v is True else [flag, str(v)]
@@ -49,7 +50,7 @@ def _time_command(out: Path, repeats: int, **kw: object) -> list[tuple[float, fl
 
 
 def _time_rollouts(repeats: int, n_plants: int) -> list[tuple[float, float]]:
-    cfg = B.load_config("paper_rig")
+    cfg = load_config("paper_rig")
     plants = B.draw_plants(cfg, n_plants, 0)
     seeds = B.noise_seeds(0, n_plants)
     ctrls = B.make_controllers(["design1", "design2"], cfg.plant)
