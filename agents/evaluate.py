@@ -28,7 +28,13 @@ from typing import Any, Protocol
 import numpy as np
 from numba import njit, prange
 
+from agents.policy import make_residual_env
+from baselines.controllers import make_controller
+from baselines.rollout import force_metrics, simulate_batch
+from baselines.scenarios import PAPER_SUITE  # (table, label, reference) rows, defined there once
 from pneumatic_env import closed_loop as CL
+from pneumatic_env.config import load_config
+from pneumatic_env.env import make_config, sample_plant
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
@@ -47,13 +53,6 @@ __all__ = [
     "suite_table",
 ]
 
-#: (table, label, reference) rows; the 90 N 1 Hz sine is in both tables and computed once.
-PAPER_SUITE: tuple[tuple[str, str, Reference], ...] = (
-    *(("Table 3", f"sine {a} N 1 Hz", Reference("sine", float(a), 1.0)) for a in (75, 80, 85, 90, 95, 100)),
-    *(("Table 4", f"sine 90 N {f:g} Hz", Reference("sine", 90.0, f)) for f in (0.5, 1.5, 2.0, 2.5, 3.0)),
-    ("Fig. 7", "triangle 90 N 1 Hz", Reference("triangle", 90.0, 1.0)),
-    ("Fig. 8", "tooth 90 N 1 Hz", Reference("tooth", 90.0, 1.0)),
-)
 #: held-out seeds of the shipped evaluation (training never draws from these streams)
 TEST_PLANT_SEED = TEST_SEED  # pneumatic_env.seeds.TEST_SEED (20 240 917)
 TEST_NOISE_SEED0 = 7_000_000
@@ -79,8 +78,6 @@ def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequ
     nominal plant when the rows come from another rig.  A policy with an observation history
     is reset before the run.
     """
-    from agents.policy import make_residual_env
-
     m = len(plants)
     if not (len(references) == len(seeds) == m) or m == 0:
         raise ConfigError("policy_logs: plants, references and seeds must be non-empty and of one length")
@@ -135,35 +132,24 @@ def _step_logged(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
 def design1_logs(plants: Sequence[PlantParams], references: Sequence[Reference], seeds: Sequence[int],
                  duration: float = 3.0, base: Any = "design1", nominal: PlantParams | None = None) -> np.ndarray:
     """Run the base controller alone on the same rows (``baselines.rollout.simulate_batch``)."""
-    from agents.residual import make_base_controller
-    from baselines.rollout import simulate_batch
-
-    ctrl = make_base_controller(base, nominal)
+    ctrl = make_controller(base, nominal)
     return simulate_batch(list(plants), list(references), [ctrl] * len(plants), duration, list(seeds))
 
 
 def metrics_from_logs(logs: np.ndarray, t_start: float = 1.0) -> np.ndarray:
     """(N, 2) array of (peak, rms) measured force error [N] over ``t >= t_start`` [s]."""
-    from baselines.rollout import force_metrics
-
     return np.array([force_metrics(log, t_start) for log in logs])
 
 
 def _resolve(config: Any) -> Any:
-    """EnvConfig from a preset name/path (YAML 1.2 floats), a config block or an EnvConfig."""
-    from pneumatic_env.env import make_config
-
+    """EnvConfig from a preset name/path, a config block or an EnvConfig."""
     if isinstance(config, str):
-        from agents.train import read_env_preset
-
-        return read_env_preset(config)
+        return load_config(config)
     return make_config(config)
 
 
 def draw_plants(config: Any = "wide", n: int = 20, seed: int = TEST_PLANT_SEED) -> list[PlantParams]:
     """``n`` plants from the randomization ranges of ``config`` (preset, path, EnvConfig)."""
-    from pneumatic_env.env import sample_plant
-
     cfg = _resolve(config)
     rng = np.random.default_rng(seed)
     return [sample_plant(cfg, rng) for _ in range(n)]

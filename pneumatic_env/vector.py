@@ -65,7 +65,6 @@ take about 100 MB.
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 from collections.abc import Sequence
 from typing import Any
@@ -76,7 +75,6 @@ from gymnasium.error import ResetNeeded
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
-from numba import njit, prange
 
 from . import closed_loop as CL
 from . import kernel as K
@@ -84,10 +82,10 @@ from .config import EnvConfig
 from .constraints import apply_batch, make_constraints
 from .env import (
     _NOISE_ROWS,
-    _PLANT_NAMES,
     INFO_KEYS,
     divergence_reward,
     make_config,
+    reset_options,
     resolve_reference,
     sample_plant,
     sample_reference,
@@ -96,7 +94,7 @@ from .exceptions import ActionError, ConfigError
 from .params import N_PARAMS, PlantParams
 from .references import N_REF, Reference
 from .signals import NamedSignals
-from .stability import row_finite
+from .vector_kernels import batched_dict, prepare_actions, reset_rows, step_parallel, step_serial
 
 __all__ = ["PneumaticForceVectorEnv", "INFO_FLOAT_KEYS", "PARALLEL_MIN_ENVS"]
 
@@ -108,181 +106,12 @@ __all__ = ["PneumaticForceVectorEnv", "INFO_FLOAT_KEYS", "PARALLEL_MIN_ENVS"]
 # OpenMP runtime has started in this process yet.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-#: The float info keys the kernel writes, in row order of the info array (all but the last
-#: of INFO_KEYS, ``action_clipped``, which is computed from the actions).
-INFO_FLOAT_KEYS: tuple[str, ...] = INFO_KEYS[:-1]
-if INFO_KEYS[-1] != "action_clipped":  # pragma: no cover - guards the layout below
-    raise ImportError("pneumatic_env.vector: INFO_KEYS layout changed; update _fill_info")
-N_INFO = len(INFO_FLOAT_KEYS)
+#: The float info keys the kernel writes, in row order of the info array (re-exported from
+#: :mod:`pneumatic_env.closed_loop`, where :func:`~pneumatic_env.closed_loop.fill_info` writes them).
+INFO_FLOAT_KEYS: tuple[str, ...] = CL.INFO_FLOAT_KEYS
+N_INFO = CL.N_INFO
 #: Below this many sub-envs the serial kernel is used (a parallel region costs ~10 us).
 PARALLEL_MIN_ENVS = 8
-
-
-# ------------------------------------------------------------------------------------------
-# jitted kernels
-@njit(cache=True, error_model="numpy")
-def _fill_info(s: np.ndarray, p: np.ndarray, info: np.ndarray, i: int) -> None:
-    """Column ``i`` of the (N_INFO, N) info array, in INFO_FLOAT_KEYS order (as env._info)."""
-    info[0, i] = s[K.S_T]
-    info[1, i] = p[K.P_SL] * s[K.S_PL] - p[K.P_SR] * s[K.S_PR]
-    info[2, i] = s[CL.X_FM]
-    info[3, i] = s[CL.X_FD]
-    info[4, i] = s[CL.X_DFD]
-    info[5, i] = s[CL.X_ERR]
-    info[6, i] = s[K.S_PL]
-    info[7, i] = s[K.S_PR]
-    info[8, i] = s[K.S_PLM]
-    info[9, i] = s[K.S_PRM]
-    info[10, i] = s[K.S_X]
-    info[11, i] = s[K.S_V]
-    info[12, i] = s[K.S_XM]
-    info[13, i] = s[K.S_VF]
-    info[14, i] = s[K.S_SP] if p[K.P_VORD] > 0 else s[K.S_UCMD]
-    info[15, i] = s[K.S_UCMD]
-    info[16, i] = s[CL.X_UBASE]
-    info[17, i] = s[CL.X_URES]
-    info[18, i] = s[CL.X_UAPP]
-    info[19, i] = s[K.S_ALPHA_T]
-    info[20, i] = s[K.S_BETA_T]
-
-
-@njit(cache=True, error_model="numpy")
-def _step_one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
-              A: np.ndarray, PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray,
-              OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray, max_steps: int,
-              inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-              INFO: np.ndarray, nolog: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray,
-              div_rew: float) -> int:
-    a = A[i]
-    for j in range(OBS.shape[1]):
-        OBSPREV[i, j] = OBS[i, j]
-    sse = CL.step_row(S[i], P[i], R[i], NOISE[i], a, PN[i], C[i], CS[i], CFG[i], OBS[i], nolog)
-    da = a - PREV[i]
-    # same expression (and evaluation order) as PneumaticForceEnv.step
-    REW[i] = -sse * inv_n * rw - pen * da * da
-    if not (math.isfinite(sse) and row_finite(S[i])):
-        # diverged (as PneumaticForceEnv._diverge): last finite observation, worst reward
-        DIV[i] = True
-        REW[i] = div_rew
-        for j in range(OBS.shape[1]):
-            OBS[i, j] = OBSPREV[i, j]
-    PREV[i] = a
-    STEPS[i] += 1
-    TRUNC[i] = max_steps > 0 and STEPS[i] >= max_steps
-    if INFO.shape[0] > 0:
-        _fill_info(S[i], P[i], INFO, i)
-    # 1 if the next step would read past the noise block (the caller refills it first)
-    return 1 if CFG[i, CL.G_K0] + CFG[i, CL.G_N] > NOISE.shape[1] else 0
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def _step_parallel(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
-                   PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
-                   PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
-                   inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-                   INFO: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray, div_rew: float) -> int:
-    """One agent step of every active sub-env, in parallel over cores.
-
-    Returns how many sub-envs need a noise refill before their next step.
-    """
-    nolog = np.empty((0, CL.N_LOG))
-    refill = 0
-    for i in prange(S.shape[0]):
-        if ACTIVE[i]:
-            refill += _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
-                                inv_n, rw, pen, REW, TRUNC, INFO, nolog, OBSPREV, DIV, div_rew)
-    return refill
-
-
-@njit(cache=True, error_model="numpy")
-def _step_serial(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
-                 PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
-                 PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
-                 inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-                 INFO: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray, div_rew: float) -> int:
-    """:func:`_step_parallel` on one core (no parallel-region cost, for small batches)."""
-    nolog = np.empty((0, CL.N_LOG))
-    refill = 0
-    for i in range(S.shape[0]):
-        if ACTIVE[i]:
-            refill += _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
-                                inv_n, rw, pen, REW, TRUNC, INFO, nolog, OBSPREV, DIV, div_rew)
-    return refill
-
-
-@njit(cache=True, error_model="numpy")
-def _prepare_actions(raw: np.ndarray, skip: np.ndarray, a: np.ndarray, clipped: np.ndarray) -> int:
-    """Clip ``raw`` into ``a`` (float64) and flag ``clipped``; return the bad index or -1.
-
-    The bad index is the first non-finite action of a sub-env that is not skipped (skipped:
-    autoreset this step, its action is ignored); ``a`` is only meaningful if -1 is returned.
-    """
-    bad = -1
-    for i in range(raw.shape[0]):
-        x = np.float64(raw[i])
-        if not math.isfinite(x):
-            if skip[i]:
-                x = 0.0
-            elif bad < 0:
-                bad = i
-        if x > 1.0:
-            a[i] = 1.0
-            clipped[i] = True
-        elif x < -1.0:
-            a[i] = -1.0
-            clipped[i] = True
-        else:
-            a[i] = x
-            clipped[i] = False
-    return bad
-
-
-@njit(cache=True, error_model="numpy")
-def _reset_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, CS: np.ndarray,
-                CFG: np.ndarray, OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray,
-                IDX: np.ndarray, INFO: np.ndarray) -> None:
-    """Set the initial state, first sample and observation of rows ``IDX`` (as env.reset)."""
-    for j in range(IDX.shape[0]):
-        i = IDX[j]
-        CL.reset_row(S[i], P[i], R[i], NOISE[i, 0], CS[i])
-        CFG[i, CL.G_K0] = 1.0
-        PREV[i] = 0.0
-        STEPS[i] = 0
-        CL.fill_obs(S[i], P[i], R[i], CFG[i], 0.0, OBS[i])
-        if INFO.shape[0] > 0:
-            _fill_info(S[i], P[i], INFO, i)
-
-
-# ------------------------------------------------------------------------------------------
-def _per_env(name: str, value: Any, n: int, idx: np.ndarray) -> list[Any]:
-    """``value`` for every reset sub-env: a sequence of length ``n`` gives one per sub-env."""
-    if isinstance(value, list | tuple | np.ndarray):
-        if len(value) != n:
-            raise ConfigError(
-                f"reset options[{name!r}]: a sequence must have one value per sub-env "
-                f"(num_envs={n}), got {len(value)}"
-            )
-        return [value[i] for i in idx]
-    return [value] * len(idx)
-
-
-def _batched_dict(records: list[dict[str, Any]], idx: np.ndarray, n: int, mask: np.ndarray) -> dict[str, Any]:
-    """Gymnasium's vector-info layout for per-env dicts ``records`` of sub-envs ``idx``."""
-    out: dict[str, Any] = {}
-    if not records:
-        return out
-    for key in records[0]:
-        vals = [r[key] for r in records]
-        v0 = vals[0]
-        if type(v0) in (int, float, bool) or isinstance(v0, np.number):
-            arr = np.zeros(n, dtype=type(v0))
-        else:
-            arr = np.full(n, None, dtype=object)
-        for i, v in zip(idx, vals, strict=True):
-            arr[i] = v
-        out[key] = arr
-        out["_" + key] = mask
-    return out
 
 
 def _autoreset_mode(value: AutoresetMode | str) -> AutoresetMode:
@@ -350,7 +179,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         self.render_mode = None
         self.step_info = bool(step_info)
         self._parallel = (n >= PARALLEL_MIN_ENVS) if parallel is None else bool(parallel)
-        self._kernel = _step_parallel if self._parallel else _step_serial
+        self._kernel = step_parallel if self._parallel else step_serial
 
         n_obs = 10 + (1 if self._base_kind else 0) + cfg.preview_steps
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
@@ -367,20 +196,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         # same block size as the single env, so the random streams stay aligned across resets
         self._noise_rows = max(_NOISE_ROWS, 4 * cfg.frame_skip)
         self._noise = np.zeros((n, self._noise_rows, 3))
-        row = np.zeros(CL.N_CFG)
-        row[CL.G_N] = cfg.frame_skip
-        row[CL.G_KIND] = self._base_kind
-        row[CL.G_FS] = cfg.force_scale
-        row[CL.G_DS] = cfg.force_rate_scale
-        row[CL.G_IS] = cfg.integral_scale
-        row[CL.G_PS] = cfg.pressure_scale
-        row[CL.G_VS] = cfg.velocity_scale
-        row[CL.G_NPREV] = cfg.preview_steps
-        row[CL.G_DTPREV] = cfg.preview_dt
-        row[CL.G_OBSCLIP] = cfg.obs_clip
-        row[CL.G_BASEOBS] = 1.0 if self._base_kind else 0.0
-        row[CL.G_SCALE] = self._residual_scale()
-        self._cfg = np.tile(row, (n, 1))
+        self._cfg = np.tile(CL.loop_config(cfg, self._base_kind, **self._residual_settings()), (n, 1))
         pn, c = self._controller_arrays()
         self._pn = np.tile(pn, (n, 1))
         self._c = np.tile(c, (n, 1))
@@ -394,9 +210,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         self._refill_pending = False
         self._mask_keys = ["_" + k for k in INFO_KEYS]
         self._noinfo = np.zeros((0, n))
-        self._inv_n = 1.0 / cfg.frame_skip
-        self._rw = 1.0 / cfg.reward_force_scale**2
-        self._pen = float(cfg.action_rate_penalty)
+        self._inv_n, self._rw, self._pen = CL.reward_weights(cfg)
         self._obsprev = np.zeros_like(self._obs)
         self._div_rew = divergence_reward(cfg)
         self._rngs: list[np.random.Generator | None] = [None] * n
@@ -404,13 +218,14 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         self._noise_rngs: list[np.random.Generator] = [np.random.default_rng(0)] * n
         self._has_reset = False
 
-    # ---- hooks for the residual vector env ---------------------------------------------
+    # ---- hooks of the residual vector env (agents.residual) ------------------------------
+    def _residual_settings(self) -> dict[str, Any]:
+        """Keyword arguments of :func:`closed_loop.loop_config` for the residual (none here)."""
+        return {}
+
     def _controller_arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """(nominal plant vector, controller vector) of the base controller (none here)."""
         return self.config.plant.to_array(), np.zeros(CL.N_CTRL)
-
-    def _residual_scale(self) -> float:
-        return 0.0
 
     # ------------------------------------------------------------------------------------
     def reset(self, *, seed: int | Sequence[int | None] | None = None,
@@ -457,25 +272,9 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
     def _reset_envs(self, idx: np.ndarray, seeds: list[int | None], opts: dict[str, Any],
                     info_arr: np.ndarray) -> list[tuple[PlantParams, Reference]]:
         """Draw plants, references and noise for sub-envs ``idx`` and reset their rows."""
-        n = self.num_envs
-        opts = dict(opts)
-        plant_opt = opts.pop("plant", None)
-        ref_opt = opts.pop("reference", None)
-        ns_opt = opts.pop("noise_seed", None)
-        pinned = {k: opts.pop(k) for k in list(opts) if k in _PLANT_NAMES}
-        if opts:
-            raise ConfigError(f"reset options: unknown key(s) {sorted(opts)}")
-        plants = _per_env("plant", plant_opt, n, idx) if plant_opt is not None else [None] * len(idx)
-        refs = _per_env("reference", ref_opt, n, idx) if ref_opt is not None else [None] * len(idx)
-        nseeds = _per_env("noise_seed", ns_opt, n, idx) if ns_opt is not None else [None] * len(idx)
-        pins = {k: _per_env(k, v, n, idx) for k, v in pinned.items()}
-        for pl in plants:
-            if pl is not None and not isinstance(pl, PlantParams):
-                raise ConfigError("reset options['plant'] must be a PlantParams (or one per sub-env)")
-        refs = [resolve_reference(r) for r in refs]
-        for ns in nseeds:
-            if ns is not None and (isinstance(ns, bool) or not isinstance(ns, int | np.integer)):
-                raise ConfigError(f"reset options['noise_seed']={ns!r}: must be an int (or one per sub-env)")
+        parsed = reset_options(opts, num_envs=self.num_envs, idx=idx)
+        plants, nseeds, pins = parsed.plant, parsed.noise_seed, parsed.pinned
+        refs = [resolve_reference(r) for r in parsed.reference]
 
         records: list[tuple[PlantParams, Reference]] = []
         cfg = self.config
@@ -519,7 +318,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
             self._noise_rngs[i] = nrng
             self.plants[i] = plant
             self.references[i] = ref
-        _reset_rows(self._s, self._p, self._r, self._noise, self._cs, self._cfg, self._obs,
+        reset_rows(self._s, self._p, self._r, self._noise, self._cs, self._cfg, self._obs,
                     self._prev, self.elapsed_steps, np.ascontiguousarray(idx, dtype=np.int64), info_arr)
         return records
 
@@ -627,7 +426,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
             raise ActionError(f"actions shape {arr.shape}: expected ({n}, 1) (one normalised spool command per sub-env)")
         a = np.empty(n)
         clipped = np.empty(n, dtype=np.bool_)
-        bad = _prepare_actions(arr, skip, a, clipped)
+        bad = prepare_actions(arr, skip, a, clipped)
         if bad >= 0:
             raise ActionError(
                 f"actions of sub-env(s) {[bad]} (and maybe others) are not finite; the state was not advanced"
@@ -654,7 +453,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         plants = [p.to_dict() for p, _ in records]
         refs = [dataclasses.asdict(r) for _, r in records]
         for key, recs in (("plant", plants), ("reference", refs)):
-            sub = _batched_dict(recs, idx, n, mask)
+            sub = batched_dict(recs, idx, n, mask)
             if key in info:  # same-step mode: a next-step reset cannot coincide, but be safe
                 for k, v in sub.items():
                     if not k.startswith("_"):
