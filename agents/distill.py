@@ -154,7 +154,7 @@ def collect(venv: Any, fmap: np.ndarray, frames: int, stride: int, steps: int, e
                 raise ConfigError("distill: an episode ended early (divergence?); shorten max_episode_steps")
             x = hist.push(obs.astype(np.float64) @ fmap.T)
             if progress is not None:
-                progress.update(1)
+                progress.update(n)
     stats = {"behaviour_rms_error_N": math.sqrt(se / cnt) if se else float("nan"),
              "behaviour_vs_teacher_rms": math.sqrt(dev / cnt)}
     return np.concatenate(xs), np.concatenate(ys), stats
@@ -243,7 +243,7 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     xs: list[np.ndarray] = []
     ys: list[np.ndarray] = []
     rounds = []
-    total = (s.rounds + 1) * s.episodes * steps
+    total = (s.rounds + 1) * s.episodes * steps * s.n_envs  # agent steps (one per plant and period)
     with tqdm(total=total, desc="distill: agent steps", unit="step", disable=not progress, dynamic_ncols=True) as bar:
         for r in range(s.rounds + 1):
             x, y, stats = collect(venv, fmap, frames, stride, steps, s.episodes, None if r == 0 else student,

@@ -30,7 +30,11 @@ The action is the normalised residual in [-1, 1] of
 :class:`agents.residual.ResidualForceEnv`, in the residual space that ``env_kwargs`` names
 (``residual_space``: ``"spool"``, the default of files without the key, adds
 ``residual_scale * u_max * a`` to the spool command; ``"v"`` adds ``residual_scale * a``
-[N/s] to Design 1's virtual input before its feedback linearization).
+[N/s] to Design 1's virtual input before its feedback linearization; ``"gain"`` multiplies
+Design 1's linearizing command by ``residual_scale ** a``, a correction of its model's beta_n).
+
+:func:`agents.distill.distill` writes this format too (``meta.algo`` ``"distill"``): a student
+MLP fitted to a privileged teacher's gain-space action (DAgger).
 
 :func:`agents.export.export_sb3` writes this format from a stable-baselines3 PPO or SAC model (and its
 ``VecNormalize``); :func:`load_policy` reads it back and checks it.

@@ -2,7 +2,7 @@
 controller that keeps running at every 100 us control period inside the jitted loop.
 
 The agent's action ``a`` in [-1, 1] is held over the agent period and enters, every 100 us, in
-one of two residual spaces (``residual_space``):
+one of three residual spaces (``residual_space``):
 
 * ``"spool"`` (the default, and what policy files without the key were trained in):
   ``u = clip(u_base + residual_scale * u_max * a, -u_max, u_max)``, ``residual_scale`` a
@@ -11,7 +11,13 @@ one of two residual spaces (``residual_space``):
 * ``"v"`` (Design 1 only): ``residual_scale * a`` [N/s] is added to Design 1's virtual input
   v *before* the feedback linearization ``u = (v + alpha_n g) / (beta_n h)``, so on the
   nominal plant it changes dF/dt by ``residual_scale * a`` at every position, supply
-  pressure and piston area (``pneumatic_env.closed_loop.control_command``).  The observation is
+  pressure and piston area (``pneumatic_env.closed_loop.control_command``).
+* ``"gain"`` (Design 1 only): Design 1's linearizing command is multiplied by
+  ``kg = residual_scale ** a`` (``residual_scale`` > 1 the largest factor), which is Design 1
+  with its model's beta_n replaced by beta_n / kg: a learned correction of the model, exact
+  on a plant whose beta is beta_n / kg (``agents.distill`` trains it from that teacher).
+
+The observation is
 PneumaticForce-v0's with the base command ``u_base / u_max`` inserted at index 10 (the value of
 the last control period of the step); ``info`` carries ``u_base``, ``u_residual`` and
 ``u_applied`` [m].  A zero residual reproduces the base controller exactly.

@@ -53,7 +53,7 @@ def test_tiny_distillation_writes_a_loadable_gain_policy(tmp_path: Path) -> None
         assert act.shape == (1,) and -1.0 <= act[0] <= 1.0
         obs, *_ = env.step(act.astype(np.float32))
     env.close()
-    assert json.loads((out / "distill.json").read_text())["agent_steps"] == 2 * 60
+    assert json.loads((out / "distill.json").read_text())["agent_steps"] == 2 * 60 * 4
 
 
 def test_distill_refuses_bad_input_before_compute(tmp_path: Path) -> None:
