@@ -162,6 +162,10 @@ class HardwareLoop:
             self.controller.command(3e5, 3e5, 0.25, 0.0, 0.0, 0.0)
             self.controller.reset()
         CL.control_command(s, r, 0.0, 0, 0, 0.0, self._pn0, self._c0, self._cs0, self.period, self.umax)
+        # the env's step calls these right after the control periods: compiled now, a first
+        # compilation there would stall the valve commands past the watchdog's timeout
+        CL.info_dict(s, self.p, False, self._infobuf)
+        CL.step_reward(0.0, 1.0, 1.0, 0.0, 0.0)
 
     # ---- lifecycle -----------------------------------------------------------------------
     def open(self) -> None:
