@@ -52,6 +52,8 @@ from pneumatic_env.config import load_config, preset_path
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.seeds import TUNE_SEED, seed_role
 
+from .benchmark.run import run_classical
+from .benchmark.suite import draw_plants, noise_seeds, resolve_scenarios
 from .design1 import PAPER_K, Design1
 from .nominal import nominal_model
 from .tuned import TUNED_DIR, TUNED_FORMAT, load_tuned, tuned_design1, tuned_path, write_tuned
@@ -139,10 +141,6 @@ def _evaluate(cands: Sequence[Candidate], nominal: Any, scenarios: Sequence[Any]
         ctrls["design1"] = nominal.design1()
     for c in cands:
         ctrls[c.name] = nominal.design1(**c.gains())
-    from .benchmark import (
-        run_classical,  # the benchmark runs the search (issue 15: benchmark package on branch i15a)
-    )
-
     res = run_classical(ctrls, scenarios, plants, seeds, progress=progress)
     rms = res.rms.mean(axis=2)  # [controller, scenario]
     peak = res.peak.mean(axis=2)
@@ -160,8 +158,6 @@ def tune(preset: str, n_plants: int, seed: int, scenarios: str = "all", progress
     path = preset_path(preset)
     cfg = load_config(path)
     nominal = nominal_model(path)
-    from .benchmark import draw_plants, noise_seeds, resolve_scenarios  # as above
-
     scs = resolve_scenarios(scenarios)
     plants = draw_plants(cfg, n_plants, seed)
     seeds = noise_seeds(seed, n_plants)
@@ -238,8 +234,6 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError(f"--plants={args.plants}: must be an integer >= 1")
     if args.seed < 0:
         raise ConfigError(f"--seed={args.seed}: must be >= 0")
-    from .benchmark import resolve_scenarios  # as above
-
     resolve_scenarios(args.scenarios)
     preset_path(args.preset)
     out = Path(args.output) if args.output else tuned_path(args.preset)

@@ -33,15 +33,10 @@ PACKAGES = ("pneumatic_env", "baselines", "agents")
 MAX_LINES = 500
 FRAMEWORKS = ("gymnasium", "torch", "stable_baselines3")
 #: Known exceptions, each naming its issue; an entry that no longer applies fails the test, so
-#: the list only shrinks.  Issue 15: the benchmark (with the Ray engine and the tuning search it
-#: imports) and the LMI synthesis become packages on the other half of the issue (branch
-#: i15a), and baselines.position_benchmark is that half's file too.
-KNOWN_CIRCLES: tuple[frozenset[str], ...] = (
-    frozenset({"baselines.benchmark", "baselines.distributed", "baselines.tuning"}),  # issue 15 (i15a)
-)
-KNOWN_OVERSIZED: tuple[str, ...] = (
-    "baselines.benchmark", "baselines.lmi", "baselines.position_benchmark",  # issue 15 (i15a)
-)
+#: the list only shrinks.  (Issue 15 left none: the benchmark and the LMI synthesis are packages
+#: of small modules, baselines.position_benchmark states its size.)
+KNOWN_CIRCLES: tuple[frozenset[str], ...] = ()
+KNOWN_OVERSIZED: tuple[str, ...] = ()
 CORE = ("pneumatic_env.kernel", "pneumatic_env.laws")
 
 
