@@ -43,10 +43,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
+from tqdm.auto import tqdm
 
+from agents.config import env_kwargs_of, load_train_config
+from agents.history import History
+from agents.policy import LoadedPolicy, feature_map, save_policy
+from agents.residual import ResidualForceVectorEnv
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.seeds import TRAINING_SEED_LIMIT
 
 __all__ = ["DistillSettings", "teacher_action", "collect", "fit", "distill"]
 
@@ -90,8 +97,6 @@ class _Student:
     """The MLP (torch) and its input normalisation; ``predict`` on stacked features."""
 
     def __init__(self, n_in: int, hidden: list[int], activation: str, seed: int) -> None:
-        import torch
-
         torch.manual_seed(seed)
         act = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU, "elu": torch.nn.ELU}[activation]
         layers: list[Any] = []
@@ -110,8 +115,6 @@ class _Student:
         return np.clip((x - self.mean) / np.sqrt(self.var + self.eps), -self.clip, self.clip).astype(np.float32)
 
     def predict(self, x: np.ndarray) -> np.ndarray:
-        import torch
-
         with torch.no_grad():
             out = self.net(torch.from_numpy(self.normalise(x))).numpy()[:, 0]
         return np.clip(out.astype(np.float64), -1.0, 1.0)
@@ -126,8 +129,6 @@ def collect(venv: Any, fmap: np.ndarray, frames: int, stride: int, steps: int, e
     plus N(0, ``noise``^2), clipped to [-1, 1].  ``stats``: the rms force error [N] of the
     behaviour and the rms of (behaviour - a*) [-].
     """
-    from agents.history import History
-
     n = venv.num_envs
     hist = History(n, fmap.shape[0], frames, stride)
     xs, ys = [], []
@@ -163,8 +164,6 @@ def collect(venv: Any, fmap: np.ndarray, frames: int, stride: int, steps: int, e
 def fit(student: _Student, x: np.ndarray, y: np.ndarray, epochs: int, batch_size: int, lr: float,
         rng: np.random.Generator) -> float:
     """Fit the student to (x, y) by mean squared error; set its normalisation from x; return the last epoch's loss."""
-    import torch
-
     student.mean = x.mean(axis=0).astype(np.float64)
     student.var = x.var(axis=0).astype(np.float64)
     xn = torch.from_numpy(student.normalise(x))
@@ -190,7 +189,6 @@ def fit(student: _Student, x: np.ndarray, y: np.ndarray, epochs: int, batch_size
 
 def _export(student: _Student, fmap: np.ndarray, env_kwargs: dict[str, Any], frames: int, stride: int,
             activation: str, meta: dict[str, Any]) -> Any:
-    from agents.policy import LoadedPolicy
 
     layers = []
     for m in student.net:
@@ -212,13 +210,6 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     Writes ``output/policy.json`` + ``policy.npz`` (the last round's student) and
     ``output/distill.json`` (settings, per-round statistics, wall time); returns the summary.
     """
-    from tqdm.auto import tqdm
-
-    from agents.policy import feature_map, save_policy
-    from agents.residual_vector import ResidualForceVectorEnv
-    from agents.train import env_kwargs_of, load_train_config
-    from pneumatic_env.seeds import TRAINING_SEED_LIMIT
-
     cfg = load_train_config(config)
     if cfg.env.residual_space != "gain" or cfg.env.base != "design1":
         raise ConfigError(f"{config}: distill needs env.residual_space 'gain' on base design1 "

@@ -17,7 +17,7 @@ import pytest
 
 from agents.distill import DistillSettings, distill, teacher_action
 from agents.policy import load_policy
-from agents.residual_vector import ResidualForceVectorEnv
+from agents.residual import ResidualForceVectorEnv
 from pneumatic_env.exceptions import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -16,8 +16,7 @@ import pytest
 
 from agents.evaluate import design1_logs, draw_plants, policy_logs
 from agents.policy import LoadedPolicy, config_block, feature_map
-from agents.residual import ResidualForceEnv
-from agents.residual_vector import ResidualForceVectorEnv
+from agents.residual import ResidualForceEnv, ResidualForceVectorEnv
 from baselines.design1 import Design1
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K

@@ -17,8 +17,7 @@ import pytest
 from agents.evaluate import design1_logs, draw_plants, policy_logs
 from agents.history import History
 from agents.policy import LoadedPolicy, config_block, feature_map, load_policy, save_policy
-from agents.residual import ResidualForceEnv
-from agents.residual_vector import ResidualForceVectorEnv
+from agents.residual import ResidualForceEnv, ResidualForceVectorEnv
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.config import load_config
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
