@@ -304,16 +304,22 @@ class LoadedPolicy:
     _OBS_FIELDS = ("preview_steps", "preview_dt", "force_scale", "force_rate_scale", "integral_scale",
                    "pressure_scale", "velocity_scale", "obs_clip")
 
-    def hardware_env_kwargs(self) -> dict[str, Any]:
+    def hardware_env_kwargs(self, config: Any = None) -> dict[str, Any]:
         """Keyword arguments of ``PneumaticForceHardware-v0`` that run the policy as trained.
 
         The residual rule (``base``, ``residual_scale``, ``residual_space``), the agent period
-        (``frame_skip`` = agent_period / 100 us control period) and every setting that shapes the
-        observation (reference preview, scales, clip), so that
-        ``gym.make("PneumaticForceHardware-v0", config=..., **pol.hardware_env_kwargs())`` gives
-        the observation the policy expects.  The rig's own config gives the plant, whose nominal
-        model the base controller then uses.
+        as ``frame_skip`` = agent_period / *the rig's* control period, and every setting that
+        shapes the observation (reference preview, scales, clip), so that
+        ``gym.make("PneumaticForceHardware-v0", config=cfg, **pol.hardware_env_kwargs(cfg))``
+        gives the observation the policy expects, one action per agent period.  ``config``:
+        the rig's hardware config (name such as ``"emulated"``, YAML path, dict or
+        HardwareConfig); ``None`` takes the hardware default's control period (1 ms).  The
+        rig's config gives the plant, whose nominal model the base controller then uses.
+        Raises PolicyLoadError when the agent period is not a whole number of the rig's
+        control periods (the policy's history would then span other times than in training).
         """
+        from pneumatic_env.hardware.config import HardwareConfig, make_hardware_config
+
         kw = self.env_kwargs
         out: dict[str, Any] = {"base": kw.get("base", "design1"), "residual_scale": float(kw["residual_scale"]),
                                "residual_space": kw.get("residual_space", "spool")}
@@ -323,10 +329,14 @@ class LoadedPolicy:
                 out[name] = kw[name]
             elif name in env_block:
                 out[name] = env_block[name]
-        if "agent_period" in kw:
-            plant_block = (kw.get("config") or {}).get("plant") or {} if isinstance(kw.get("config"), dict) else {}
-            dt = float(plant_block.get("control_period", PlantParams().control_period))  # as trained [s]
-            out["frame_skip"] = int(round(float(kw["agent_period"]) / dt))
+        rig_dt = float(make_hardware_config(config).control_period if config is not None
+                       else HardwareConfig.__dataclass_fields__["control_period"].default)
+        agent = float(kw.get("agent_period", PlantParams().control_period))
+        skip = int(round(agent / rig_dt))
+        if skip < 1 or abs(skip * rig_dt - agent) > 1e-9 * agent:
+            raise PolicyLoadError(f"the policy acts every {agent} s, not a whole number of the rig's control "
+                                  f"period {rig_dt} s: run the rig at a period that divides {agent} s")
+        out["frame_skip"] = skip
         return out
 
     def reset(self) -> None:

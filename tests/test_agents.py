@@ -356,13 +356,17 @@ def test_shipped_policy_runs_on_the_emulated_hardware_env() -> None:
 
     pol = load_policy(SHIPPED)
     kw = pol.env_kwargs
-    # the documented recipe: hardware_env_kwargs() alone carries the agent period and the preview
-    hw_kw = pol.hardware_env_kwargs()
-    assert hw_kw["frame_skip"] == 10 and hw_kw["preview_steps"] == kw["preview_steps"]
+    # the documented recipe: hardware_env_kwargs(rig config) carries the agent period and the preview;
+    # the emulated rig runs at 1 ms, so the 1 ms agent acts every control period (frame_skip 1)
+    hw_kw = pol.hardware_env_kwargs("emulated")
+    assert hw_kw["frame_skip"] == 1 and hw_kw["preview_steps"] == kw["preview_steps"]
+    assert pol.hardware_env_kwargs({"control_period": 2e-4, "timer_spin": 5e-5})["frame_skip"] == 5
+    with pytest.raises(PolicyLoadError, match="whole number"):
+        pol.hardware_env_kwargs({"control_period": 3e-4, "timer_spin": 5e-5})
     env = gym.make("PneumaticForceHardware-v0", config="emulated", **hw_kw, safety={"watchdog_timeout": 1.0})
     try:
         assert env.observation_space.shape == (pol.n_obs,)
-        assert env.unwrapped.config.frame_skip == 10
+        assert env.unwrapped.config.frame_skip == 1
         obs, _ = env.reset(seed=0)
         pol.reset()
         for _ in range(20):
