@@ -41,6 +41,10 @@ REPO = Path(__file__).resolve().parent.parent
 #: how = "cap-if-given": only a given value is capped; how = "skip": not run (reason in option).
 RULES: list[tuple[str, str, str, str, str]] = [
     ("training", r"^(pneumatic-force|python3? -m pneumatic_env\.cli) train\b", "--total-timesteps", "4096", "cap"),
+    ("distillation", r"^(pneumatic-force|python3? -m pneumatic_env\.cli) distill\b", "--rounds", "1", "cap"),
+    ("distillation", r"^(pneumatic-force|python3? -m pneumatic_env\.cli) distill\b", "--episodes", "1", "cap"),
+    ("distillation", r"^(pneumatic-force|python3? -m pneumatic_env\.cli) distill\b", "--n-envs", "8", "cap"),
+    ("distillation", r"^(pneumatic-force|python3? -m pneumatic_env\.cli) distill\b", "--steps", "300", "cap"),
     ("benchmark over many plants", r"^(pneumatic-force|python3? -m pneumatic_env\.cli) benchmark\b",
      "--plants", "2", "cap-if-given"),
     ("plain-SB3 thread benchmark", r"benchmarks/bench_sb3_threads\.py\b", "--steps", "1024", "cap"),

@@ -248,11 +248,13 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
             bar.set_postfix_str(f"round {r}: fit rms(a) {math.sqrt(loss):.3f}")
     venv.close()
     wall = time.time() - t0
+    name = Path(str(config))
     meta = {"algo": "distill", "trained_by": "agents.distill (DAgger from the beta teacher)",
-            "train_config": str(config), "distill": s.__dict__, "rounds": rounds}
+            "train_config": name.name if name.is_absolute() else str(config),  # no machine path in the file
+            "distill": s.__dict__, "rounds": rounds}
     pol = _export(student, fmap, kw, frames, stride, cfg.policy.activation, meta)
     save_policy(pol, out)
     summary = {"output": str(out), "wall_time_s": wall, "agent_steps": total,
                "agent_steps_per_s": total / wall, "rounds": rounds, "settings": s.__dict__}
-    (out / "distill.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (out / "distill.json").write_text(json.dumps({k: v for k, v in summary.items() if k != "output"}, indent=2) + "\n")
     return summary

@@ -25,6 +25,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--episodes", type=int, default=3, help="episodes per round (default 3)")
     parser.add_argument("--n-envs", type=int, default=64, help="plants simulated side by side (default 64)")
     parser.add_argument("--epochs", type=int, default=6, help="fit epochs per round (default 6)")
+    parser.add_argument("--steps", type=int, default=None,
+                        help="agent steps per episode (default: the config's env.max_episode_steps)")
     parser.add_argument("--noise", type=float, default=0.1, help="std of the exploration noise on a [-] (default 0.1)")
     parser.add_argument("--seed", type=int, default=0, help="first training plant seed (plants seed + i; default 0)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -35,7 +37,7 @@ def main(args: argparse.Namespace) -> int:
     from agents.distill import DistillSettings, distill
 
     settings = DistillSettings(rounds=args.rounds, episodes=args.episodes, n_envs=args.n_envs, epochs=args.epochs,
-                               noise=args.noise, seed=args.seed)
+                               noise=args.noise, seed=args.seed, steps=args.steps)
     summary = distill(args.config, args.out, settings, progress=not args.no_progress)
     print(json.dumps({k: summary[k] for k in ("output", "wall_time_s", "agent_steps", "agent_steps_per_s")}))
     for r in summary["rounds"]:

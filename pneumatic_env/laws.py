@@ -172,6 +172,18 @@ def _base_command(s: np.ndarray, r: np.ndarray, kind: int, pn: np.ndarray, c: np
 
 
 @njit(cache=True, error_model="numpy")
+def _clip_finite(x: float, lim: float) -> float:
+    """``x`` clipped to +-``lim``; a non-finite ``x`` gives 0 (the base command of the split)."""
+    if not math.isfinite(x):
+        return 0.0
+    if x > lim:
+        return lim
+    if x < -lim:
+        return -lim
+    return x
+
+
+@njit(cache=True, error_model="numpy")
 def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, space: int, scale: float,
                     pn: np.ndarray, c: np.ndarray, cs: np.ndarray, dt: float, umax: float) -> float:
     """The command [m] applied for one control period; writes X_UBASE, X_URES, X_UAPP of ``s``.
@@ -205,14 +217,7 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
                              pn, c, cs, dt, dv)
         base = tot
         if dv != 0.0:
-            cu = c[C_UMAX]
-            base = cs[CS_URAW] - dv / (c[C_BETA_N] * cs[CS_H])
-            if not math.isfinite(base):
-                base = 0.0
-            elif base > cu:
-                base = cu
-            elif base < -cu:
-                base = -cu
+            base = _clip_finite(cs[CS_URAW] - dv / (c[C_BETA_N] * cs[CS_H]), c[C_UMAX])
         res = tot - base
         u = tot
     elif space == 2 and kind == 1:
@@ -221,14 +226,7 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
                              pn, c, cs, dt, 0.0, kg)
         base = tot
         if kg != 1.0:
-            cu = c[C_UMAX]
-            base = cs[CS_URAW] / kg
-            if not math.isfinite(base):
-                base = 0.0
-            elif base > cu:
-                base = cu
-            elif base < -cu:
-                base = -cu
+            base = _clip_finite(cs[CS_URAW] / kg, c[C_UMAX])
         res = tot - base
         u = tot
     else:

@@ -70,3 +70,25 @@ def test_distill_refuses_bad_input_before_compute(tmp_path: Path) -> None:
     for bad in ({"rounds": -1}, {"noise": 2.0}, {"epochs": 0}, {"steps": 0}, {"learning_rate": float("nan")}):
         with pytest.raises(ConfigError, match=next(iter(bad))):
             DistillSettings(**bad)
+
+
+def test_shipped_residual_gain_loads_and_runs_on_sim_and_vector_envs() -> None:
+    """Regression: the shipped policy loads, acts in the gain space, and the vector env agrees."""
+    pol = load_policy(ROOT / "policies" / "residual_gain")
+    assert pol.env_kwargs["residual_space"] == "gain" and pol.meta["algo"] == "distill"
+    env = pol.make_env()
+    venv = pol.make_vector_env(1, max_episode_steps=None)
+    obs, _ = env.reset(seed=4)
+    obs_v, _ = venv.reset(seed=4)
+    assert np.array_equal(obs_v[0], obs)
+    pol.reset()
+    acts = []
+    for _ in range(30):
+        a = pol.predict(obs[None, :])[0].astype(np.float32)
+        acts.append(float(a[0]))
+        obs, _, term, trunc, info = env.step(a)
+        obs_v, *_ = venv.step(a[None, :])
+        assert np.array_equal(obs_v[0], obs) and not term
+    assert np.all(np.isfinite(acts)) and max(abs(x) for x in acts) > 0.0  # it acts, within [-1, 1]
+    env.close()
+    venv.close()

@@ -1,6 +1,7 @@
 """The residual as a learned model correction (residual_space "gain").
 
-Guards: a zero gain-action is Design 1 bit for bit (single env, vector env, hardware loop on the
+Guards: a zero gain-action is Design 1 bit for bit (single env; the vector env's equality with
+the single env is tests/test_residual_v.py's, parametrized over the spaces; hardware loop on the
 emulator); the action ``a`` multiplies Design 1's linearizing command by ``scale ** a``, which
 is Design 1 with beta_n replaced by beta_n / kg; on a plant whose true beta is beta_n / kg that
 action gives the nominal plant's closed loop back; bad scales and Design 2 are refused.
@@ -16,7 +17,7 @@ import pytest
 
 from agents.evaluate import design1_logs, draw_plants, policy_logs
 from agents.policy import LoadedPolicy, config_block, feature_map
-from agents.residual import ResidualForceEnv, ResidualForceVectorEnv
+from agents.residual import ResidualForceEnv
 from baselines.design1 import Design1
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
@@ -89,22 +90,6 @@ def test_the_exact_correction_restores_the_nominal_closed_loop() -> None:
            for k, lg in (("nom", d1_nom), ("corr", corrected), ("low", d1_low))}
     assert err["corr"] == pytest.approx(err["nom"], rel=0.05)
     assert err["low"] > 1.5 * err["nom"]
-
-
-def test_gain_space_vector_env_matches_single_env() -> None:
-    kw = {"config": "wide", "base": "design1", "residual_space": "gain", "residual_scale": 10.0}
-    venv = ResidualForceVectorEnv(num_envs=2, max_episode_steps=50, **kw)
-    obs_v, _ = venv.reset(seed=5)
-    envs = [ResidualForceEnv(**kw) for _ in range(2)]
-    obs_s = np.stack([e.reset(seed=5 + i)[0] for i, e in enumerate(envs)])
-    assert np.array_equal(obs_v, obs_s)
-    rng = np.random.default_rng(0)
-    for _ in range(20):
-        a = rng.uniform(-1, 1, (2, 1)).astype(np.float32)
-        obs_v, _, _, _, info_v = venv.step(a)
-        out = [e.step(a[i]) for i, e in enumerate(envs)]
-        assert np.array_equal(obs_v, np.stack([o[0] for o in out]))
-        assert np.array_equal(info_v["u_residual"], [o[4]["u_residual"] for o in out])
 
 
 def test_gain_scale_and_base_are_checked() -> None:

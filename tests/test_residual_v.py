@@ -60,8 +60,9 @@ def test_nonzero_v_residual_changes_the_command() -> None:
     assert not np.allclose(a[..., 3], b[..., 3])
 
 
-def test_vector_env_v_space_matches_single_env() -> None:
-    kw = {"config": "wide", "base": "design1", "residual_space": "v", "residual_scale": 3000.0}
+@pytest.mark.parametrize(("space", "scale"), [("v", 3000.0), ("gain", 10.0)])
+def test_vector_env_v_and_gain_spaces_match_single_env(space: str, scale: float) -> None:
+    kw = {"config": "wide", "base": "design1", "residual_space": space, "residual_scale": scale}
     venv = ResidualForceVectorEnv(num_envs=2, max_episode_steps=50, **kw)
     obs_v, _ = venv.reset(seed=5)
     envs = [ResidualForceEnv(**kw) for _ in range(2)]
