@@ -5,7 +5,8 @@
 # (configs/tuned/design1_wide_full.yaml). Table 2's full uncertainty (configs/wide_full.yaml: beta
 # in [0.075, 1.33] against beta_n = 0.7023, so the exact correction kg = beta_n / beta lies in
 # [0.53, 9.4]), a 16-frame observation history over 60 ms (the pressure response to the spool
-# command identifies beta), 3 s episodes.
+# command identifies beta), no reference preview (with a 40 ms preview the student's estimate
+# reacted to steps in the reference, docs/residual.md), 3 s episodes.
 # The shipped policies/residual_gain is distilled from the beta teacher with this file:
 #   pneumatic-force distill --config configs/train/residual_gain.yaml   (agents/distill.py, DAgger)
 # `pneumatic-force train --config configs/train/residual_gain.yaml` trains the same env with PPO
@@ -25,7 +26,7 @@ env:
   residual_scale: 10.0       # kg = 10 ** a in [0.1, 10]
   agent_period: 0.001        # s
   max_episode_steps: 3000    # 3 s episodes
-  overrides: {preview_steps: 8, preview_dt: 0.005}   # F_d at t + 5, 10, ..., 40 ms
+  overrides: {preview_steps: 0}   # no reference preview: the gain estimate sees the plant's response only
 normalize: {obs: true, reward: true, clip_obs: 10.0, clip_reward: 10.0}
 # robust training reward: -|e|/10 N - 0.5 (a - a_prev)^2
 reward: {kind: abs, scale: 10.0, action_rate_penalty: 0.5}
