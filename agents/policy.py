@@ -330,7 +330,7 @@ class LoadedPolicy:
             elif name in env_block:
                 out[name] = env_block[name]
         rig_dt = float(make_hardware_config(config).control_period if config is not None
-                       else HardwareConfig.__dataclass_fields__["control_period"].default)
+                       else HardwareConfig.control_period)  # the dataclass default
         agent = float(kw.get("agent_period", PlantParams().control_period))
         skip = int(round(agent / rig_dt))
         if skip < 1 or abs(skip * rig_dt - agent) > 1e-9 * agent:

@@ -29,6 +29,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numpy as np  # noqa: E402
 
 from baselines.benchmark import draw_plants, noise_seeds, resolve_scenarios, run_classical  # noqa: E402
+from baselines.design1 import PAPER_K  # noqa: E402
 from baselines.nominal import nominal_from_config  # noqa: E402
 from baselines.tuned import load_tuned, tuned_design1  # noqa: E402
 from pneumatic_env.config import load_config  # noqa: E402
@@ -52,7 +53,7 @@ def main() -> int:
     rms = {c: res.rms[i] for i, c in enumerate(res.controllers)}  # [scenario, plant]
     peak = {c: res.peak[i] for i, c in enumerate(res.controllers)}
     tg = load_tuned(args.preset)["gains"]
-    k1, k2 = 177.8, 74.9
+    k1, k2 = PAPER_K
     variants = {"orc_paper": {}, "orc_tuned": {"K": tuple(tg["K"]), "kappa_rel": tg.get("kappa_rel", 0.5)},
                 "orc_K1x4": {"K": (4 * k1, k2)}, "orc_K1x8K2x1.5": {"K": (8 * k1, 1.5 * k2)},
                 "orc_K1x16": {"K": (16 * k1, k2)}}
