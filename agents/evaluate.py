@@ -33,7 +33,7 @@ from baselines.controllers import make_controller
 from baselines.rollout import force_metrics, simulate_batch
 from baselines.scenarios import PAPER_SUITE  # (table, label, reference) rows, defined there once
 from pneumatic_env import closed_loop as CL
-from pneumatic_env.config import load_config
+from pneumatic_env.config import follow_indices, load_config
 from pneumatic_env.env import make_config, sample_plant
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
@@ -66,7 +66,7 @@ class _Policy(Protocol):
 
 def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequence[Reference],
                 seeds: Sequence[int], duration: float = 3.0, deterministic: bool = True,
-                nominal: PlantParams | None = None) -> np.ndarray:
+                nominal: PlantParams | None = None, follow: Sequence[str] = ()) -> np.ndarray:
     """Run ``policy`` on many rows; return the logs (N, n, len(LOG_COLUMNS)) at 100 us.
 
     ``policy`` is a :class:`~agents.policy.LoadedPolicy`; row i is (plants[i], references[i],
@@ -76,7 +76,8 @@ def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequ
     ``baselines.rollout.simulate_batch(..., seeds=seeds)``).  ``nominal``: the base
     controller's model (default: the policy's training preset's plant); give the preset's own
     nominal plant when the rows come from another rig.  A policy with an observation history
-    is reset before the run.
+    is reset before the run.  ``follow``: plant fields the base controller's model takes from
+    each row's plant (a preset's ``env.nominal_follows``).
     """
     m = len(plants)
     if not (len(references) == len(seeds) == m) or m == 0:
@@ -95,6 +96,9 @@ def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequ
     u = [env.unwrapped for env in envs]
     S, P, R, PN, C, CS, CFG = (np.stack([getattr(e, k) for e in u]) for k in
                                ("_s", "_p", "_r", "_pn", "_c", "_cs", "_cfg"))
+    if follow:
+        fi = follow_indices(tuple(follow))
+        PN[:, fi] = P[:, fi]
     NOISE = np.stack([e._noise for e in u])
     OBS = np.stack([e._obs for e in u])
     n = int(CFG[0, CL.G_N])

@@ -199,8 +199,14 @@ def policy_on_nominal(policy: Any, nominal: NominalModel) -> Any:
     """A copy of a loaded policy whose residual env's base controller uses ``nominal``.
 
     The policy's weights, observation layout and env settings are untouched; only
-    ``env_kwargs["base"]`` becomes :func:`base_on_nominal` of the policy's own base.
+    ``env_kwargs["base"]`` becomes :func:`base_on_nominal` of the policy's own base (and a
+    training preset's ``env.nominal_follows`` is dropped: the model is ``nominal``).
     """
     kw = dict(policy.env_kwargs)
     kw["base"] = base_on_nominal(kw.get("base", "design1"), nominal)
+    block = kw.get("config")
+    if isinstance(block, Mapping) and isinstance(block.get("env"), Mapping) and block["env"].get("nominal_follows"):
+        # a policy trained with the model following each draw (env.nominal_follows) runs on
+        # ``nominal`` as given: the preset's model, not the true plant's geometry
+        kw["config"] = {**block, "env": {k: v for k, v in block["env"].items() if k != "nominal_follows"}}
     return dataclasses.replace(policy, env_kwargs=kw)

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from .exceptions import ConfigError
@@ -99,6 +100,20 @@ class ReferenceSpec:
             raise ConfigError("reference chirp_duration, random_f_max must be > 0, chirp_f1 >= 0")
 
 
+#: Plant fields a base controller's nominal model may take from each episode's plant
+#: (``env.nominal_follows``): the datasheet geometry, supply and valve an engineer knows for the
+#: rig at hand.  Not alpha/beta (the model's alpha_n, beta_n) and not the dead volumes (tubing,
+#: never measured exactly), which stay the model's.
+FOLLOWABLE: tuple[str, ...] = ("area_left", "area_right", "stroke", "supply_pressure", "exhaust_pressure",
+                               "port_width", "spool_max")
+
+
+def follow_indices(names: tuple[str, ...]) -> np.ndarray:
+    """Indices in the packed PlantParams vector of the fields ``names`` (``env.nominal_follows``)."""
+    order = [f.name for f in dataclasses.fields(PlantParams)]
+    return np.array([order.index(n) for n in names], dtype=np.int64)
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """Everything that defines an environment instance.
@@ -108,7 +123,10 @@ class EnvConfig:
     (100 us each) per agent step.  ``preview_steps``/``preview_dt`` [s]: future reference
     samples in the observation.  Reward: ``-(e/reward_force_scale)^2`` averaged over the
     step, minus ``action_rate_penalty * (a - a_prev)^2``.  Observation scales in N, N/s,
-    N s, Pa, m/s.
+    N s, Pa, m/s.  ``nominal_follows``: plant fields (:data:`FOLLOWABLE`) that a base
+    controller's nominal model takes from every episode's plant (a training preset whose
+    geometry is randomized: the engineer of each drawn rig knows its areas, supply and valve);
+    empty (the default), the model is fixed.
     """
 
     plant: PlantParams = field(default_factory=PlantParams)
@@ -125,8 +143,10 @@ class EnvConfig:
     pressure_scale: float = 600e3
     velocity_scale: float = 1.0
     obs_clip: float = 10.0
+    nominal_follows: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        self._check_follows()
         for name in ("frame_skip", "preview_steps"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int):
@@ -146,6 +166,19 @@ class EnvConfig:
         if not isinstance(self.plant, PlantParams):
             raise ConfigError("plant must be a PlantParams")
         self._check_randomize()
+
+    def _check_follows(self) -> None:
+        v = self.nominal_follows
+        names = (v,) if isinstance(v, str) else v
+        if not isinstance(names, list | tuple) or not all(isinstance(n, str) for n in names):
+            raise ConfigError(f"env.nominal_follows={v!r}: must be a list of plant parameter names")
+        bad = sorted(set(names) - set(FOLLOWABLE))
+        if bad:
+            raise ConfigError(f"env.nominal_follows: {bad} cannot follow the draw; allowed {list(FOLLOWABLE)} "
+                              "(alpha_n, beta_n and the unmeasured dead volumes stay the model's)")
+        if len(set(names)) != len(names):
+            raise ConfigError(f"env.nominal_follows={list(names)!r}: a name is repeated")
+        object.__setattr__(self, "nominal_follows", tuple(names))
 
     def _check_randomize(self) -> None:
         names = {f.name for f in dataclasses.fields(PlantParams)}

@@ -76,7 +76,7 @@ from gymnasium import spaces
 
 from . import closed_loop as CL
 from . import kernel as K
-from .config import EnvConfig, ReferenceSpec, _reference_spec, config_from_dict, load_config
+from .config import EnvConfig, ReferenceSpec, _reference_spec, config_from_dict, follow_indices, load_config
 from .constraints import Constraints, make_constraints
 from .exceptions import ActionError, ConfigError, DivergenceError
 from .params import PlantParams
@@ -300,6 +300,8 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._noise = np.zeros((self._noise_rows, 3))
         self._cfg = CL.loop_config(cfg, self._base_kind, **self._residual_settings())
         self._pn, self._c = self._controller_arrays()
+        self._pn = np.array(self._pn, dtype=np.float64)  # own copy: nominal_follows writes into it
+        self._follow = follow_indices(cfg.nominal_follows)
         self._cs = np.zeros(CL.N_CSTATE)
         self._obs = np.zeros(n_obs, dtype=np.float32)
         self._steplog = np.empty((0, CL.N_LOG))
@@ -345,6 +347,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
             raise
         self.plant, self.reference = new_plant, new_ref
         self.plant.fill_array(self._p)
+        self._pn[self._follow] = self._p[self._follow]  # env.nominal_follows: the model takes the plant's
         self._r[:] = self.reference.to_array()
         self._diverged = False
         if noise_seed is not None:

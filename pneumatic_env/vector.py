@@ -78,7 +78,7 @@ from gymnasium.vector.utils import batch_space
 
 from . import closed_loop as CL
 from . import kernel as K
-from .config import EnvConfig
+from .config import EnvConfig, follow_indices
 from .constraints import apply_batch, make_constraints
 from .env import (
     _NOISE_ROWS,
@@ -199,6 +199,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         self._cfg = np.tile(CL.loop_config(cfg, self._base_kind, **self._residual_settings()), (n, 1))
         pn, c = self._controller_arrays()
         self._pn = np.tile(pn, (n, 1))
+        self._follow = follow_indices(cfg.nominal_follows)
         self._c = np.tile(c, (n, 1))
         self._cs = np.zeros((n, CL.N_CSTATE))
         self._obs = np.zeros((n, n_obs), dtype=np.float32)
@@ -312,6 +313,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
             self._rngs[i], self._seeds[i] = rng, sd
             plant, ref = records[j]
             plant.fill_array(self._p[i])
+            self._pn[i, self._follow] = self._p[i, self._follow]  # env.nominal_follows
             self._r[i] = ref.to_array()
             nrng = rng if nseeds[j] is None else np.random.default_rng(int(nseeds[j]))
             nrng.standard_normal(out=self._noise[i])

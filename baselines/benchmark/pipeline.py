@@ -45,12 +45,12 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
             ctrls[POLICY_ID] = plan.policy
     elif ctrls:
         res = run_classical(ctrls, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
-                            traced, plan.progress)
+                            traced, plan.progress, cfg.nominal_follows)
     if plan.policy is not None and plan.engine != "ray":
         # the policy's base controller keeps its gains but runs on the preset's nominal model
         pres = run_policy(policy_on_nominal(plan.policy, plan.nominal), plan.scenarios, plants, seeds,
                           plan.duration, plan.window_start,
-                          traced, plan.progress)
+                          traced, plan.progress, follow=cfg.nominal_follows)
         res = pres if res is None else res.merge(pres)
         ctrls[POLICY_ID] = plan.policy
     assert res is not None

@@ -91,6 +91,10 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
         tuned_design1(path, nominal)  # a missing or broken gains file fails here, before any work
     if not ids and policy is None:
         raise ConfigError("nothing to run: give --controllers and/or --policy")
+    if getattr(args, "engine", "local") == "ray" and cfg.nominal_follows:
+        raise ConfigError(f"--engine ray: preset {args.preset!r} has env.nominal_follows "
+                          f"{list(cfg.nominal_follows)} (the controllers' model follows each plant); "
+                          "run it with the local engine")
     engine, address, cpus, chunk = _engine_args(args)
     # checked (writable, not holding another run's files) before any compute
     out = prepare_output_dir(args.out, getattr(args, "overwrite", False), BENCHMARK_OUTPUTS,

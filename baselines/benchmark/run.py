@@ -34,7 +34,7 @@ from tqdm.auto import tqdm
 from agents.evaluate import policy_logs
 from agents.policy import load_policy
 from pneumatic_env import closed_loop as CL
-from pneumatic_env.config import EnvConfig
+from pneumatic_env.config import EnvConfig, follow_indices
 from pneumatic_env.exceptions import ConfigError, DivergenceError, PolicyLoadError
 from pneumatic_env.kernel import P_UMAX
 from pneumatic_env.params import PlantParams
@@ -176,8 +176,11 @@ def window_steps(duration: float, t_start: float, dt: float) -> tuple[int, int]:
 def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], plants: Sequence[PlantParams],
                   seeds: Sequence[int], duration: float = DEFAULT_DURATION,
                   t_start: float = DEFAULT_WINDOW_START, trace_scenarios: Sequence[str] = (),
-                  progress: bool = False) -> SuiteResult:
+                  progress: bool = False, follow: Sequence[str] = ()) -> SuiteResult:
     """Run every (controller, scenario, plant) row in parallel; plant i uses noise seed ``seeds[i]``.
+
+    ``follow``: plant fields every controller's nominal model takes from the row's plant (the
+    preset's ``env.nominal_follows``; empty: the controllers' models are fixed).
 
     ``controllers``: id -> object with ``kind`` and ``arrays()`` (Design1, Design2,
     ZeroController).  Memory is O(rows), not O(rows x duration): traces are kept for plant 0 of
@@ -201,6 +204,9 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
     R = rarr[si].copy()
     PN = np.stack([ctrl[c][0] for c in ci])
     C = np.stack([ctrl[c][1] for c in ci])
+    if follow:
+        fi = follow_indices(tuple(follow))
+        PN[:, fi] = P[:, fi]
     CFG = np.stack([_cfg_row(int(controllers[ids[c]].kind)) for c in range(nc)])[ci].copy()
     PIDX = pi.astype(np.int64)
     S = np.zeros((rows, CL.N_ROW))
@@ -264,7 +270,8 @@ def load_policy_arg(path: str | Path) -> Any:
 def policy_rows(policy: Any, jobs: Sequence[tuple[int, int]], scenarios: Sequence[Scenario],
                 plants: Sequence[PlantParams], seeds: Sequence[int], duration: float, t_start: float,
                 chunk_rows: int, acc: np.ndarray, traces: dict[tuple[str, str], np.ndarray],
-                trace_scenarios: Sequence[str] = (), done: Callable[[int], Any] | None = None) -> None:
+                trace_scenarios: Sequence[str] = (), done: Callable[[int], Any] | None = None,
+                follow: Sequence[str] = ()) -> None:
     """Run the policy on ``jobs`` = [(scenario index, plant index)], ``chunk_rows`` at a time.
 
     Row j of ``jobs`` is folded into ``acc[j]`` (:func:`accumulate`); the log of plant 0 of
@@ -281,7 +288,7 @@ def policy_rows(policy: Any, jobs: Sequence[tuple[int, int]], scenarios: Sequenc
         part = jobs[j0:j0 + chunk_rows]
         logs = np.asarray(policy_logs(policy, [scenarios[s].plant_for(plants[p]) for s, p in part],
                                       [scenarios[s].reference() for s, _ in part],
-                                      [int(seeds[p]) for _, p in part], duration))
+                                      [int(seeds[p]) for _, p in part], duration, follow=follow))
         if logs.shape != (len(part), n, CL.N_LOG):
             raise PolicyLoadError(f"policy_logs returned shape {logs.shape}, expected "
                                   f"{(len(part), n, CL.N_LOG)} (rows, 100 us periods, LOG_COLUMNS)")
@@ -297,8 +304,11 @@ def policy_rows(policy: Any, jobs: Sequence[tuple[int, int]], scenarios: Sequenc
 def run_policy(policy: Any, scenarios: Sequence[Scenario], plants: Sequence[PlantParams],
                seeds: Sequence[int], duration: float = DEFAULT_DURATION,
                t_start: float = DEFAULT_WINDOW_START, trace_scenarios: Sequence[str] = (),
-               progress: bool = False, chunk_rows: int = POLICY_CHUNK) -> SuiteResult:
+               progress: bool = False, chunk_rows: int = POLICY_CHUNK, follow: Sequence[str] = ()) -> SuiteResult:
     """Run the learned policy's rows through ``agents.evaluate.policy_logs`` (:func:`policy_rows`).
+
+    ``follow``: as for :func:`run_classical` (the base controller's model takes these fields
+    from each row's plant).
 
     Same plants and noise seeds as the classical rows, logs at the 100 us control period,
     reduced by the same rule, ``chunk_rows`` rollouts at a time (bounded memory).
@@ -318,6 +328,6 @@ def run_policy(policy: Any, scenarios: Sequence[Scenario], plants: Sequence[Plan
             bar.set_postfix_str("")
             bar.reset(total=len(jobs) * n)
         policy_rows(policy, jobs, scenarios, plants, seeds, duration, t_start, chunk_rows, acc, traces,
-                    trace_scenarios, lambda rows: bar.update(rows * n))
+                    trace_scenarios, lambda rows: bar.update(rows * n), follow)
     peak, rms, sat = finish_stats(acc, (1, ns, npl))
     return SuiteResult([POLICY_ID], list(scenarios), peak, rms, sat, traces)
