@@ -54,6 +54,7 @@ from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env
     X_FD,
     X_FM,
     X_IERR,
+    X_RMODEL,
     X_UAPP,
     X_UBASE,
     X_URES,
@@ -89,7 +90,10 @@ G_OBSCLIP = 10  # observation clip
 G_K0 = 11  # read position in the noise block
 G_BASEOBS = 12  # 1: include the base command in the observation
 G_RSPACE = 13  # residual space: 0 spool command, 1 Design 1's virtual input v, 2 Design 1's gain (control_command)
-N_CFG = 14
+G_RATEOBS = 14  # 1: the base slot of the observation is Design 1's model force rate, not its command
+N_CFG = 15
+#: what the observation's base slot (index 10 of a residual env) shows: ``env.base_obs``
+BASE_OBS = {"command": 0.0, "model_rate": 1.0}
 #: columns of an optional trace log
 LOG_COLUMNS = ("t", "force_measured", "force_ref", "command", "p_left", "p_right", "x", "v", "force_true")
 N_LOG = len(LOG_COLUMNS)
@@ -114,7 +118,9 @@ def loop_config(cfg: EnvConfig, kind: int = 0, *, residual_scale: float = 0.0, r
     ``residual_scale``, ``residual_space`` (a code of :data:`RESIDUAL_SPACES`, checked by
     :func:`residual_space_code`): how the action enters on top of it; ``base_obs``: the base
     command in the observation (default: ``kind != 0``; the hardware loop runs its base
-    controller outside the jitted loop, so it asks for it with ``kind`` 0); ``n``: control
+    controller outside the jitted loop, so it asks for it with ``kind`` 0; ``cfg.base_obs``
+    says whether that slot is the command ``u_base / u_max`` or Design 1's model force rate
+    ``(beta_n h u - alpha_n g) / force_rate_scale``); ``n``: control
     periods per call of :func:`step_row` (default ``cfg.frame_skip``).  The observation scales,
     the preview and the clip come from ``cfg``; the read position in the noise block is 0.
     """
@@ -132,6 +138,7 @@ def loop_config(cfg: EnvConfig, kind: int = 0, *, residual_scale: float = 0.0, r
     v[G_OBSCLIP] = cfg.obs_clip
     v[G_BASEOBS] = 1.0 if (kind != 0 if base_obs is None else base_obs) else 0.0
     v[G_RSPACE] = residual_space
+    v[G_RATEOBS] = BASE_OBS[cfg.base_obs]
     return v
 
 
@@ -278,7 +285,10 @@ def fill_obs(s: np.ndarray, p: np.ndarray, r: np.ndarray, cfg: np.ndarray, prev_
     obs[9] = prev_action
     j = 10
     if cfg[G_BASEOBS] > 0.0:
-        obs[j] = s[X_UBASE] / p[K.P_UMAX]
+        if cfg[G_RATEOBS] > 0.0:
+            obs[j] = s[X_RMODEL] / cfg[G_DS]
+        else:
+            obs[j] = s[X_UBASE] / p[K.P_UMAX]
         j += 1
     t = s[K.S_T]
     for k in range(int(cfg[G_NPREV])):

@@ -126,7 +126,11 @@ class EnvConfig:
     N s, Pa, m/s.  ``nominal_follows``: plant fields (:data:`FOLLOWABLE`) that a base
     controller's nominal model takes from every episode's plant (a training preset whose
     geometry is randomized: the engineer of each drawn rig knows its areas, supply and valve);
-    empty (the default), the model is fixed.
+    empty (the default), the model is fixed.  ``base_obs``: what a residual env's observation
+    shows at index 10: ``"command"`` (the base command u_base / u_max, the default) or
+    ``"model_rate"`` (Design 1's model force rate of the applied command,
+    (beta_n h u - alpha_n g) / force_rate_scale: against the measured force rate it identifies
+    beta / beta_n whatever the rig's size; Design 1 bases only).
     """
 
     plant: PlantParams = field(default_factory=PlantParams)
@@ -144,9 +148,13 @@ class EnvConfig:
     velocity_scale: float = 1.0
     obs_clip: float = 10.0
     nominal_follows: tuple[str, ...] = ()
+    base_obs: str = "command"
 
     def __post_init__(self) -> None:
         self._check_follows()
+        if self.base_obs not in ("command", "model_rate"):
+            raise ConfigError(f"env.base_obs={self.base_obs!r}: must be 'command' (u_base / u_max) or 'model_rate' "
+                              "(Design 1's model force rate of the applied command / force_rate_scale)")
         for name in ("frame_skip", "preview_steps"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int):

@@ -12,7 +12,8 @@ What lives here:
   **controller state** ``cs`` (slots ``CS_*``, :data:`N_CSTATE`: the integral, the last raw
   command, the saturation flag, g, h, v);
 * the **state row's loop slots** ``X_*`` after the plant's ``kernel.S_*`` (:data:`N_ROW`):
-  the reference sample, the error and its integral, the base / residual / applied commands;
+  the reference sample, the error and its integral, the base / residual / applied commands,
+  Design 1's model force rate of the applied command;
 * :func:`design1_law` (:func:`design1_law_dv` with a virtual-input offset), :func:`design2_law`,
   their shared saturation and conditional-integration anti-windup;
 * the **residual rule** :func:`control_command` (base controller + residual in the spool or
@@ -69,7 +70,8 @@ X_UBASE = K.N_STATE + 4  # base command [m]
 X_URES = K.N_STATE + 5  # residual command [m]
 X_UAPP = K.N_STATE + 6  # applied command [m]
 X_FM = K.N_STATE + 7  # measured force [N]
-N_ROW = K.N_STATE + 8
+X_RMODEL = K.N_STATE + 8  # Design 1's model force rate of the applied command, beta_n h u - alpha_n g [N/s]
+N_ROW = K.N_STATE + 9
 
 @njit(cache=True, error_model="numpy")
 def design1_law(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: float,
@@ -205,7 +207,8 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
       same state, ``u_res = u - u_base``.
 
     The sum is clipped to +-``umax`` (the plant's spool limit).  A zero action gives exactly
-    the base controller's command in both spaces.
+    the base controller's command in both spaces.  With Design 1, ``X_RMODEL`` gets the model's
+    force rate of the applied command, ``beta_n h u - alpha_n g`` [N/s] (h, g of this period).
     """
     if kind == 0:
         base = 0.0
@@ -240,6 +243,10 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
     s[X_UBASE] = base
     s[X_URES] = res
     s[X_UAPP] = u
+    # what Design 1's model predicts the applied command does to the force (0 without a model):
+    # on a plant with beta = beta_n, alpha = alpha_n the force rate; the ratio of the measured
+    # rate to it identifies beta / beta_n on any geometry (env.base_obs = "model_rate")
+    s[X_RMODEL] = c[C_BETA_N] * cs[CS_H] * u - c[C_ALPHA_N] * cs[CS_G] if kind == 1 else 0.0
     return u
 
 

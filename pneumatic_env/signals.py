@@ -36,7 +36,7 @@ def observation_spec(cfg: Any, base_obs: bool) -> tuple[ObsEntry, ...]:
     """The observation layout of an env with ``cfg`` (an :class:`~pneumatic_env.config.EnvConfig`).
 
     ``base_obs``: the residual layout (the base controller's command ``u_base / u_max`` at
-    index 10).  Preview samples ``F_d(t + k preview_dt)``, k = 1..preview_steps, follow.
+    index 10, or with ``cfg.base_obs == "model_rate"`` Design 1's model force rate).  Preview samples ``F_d(t + k preview_dt)``, k = 1..preview_steps, follow.
     """
     fs = float(cfg.force_scale)
     half = 0.5 * float(cfg.plant.stroke)
@@ -52,7 +52,10 @@ def observation_spec(cfg: Any, base_obs: bool) -> tuple[ObsEntry, ...]:
         ObsEntry("v_filtered", "m/s", float(cfg.velocity_scale), 0.0, "filtered velocity"),
         ObsEntry("previous_action", "-", 1.0, 0.0, "previous action, as applied (after clipping)"),
     ]
-    if base_obs:
+    if base_obs and getattr(cfg, "base_obs", "command") == "model_rate":
+        spec.append(ObsEntry("model_force_rate", "N/s", float(cfg.force_rate_scale), 0.0,
+                             "Design 1's model force rate of the applied command, beta_n h u - alpha_n g"))
+    elif base_obs:
         spec.append(ObsEntry("u_base", "m", float(cfg.plant.spool_max), 0.0,
                              "base controller's spool command (obs = u_base / u_max)"))
     for k in range(1, int(cfg.preview_steps) + 1):

@@ -118,3 +118,56 @@ def test_hardware_loop_uses_the_same_gain_rule() -> None:
         assert ratio == pytest.approx(10.0 ** float(np.float32(0.3)), rel=1e-9)
     finally:
         env.close()
+
+
+def test_model_rate_observation_is_design1s_model_of_the_applied_command() -> None:
+    """env.base_obs='model_rate': obs[10] = (beta_n h u - alpha_n g) / force_rate_scale, with
+    h and g of Design 1's model at the last control period and u the applied command."""
+    env = ResidualForceEnv(config="paper_rig", residual_space="gain", residual_scale=10.0, base_obs="model_rate")
+    env.reset(seed=1, options={"reference": Reference("sine", 60.0, 2.0)})
+    for a in (0.0, 0.4, -0.3):
+        obs, *_ = env.step(np.array([a], dtype=np.float32))
+        c, cs, s = env._c, env._cs, env._s
+        want = (c[CL.C_BETA_N] * cs[CL.CS_H] * s[CL.X_UAPP] - c[CL.C_ALPHA_N] * cs[CL.CS_G])
+        assert obs[10] == pytest.approx(want / env.config.force_rate_scale, rel=1e-6, abs=1e-6)
+    assert env.observation_names[10] == "model_force_rate"
+
+
+def test_model_rate_is_the_force_rate_on_the_nominal_plant() -> None:
+    """Physics: with beta = beta_n, alpha = alpha_n, no noise and a fast valve the model's rate
+    of the applied command is the plant's own dF/dt (central difference of the true force)."""
+    env = ResidualForceEnv(config="paper_rig", residual_space="gain", residual_scale=10.0, base_obs="model_rate",
+                           beta=0.7023, alpha=1.1999, pressure_noise=0.0, position_noise=0.0, valve_frequency=1000.0)
+    env.reset(seed=0, options={"reference": Reference("sine", 60.0, 2.0)})
+    f, r = [], []
+    for _ in range(600):
+        obs, _, _, _, info = env.step(np.array([0.0], dtype=np.float32))
+        f.append(info["force_true"])
+        r.append(float(obs[10]) * env.config.force_rate_scale)
+    d = np.gradient(np.array(f), 1e-3)[100:]
+    rr = np.array(r)[100:]
+    assert np.max(np.abs(d)) > 500.0  # a real force rate, N/s
+    assert np.sqrt(np.mean((d - rr) ** 2)) < 0.06 * np.sqrt(np.mean(d ** 2))
+    # on a plant with twice beta_n the rate is twice the model's linearizing part:
+    # dF/dt = 2 (m + alpha_n g) - alpha g with m the observed model rate and alpha = alpha_n
+    env2 = ResidualForceEnv(config="paper_rig", residual_space="gain", residual_scale=10.0, base_obs="model_rate",
+                            beta=2 * 0.7023, alpha=1.1999, pressure_noise=0.0, position_noise=0.0,
+                            valve_frequency=1000.0)
+    env2.reset(seed=0, options={"reference": Reference("sine", 60.0, 2.0)})
+    f2, pred = [], []
+    for _ in range(600):
+        obs, _, _, _, info = env2.step(np.array([0.0], dtype=np.float32))
+        f2.append(info["force_true"])
+        m, g = float(obs[10]) * env2.config.force_rate_scale, float(env2._cs[CL.CS_G])
+        pred.append(2.0 * (m + 1.1999 * g) - 1.1999 * g)
+    d2 = np.gradient(np.array(f2), 1e-3)[100:]
+    p2 = np.array(pred)[100:]
+    assert np.sqrt(np.mean((d2 - p2) ** 2)) < 0.08 * np.sqrt(np.mean(d2 ** 2))
+    assert np.sqrt(np.mean((d2 - np.array(pred)[100:] / 2) ** 2)) > 0.3 * np.sqrt(np.mean(d2 ** 2))
+
+
+def test_base_obs_is_checked() -> None:
+    with pytest.raises(ConfigError, match="base_obs"):
+        ResidualForceEnv(config="paper_rig", residual_space="gain", residual_scale=10.0, base_obs="rate")
+    with pytest.raises(ConfigError, match="Design 1"):
+        ResidualForceEnv(config="paper_rig", base="design2", base_obs="model_rate")

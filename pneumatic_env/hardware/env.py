@@ -110,6 +110,9 @@ class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
         self.driver = driver if driver is not None else make_driver(self.hw, nidaqmx_module)
         self.loop = HardwareLoop(self.driver, self.hw, base=base, residual_scale=residual_scale,
                                  residual_space=residual_space)
+        if cfg.base_obs == "model_rate" and self.loop._kind != 1:
+            raise ConfigError("env.base_obs='model_rate' needs the Design 1 base controller (the observation's "
+                              "model force rate is Design 1's)")
         # the base controller runs in Python (the hardware loop), not in the jitted loop: kind 0
         self._cfg = CL.loop_config(cfg, 0, base_obs=base is not None)
         self._obs = np.zeros(n_obs, dtype=np.float32)
