@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from numba import njit
 from tqdm.auto import tqdm
 
 from agents.config import env_kwargs_of, load_train_config
@@ -72,6 +73,7 @@ class DistillSettings:
     keep_every: int = 2  # record every k-th agent step (neighbouring steps are nearly equal)
     seed: int = 0
     steps: int | None = None  # agent steps per episode; None: the config's env.max_episode_steps
+    teacher: str = "beta"  # "beta": a* from beta(t) only; "exact": the plant's whole flow gain beta h
 
     def __post_init__(self) -> None:
         for name in ("rounds", "episodes", "n_envs", "epochs", "batch_size", "keep_every"):
@@ -84,13 +86,47 @@ class DistillSettings:
             raise ConfigError(f"distill noise={self.noise!r}: must be in [0, 1] (std of a)")
         if not (math.isfinite(self.learning_rate) and self.learning_rate > 0):
             raise ConfigError(f"distill learning_rate={self.learning_rate!r}: must be > 0")
+        if self.teacher not in TEACHERS:
+            raise ConfigError(f"distill teacher={self.teacher!r}: must be one of {list(TEACHERS)}")
 
 
-def teacher_action(venv: Any) -> np.ndarray:
-    """a* of every sub-env of a gain-space residual vector env, shape (N,), in [-1, 1]."""
-    beta_t = venv._s[:, K.S_BETA_T]
-    beta_n = venv._c[:, CL.C_BETA_N]
-    return np.clip(np.log(beta_n / beta_t) / math.log(venv.residual_scale), -1.0, 1.0)
+#: the teachers (module docstring): what the privileged gain correction knows
+TEACHERS = ("beta", "exact")
+
+
+@njit(cache=True)
+def _exact_gain(S: np.ndarray, P: np.ndarray, C: np.ndarray, CS: np.ndarray, out: np.ndarray) -> None:
+    """log of beta_n h_n / (beta(t) h) per row: the factor that makes the model's flow gain the plant's.
+
+    h_n: Design 1's model h at the measured state (``CS_H``, floored by h_min), h: the true
+    plant's at the true state, both for the direction of the last raw command.
+    """
+    for i in range(S.shape[0]):
+        d = 1.0 if CS[i, CL.CS_URAW] >= 0.0 else -1.0
+        h = K.force_h(S[i, K.S_PL], S[i, K.S_PR], S[i, K.S_X], d, P[i])
+        hn = CS[i, CL.CS_H]
+        if h > 1e-9 and hn > 0.0:
+            out[i] = math.log(C[i, CL.C_BETA_N] * hn / (S[i, K.S_BETA_T] * h))
+        else:
+            out[i] = math.log(C[i, CL.C_BETA_N] / S[i, K.S_BETA_T])
+
+
+def teacher_action(venv: Any, teacher: str = "beta") -> np.ndarray:
+    """a* of every sub-env of a gain-space residual vector env, shape (N,), in [-1, 1].
+
+    ``"beta"``: log(beta_n / beta(t)) / log(scale).  ``"exact"``: log(beta_n h_n / (beta(t)
+    h)) / log(scale), the whole flow-gain mismatch (beta, dead volumes, the model's state).
+    On an adaptive base (``design1_adaptive``) the action is the correction on top of its
+    own online factor: log(ka) is subtracted.
+    """
+    if teacher == "exact":
+        lg = np.empty(venv.num_envs)
+        _exact_gain(venv._s, venv._p, venv._c, venv._cs, lg)
+    else:
+        lg = np.log(venv._c[:, CL.C_BETA_N] / venv._s[:, K.S_BETA_T])
+    adapt = (venv._c[:, CL.C_ADAPT] > 0) & (venv._cs[:, CL.CS_EINIT] > 0)
+    lg = lg + np.where(adapt, venv._s[:, CL.X_BRATIO] * math.log(10.0), 0.0)  # minus log(ka)
+    return np.clip(lg / math.log(venv.residual_scale), -1.0, 1.0)
 
 
 class _Student:
@@ -122,7 +158,7 @@ class _Student:
 
 def collect(venv: Any, fmap: np.ndarray, frames: int, stride: int, steps: int, episodes: int,
             student: _Student | None, noise: float, rng: np.random.Generator, keep_every: int,
-            progress: Any = None) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
+            progress: Any = None, teacher: str = "beta") -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
     """Run ``episodes`` episodes; return (stacked features, a*, stats) of every ``keep_every``-th step.
 
     The behaviour action is the teacher's a* (``student`` None) or the student's prediction,
@@ -137,7 +173,7 @@ def collect(venv: Any, fmap: np.ndarray, frames: int, stride: int, steps: int, e
         obs, _ = venv.reset()
         x = hist.reset(obs.astype(np.float64) @ fmap.T)
         for k in range(steps):
-            target = teacher_action(venv)
+            target = teacher_action(venv, teacher)
             act = target if student is None else student.predict(x)
             if noise > 0:
                 act = act + noise * rng.standard_normal(n)
@@ -227,7 +263,8 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     frames, stride = cfg.policy.history_frames, cfg.policy.history_stride
     venv = ResidualForceVectorEnv(num_envs=s.n_envs, max_episode_steps=None, **kw)
     venv.reset(seed=[s.seed + i for i in range(s.n_envs)])
-    fmap = feature_map(int(venv.single_observation_space.shape[0]), int(kw.get("preview_steps", 0)))
+    fmap = feature_map(int(venv.single_observation_space.shape[0]), int(kw.get("preview_steps", 0)),
+                       int(venv.config.beta_estimate))
     student = _Student(fmap.shape[0] * frames, list(cfg.policy.net_arch), cfg.policy.activation, s.seed)
     rng = np.random.default_rng(s.seed)
     t0 = time.time()
@@ -238,7 +275,7 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     with tqdm(total=total, desc="distill: agent steps", unit="step", disable=not progress, dynamic_ncols=True) as bar:
         for r in range(s.rounds + 1):
             x, y, stats = collect(venv, fmap, frames, stride, steps, s.episodes, None if r == 0 else student,
-                                  s.noise, rng, s.keep_every, bar)
+                                  s.noise, rng, s.keep_every, bar, s.teacher)
             xs.append(x)
             ys.append(y)
             X, Y = np.concatenate(xs), np.concatenate(ys)

@@ -29,6 +29,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="agent steps per episode (default: the config's env.max_episode_steps)")
     parser.add_argument("--noise", type=float, default=0.1, help="std of the exploration noise on a [-] (default 0.1)")
     parser.add_argument("--seed", type=int, default=0, help="first training plant seed (plants seed + i; default 0)")
+    parser.add_argument("--teacher", choices=["beta", "exact"], default="beta",
+                        help="beta: the correction of beta(t) only (default); exact: of the plant's whole flow "
+                             "gain beta h (dead volumes and the model's state included)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -37,7 +40,7 @@ def main(args: argparse.Namespace) -> int:
     from agents.distill import DistillSettings, distill
 
     settings = DistillSettings(rounds=args.rounds, episodes=args.episodes, n_envs=args.n_envs, epochs=args.epochs,
-                               noise=args.noise, seed=args.seed, steps=args.steps)
+                               noise=args.noise, seed=args.seed, steps=args.steps, teacher=args.teacher)
     summary = distill(args.config, args.out, settings, progress=not args.no_progress)
     print(json.dumps({k: summary[k] for k in ("output", "wall_time_s", "agent_steps", "agent_steps_per_s")}))
     for r in summary["rounds"]:

@@ -86,23 +86,33 @@ OBS_PREVIEW0 = 11
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # SAC's clamp of its log_std head
 
 
-def feature_map(n_obs: int, preview_steps: int) -> np.ndarray:
+def feature_map(n_obs: int, preview_steps: int, extra: int = 0) -> np.ndarray:
     """Return the fixed linear feature map (n_obs, n_obs) applied to a residual env observation.
 
     The identity, except rows ``11 .. 11 + preview_steps - 1``: preview sample minus the
     current reference (both / force_scale), so a reference about to change (a tooth drop, a
     triangle's turn) shows as a clear signal instead of a small difference of two large
-    numbers.
+    numbers.  ``extra``: entries after the preview (1 with ``env.beta_estimate``), passed as
+    they are.
     """
-    if n_obs != OBS_PREVIEW0 + preview_steps:
+    if n_obs != OBS_PREVIEW0 + preview_steps + extra:
         raise PolicyLoadError(
             f"observation size {n_obs} does not match a residual env with {preview_steps} "
-            f"preview samples (expected {OBS_PREVIEW0 + preview_steps})"
+            f"preview samples and {extra} estimate entries (expected {OBS_PREVIEW0 + preview_steps + extra})"
         )
     a = np.eye(n_obs)
     for k in range(preview_steps):
         a[OBS_PREVIEW0 + k, OBS_REF] = -1.0
     return a
+
+
+def estimate_entries(env_kwargs: Mapping[str, Any]) -> int:
+    """1 if a policy's env (``env_kwargs``) appends the online beta estimate, else 0."""
+    if env_kwargs.get("beta_estimate") is not None:
+        return int(bool(env_kwargs["beta_estimate"]))
+    block = env_kwargs.get("config")
+    env = block.get("env") if isinstance(block, Mapping) else None
+    return int(bool((env or {}).get("beta_estimate", False)))
 
 
 def config_block(cfg: Any) -> dict[str, Any]:
@@ -128,7 +138,8 @@ class FeatureObservation(gym.ObservationWrapper):
     def __init__(self, env: gym.Env, preview_steps: int) -> None:
         super().__init__(env)
         n = int(env.observation_space.shape[0])
-        self.matrix = feature_map(n, preview_steps).astype(np.float32)
+        extra = int(bool(getattr(env.unwrapped, "config", None) is not None and env.unwrapped.config.beta_estimate))
+        self.matrix = feature_map(n, preview_steps, extra).astype(np.float32)
         bound = float(np.abs(self.matrix).sum(axis=1).max() * np.max(env.observation_space.high))
         self.observation_space = gym.spaces.Box(-bound, bound, (n,), np.float32)
 
@@ -301,7 +312,7 @@ class LoadedPolicy:
         return ResidualForceVectorEnv(num_envs, nominal=nominal, **{**self.env_kwargs, **kwargs})
 
     #: EnvConfig fields that shape the observation the policy reads (scales, clip, preview)
-    _OBS_FIELDS = ("base_obs", "preview_steps", "preview_dt", "force_scale", "force_rate_scale", "integral_scale",
+    _OBS_FIELDS = ("base_obs", "beta_estimate", "preview_steps", "preview_dt", "force_scale", "force_rate_scale", "integral_scale",
                    "pressure_scale", "velocity_scale", "obs_clip")
 
     def hardware_env_kwargs(self, config: Any = None) -> dict[str, Any]:

@@ -137,9 +137,9 @@ def _make_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
         raw = SubprocVecEnv([factory] * cfg.n_envs, start_method="fork")
     else:
         raw = DummyVecEnv([factory] * cfg.n_envs)
-    force_scale = float(make_residual_env(env_kwargs).unwrapped.config.force_scale)
-    return _TrainingWrapper(raw, int(env_kwargs.get("preview_steps", 0)), cfg.reward, force_scale,
-                            (cfg.policy.history_frames, cfg.policy.history_stride))
+    probe = make_residual_env(env_kwargs).unwrapped.config
+    return _TrainingWrapper(raw, int(env_kwargs.get("preview_steps", 0)), cfg.reward, float(probe.force_scale),
+                            (cfg.policy.history_frames, cfg.policy.history_stride), int(probe.beta_estimate))
 
 
 class _TrainingWrapper(VecEnvWrapper):
@@ -157,9 +157,10 @@ class _TrainingWrapper(VecEnvWrapper):
     """
 
     def __init__(self, venv: Any, preview_steps: int, reward: RewardSection, force_scale: float,
-                 history: tuple[int, int] = (1, 1)) -> None:
+                 history: tuple[int, int] = (1, 1), extra: int = 0) -> None:
         n = int(venv.observation_space.shape[0])
-        self.matrix = feature_map(n, preview_steps).astype(np.float32)
+        # extra: entries after the preview (1: the online beta estimate, env.beta_estimate)
+        self.matrix = feature_map(n, preview_steps, extra).astype(np.float32)
         bound = float(np.abs(self.matrix).sum(axis=1).max() * np.max(venv.observation_space.high))
         self.history = History(venv.num_envs, n, *history)
         w = self.history.width

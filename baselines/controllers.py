@@ -13,6 +13,9 @@ are thin aliases of :func:`make_controller`.
   :data:`baselines.design2.PAPER_KP`, :data:`~baselines.design2.PAPER_KI`);
 * ``"design1_tuned"``: Design 1 with the gains tuned for ``preset``
   (``configs/tuned/design1_<preset>.yaml``, :mod:`baselines.tuned`);
+* ``"design1_adaptive"``: ``design1_tuned`` with ``adaptive=True``: its model's beta_n is
+  corrected online by the loop's least-squares estimate of beta / beta_n
+  (:func:`pneumatic_env.laws.beta_ratio_update`), a classical adaptive controller;
 * ``"none"``: :class:`ZeroController` (valve centred, for sanity rows);
 * a :class:`~baselines.design1.Design1` / :class:`~baselines.design2.Design2` instance;
 * a mapping ``{"kind": "design1", "K": [K_1, K_2], ...}`` of gains (how a policy file stores a
@@ -54,7 +57,7 @@ __all__ = ["CONTROLLER_IDS", "ZeroController", "make_controller", "make_controll
            "as_nominal_model"]
 
 #: The controller ids :func:`make_controller` knows (the benchmark's ``--controllers``).
-CONTROLLER_IDS: tuple[str, ...] = ("design1", "design2", "design1_tuned", "none")
+CONTROLLER_IDS: tuple[str, ...] = ("design1", "design2", "design1_tuned", "design1_adaptive", "none")
 
 
 class ZeroController:
@@ -86,11 +89,12 @@ def make_controller(spec: Any, nominal: NominalModel | PlantParams | None = None
     """
     if spec == "none":
         return ZeroController()
-    if spec == "design1_tuned":
+    if spec in ("design1_tuned", "design1_adaptive"):
         if preset is None:
-            raise ConfigError("controller 'design1_tuned' needs the preset its gains were tuned for (preset=...)")
+            raise ConfigError(f"controller {spec!r} needs the preset its gains were tuned for (preset=...)")
         model = nominal if isinstance(nominal, NominalModel) else as_nominal_model(nominal or PlantParams())
-        return tuned_design1(preset, model)
+        tuned = tuned_design1(preset, model)
+        return tuned.replace(adaptive=True) if spec == "design1_adaptive" else tuned
     if isinstance(nominal, NominalModel):
         return base_on_nominal(spec, nominal)
     if nominal is not None and not isinstance(nominal, PlantParams):

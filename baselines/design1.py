@@ -58,6 +58,9 @@ class Design1:
     flow constants).  ``h_min`` [N/(s m)] floors h near a chamber reaching its port pressure
     (the command then saturates instead of dividing by zero).  Saturation at +-u_max of the
     nominal plant, with conditional-integration anti-windup when ``anti_windup``.
+    ``adaptive``: divide the linearizing command by the loop's online estimate of
+    beta / beta_n (:func:`pneumatic_env.laws.beta_ratio_update`): a certainty-equivalence
+    adaptive Design 1 (the benchmark's ``design1_adaptive``, docs/controllers.md).
     """
 
     K: tuple[float, float] = PAPER_K
@@ -69,6 +72,7 @@ class Design1:
     beta_n: float = 0.7023
     h_min: float = 1e3
     anti_windup: bool = True
+    adaptive: bool = False
     nominal: PlantParams = field(default_factory=PlantParams)
 
     kind = 1
@@ -131,6 +135,7 @@ class Design1:
         c[CL.C_HMIN] = self.h_min
         c[CL.C_AW] = 1.0 if self.anti_windup else 0.0
         c[CL.C_UMAX] = self.nominal.spool_max
+        c[CL.C_ADAPT] = 1.0 if self.adaptive else 0.0
         return self.nominal.to_array(), c
 
     def controller(self) -> ControllerState:

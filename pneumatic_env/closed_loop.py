@@ -27,6 +27,7 @@ from . import kernel as K
 from .config import EnvConfig
 from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env.laws)
     C_ALPHA_N,
+    C_ADAPT,
     C_AW,
     C_BETA_N,
     C_HMIN,
@@ -39,6 +40,7 @@ from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env
     C_PI11,
     C_THETA,
     C_UMAX,
+    CS_EINIT,
     CS_G,
     CS_H,
     CS_I,
@@ -53,6 +55,7 @@ from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env
     X_ERR,
     X_FD,
     X_FM,
+    X_BRATIO,
     X_IERR,
     X_RMODEL,
     X_UAPP,
@@ -70,7 +73,7 @@ from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env
 from .references import ref_eval
 from .stability import row_finite
 
-__all__ = ["step_row", "step_batch", "step_row_checked", "reset_row", "fill_obs", "clip_obs", "loop_config",
+__all__ = ["step_row", "step_batch", "step_row_checked", "reset_row", "fill_obs", "clip_obs", "loop_config", "obs_size",
            "step_reward", "reward_weights", "fill_info", "info_dict", "INFO_KEYS", "INFO_FLOAT_KEYS", "N_INFO",
            "design1_law", "design2_law", "control_command", "residual_space_code",
            "RESIDUAL_SPACES", "N_CTRL", "N_CSTATE", "N_CFG", "N_ROW"]
@@ -91,7 +94,8 @@ G_K0 = 11  # read position in the noise block
 G_BASEOBS = 12  # 1: include the base command in the observation
 G_RSPACE = 13  # residual space: 0 spool command, 1 Design 1's virtual input v, 2 Design 1's gain (control_command)
 G_RATEOBS = 14  # 1: the base slot of the observation is Design 1's model force rate, not its command
-N_CFG = 15
+G_ESTOBS = 15  # 1: the observation ends with the online log10(beta / beta_n) estimate
+N_CFG = 16
 #: what the observation's base slot (index 10 of a residual env) shows: ``env.base_obs``
 BASE_OBS = {"command": 0.0, "model_rate": 1.0}
 #: columns of an optional trace log
@@ -139,7 +143,14 @@ def loop_config(cfg: EnvConfig, kind: int = 0, *, residual_scale: float = 0.0, r
     v[G_BASEOBS] = 1.0 if (kind != 0 if base_obs is None else base_obs) else 0.0
     v[G_RSPACE] = residual_space
     v[G_RATEOBS] = BASE_OBS[cfg.base_obs]
+    v[G_ESTOBS] = 1.0 if cfg.beta_estimate else 0.0
     return v
+
+
+def obs_size(cfg: EnvConfig, base_obs: bool) -> int:
+    """Length of the observation of an env with ``cfg``: 10 signals, the base slot of a
+    residual env (``base_obs``), the preview samples, the online beta estimate."""
+    return 10 + (1 if base_obs else 0) + cfg.preview_steps + (1 if cfg.beta_estimate else 0)
 
 
 def reward_weights(cfg: EnvConfig) -> tuple[float, float, float]:
@@ -294,6 +305,9 @@ def fill_obs(s: np.ndarray, p: np.ndarray, r: np.ndarray, cfg: np.ndarray, prev_
     for k in range(int(cfg[G_NPREV])):
         fd, _ = ref_eval(r, t + (k + 1) * cfg[G_DTPREV])
         obs[j] = fd / fs
+        j += 1
+    if cfg[G_ESTOBS] > 0.0:
+        obs[j] = s[X_BRATIO]
         j += 1
     clip_obs(obs, j, clip)
 

@@ -130,7 +130,9 @@ class EnvConfig:
     shows at index 10: ``"command"`` (the base command u_base / u_max, the default) or
     ``"model_rate"`` (Design 1's model force rate of the applied command,
     (beta_n h u - alpha_n g) / force_rate_scale: against the measured force rate it identifies
-    beta / beta_n whatever the rig's size; Design 1 bases only).
+    beta / beta_n whatever the rig's size; Design 1 bases only).  ``beta_estimate``: append
+    the loop's online least-squares estimate log10(beta / beta_n) [-]
+    (:func:`pneumatic_env.laws.beta_ratio_update`; Design 1 bases only) to the observation.
     """
 
     plant: PlantParams = field(default_factory=PlantParams)
@@ -149,9 +151,12 @@ class EnvConfig:
     obs_clip: float = 10.0
     nominal_follows: tuple[str, ...] = ()
     base_obs: str = "command"
+    beta_estimate: bool = False
 
     def __post_init__(self) -> None:
         self._check_follows()
+        if not isinstance(self.beta_estimate, bool):
+            raise ConfigError(f"env.beta_estimate={self.beta_estimate!r}: must be true or false")
         if self.base_obs not in ("command", "model_rate"):
             raise ConfigError(f"env.base_obs={self.base_obs!r}: must be 'command' (u_base / u_max) or 'model_rate' "
                               "(Design 1's model force rate of the applied command / force_rate_scale)")

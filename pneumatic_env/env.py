@@ -288,7 +288,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
             raise ConfigError(f"render_mode={render_mode!r}: must be None or 'rgb_array'")
         self.render_mode = render_mode
         cfg = self.config
-        n_obs = 10 + (1 if self._base_kind else 0) + cfg.preview_steps
+        n_obs = CL.obs_size(cfg, bool(self._base_kind))
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.observation_space = spaces.Box(-cfg.obs_clip, cfg.obs_clip, (n_obs,), np.float32)
         self._s = np.zeros(CL.N_ROW)

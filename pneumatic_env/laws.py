@@ -50,7 +50,8 @@ C_KP = 9  # Design 2 proportional gain [m/N]
 C_KI = 10  # Design 2 integral gain [m/(N s)]
 C_AW = 11  # anti-windup: 1 = conditional integration, 0 = none
 C_UMAX = 12  # controller's spool limit [m]
-N_CTRL = 13
+C_ADAPT = 13  # 1: Design 1 divides its linearizing command by the online beta / beta_n estimate
+N_CTRL = 14
 # ---- controller state cs ------------------------------------------------------------------
 CS_I = 0  # integral of the force error [N s]
 CS_URAW = 1  # last unsaturated command [m]
@@ -58,7 +59,20 @@ CS_SAT = 2  # 1 if the last command saturated
 CS_G = 3  # last g [N/s]
 CS_H = 4  # last h [N/(s m)]
 CS_V = 5  # last outer control v [N/s]
-N_CSTATE = 6
+# the online beta / beta_n estimate (beta_ratio_update), Design 1 only
+CS_EINIT = 6  # 1 once the estimator's filters are initialised
+CS_FF = 7  # low-passed measured force [N] (state-variable filter: its derivative estimate)
+CS_GF = 8  # low-passed alpha_n g [N/s]
+CS_QF = 9  # low-passed model flow rate beta_n h u [N/s]
+CS_SYQ = 10  # forgetting average of y q [(N/s)^2]
+CS_SQQ = 11  # forgetting average of q^2 [(N/s)^2]
+N_CSTATE = 12
+#: the estimator's constants: filter bandwidth [rad/s], forgetting time [s], prior weight [(N/s)^2],
+#: estimate range [-] (docs/residual.md, "The online beta estimate")
+EST_OMEGA = 2.0 * math.pi * 20.0
+EST_TAU = 1.0
+EST_LAMBDA = 2500.0
+EST_MIN, EST_MAX = 0.1, 10.0
 #: residual spaces by name -> code of cfg[G_RSPACE]
 RESIDUAL_SPACES = {"spool": 0, "v": 1, "gain": 2}
 # ---- extra state slots (after the plant's) -------------------------------------------------
@@ -71,7 +85,8 @@ X_URES = K.N_STATE + 5  # residual command [m]
 X_UAPP = K.N_STATE + 6  # applied command [m]
 X_FM = K.N_STATE + 7  # measured force [N]
 X_RMODEL = K.N_STATE + 8  # Design 1's model force rate of the applied command, beta_n h u - alpha_n g [N/s]
-N_ROW = K.N_STATE + 9
+X_BRATIO = K.N_STATE + 9  # log10 of the online estimate of beta / beta_n [-] (beta_ratio_update)
+N_ROW = K.N_STATE + 10
 
 @njit(cache=True, error_model="numpy")
 def design1_law(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: float,
@@ -174,6 +189,18 @@ def _base_command(s: np.ndarray, r: np.ndarray, kind: int, pn: np.ndarray, c: np
 
 
 @njit(cache=True, error_model="numpy")
+def adaptive_gain(s: np.ndarray, c: np.ndarray, cs: np.ndarray) -> float:
+    """1 / theta of the online estimate for an adaptive Design 1 (``c[C_ADAPT]``), else 1.
+
+    theta = 10 ** s[X_BRATIO] is the last period's estimate of beta / beta_n
+    (:func:`beta_ratio_update`); before the estimator's first period it is 1.
+    """
+    if c[C_ADAPT] > 0.0 and cs[CS_EINIT] > 0.0:
+        return 10.0 ** (-s[X_BRATIO])
+    return 1.0
+
+
+@njit(cache=True, error_model="numpy")
 def _clip_finite(x: float, lim: float) -> float:
     """``x`` clipped to +-``lim``; a non-finite ``x`` gives 0 (the base command of the split)."""
     if not math.isfinite(x):
@@ -206,6 +233,10 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
       restores the exact linearization.  ``u_base`` is Design 1's command (kg = 1) at the
       same state, ``u_res = u - u_base``.
 
+    An adaptive Design 1 (``c[C_ADAPT]``, ``design1_adaptive``) multiplies its linearizing
+    command by :func:`adaptive_gain` (1 / the online beta / beta_n estimate) in every space;
+    ``u_base`` is then the adaptive command.
+
     The sum is clipped to +-``umax`` (the plant's spool limit).  A zero action gives exactly
     the base controller's command in both spaces.  With Design 1, ``X_RMODEL`` gets the model's
     force rate of the applied command, ``beta_n h u - alpha_n g`` [N/s] (h, g of this period).
@@ -216,22 +247,34 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
         u = base + res
     elif space == 1 and kind == 1:
         dv = scale * action
-        tot = design1_law_dv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
-                             pn, c, cs, dt, dv)
+        ka = adaptive_gain(s, c, cs)
+        if ka != 1.0:
+            tot = design1_law_kv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
+                                 pn, c, cs, dt, dv, ka)
+        else:
+            tot = design1_law_dv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
+                                 pn, c, cs, dt, dv)
         base = tot
         if dv != 0.0:
-            base = _clip_finite(cs[CS_URAW] - dv / (c[C_BETA_N] * cs[CS_H]), c[C_UMAX])
+            base = _clip_finite(cs[CS_URAW] - ka * dv / (c[C_BETA_N] * cs[CS_H]), c[C_UMAX])
         res = tot - base
         u = tot
     elif space == 2 and kind == 1:
-        kg = math.exp(math.log(scale) * action) if action != 0.0 else 1.0
+        kr = math.exp(math.log(scale) * action) if action != 0.0 else 1.0
+        ka = adaptive_gain(s, c, cs)
+        kg = kr * ka if ka != 1.0 else kr
         tot = design1_law_kv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
                              pn, c, cs, dt, 0.0, kg)
         base = tot
-        if kg != 1.0:
-            base = _clip_finite(cs[CS_URAW] / kg, c[C_UMAX])
+        if kr != 1.0:
+            base = _clip_finite(cs[CS_URAW] / kr, c[C_UMAX])
         res = tot - base
         u = tot
+    elif kind == 1 and c[C_ADAPT] > 0.0:
+        base = design1_law_kv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
+                              pn, c, cs, dt, 0.0, adaptive_gain(s, c, cs))
+        res = scale * action * umax
+        u = base + res
     else:
         base = _base_command(s, r, kind, pn, c, cs, dt)
         res = scale * action * umax
@@ -247,7 +290,51 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
     # on a plant with beta = beta_n, alpha = alpha_n the force rate; the ratio of the measured
     # rate to it identifies beta / beta_n on any geometry (env.base_obs = "model_rate")
     s[X_RMODEL] = c[C_BETA_N] * cs[CS_H] * u - c[C_ALPHA_N] * cs[CS_G] if kind == 1 else 0.0
+    if kind == 1:
+        beta_ratio_update(s, c, cs, u, dt)
     return u
+
+
+@njit(cache=True, error_model="numpy")
+def beta_ratio_update(s: np.ndarray, c: np.ndarray, cs: np.ndarray, u: float, dt: float) -> None:
+    """One control period of the online estimate of beta / beta_n; writes ``s[X_BRATIO]``.
+
+    Design 1's model says the valve moves the force at q = beta_n h u [N/s] (h of this
+    period, u the applied command); the plant's dF/dt + alpha_n g is (beta / beta_n) q plus
+    the alpha mismatch.  Both sides go through the same first-order filter (bandwidth
+    ``EST_OMEGA``; the measured side as the state-variable-filter derivative of the measured
+    force), then a least-squares fit with exponential forgetting (``EST_TAU``) and a prior of
+    1 with weight ``EST_LAMBDA``:
+
+        theta = (<y q> + lambda) / (<q q> + lambda),   s[X_BRATIO] = log10(theta)
+
+    While the command rests (a force hold) both averages decay alike, so the estimate keeps
+    the value of the last excitation instead of forgetting it within a short history.
+    Nothing of it feeds back into the command.
+    """
+    fm = s[X_FM]
+    q = c[C_BETA_N] * cs[CS_H] * u
+    ag = c[C_ALPHA_N] * cs[CS_G]
+    if cs[CS_EINIT] == 0.0:
+        cs[CS_EINIT] = 1.0
+        cs[CS_FF] = fm
+        cs[CS_GF] = ag
+        cs[CS_QF] = q
+    k = EST_OMEGA * dt
+    z = EST_OMEGA * (fm - cs[CS_FF])  # filtered dF_m/dt
+    cs[CS_FF] += k * (fm - cs[CS_FF])
+    cs[CS_GF] += k * (ag - cs[CS_GF])
+    cs[CS_QF] += k * (q - cs[CS_QF])
+    y = z + cs[CS_GF]
+    f = dt / EST_TAU
+    cs[CS_SYQ] += f * (y * cs[CS_QF] - cs[CS_SYQ])
+    cs[CS_SQQ] += f * (cs[CS_QF] * cs[CS_QF] - cs[CS_SQQ])
+    th = (cs[CS_SYQ] + EST_LAMBDA) / (cs[CS_SQQ] + EST_LAMBDA)
+    if not math.isfinite(th) or th < EST_MIN:
+        th = EST_MIN
+    elif th > EST_MAX:
+        th = EST_MAX
+    s[X_BRATIO] = math.log10(th)
 
 
 def residual_space_code(space: str, scale: float, kind: int = 1) -> int:

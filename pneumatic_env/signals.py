@@ -61,6 +61,9 @@ def observation_spec(cfg: Any, base_obs: bool) -> tuple[ObsEntry, ...]:
     for k in range(1, int(cfg.preview_steps) + 1):
         spec.append(ObsEntry(f"force_ref_preview_{k}", "N", fs, 0.0,
                              f"reference F_d(t + {k} preview_dt), preview_dt = {cfg.preview_dt} s"))
+    if getattr(cfg, "beta_estimate", False):
+        spec.append(ObsEntry("beta_ratio_estimate", "-", 1.0, 0.0,
+                             "online least-squares estimate log10(beta / beta_n) (laws.beta_ratio_update)"))
     return tuple(spec)
 
 

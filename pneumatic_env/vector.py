@@ -181,7 +181,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         self._parallel = (n >= PARALLEL_MIN_ENVS) if parallel is None else bool(parallel)
         self._kernel = step_parallel if self._parallel else step_serial
 
-        n_obs = 10 + (1 if self._base_kind else 0) + cfg.preview_steps
+        n_obs = CL.obs_size(cfg, bool(self._base_kind))
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.single_observation_space = spaces.Box(-cfg.obs_clip, cfg.obs_clip, (n_obs,), np.float32)
         self.action_space = batch_space(self.single_action_space, n)

@@ -41,7 +41,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--controllers", default=None,
                         help=f"comma list from {', '.join(CONTROLLER_IDS)} ('none' = valve centred, a "
                              "sanity row; design1_tuned = Design 1 with the preset's tuned gains, "
-                             "configs/tuned/); default design1,design2, with --policy also design1_tuned "
+                             "configs/tuned/; design1_adaptive = design1_tuned with its beta_n corrected online, "
+                             "docs/controllers.md); default design1,design2, with --policy also design1_tuned "
                              "if the preset has tuned gains")
     parser.add_argument("--policy", default=None, metavar="PATH",
                         help="a saved learned policy folder (agents.policy.load_policy) or the name of "

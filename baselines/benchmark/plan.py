@@ -87,7 +87,7 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     window_steps(duration, t_start, cfg.plant.control_period)
     policy = load_policy_arg(args.policy) if args.policy else None
     nominal = nominal_model(path)
-    if "design1_tuned" in ids:
+    if "design1_tuned" in ids or "design1_adaptive" in ids:
         tuned_design1(path, nominal)  # a missing or broken gains file fails here, before any work
     if not ids and policy is None:
         raise ConfigError("nothing to run: give --controllers and/or --policy")

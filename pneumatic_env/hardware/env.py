@@ -102,7 +102,7 @@ class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
         cfg = self.hw.env
         self.config = cfg
         self._base_obs = base is not None  # residual layout (observation_names)
-        n_obs = 10 + (1 if base is not None else 0) + cfg.preview_steps
+        n_obs = CL.obs_size(cfg, base is not None)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.observation_space = spaces.Box(-cfg.obs_clip, cfg.obs_clip, (n_obs,), np.float32)
         self.plant = self.hw.plant
@@ -110,9 +110,9 @@ class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
         self.driver = driver if driver is not None else make_driver(self.hw, nidaqmx_module)
         self.loop = HardwareLoop(self.driver, self.hw, base=base, residual_scale=residual_scale,
                                  residual_space=residual_space)
-        if cfg.base_obs == "model_rate" and self.loop._kind != 1:
-            raise ConfigError("env.base_obs='model_rate' needs the Design 1 base controller (the observation's "
-                              "model force rate is Design 1's)")
+        if (cfg.base_obs == "model_rate" or cfg.beta_estimate) and self.loop._kind != 1:
+            raise ConfigError("env.base_obs='model_rate' and env.beta_estimate need the Design 1 base controller "
+                              "(the model force rate and the beta estimate are Design 1's model's)")
         # the base controller runs in Python (the hardware loop), not in the jitted loop: kind 0
         self._cfg = CL.loop_config(cfg, 0, base_obs=base is not None)
         self._obs = np.zeros(n_obs, dtype=np.float32)
