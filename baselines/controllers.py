@@ -13,9 +13,11 @@ are thin aliases of :func:`make_controller`.
   :data:`baselines.design2.PAPER_KP`, :data:`~baselines.design2.PAPER_KI`);
 * ``"design1_tuned"``: Design 1 with the gains tuned for ``preset``
   (``configs/tuned/design1_<preset>.yaml``, :mod:`baselines.tuned`);
-* ``"design1_adaptive"``: ``design1_tuned`` with ``adaptive=True``: its model's beta_n is
-  corrected online by the loop's least-squares estimate of beta / beta_n
-  (:func:`pneumatic_env.laws.beta_ratio_update`), a classical adaptive controller;
+* ``"design1_adaptive"``: Design 1 with ``adaptive=True`` (its model's beta_n corrected online
+  by the loop's least-squares estimate of beta / beta_n,
+  :func:`pneumatic_env.laws.beta_ratio_update`: a classical adaptive controller) and its own
+  gains tuned for ``preset`` with the adaptation on (``configs/tuned/design1_adaptive_<preset>.yaml``,
+  ``pneumatic-force tune --adaptive``);
 * ``"none"``: :class:`ZeroController` (valve centred, for sanity rows);
 * a :class:`~baselines.design1.Design1` / :class:`~baselines.design2.Design2` instance;
 * a mapping ``{"kind": "design1", "K": [K_1, K_2], ...}`` of gains (how a policy file stores a
@@ -93,8 +95,7 @@ def make_controller(spec: Any, nominal: NominalModel | PlantParams | None = None
         if preset is None:
             raise ConfigError(f"controller {spec!r} needs the preset its gains were tuned for (preset=...)")
         model = nominal if isinstance(nominal, NominalModel) else as_nominal_model(nominal or PlantParams())
-        tuned = tuned_design1(preset, model)
-        return tuned.replace(adaptive=True) if spec == "design1_adaptive" else tuned
+        return tuned_design1(preset, model, adaptive=spec == "design1_adaptive")
     if isinstance(nominal, NominalModel):
         return base_on_nominal(spec, nominal)
     if nominal is not None and not isinstance(nominal, PlantParams):

@@ -22,6 +22,7 @@ import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
 from pneumatic_env import closed_loop as CL
+from pneumatic_env import kernel as K
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 
@@ -152,10 +153,15 @@ class ControllerState:
         self.kind = int(design.kind)  # type: ignore[attr-defined]
         self.cs = np.zeros(CL.N_CSTATE)
         self.dt = float(self.pn[list(PlantParams.__dataclass_fields__).index("control_period")])
+        # an adaptive Design 1 runs the loop's own rule (its online estimate lives in a state row)
+        self.adaptive = self.kind == 1 and bool(self.c[CL.C_ADAPT] > 0)
+        self._s = np.zeros(CL.N_ROW)
+        self._r = np.zeros(1)
 
     def reset(self) -> None:
-        """Clear the integrator."""
+        """Clear the integrator (and an adaptive design's estimate)."""
         self.cs[:] = 0.0
+        self._s[:] = 0.0
 
     def command(self, p_left: float, p_right: float, x: float, v: float, f_ref: float,
                 f_ref_rate: float) -> float:
@@ -165,6 +171,13 @@ class ControllerState:
         vals = (p_left, p_right, x, v, f_ref, f_ref_rate)
         if not all(math.isfinite(float(q)) for q in vals):
             raise ValueError(f"non-finite measurement {vals}")
+        if self.adaptive:
+            s, pn = self._s, self.pn
+            s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF] = p_left, p_right, x, v
+            s[CL.X_FD], s[CL.X_DFD] = f_ref, f_ref_rate
+            s[CL.X_FM] = pn[K.P_SL] * p_left - pn[K.P_SR] * p_right  # the model's areas: all it knows
+            return float(CL.control_command(s, self._r, 0.0, 1, 0, 0.0, pn, self.c, self.cs, self.dt,
+                                            self.c[CL.C_UMAX]))
         if self.kind == 1:
             return float(CL.design1_law(p_left, p_right, x, v, f_ref, f_ref_rate, self.pn, self.c,
                                         self.cs, self.dt))

@@ -134,13 +134,14 @@ def select(scores: Sequence[tuple[float, float]], tolerance: float = WORST_TOLER
 
 # ---- the search ------------------------------------------------------------------------------
 def _evaluate(cands: Sequence[Candidate], nominal: Any, scenarios: Sequence[Any], plants: Sequence[Any],
-              seeds: Sequence[int], progress: bool, base: tuple[np.ndarray, np.ndarray] | None
+              seeds: Sequence[int], progress: bool, base: tuple[np.ndarray, np.ndarray] | None,
+              adaptive: bool = False
               ) -> tuple[list[tuple[float, float]], tuple[np.ndarray, np.ndarray], np.ndarray]:
     ctrls: dict[str, Design1] = {}
     if base is None:
-        ctrls["design1"] = nominal.design1()
+        ctrls["design1"] = nominal.design1()  # the reference is always the paper's Design 1
     for c in cands:
-        ctrls[c.name] = nominal.design1(**c.gains())
+        ctrls[c.name] = nominal.design1(**c.gains(), adaptive=adaptive)
     res = run_classical(ctrls, scenarios, plants, seeds, progress=progress)
     rms = res.rms.mean(axis=2)  # [controller, scenario]
     peak = res.peak.mean(axis=2)
@@ -153,8 +154,12 @@ def _evaluate(cands: Sequence[Candidate], nominal: Any, scenarios: Sequence[Any]
 
 
 def tune(preset: str, n_plants: int, seed: int, scenarios: str = "all", progress: bool = True,
-         log: Any = print) -> dict[str, Any]:
-    """Run the two-stage search (module docstring); return the file's content (not written)."""
+         log: Any = print, adaptive: bool = False) -> dict[str, Any]:
+    """Run the two-stage search (module docstring); return the file's content (not written).
+
+    ``adaptive``: the candidates are ``Design1(adaptive=True)`` (the gains of
+    ``design1_adaptive``); the score stays relative to the paper's Design 1.
+    """
     path = preset_path(preset)
     cfg = load_config(path)
     nominal = nominal_model(path)
@@ -165,12 +170,12 @@ def tune(preset: str, n_plants: int, seed: int, scenarios: str = "all", progress
         f"{len(scs)} scenarios; nominal model {nominal.summary()}")
     t0 = time.time()
     c1 = stage1_grid()
-    s1, base, raw1 = _evaluate(c1, nominal, scs, plants, seeds, progress, None)
+    s1, base, raw1 = _evaluate(c1, nominal, scs, plants, seeds, progress, None, adaptive)
     w1 = select(s1)
     log(f"stage 1: {len(c1)} candidates, best {c1[w1].name}: worst {s1[w1][0]:.3f}, mean {s1[w1][1]:.3f} "
         f"({time.time() - t0:.0f} s)")
     c2 = [c for c in stage2_grid(c1[w1]) if c not in c1]
-    s2, _, raw2 = _evaluate(c2, nominal, scs, plants, seeds, progress, base)
+    s2, _, raw2 = _evaluate(c2, nominal, scs, plants, seeds, progress, base, adaptive)
     cands, scores = c1 + c2, s1 + s2
     raw = np.concatenate([raw1, raw2]) if len(c2) else raw1
     win = select(scores)
@@ -184,7 +189,8 @@ def tune(preset: str, n_plants: int, seed: int, scenarios: str = "all", progress
         "format": TUNED_FORMAT,
         "preset": path.stem,
         "command": ["pneumatic-force", "tune", "--preset", str(preset), "--plants", str(n_plants), "--seed",
-                    str(seed), "--scenarios", scenarios],
+                    str(seed), "--scenarios", scenarios] + (["--adaptive"] if adaptive else []),
+        "adaptive": bool(adaptive),
         "seed": seed, "n_plants": n_plants, "scenarios": scenarios, "n_scenarios": len(scs),
         "nominal": nominal.summary(),
         "procedure": "baselines/tuning.py (docs/benchmark.md, design1_tuned): two-stage grid, worst-row "
@@ -224,7 +230,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"plant and noise seed (default {TUNE_SEED}, the tuning stream)")
     parser.add_argument("--scenarios", default="all", help="benchmark scenario groups or ids (default all)")
     parser.add_argument("--output", "-o", default=None,
-                        help="output YAML (default configs/tuned/design1_<preset>.yaml)")
+                        help="output YAML (default configs/tuned/design1_<preset>.yaml, with --adaptive "
+                             "configs/tuned/design1_adaptive_<preset>.yaml)")
+    parser.add_argument("--adaptive", action="store_true",
+                        help="tune design1_adaptive (Design 1 with the online beta estimate) instead")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -236,11 +245,12 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError(f"--seed={args.seed}: must be >= 0")
     resolve_scenarios(args.scenarios)
     preset_path(args.preset)
-    out = Path(args.output) if args.output else tuned_path(args.preset)
+    adaptive = bool(getattr(args, "adaptive", False))
+    out = Path(args.output) if args.output else tuned_path(args.preset, adaptive)
     if out.exists() and out.is_dir():
         raise ConfigError(f"--output {out}: is a directory")
     data = tune(args.preset, args.plants, args.seed, args.scenarios, progress=not args.no_progress,
-                log=lambda m: print(m, file=sys.stderr))
+                log=lambda m: print(m, file=sys.stderr), adaptive=adaptive)
     write_tuned(data, out)
     print(yaml.safe_dump({k: data[k] for k in ("preset", "gains", "score", "paper_gains_score")}, sort_keys=False))
     print(f"Wrote {out}")

@@ -138,3 +138,22 @@ def test_exact_teacher_is_zero_on_a_plant_equal_to_its_model() -> None:
     assert np.allclose(teacher_action(venv2, "exact"), math.log10(3.0), atol=0.02)
     with pytest.raises(ConfigError, match="teacher"):
         DistillSettings(teacher="oracle")
+
+
+def test_controller_state_runs_the_adaptive_rule() -> None:
+    """ControllerState (Python loops, any env) of design1_adaptive = the jitted loop's command."""
+    from pneumatic_env.env import PneumaticForceEnv
+
+    plant = PlantParams(beta=0.3)
+    ref = Reference("sine", 60.0, 2.0)
+    want = simulate_batch([plant], [ref], [Design1(adaptive=True)], 0.2, [2])[0]
+    env = PneumaticForceEnv("paper_rig")
+    obs, info = env.reset(options={"plant": plant, "reference": ref, "noise_seed": 2})
+    ctrl = Design1(adaptive=True).controller()
+    u = []
+    for _ in range(2000):
+        a = ctrl.action(info)
+        u.append(float(a[0]) * plant.spool_max)
+        obs, _, _, _, info = env.step(a)
+    assert ctrl.adaptive
+    assert np.allclose(np.array(u), want[:, 3], atol=1e-9)

@@ -87,8 +87,9 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     window_steps(duration, t_start, cfg.plant.control_period)
     policy = load_policy_arg(args.policy) if args.policy else None
     nominal = nominal_model(path)
-    if "design1_tuned" in ids or "design1_adaptive" in ids:
-        tuned_design1(path, nominal)  # a missing or broken gains file fails here, before any work
+    for cid in ("design1_tuned", "design1_adaptive"):
+        if cid in ids:  # a missing or broken gains file fails here, before any work
+            tuned_design1(path, nominal, adaptive=cid == "design1_adaptive")
     if not ids and policy is None:
         raise ConfigError("nothing to run: give --controllers and/or --policy")
     if getattr(args, "engine", "local") == "ray" and cfg.nominal_follows:

@@ -174,8 +174,8 @@ def _controller_info(cid: str, obj: Any, plan: BenchmarkPlan) -> dict[str, Any]:
     params = {f.name: _jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.name != "nominal"}
     params["nominal"] = plan.nominal.to_json(plan.config.plant) if plan.nominal is not None else None
     if cid in ("design1_tuned", "design1_adaptive"):
-        t = load_tuned(plan.preset_path)
-        params["tuned_from"] = {"file": str(tuned_path(plan.preset_path)),
+        t = load_tuned(plan.preset_path, cid == "design1_adaptive")
+        params["tuned_from"] = {"file": str(tuned_path(plan.preset_path, cid == "design1_adaptive")),
                                 **{k: t.get(k) for k in ("command", "seed", "n_plants", "scenarios", "score",
                                                          "paper_gains_score")}}
     return {"class": type(obj).__name__, "params": params}
