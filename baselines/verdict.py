@@ -55,6 +55,10 @@ def _pct(x: float | None) -> str:
     return "n/a" if x is None else f"{100 * x:+.1f} %"
 
 
+#: the classical adaptive Design 1: reported beside the policy when the run has it (not a rule)
+ADAPTIVE = "design1_adaptive"
+
+
 def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), policy: str = "policy",
                    design1: str = "design1", tuned: str = "design1_tuned") -> dict[str, Any]:
     """The verdict dict (stored as ``results.json["verdict"]``); see the module docstring.
@@ -126,6 +130,10 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
     if has_tuned:
         overall["rms_change_vs_tuned"] = _change(overall[policy]["rms_mean"], overall[tuned]["rms_mean"])
         overall["peak_change_vs_tuned"] = _change(overall[policy]["peak_mean"], overall[tuned]["peak_mean"])
+    if ADAPTIVE in have and all(ADAPTIVE in by[s] for s in use):
+        # reported, not a rule: the classical adaptive Design 1 beside the policy
+        overall[ADAPTIVE] = {"rms_mean": mean_of(ADAPTIVE, "rms_mean"), "peak_mean": mean_of(ADAPTIVE, "peak_mean")}
+        overall["rms_change_vs_adaptive"] = _change(overall[policy]["rms_mean"], overall[ADAPTIVE]["rms_mean"])
     n = len(use)
     if rules.rms_vs_design1 is not None:
         ch = overall["rms_change_vs_design1"]
@@ -175,7 +183,9 @@ def format_verdict(v: dict[str, Any], markdown: bool = False) -> str:
     tun = f", {tu} {o[tu]['rms_mean']:.3f} N" if tu in o else ""
     lines.append(f"Mean over {o['n_rows']} rows of the mean rms: {pol} {o[pol]['rms_mean']:.3f} N, "
                  f"{d1} {o[d1]['rms_mean']:.3f} N{tun}; change vs {d1} {_pct(o['rms_change_vs_design1'])}"
-                 + (f", vs {tu} {_pct(o['rms_change_vs_tuned'])}" if "rms_change_vs_tuned" in o else ""))
+                 + (f", vs {tu} {_pct(o['rms_change_vs_tuned'])}" if "rms_change_vs_tuned" in o else "")
+                 + (f"; {ADAPTIVE} {o[ADAPTIVE]['rms_mean']:.3f} N (policy vs it "
+                    f"{_pct(o['rms_change_vs_adaptive'])}, reported, not a rule)" if ADAPTIVE in o else ""))
     lines.append("")
     head = ["scenario", f"rms {pol}", f"rms {d1}", "d rms", f"peak {pol}", f"peak {d1}", "d peak",
             f"worst pk {pol}", f"worst pk {d1}", "d worst"]

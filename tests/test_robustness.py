@@ -410,3 +410,15 @@ def test_benchmark_stores_the_verdict(tmp_path: Path) -> None:
     report = (tmp_path / "out" / "report.md").read_text()
     assert "Verdict on the policy" in report and "FAIL" in report
     assert yaml.safe_load(json.dumps(v)) == v
+
+
+def test_verdict_reports_design1_adaptive_beside_the_policy_without_a_rule() -> None:
+    """design1_adaptive rows add an informational comparison; the rules and the result stay the same."""
+    base = {"a": {"policy": (0.6, 3.0, 4.0), "design1": (1.0, 5.0, 6.0), "design1_tuned": (0.8, 4.0, 5.0)},
+            "b": {"policy": (1.2, 6.0, 8.0), "design1": (2.0, 9.0, 10.0), "design1_tuned": (1.5, 8.0, 9.0)}}
+    with_adapt = {s: {**d, "design1_adaptive": (0.5, 3.0, 4.0)} for s, d in base.items()}
+    v0, v1 = policy_verdict(_rows(base)), policy_verdict(_rows(with_adapt))
+    assert v0["passed"] is v1["passed"] is True and _checks(v0) == _checks(v1)
+    assert "rms_change_vs_adaptive" not in v0["overall"]
+    assert v1["overall"]["rms_change_vs_adaptive"] == pytest.approx(1.8 / 1.0 - 1)
+    assert "design1_adaptive 0.500 N" in format_verdict(v1) and "not a rule" in format_verdict(v1)

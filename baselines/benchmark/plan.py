@@ -111,11 +111,14 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
 
 
 def _default_controllers(args: argparse.Namespace) -> str:
-    """``design1,design2``; with ``--policy`` also ``design1_tuned`` when the preset has tuned gains."""
+    """``design1,design2``; with ``--policy`` also ``design1_tuned`` and ``design1_adaptive`` when
+    the preset has their tuned gains (a policy is compared with the best classical controllers)."""
     if getattr(args, "policy", None):
         try:
-            if tuned_path(preset_path(args.preset)).exists():
-                return "design1,design1_tuned,design2"
+            path = preset_path(args.preset)
+            ids = ["design1"] + [c for c, a in (("design1_tuned", False), ("design1_adaptive", True))
+                                 if tuned_path(path, a).exists()]
+            return ",".join(ids + ["design2"])
         except ConfigError:
             pass  # an unknown preset is reported by prepare()
     return "design1,design2"
