@@ -2,13 +2,17 @@
 """Headroom of a beta correction: Design 1 told each plant's true alpha and beta (an oracle).
 
     python benchmarks/oracle_beta.py [--preset wide_full] [--seed 777] [--plants 12] [--scenarios all]
+                                     [--gains-from PRESET]
 
 For every plant drawn from ``--preset`` (benchmark convention: plants from
 ``default_rng(seed)``, noise of plant i from ``seed + i``), the benchmark's batch runner
 compares design1 (paper gains) and design1_tuned on the preset's nominal model with
 oracle variants whose alpha_n, beta_n are the plant's true alpha, beta (what the ``gain``
 residual space can reach with a* = log10(beta_n / beta)): ``orc_paper`` (paper gains),
-``orc_tuned`` (design1_tuned's gains) and three raised-gain variants.  Prints the mean rms over
+``orc_tuned`` (design1_tuned's gains, or those of ``--gains-from``'s preset: e.g. the
+gains a policy trained on ``wide_full`` runs with on a rig) and three raised-gain variants,
+and ``design1_adaptive`` when the preset has its tuned gains.  The nominal model is the
+preset's (its ``nominal:`` block included).  Prints the mean rms over
 all rows, the change vs design1 and design1_tuned, the count of rows worse than design1 (mean
 rms, mean peak, worst peak > 1.1x), then those rows.  Not a controller: the true beta is not
 measurable on a rig.  Quoted in docs/residual.md.
@@ -30,8 +34,8 @@ import numpy as np  # noqa: E402
 
 from baselines.benchmark import draw_plants, noise_seeds, resolve_scenarios, run_classical  # noqa: E402
 from baselines.design1 import PAPER_K  # noqa: E402
-from baselines.nominal import nominal_from_config  # noqa: E402
-from baselines.tuned import load_tuned, tuned_design1  # noqa: E402
+from baselines.nominal import nominal_model  # noqa: E402
+from baselines.tuned import load_tuned, tuned_design1, tuned_path  # noqa: E402
 from pneumatic_env.config import load_config  # noqa: E402
 
 
@@ -42,17 +46,21 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=777)
     ap.add_argument("--plants", type=int, default=12)
     ap.add_argument("--scenarios", default="all")
+    ap.add_argument("--gains-from", default=None, help="take orc_tuned's gains from this preset's tuned file")
     args = ap.parse_args()
     cfg = load_config(args.preset)
-    nom = nominal_from_config(cfg)
+    nom = nominal_model(args.preset)
     plants = draw_plants(cfg, args.plants, args.seed)
     seeds = noise_seeds(args.seed, args.plants)
     sc = resolve_scenarios(args.scenarios)
     t0 = time.time()
-    res = run_classical({"design1": nom.design1(), "tuned": tuned_design1(args.preset, nom)}, sc, plants, seeds)
+    base = {"design1": nom.design1(), "tuned": tuned_design1(args.preset, nom)}
+    if tuned_path(args.preset, adaptive=True).exists():
+        base["design1_adaptive"] = tuned_design1(args.preset, nom, adaptive=True)
+    res = run_classical(base, sc, plants, seeds)
     rms = {c: res.rms[i] for i, c in enumerate(res.controllers)}  # [scenario, plant]
     peak = {c: res.peak[i] for i, c in enumerate(res.controllers)}
-    tg = load_tuned(args.preset)["gains"]
+    tg = load_tuned(args.gains_from or args.preset)["gains"]
     k1, k2 = PAPER_K
     variants = {"orc_paper": {}, "orc_tuned": {"K": tuple(tg["K"]), "kappa_rel": tg.get("kappa_rel", 0.5)},
                 "orc_K1x4": {"K": (4 * k1, k2)}, "orc_K1x8K2x1.5": {"K": (8 * k1, 1.5 * k2)},
