@@ -157,3 +157,18 @@ def test_controller_state_runs_the_adaptive_rule() -> None:
         obs, _, _, _, info = env.step(a)
     assert ctrl.adaptive
     assert np.allclose(np.array(u), want[:, 3], atol=1e-9)
+
+
+def test_hardware_kwargs_carry_the_observation_options_of_a_policy() -> None:
+    """A policy trained with the model-rate slot and the estimate runs on the rig with both."""
+    import dataclasses
+
+    from tests.test_residual_gain import _policy
+
+    pol = _policy()
+    block = pol.env_kwargs["config"]
+    kw = {**pol.env_kwargs, "config": {**block, "env": {**block["env"], "base_obs": "model_rate",
+                                                         "beta_estimate": True}}}
+    hw = dataclasses.replace(pol, env_kwargs=kw).hardware_env_kwargs("emulated")
+    assert hw["base_obs"] == "model_rate" and hw["beta_estimate"] is True
+    assert "base_obs" not in pol.hardware_env_kwargs("emulated") or pol.hardware_env_kwargs("emulated")["base_obs"] == "command"

@@ -26,6 +26,7 @@ import pneumatic_env  # noqa: F401 - registers the ids
 from agents.residual import ResidualForceEnv
 from baselines.design1 import Design1
 from baselines.rollout import simulate
+from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
 from pneumatic_env.env import INFO_KEYS, PneumaticForceEnv
 from pneumatic_env.exceptions import ActionError, ConfigError, HardwareError, SafetyFault
@@ -1044,3 +1045,26 @@ def test_frame_skip_reward_and_render() -> None:
         assert r == pytest.approx(-(info["force_error"] ** 2) / 10.0**2 - 0.5 * a * a, rel=1e-12)
     finally:
         env.close()
+
+
+def test_model_rate_and_beta_estimate_reach_the_hardware_observation() -> None:
+    """env.base_obs='model_rate' and env.beta_estimate run on the rig through the same loop rule:
+    obs[10] is Design 1's model force rate, the last entry the online estimate; a Design 2
+    base is refused for them."""
+    env, _ = fake_env(base="design1", base_obs="model_rate", beta_estimate=True)
+    try:
+        assert env.observation_space.shape == (12,)
+        assert env.observation_names[10] == "model_force_rate" and env.observation_names[-1] == "beta_ratio_estimate"
+        obs, info = env.reset(seed=0, options={"reference": SINE})
+        est = []
+        for _ in range(400):
+            obs, _, _, _, info = env.step(np.zeros(1, np.float32))
+            est.append(float(obs[-1]))
+        s = env.loop.s
+        assert obs[10] == pytest.approx(s[CL.X_RMODEL] / env.config.force_rate_scale, abs=1e-6)
+        assert obs[-1] == pytest.approx(s[CL.X_BRATIO], abs=1e-6) and s[CL.X_RMODEL] != 0.0
+        assert len(set(est)) > 10 and all(math.log10(0.1) <= e <= 1.0 for e in est)
+    finally:
+        env.close()
+    with pytest.raises(ConfigError, match="Design 1"):
+        fake_env(base="design2", beta_estimate=True)
