@@ -212,6 +212,15 @@ class EnvConfig:
         # the corners of the box must be physically possible plants
         lo = {k: v[0] for k, v in checked.items() if k != "load_mode"}
         hi = {k: v[1] for k, v in checked.items() if k != "load_mode"}
+        # and so must every mixed draw of an ordered pair (the Stribeck curve falls from f_s to f_c):
+        # the lowest static friction a draw can give must not fall below the highest Coulomb one
+        if "static_friction" in checked or "coulomb_friction" in checked:
+            fs_lo = lo.get("static_friction", self.plant.static_friction)
+            fc_hi = hi.get("coulomb_friction", self.plant.coulomb_friction)
+            if fs_lo < fc_hi:
+                raise ConfigError(f"randomize: static_friction can be drawn as low as {fs_lo} N and coulomb_friction "
+                                  f"as high as {fc_hi} N, but every plant needs static >= coulomb friction; make "
+                                  "the ranges not overlap")
         try:
             self.plant.replace(**lo)
             self.plant.replace(**hi)

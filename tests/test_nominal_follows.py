@@ -125,3 +125,13 @@ def test_ray_engine_refuses_a_following_preset(tmp_path) -> None:
     with pytest.raises(ConfigError, match="nominal_follows"):
         prepare(args)
     assert not (tmp_path / "o").exists()  # refused before any output
+
+
+def test_overlapping_friction_ranges_are_refused_at_load() -> None:
+    """Found while building wide_geometry: ranges whose corners are valid plants but whose mixed
+    draws are not (static < Coulomb friction) failed at the first reset, not at load."""
+    with pytest.raises(ConfigError, match="static >= coulomb"):
+        config_from_dict({"randomize": {"static_friction": [45.0, 100.0], "coulomb_friction": [25.0, 70.0]}})
+    with pytest.raises(ConfigError, match="static >= coulomb"):
+        config_from_dict({"plant": {"static_friction": 50.0}, "randomize": {"coulomb_friction": [25.0, 55.0]}})
+    config_from_dict({"randomize": {"static_friction": [60.0, 110.0], "coulomb_friction": [25.0, 60.0]}})
