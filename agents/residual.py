@@ -19,7 +19,9 @@ one of three residual spaces (``residual_space``):
 
 The observation is
 PneumaticForce-v0's with the base command ``u_base / u_max`` inserted at index 10 (the value of
-the last control period of the step); ``info`` carries ``u_base``, ``u_residual`` and
+the last control period of the step; with ``env.base_obs = "model_rate"`` Design 1's model
+force rate of the applied command instead, and with ``env.beta_estimate`` the loop's online
+log10(beta / beta_n) estimate appended after the preview); ``info`` carries ``u_base``, ``u_residual`` and
 ``u_applied`` [m].  A zero residual reproduces the base controller exactly.
 
 Registered as ``PneumaticForceResidual-v0`` (``max_episode_steps=2000``: 2 s at 1 ms).
