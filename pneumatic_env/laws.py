@@ -66,13 +66,18 @@ CS_GF = 8  # low-passed alpha_n g [N/s]
 CS_QF = 9  # low-passed model flow rate beta_n h u [N/s]
 CS_SYQ = 10  # forgetting average of y q [(N/s)^2]
 CS_SQQ = 11  # forgetting average of q^2 [(N/s)^2]
-N_CSTATE = 12
+CS_US = 12  # the model valve's spool [m] (the command through the nominal valve dynamics)
+CS_USR = 13  # its rate [m/s]
+CS_EHOLD = 14  # time left [s] in which the fit does not update (after a saturated command)
+N_CSTATE = 15
 #: the estimator's constants: filter bandwidth [rad/s], forgetting time [s], prior weight [(N/s)^2],
 #: estimate range [-] (docs/residual.md, "The online beta estimate")
 EST_OMEGA = 2.0 * math.pi * 20.0
 EST_TAU = 1.0
 EST_LAMBDA = 2500.0
 EST_MIN, EST_MAX = 0.1, 10.0
+#: after a saturated command the fit pauses this long [s] (the spool is still catching up)
+EST_HOLDOFF = 0.02
 #: residual spaces by name -> code of cfg[G_RSPACE]
 RESIDUAL_SPACES = {"spool": 0, "v": 1, "gain": 2}
 # ---- extra state slots (after the plant's) -------------------------------------------------
@@ -291,29 +296,49 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
     # rate to it identifies beta / beta_n on any geometry (env.base_obs = "model_rate")
     s[X_RMODEL] = c[C_BETA_N] * cs[CS_H] * u - c[C_ALPHA_N] * cs[CS_G] if kind == 1 else 0.0
     if kind == 1:
-        beta_ratio_update(s, c, cs, u, dt)
+        beta_ratio_update(s, c, cs, u, dt, pn)
     return u
 
 
 @njit(cache=True, error_model="numpy")
-def beta_ratio_update(s: np.ndarray, c: np.ndarray, cs: np.ndarray, u: float, dt: float) -> None:
+def beta_ratio_update(s: np.ndarray, c: np.ndarray, cs: np.ndarray, u: float, dt: float,
+                      pn: np.ndarray) -> None:
     """One control period of the online estimate of beta / beta_n; writes ``s[X_BRATIO]``.
 
-    Design 1's model says the valve moves the force at q = beta_n h u [N/s] (h of this
-    period, u the applied command); the plant's dF/dt + alpha_n g is (beta / beta_n) q plus
-    the alpha mismatch.  Both sides go through the same first-order filter (bandwidth
-    ``EST_OMEGA``; the measured side as the state-variable-filter derivative of the measured
-    force), then a least-squares fit with exponential forgetting (``EST_TAU``) and a prior of
-    1 with weight ``EST_LAMBDA``:
+    Design 1's model says the valve moves the force at q = beta_n h u_s [N/s] (h of this
+    period, u_s the applied command ``u`` through the *nominal* valve's dynamics, ``pn``'s
+    order, bandwidth and damping: the spool lags the command, and a fit on the command itself
+    reads beta low whenever the command moves faster than the valve); the plant's
+    dF/dt + alpha_n g is (beta / beta_n) q plus the alpha mismatch.  Both sides go through the
+    same first-order filter (bandwidth ``EST_OMEGA``; the measured side as the
+    state-variable-filter derivative of the measured force), then a least-squares fit with
+    exponential forgetting (``EST_TAU``) and a prior of 1 with weight ``EST_LAMBDA``:
 
         theta = (<y q> + lambda) / (<q q> + lambda),   s[X_BRATIO] = log10(theta)
 
-    While the command rests (a force hold) both averages decay alike, so the estimate keeps
-    the value of the last excitation instead of forgetting it within a short history.
-    Nothing of it feeds back into the command.
+    The fit pauses for ``EST_HOLDOFF`` after every saturated command (a saturated valve says
+    nothing about beta h, and the spool is still catching up).  While the command rests (a
+    force hold) both averages decay alike, so the estimate keeps the value of the last
+    excitation instead of forgetting it within a short history.  Nothing of it feeds back into
+    the command unless the controller is adaptive (:func:`adaptive_gain`).
     """
     fm = s[X_FM]
-    q = c[C_BETA_N] * cs[CS_H] * u
+    # the nominal valve: the spool the model expects for this command
+    order = int(pn[K.P_VORD])
+    if order == 0:
+        us = u
+    else:
+        wn = 2.0 * math.pi * pn[K.P_VF]
+        if cs[CS_EINIT] == 0.0:
+            cs[CS_US] = u
+            cs[CS_USR] = 0.0
+        if order == 1:
+            cs[CS_US] += dt * wn * (u - cs[CS_US])
+        else:
+            cs[CS_USR] += dt * (wn * wn * (u - cs[CS_US]) - 2.0 * pn[K.P_VZ] * wn * cs[CS_USR])
+            cs[CS_US] += dt * cs[CS_USR]
+        us = cs[CS_US]
+    q = c[C_BETA_N] * cs[CS_H] * us
     ag = c[C_ALPHA_N] * cs[CS_G]
     if cs[CS_EINIT] == 0.0:
         cs[CS_EINIT] = 1.0
@@ -326,9 +351,14 @@ def beta_ratio_update(s: np.ndarray, c: np.ndarray, cs: np.ndarray, u: float, dt
     cs[CS_GF] += k * (ag - cs[CS_GF])
     cs[CS_QF] += k * (q - cs[CS_QF])
     y = z + cs[CS_GF]
-    f = dt / EST_TAU
-    cs[CS_SYQ] += f * (y * cs[CS_QF] - cs[CS_SYQ])
-    cs[CS_SQQ] += f * (cs[CS_QF] * cs[CS_QF] - cs[CS_SQQ])
+    if cs[CS_SAT] > 0.0:
+        cs[CS_EHOLD] = EST_HOLDOFF
+    if cs[CS_EHOLD] > 0.0:
+        cs[CS_EHOLD] -= dt
+    else:
+        f = dt / EST_TAU
+        cs[CS_SYQ] += f * (y * cs[CS_QF] - cs[CS_SYQ])
+        cs[CS_SQQ] += f * (cs[CS_QF] * cs[CS_QF] - cs[CS_SQQ])
     th = (cs[CS_SYQ] + EST_LAMBDA) / (cs[CS_SQQ] + EST_LAMBDA)
     if not math.isfinite(th) or th < EST_MIN:
         th = EST_MIN

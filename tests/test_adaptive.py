@@ -24,7 +24,7 @@ BETA_N = 0.7023
 
 
 def _feed(ratio: float, seconds: float, q_amp: float, s: np.ndarray, c: np.ndarray, cs: np.ndarray,
-          t0: float = 0.0, dt: float = 1e-4) -> float:
+          t0: float = 0.0, dt: float = 1e-4, pn: np.ndarray | None = None) -> float:
     """Drive the estimator with a plant whose force rate is ``ratio`` x the model's flow term."""
     fm = s[CL.X_FM]
     for k in range(int(round(seconds / dt))):
@@ -35,7 +35,7 @@ def _feed(ratio: float, seconds: float, q_amp: float, s: np.ndarray, c: np.ndarr
         u = q / (c[CL.C_BETA_N] * cs[CL.CS_H])
         fm += ratio * q * dt
         s[CL.X_FM] = fm
-        L.beta_ratio_update(s, c, cs, u, dt)
+        L.beta_ratio_update(s, c, cs, u, dt, PlantParams(valve_order=0).to_array() if pn is None else pn)
     return float(s[CL.X_BRATIO])
 
 
@@ -172,3 +172,20 @@ def test_hardware_kwargs_carry_the_observation_options_of_a_policy() -> None:
     hw = dataclasses.replace(pol, env_kwargs=kw).hardware_env_kwargs("emulated")
     assert hw["base_obs"] == "model_rate" and hw["beta_estimate"] is True
     assert "base_obs" not in pol.hardware_env_kwargs("emulated") or pol.hardware_env_kwargs("emulated")["base_obs"] == "command"
+
+
+@pytest.mark.parametrize("valve_hz, ref", [(30.0, Reference("sine", 40.0, 1.0, offset=-60.0)),
+                                           (60.0, Reference("sine", 90.0, 2.0))])
+def test_a_slow_valve_does_not_run_the_estimate_away(valve_hz: float, ref: Reference) -> None:
+    """Found by the independent review: a fit on the raw command read beta low whenever the
+    command moved faster than the valve (start-up saturation, chatter at a stop), the higher
+    gain made the command chatter more, and theta ran to its 0.1 clip (a +-u_max limit cycle).
+    The fit now sees the command through the nominal valve and pauses after saturation."""
+    plant = PlantParams(valve_frequency=valve_hz, beta=0.6 if valve_hz < 50 else 1.285, initial_position=0.02)
+    plain = Design1(nominal=plant)
+    adaptive = Design1(nominal=plant, adaptive=True)
+    logs = simulate_batch([plant, plant], [ref, ref], [plain, adaptive], 3.0, [5, 5])
+    rms = [float(np.sqrt(np.mean((lg[10000:, 1] - lg[10000:, 2]) ** 2))) for lg in logs]
+    assert rms[1] < 1.2 * rms[0]
+    sat = np.mean(np.abs(logs[1][10000:, 3]) >= plant.spool_max * 0.999)
+    assert sat < 0.01  # no saturated limit cycle
