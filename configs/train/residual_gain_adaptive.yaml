@@ -1,6 +1,6 @@
 # Measured in the fourth round, not shipped (docs/residual.md): a residual on top of the classical
-# design1_adaptive (Design 1 whose beta_n the online estimate corrects; its tuned gains for wide_full,
-# configs/tuned/design1_adaptive_wide_full.yaml, are design1_tuned's), on the wide_geometry rigs, with the
+# design1_adaptive (Design 1 whose beta_n the online estimate corrects, with its tuned gains for wide_full,
+# configs/tuned/design1_adaptive_wide_full.yaml), on the wide_geometry rigs, with the
 # model-rate slot and the estimate in the observation, distilled from the exact teacher (the plant's whole
 # flow gain beta h): a zero action is design1_adaptive.
 #   pneumatic-force distill --config configs/train/residual_gain_adaptive.yaml --teacher exact
@@ -14,7 +14,7 @@ lr_schedule: linear         # 3e-4 -> 0 over the run
 env:
   config: wide_geometry
   base: design1
-  base_gains: {K: [3982.72, 74.9], kappa_rel: 0.5, adaptive: true}   # design1_adaptive on wide_full
+  base_gains: {K: [2844.8, 93.625], kappa_rel: 0.5, adaptive: true}   # design1_adaptive's tuned gains for wide_full
   residual_space: gain
   residual_scale: 10.0       # kg = 10 ** a in [0.1, 10]
   agent_period: 0.001        # s

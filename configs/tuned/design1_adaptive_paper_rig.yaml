@@ -25,228 +25,228 @@ procedure: 'baselines/tuning.py (docs/benchmark.md, design1_tuned): two-stage gr
   0.02, mean rms ratio as tie-break'
 gains:
   K:
-  - 3982.72
+  - 2844.8
   - 74.9
   kappa_rel: 0.5
   h_min: 1000.0
 score:
-  worst_ratio: 1.0065
-  mean_rms_ratio: 0.7458
+  worst_ratio: 1.0145
+  mean_rms_ratio: 0.7462
 paper_gains_score:
-  worst_ratio: 1.0284
-  mean_rms_ratio: 0.7598
+  worst_ratio: 1.0076
+  mean_rms_ratio: 0.7487
 design1_mean_rms_N: 3.0507
 candidates_evaluated: 40
 best_candidates:
-- name: K3982.7_74.9_k0.5
-  worst_ratio: 1.0065
-  mean_rms_ratio: 0.7458
 - name: K2844.8_74.9_k0.5
-  worst_ratio: 1.0065
-  mean_rms_ratio: 0.7461
+  worst_ratio: 1.0145
+  mean_rms_ratio: 0.7462
 - name: K1991.4_74.9_k0.5
-  worst_ratio: 1.0063
-  mean_rms_ratio: 0.747
+  worst_ratio: 1.0144
+  mean_rms_ratio: 0.7462
 - name: K1422.4_74.9_k0.5
-  worst_ratio: 1.0061
-  mean_rms_ratio: 0.7487
-- name: K2844.8_74.9_k0.25
-  worst_ratio: 1.012
-  mean_rms_ratio: 0.7503
+  worst_ratio: 1.0142
+  mean_rms_ratio: 0.7467
+- name: K3982.7_74.9_k0.5
+  worst_ratio: 1.0144
+  mean_rms_ratio: 0.7468
 - name: K711.2_74.9_k0.5
-  worst_ratio: 1.0056
-  mean_rms_ratio: 0.7529
+  worst_ratio: 1.0134
+  mean_rms_ratio: 0.7476
+- name: K355.6_74.9_k0.5
+  worst_ratio: 1.0111
+  mean_rms_ratio: 0.7484
+- name: K177.8_74.9_k0.5
+  worst_ratio: 1.0076
+  mean_rms_ratio: 0.7487
 - name: K1991.4_93.6_k0.5
-  worst_ratio: 0.9953
-  mean_rms_ratio: 0.7543
-- name: K2844.8_93.6_k0.5
-  worst_ratio: 0.9955
-  mean_rms_ratio: 0.7544
+  worst_ratio: 1.0008
+  mean_rms_ratio: 0.7497
 winner_rows:
   sine_75N_1Hz:
-    rms_N: 1.8183
-    peak_N: 7.4226
+    rms_N: 1.8184
+    peak_N: 7.4076
     design1_rms_N: 2.647
     design1_peak_N: 9.4169
   sine_80N_1Hz:
-    rms_N: 1.819
+    rms_N: 1.8193
     peak_N: 7.4172
     design1_rms_N: 2.6923
     design1_peak_N: 9.6397
   sine_85N_1Hz:
-    rms_N: 1.8196
-    peak_N: 7.3671
+    rms_N: 1.82
+    peak_N: 7.382
     design1_rms_N: 2.7222
     design1_peak_N: 9.8326
   sine_90N_1Hz:
-    rms_N: 1.8203
-    peak_N: 7.3244
+    rms_N: 1.8208
+    peak_N: 7.3469
     design1_rms_N: 2.7383
     design1_peak_N: 9.9807
   sine_95N_1Hz:
-    rms_N: 1.8214
-    peak_N: 7.3273
+    rms_N: 1.8221
+    peak_N: 7.3557
     design1_rms_N: 2.7429
     design1_peak_N: 10.0839
   sine_100N_1Hz:
-    rms_N: 1.8231
-    peak_N: 7.3551
+    rms_N: 1.8238
+    peak_N: 7.357
     design1_rms_N: 2.7381
     design1_peak_N: 10.1498
   sine_90N_0.5Hz:
-    rms_N: 1.8364
-    peak_N: 7.3681
+    rms_N: 1.8362
+    peak_N: 7.398
     design1_rms_N: 2.4261
     design1_peak_N: 9.5023
   sine_90N_1.5Hz:
-    rms_N: 1.8245
-    peak_N: 7.5543
+    rms_N: 1.8257
+    peak_N: 7.5319
     design1_rms_N: 2.8121
     design1_peak_N: 10.0173
   sine_90N_2Hz:
-    rms_N: 1.8302
-    peak_N: 7.7379
+    rms_N: 1.832
+    peak_N: 7.708
     design1_rms_N: 2.7873
     design1_peak_N: 9.8092
   sine_90N_2.5Hz:
-    rms_N: 1.838
-    peak_N: 7.7417
+    rms_N: 1.8402
+    peak_N: 7.6894
     design1_rms_N: 2.7433
     design1_peak_N: 10.268
   sine_90N_3Hz:
-    rms_N: 1.8506
-    peak_N: 7.8207
+    rms_N: 1.8527
+    peak_N: 7.8431
     design1_rms_N: 2.7047
     design1_peak_N: 9.8268
   triangle_90N_1Hz:
-    rms_N: 1.8253
-    peak_N: 7.493
+    rms_N: 1.8252
+    peak_N: 7.4781
     design1_rms_N: 2.5423
     design1_peak_N: 9.1676
   tooth_90N_1Hz:
-    rms_N: 16.5884
-    peak_N: 183.5032
+    rms_N: 16.7202
+    peak_N: 183.5107
     design1_rms_N: 16.4804
     design1_peak_N: 184.8259
   sine_90N_4Hz:
-    rms_N: 1.9056
-    peak_N: 8.0819
+    rms_N: 1.9004
+    peak_N: 8.083
     design1_rms_N: 2.9875
     design1_peak_N: 13.2208
   sine_90N_5Hz:
-    rms_N: 2.3321
-    peak_N: 11.3614
+    rms_N: 2.2076
+    peak_N: 10.5917
     design1_rms_N: 4.0546
     design1_peak_N: 15.4063
   sine_20N_1Hz:
-    rms_N: 1.8154
+    rms_N: 1.814
     peak_N: 7.5226
     design1_rms_N: 1.8652
     design1_peak_N: 7.848
   sine_50N_2Hz:
-    rms_N: 1.8233
-    peak_N: 7.7747
+    rms_N: 1.8243
+    peak_N: 7.7597
     design1_rms_N: 2.5232
     design1_peak_N: 9.6432
   sine_150N_1Hz:
-    rms_N: 1.897
-    peak_N: 8.1234
+    rms_N: 1.8941
+    peak_N: 8.0262
     design1_rms_N: 2.7367
     design1_peak_N: 11.5095
   chirp_90N_0.5to5Hz:
-    rms_N: 1.9272
-    peak_N: 8.5265
+    rms_N: 1.9164
+    peak_N: 8.392
     design1_rms_N: 3.0893
     design1_peak_N: 13.8234
   step_up_60N_1.5s:
-    rms_N: 3.5009
-    peak_N: 63.9252
+    rms_N: 3.6014
+    peak_N: 63.9102
     design1_rms_N: 3.6382
     design1_peak_N: 63.8953
   step_down_60N_1.5s:
-    rms_N: 3.4847
-    peak_N: 63.2452
+    rms_N: 3.5786
+    peak_N: 63.2601
     design1_rms_N: 3.6294
     design1_peak_N: 63.3199
   random_80N_3Hz:
-    rms_N: 1.8174
-    peak_N: 7.701
+    rms_N: 1.8179
+    peak_N: 7.7234
     design1_rms_N: 2.094
     design1_peak_N: 8.9265
   random_120N_5Hz:
-    rms_N: 1.8269
-    peak_N: 7.5608
+    rms_N: 1.821
+    peak_N: 7.5235
     design1_rms_N: 2.4197
     design1_peak_N: 9.0453
   stop_right_sine_40N_off60N_1Hz:
-    rms_N: 1.8171
-    peak_N: 7.4937
+    rms_N: 1.8131
+    peak_N: 7.4788
     design1_rms_N: 1.9921
     design1_peak_N: 8.3133
   stop_left_sine_40N_off-60N_1Hz:
-    rms_N: 1.8159
-    peak_N: 7.5394
+    rms_N: 1.8163
+    peak_N: 7.532
     design1_rms_N: 2.0436
     design1_peak_N: 8.7356
   stop_right_sine_90N_off30N_2Hz:
-    rms_N: 2.1374
-    peak_N: 14.128
+    rms_N: 2.1679
+    peak_N: 14.0533
     design1_rms_N: 3.0405
     design1_peak_N: 26.8565
   start_left_sine_90N_1Hz:
-    rms_N: 1.8416
-    peak_N: 7.4326
+    rms_N: 1.8438
+    peak_N: 7.4849
     design1_rms_N: 2.6573
     design1_peak_N: 10.0255
   start_right_sine_90N_0.5Hz:
-    rms_N: 1.8332
-    peak_N: 7.3756
+    rms_N: 1.8329
+    peak_N: 7.4055
     design1_rms_N: 2.3796
     design1_peak_N: 9.5172
   load_const_40N_sine_90N_1Hz:
-    rms_N: 2.0806
-    peak_N: 12.6346
+    rms_N: 2.0876
+    peak_N: 13.2399
     design1_rms_N: 2.7869
     design1_peak_N: 12.3238
   load_const_-40N_sine_90N_1Hz:
-    rms_N: 2.0609
-    peak_N: 13.9434
+    rms_N: 2.0479
+    peak_N: 13.8014
     design1_rms_N: 2.6647
     design1_peak_N: 17.205
   load_sine_30N_2Hz_sine_90N_1Hz:
-    rms_N: 1.8257
-    peak_N: 7.4997
+    rms_N: 1.8267
+    peak_N: 7.4773
     design1_rms_N: 2.666
     design1_peak_N: 9.9732
   spring_2kNpm_sine_90N_1Hz:
-    rms_N: 1.8178
-    peak_N: 7.5147
+    rms_N: 1.8174
+    peak_N: 7.5072
     design1_rms_N: 2.7848
     design1_peak_N: 9.749
   spring_10kNpm_sine_90N_2Hz:
-    rms_N: 1.8242
-    peak_N: 7.4829
+    rms_N: 1.8251
+    peak_N: 7.506
     design1_rms_N: 2.7418
     design1_peak_N: 9.8748
   contact_20kNpm_sine_40N_off60N_1Hz:
-    rms_N: 1.8226
-    peak_N: 7.4788
+    rms_N: 1.8134
+    peak_N: 7.5012
     design1_rms_N: 1.9936
     design1_peak_N: 8.2983
   contact_200kNpm_sine_40N_off60N_2Hz:
-    rms_N: 1.842
-    peak_N: 7.7668
+    rms_N: 1.8152
+    peak_N: 7.5501
     design1_rms_N: 2.3156
     design1_peak_N: 9.221
   motion_50mm_0.5Hz_sine_90N_1Hz:
-    rms_N: 1.8153
-    peak_N: 7.4997
+    rms_N: 1.8144
+    peak_N: 7.4923
     design1_rms_N: 2.4003
     design1_peak_N: 9.2933
   motion_20mm_2Hz_sine_90N_1Hz:
-    rms_N: 1.817
-    peak_N: 7.567
+    rms_N: 1.8169
+    peak_N: 7.5446
     design1_rms_N: 2.5932
     design1_peak_N: 10.1003
-wall_time_s: 73.8
-code_commit: a09afddd35319f612d304fd2350ad1300fd8c352
+wall_time_s: 46.0
+code_commit: 0d4d428fa89b0d1e41baec365babbe3ece6092c1
