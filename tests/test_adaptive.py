@@ -95,7 +95,11 @@ def test_design1_adaptive_id_needs_its_preset() -> None:
     with pytest.raises(ConfigError, match="design1_adaptive"):
         make_controller("design1_adaptive")
     c = make_controller("design1_adaptive", PlantParams(), preset="wide_full")
-    assert c.adaptive and c.K == make_controller("design1_tuned", PlantParams(), preset="wide_full").K
+    from baselines.tuned import load_tuned, tuned_path
+
+    assert tuned_path("wide_full", adaptive=True).name == "design1_adaptive_wide_full.yaml"
+    assert c.adaptive and list(c.K) == load_tuned("wide_full", adaptive=True)["gains"]["K"]
+    assert not make_controller("design1_tuned", PlantParams(), preset="wide_full").adaptive
 
 
 def test_zero_residual_on_the_adaptive_base_is_the_adaptive_controller() -> None:
