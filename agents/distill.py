@@ -124,7 +124,7 @@ def teacher_action(venv: Any, teacher: str = "beta") -> np.ndarray:
         _exact_gain(venv._s, venv._p, venv._c, venv._cs, lg)
     else:
         lg = np.log(venv._c[:, CL.C_BETA_N] / venv._s[:, K.S_BETA_T])
-    adapt = (venv._c[:, CL.C_ADAPT] > 0) & (venv._cs[:, CL.CS_EINIT] > 0)
+    adapt = (venv._c[:, CL.C_ADAPT] > 0) & (venv._cs[:, CL.CS_ETIME] >= CL.EST_WARMUP)  # laws.adaptive_gain
     lg = lg + np.where(adapt, venv._s[:, CL.X_BRATIO] * math.log(10.0), 0.0)  # minus log(ka)
     return np.clip(lg / math.log(venv.residual_scale), -1.0, 1.0)
 

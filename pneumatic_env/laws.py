@@ -69,15 +69,19 @@ CS_SQQ = 11  # forgetting average of q^2 [(N/s)^2]
 CS_US = 12  # the model valve's spool [m] (the command through the nominal valve dynamics)
 CS_USR = 13  # its rate [m/s]
 CS_EHOLD = 14  # time left [s] in which the fit does not update (after a saturated command)
-N_CSTATE = 15
+CS_ETIME = 15  # time [s] the fit has updated so far (the adaptive design waits for EST_WARMUP of it)
+N_CSTATE = 16
 #: the estimator's constants: filter bandwidth [rad/s], forgetting time [s], prior weight [(N/s)^2],
 #: estimate range [-] (docs/residual.md, "The online beta estimate")
 EST_OMEGA = 2.0 * math.pi * 20.0
 EST_TAU = 1.0
 EST_LAMBDA = 2500.0
 EST_MIN, EST_MAX = 0.1, 10.0
-#: after a saturated command the fit pauses this long [s] (the spool is still catching up)
+#: after a saturated command the fit pauses this long [s]: the spool is still catching up and the
+#: 20 Hz filters still carry the saturated interval (2.5 of their 8 ms time constants)
 EST_HOLDOFF = 0.02
+#: an adaptive Design 1 uses the estimate once the fit has updated this long [s]
+EST_WARMUP = 0.2
 #: residual spaces by name -> code of cfg[G_RSPACE]
 RESIDUAL_SPACES = {"spool": 0, "v": 1, "gain": 2}
 # ---- extra state slots (after the plant's) -------------------------------------------------
@@ -198,9 +202,12 @@ def adaptive_gain(s: np.ndarray, c: np.ndarray, cs: np.ndarray) -> float:
     """1 / theta of the online estimate for an adaptive Design 1 (``c[C_ADAPT]``), else 1.
 
     theta = 10 ** s[X_BRATIO] is the last period's estimate of beta / beta_n
-    (:func:`beta_ratio_update`); before the estimator's first period it is 1.
+    (:func:`beta_ratio_update`); until the fit has updated for ``EST_WARMUP`` (unsaturated
+    periods only) the factor is 1: a few milliseconds of start-up data must not set the gain,
+    or a low first reading raises the gain, the command saturates, the fit pauses and the low
+    reading stays.
     """
-    if c[C_ADAPT] > 0.0 and cs[CS_EINIT] > 0.0:
+    if c[C_ADAPT] > 0.0 and cs[CS_ETIME] >= EST_WARMUP:
         return 10.0 ** (-s[X_BRATIO])
     return 1.0
 
@@ -317,7 +324,7 @@ def beta_ratio_update(s: np.ndarray, c: np.ndarray, cs: np.ndarray, u: float, dt
         theta = (<y q> + lambda) / (<q q> + lambda),   s[X_BRATIO] = log10(theta)
 
     The fit pauses for ``EST_HOLDOFF`` after every saturated command (a saturated valve says
-    nothing about beta h, and the spool is still catching up).  While the command rests (a
+    nothing about beta h, the spool is still catching up and the filters still carry it).  While the command rests (a
     force hold) both averages decay alike, so the estimate keeps the value of the last
     excitation instead of forgetting it within a short history.  Nothing of it feeds back into
     the command unless the controller is adaptive (:func:`adaptive_gain`).
@@ -356,6 +363,7 @@ def beta_ratio_update(s: np.ndarray, c: np.ndarray, cs: np.ndarray, u: float, dt
     if cs[CS_EHOLD] > 0.0:
         cs[CS_EHOLD] -= dt
     else:
+        cs[CS_ETIME] += dt
         f = dt / EST_TAU
         cs[CS_SYQ] += f * (y * cs[CS_QF] - cs[CS_SYQ])
         cs[CS_SQQ] += f * (cs[CS_QF] * cs[CS_QF] - cs[CS_SQQ])

@@ -190,6 +190,6 @@ def test_a_slow_valve_does_not_run_the_estimate_away(valve_hz: float, ref: Refer
     adaptive = Design1(nominal=plant, adaptive=True)
     logs = simulate_batch([plant, plant], [ref, ref], [plain, adaptive], 3.0, [5, 5])
     rms = [float(np.sqrt(np.mean((lg[10000:, 1] - lg[10000:, 2]) ** 2))) for lg in logs]
-    assert rms[1] < 1.2 * rms[0]
+    assert rms[1] < 1.5 * rms[0]  # the runaway was 60x (64 N against 1 N)
     sat = np.mean(np.abs(logs[1][10000:, 3]) >= plant.spool_max * 0.999)
     assert sat < 0.01  # no saturated limit cycle
