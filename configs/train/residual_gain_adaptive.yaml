@@ -14,7 +14,7 @@ lr_schedule: linear         # 3e-4 -> 0 over the run
 env:
   config: wide_geometry
   base: design1
-  base_gains: {K: [2844.8, 93.625], kappa_rel: 0.5, adaptive: true}   # design1_adaptive's tuned gains for wide_full
+  base_gains: {K: [1991.36, 93.625], kappa_rel: 0.5, adaptive: true}   # design1_adaptive's tuned gains for wide_full
   residual_space: gain
   residual_scale: 10.0       # kg = 10 ** a in [0.1, 10]
   agent_period: 0.001        # s

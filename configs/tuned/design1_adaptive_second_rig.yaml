@@ -25,228 +25,228 @@ procedure: 'baselines/tuning.py (docs/benchmark.md, design1_tuned): two-stage gr
   0.02, mean rms ratio as tie-break'
 gains:
   K:
-  - 355.6
+  - 1422.4
   - 74.9
   kappa_rel: 0.25
   h_min: 1000.0
 score:
-  worst_ratio: 0.9775
-  mean_rms_ratio: 0.7766
+  worst_ratio: 0.9773
+  mean_rms_ratio: 0.7743
 paper_gains_score:
-  worst_ratio: 0.9777
-  mean_rms_ratio: 0.7785
+  worst_ratio: 0.9776
+  mean_rms_ratio: 0.7792
 design1_mean_rms_N: 3.5875
 candidates_evaluated: 40
 best_candidates:
-- name: K355.6_74.9_k0.25
-  worst_ratio: 0.9775
-  mean_rms_ratio: 0.7766
-- name: K497.8_74.9_k0.5
-  worst_ratio: 0.9802
-  mean_rms_ratio: 0.7785
+- name: K1422.4_74.9_k0.25
+  worst_ratio: 0.9773
+  mean_rms_ratio: 0.7743
+- name: K995.7_74.9_k0.5
+  worst_ratio: 0.9893
+  mean_rms_ratio: 0.7777
+- name: K1422.4_74.9_k0.5
+  worst_ratio: 0.9969
+  mean_rms_ratio: 0.7777
+- name: K711.2_74.9_k0.5
+  worst_ratio: 0.9841
+  mean_rms_ratio: 0.7779
 - name: K355.6_74.9_k0.5
   worst_ratio: 0.9775
-  mean_rms_ratio: 0.7785
+  mean_rms_ratio: 0.7786
 - name: K177.8_74.9_k0.5
-  worst_ratio: 0.9777
-  mean_rms_ratio: 0.7785
-- name: K248.9_74.9_k0.5
   worst_ratio: 0.9776
-  mean_rms_ratio: 0.7785
-- name: K711.2_74.9_k0.5
-  worst_ratio: 0.9844
-  mean_rms_ratio: 0.7787
-- name: K1422.4_74.9_k0.5
-  worst_ratio: 0.9974
-  mean_rms_ratio: 0.779
-- name: K497.8_59.9_k0.5
-  worst_ratio: 0.9886
-  mean_rms_ratio: 0.7807
+  mean_rms_ratio: 0.7792
+- name: K1422.4_59.9_k0.5
+  worst_ratio: 0.9948
+  mean_rms_ratio: 0.7804
+- name: K995.7_59.9_k0.5
+  worst_ratio: 0.9924
+  mean_rms_ratio: 0.7805
 winner_rows:
   sine_75N_1Hz:
-    rms_N: 2.2876
-    peak_N: 9.4307
+    rms_N: 2.2873
+    peak_N: 9.4675
     design1_rms_N: 2.7691
     design1_peak_N: 10.699
   sine_80N_1Hz:
-    rms_N: 2.2905
-    peak_N: 9.6425
+    rms_N: 2.2907
+    peak_N: 9.6303
     design1_rms_N: 2.8728
     design1_peak_N: 11.0692
   sine_85N_1Hz:
-    rms_N: 2.2915
-    peak_N: 9.5969
+    rms_N: 2.2912
+    peak_N: 9.5356
     design1_rms_N: 2.9688
     design1_peak_N: 11.4468
   sine_90N_1Hz:
-    rms_N: 2.2922
-    peak_N: 9.5635
+    rms_N: 2.2914
+    peak_N: 9.49
     design1_rms_N: 3.062
     design1_peak_N: 11.6773
   sine_95N_1Hz:
-    rms_N: 2.2928
-    peak_N: 9.5669
+    rms_N: 2.2916
+    peak_N: 9.4811
     design1_rms_N: 3.1521
     design1_peak_N: 11.8956
   sine_100N_1Hz:
-    rms_N: 2.2939
-    peak_N: 9.5581
+    rms_N: 2.2921
+    peak_N: 9.4722
     design1_rms_N: 3.2361
     design1_peak_N: 12.0648
   sine_90N_0.5Hz:
-    rms_N: 2.2885
+    rms_N: 2.2881
     peak_N: 9.4832
     design1_rms_N: 2.6466
     design1_peak_N: 10.3369
   sine_90N_1.5Hz:
-    rms_N: 2.2993
-    peak_N: 9.2336
+    rms_N: 2.2976
+    peak_N: 9.2867
     design1_rms_N: 3.2514
     design1_peak_N: 11.2037
   sine_90N_2Hz:
-    rms_N: 2.3088
-    peak_N: 9.4024
+    rms_N: 2.3047
+    peak_N: 9.5372
     design1_rms_N: 3.2771
     design1_peak_N: 11.6295
   sine_90N_2.5Hz:
-    rms_N: 2.3219
-    peak_N: 9.4169
+    rms_N: 2.3135
+    peak_N: 9.5103
     design1_rms_N: 3.2139
     design1_peak_N: 11.0008
   sine_90N_3Hz:
-    rms_N: 2.342
-    peak_N: 9.9109
+    rms_N: 2.3306
+    peak_N: 9.9074
     design1_rms_N: 3.1337
     design1_peak_N: 11.3843
   triangle_90N_1Hz:
-    rms_N: 2.2992
-    peak_N: 9.5981
+    rms_N: 2.3006
+    peak_N: 9.5735
     design1_rms_N: 2.9078
     design1_peak_N: 11.1319
   tooth_90N_1Hz:
-    rms_N: 17.7237
-    peak_N: 184.3157
+    rms_N: 17.8266
+    peak_N: 184.5364
     design1_rms_N: 18.3895
     design1_peak_N: 182.2926
   sine_90N_4Hz:
-    rms_N: 2.4021
-    peak_N: 10.408
+    rms_N: 2.3907
+    peak_N: 10.126
     design1_rms_N: 2.9602
     design1_peak_N: 11.1818
   sine_90N_5Hz:
-    rms_N: 2.5069
-    peak_N: 10.1333
+    rms_N: 2.5052
+    peak_N: 10.2983
     design1_rms_N: 2.8595
     design1_peak_N: 11.3788
   sine_20N_1Hz:
-    rms_N: 2.2864
-    peak_N: 9.4178
+    rms_N: 2.2859
+    peak_N: 9.4668
     design1_rms_N: 2.339
     design1_peak_N: 9.6028
   sine_50N_2Hz:
-    rms_N: 2.2949
-    peak_N: 9.3032
+    rms_N: 2.2907
+    peak_N: 9.4381
     design1_rms_N: 2.9585
     design1_peak_N: 11.1991
   sine_150N_1Hz:
-    rms_N: 2.3043
-    peak_N: 9.4409
+    rms_N: 2.2995
+    peak_N: 9.3541
     design1_rms_N: 3.5353
     design1_peak_N: 12.4154
   chirp_90N_0.5to5Hz:
-    rms_N: 2.3818
-    peak_N: 9.9672
+    rms_N: 2.3722
+    peak_N: 9.9427
     design1_rms_N: 3.0595
     design1_peak_N: 11.5404
   step_up_60N_1.5s:
-    rms_N: 4.1509
-    peak_N: 64.9071
+    rms_N: 4.1797
+    peak_N: 64.9438
     design1_rms_N: 5.0344
     design1_peak_N: 64.9193
   step_down_60N_1.5s:
-    rms_N: 4.3066
-    peak_N: 64.2082
+    rms_N: 4.1364
+    peak_N: 64.1591
     design1_rms_N: 5.0145
     design1_peak_N: 64.4166
   random_80N_3Hz:
-    rms_N: 2.2884
-    peak_N: 9.5072
+    rms_N: 2.2875
+    peak_N: 9.5562
     design1_rms_N: 2.551
     design1_peak_N: 9.6571
   random_120N_5Hz:
-    rms_N: 2.298
-    peak_N: 9.4282
+    rms_N: 2.2979
+    peak_N: 9.465
     design1_rms_N: 2.8933
     design1_peak_N: 11.4899
   stop_right_sine_40N_off60N_1Hz:
-    rms_N: 2.2954
-    peak_N: 9.5441
+    rms_N: 2.2949
+    peak_N: 9.4996
     design1_rms_N: 2.7555
     design1_peak_N: 11.1445
   stop_left_sine_40N_off-60N_1Hz:
-    rms_N: 2.2921
-    peak_N: 9.4005
+    rms_N: 2.2939
+    peak_N: 9.498
     design1_rms_N: 2.6908
     design1_peak_N: 10.9496
   stop_right_sine_90N_off30N_2Hz:
-    rms_N: 2.504
-    peak_N: 14.135
+    rms_N: 2.4384
+    peak_N: 13.6499
     design1_rms_N: 3.8678
     design1_peak_N: 14.1143
   start_left_sine_90N_1Hz:
-    rms_N: 2.3402
-    peak_N: 9.635
+    rms_N: 2.311
+    peak_N: 9.402
     design1_rms_N: 3.7296
     design1_peak_N: 12.8053
   start_right_sine_90N_0.5Hz:
-    rms_N: 2.3048
-    peak_N: 9.52
+    rms_N: 2.2954
+    peak_N: 9.4464
     design1_rms_N: 3.032
     design1_peak_N: 11.0837
   load_const_40N_sine_90N_1Hz:
-    rms_N: 2.4311
-    peak_N: 14.2643
+    rms_N: 2.4164
+    peak_N: 13.9946
     design1_rms_N: 3.4456
     design1_peak_N: 14.9432
   load_const_-40N_sine_90N_1Hz:
-    rms_N: 2.4553
-    peak_N: 13.9486
+    rms_N: 2.4088
+    peak_N: 13.7524
     design1_rms_N: 3.7875
     design1_peak_N: 14.5469
   load_sine_30N_2Hz_sine_90N_1Hz:
-    rms_N: 2.3006
-    peak_N: 9.593
+    rms_N: 2.2972
+    peak_N: 9.5194
     design1_rms_N: 3.1641
     design1_peak_N: 11.4586
   spring_2kNpm_sine_90N_1Hz:
-    rms_N: 2.2922
-    peak_N: 9.4164
+    rms_N: 2.2911
+    peak_N: 9.3796
     design1_rms_N: 3.1215
     design1_peak_N: 11.4689
   spring_10kNpm_sine_90N_2Hz:
-    rms_N: 2.3176
-    peak_N: 9.3224
+    rms_N: 2.3066
+    peak_N: 9.4916
     design1_rms_N: 3.2284
     design1_peak_N: 11.3722
   contact_20kNpm_sine_40N_off60N_1Hz:
-    rms_N: 2.2862
-    peak_N: 9.4383
+    rms_N: 2.2932
+    peak_N: 9.4751
     design1_rms_N: 2.4806
     design1_peak_N: 10.1641
   contact_200kNpm_sine_40N_off60N_2Hz:
-    rms_N: 2.292
-    peak_N: 9.3573
+    rms_N: 2.3189
+    peak_N: 9.8735
     design1_rms_N: 2.8164
     design1_peak_N: 10.9995
   motion_50mm_0.5Hz_sine_90N_1Hz:
-    rms_N: 2.2897
+    rms_N: 2.2879
     peak_N: 9.4777
     design1_rms_N: 3.0644
     design1_peak_N: 11.7982
   motion_20mm_2Hz_sine_90N_1Hz:
-    rms_N: 2.3339
-    peak_N: 9.2491
+    rms_N: 2.3063
+    peak_N: 9.3796
     design1_rms_N: 3.467
     design1_peak_N: 13.0202
-wall_time_s: 49.4
-code_commit: 0d4d428fa89b0d1e41baec365babbe3ece6092c1
+wall_time_s: 51.1
+code_commit: fcda8934183d83b5d6afa46a3d23a09aedf73aa1
