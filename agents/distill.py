@@ -53,6 +53,7 @@ from agents.policy import LoadedPolicy, feature_map, save_policy
 from agents.residual import ResidualForceVectorEnv
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
+from pneumatic_env import laws as L
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.seeds import TRAINING_SEED_LIMIT
 
@@ -124,9 +125,15 @@ def teacher_action(venv: Any, teacher: str = "beta") -> np.ndarray:
         _exact_gain(venv._s, venv._p, venv._c, venv._cs, lg)
     else:
         lg = np.log(venv._c[:, CL.C_BETA_N] / venv._s[:, K.S_BETA_T])
-    adapt = (venv._c[:, CL.C_ADAPT] > 0) & (venv._cs[:, CL.CS_ETIME] >= CL.EST_WARMUP)  # laws.adaptive_gain
-    lg = lg + np.where(adapt, venv._s[:, CL.X_BRATIO] * math.log(10.0), 0.0)  # minus log(ka)
+    _minus_log_adaptive(venv._s, venv._c, venv._cs, lg)
     return np.clip(lg / math.log(venv.residual_scale), -1.0, 1.0)
+
+
+@njit(cache=True)
+def _minus_log_adaptive(S: np.ndarray, C: np.ndarray, CS: np.ndarray, out: np.ndarray) -> None:
+    """out[i] -= log(ka_i): the base's own factor (:func:`pneumatic_env.laws.adaptive_gain`, 1 if not adaptive)."""
+    for i in range(S.shape[0]):
+        out[i] -= math.log(L.adaptive_gain(S[i], C[i], CS[i]))
 
 
 class _Student:

@@ -138,7 +138,7 @@ class FeatureObservation(gym.ObservationWrapper):
     def __init__(self, env: gym.Env, preview_steps: int) -> None:
         super().__init__(env)
         n = int(env.observation_space.shape[0])
-        extra = int(bool(getattr(env.unwrapped, "config", None) is not None and env.unwrapped.config.beta_estimate))
+        extra = int(getattr(getattr(env.unwrapped, "config", None), "beta_estimate", False))
         self.matrix = feature_map(n, preview_steps, extra).astype(np.float32)
         bound = float(np.abs(self.matrix).sum(axis=1).max() * np.max(env.observation_space.high))
         self.observation_space = gym.spaces.Box(-bound, bound, (n,), np.float32)

@@ -30,6 +30,7 @@ __all__ = [
     "flow",
     "fbar",
     "derivatives",
+    "valve_rates",
     "rk4_period",
     "measure",
     "force_h",
@@ -278,20 +279,14 @@ def _rhs(x: float, v: float, pl: float, pr: float, z: float, sp: float, spr: flo
         dx = v
         dv = (force - ffr - fload + fstop) / p[P_M]
     # valve spool
-    order = int(p[P_VORD])
     umax = p[P_UMAX]
     dsp = 0.0
     dspr = 0.0
-    if order == 0:
+    if int(p[P_VORD]) == 0:
         spool = u_cmd
     else:
         spool = sp
-        wn = _TWO_PI * p[P_VF]
-        if order == 1:
-            dsp = wn * (u_cmd - spool)
-        else:
-            dsp = spr
-            dspr = wn * wn * (u_cmd - spool) - 2.0 * p[P_VZ] * wn * spr
+        dsp, dspr = valve_rates(u_cmd, spool, spr, p)
     if spool > umax:
         spool = umax
     elif spool < -umax:
@@ -304,6 +299,18 @@ def _rhs(x: float, v: float, pl: float, pr: float, z: float, sp: float, spr: flo
     dpl = -alpha * pl * p[P_SL] * v / vl + k * fl / vl
     dpr = alpha * pr * p[P_SR] * v / vr + k * fr / vr
     return dx, dv, dpl, dpr, dz, dsp, dspr
+
+
+@njit(cache=True, error_model="numpy")
+def valve_rates(u_cmd: float, spool: float, spool_rate: float, p: np.ndarray) -> tuple[float, float]:
+    """(d spool/dt [m/s], d spool_rate/dt [m/s^2]) of the valve of ``p`` (order 1 or 2; eq. of
+    docs/model.md): first order wn (u - x), second order wn^2 (u - x) - 2 zeta wn x'.  Also the
+    nominal valve of the loop's online estimate (:func:`pneumatic_env.laws.beta_ratio_update`).
+    """
+    wn = _TWO_PI * p[P_VF]
+    if int(p[P_VORD]) == 1:
+        return wn * (u_cmd - spool), 0.0
+    return spool_rate, wn * wn * (u_cmd - spool) - 2.0 * p[P_VZ] * wn * spool_rate
 
 
 @njit(cache=True, error_model="numpy")

@@ -190,6 +190,10 @@ def _saturate_and_integrate(u: float, e: float, c: np.ndarray, cs: np.ndarray, d
 def _base_command(s: np.ndarray, r: np.ndarray, kind: int, pn: np.ndarray, c: np.ndarray,
                   cs: np.ndarray, dt: float) -> float:
     if kind == 1:
+        ka = adaptive_gain(s, c, cs)
+        if ka != 1.0:
+            return design1_law_kv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
+                                  pn, c, cs, dt, 0.0, ka)
         return design1_law(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
                            pn, c, cs, dt)
     if kind == 2:
@@ -274,7 +278,7 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
     elif space == 2 and kind == 1:
         kr = math.exp(math.log(scale) * action) if action != 0.0 else 1.0
         ka = adaptive_gain(s, c, cs)
-        kg = kr * ka if ka != 1.0 else kr
+        kg = kr * ka
         tot = design1_law_kv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
                              pn, c, cs, dt, 0.0, kg)
         base = tot
@@ -282,11 +286,6 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
             base = _clip_finite(cs[CS_URAW] / kr, c[C_UMAX])
         res = tot - base
         u = tot
-    elif kind == 1 and c[C_ADAPT] > 0.0:
-        base = design1_law_kv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
-                              pn, c, cs, dt, 0.0, adaptive_gain(s, c, cs))
-        res = scale * action * umax
-        u = base + res
     else:
         base = _base_command(s, r, kind, pn, c, cs, dt)
         res = scale * action * umax
@@ -335,14 +334,14 @@ def beta_ratio_update(s: np.ndarray, c: np.ndarray, cs: np.ndarray, u: float, dt
     if order == 0:
         us = u
     else:
-        wn = 2.0 * math.pi * pn[K.P_VF]
         if cs[CS_EINIT] == 0.0:
             cs[CS_US] = u
             cs[CS_USR] = 0.0
+        dsp, dspr = K.valve_rates(u, cs[CS_US], cs[CS_USR], pn)  # the kernel's valve, semi-implicit Euler
         if order == 1:
-            cs[CS_US] += dt * wn * (u - cs[CS_US])
+            cs[CS_US] += dt * dsp
         else:
-            cs[CS_USR] += dt * (wn * wn * (u - cs[CS_US]) - 2.0 * pn[K.P_VZ] * wn * cs[CS_USR])
+            cs[CS_USR] += dt * dspr
             cs[CS_US] += dt * cs[CS_USR]
         us = cs[CS_US]
     q = c[C_BETA_N] * cs[CS_H] * us
