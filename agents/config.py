@@ -109,6 +109,7 @@ class PolicySection:
     zero_init: bool = True
     history_frames: int = 1
     history_stride: int = 1
+    preview_features: str = "difference"  # or "increments" (agents.policy.feature_map)
 
 
 @dataclass(frozen=True)
@@ -266,6 +267,10 @@ def _check_details(cfg: TrainConfig) -> None:
         if isinstance(default, int | float) and not isinstance(default, bool) and not is_num \
                 and not (key == "train_freq" and isinstance(val, list)):
             raise ConfigError(f"algo_kwargs.{key}={val!r}: must be a number")
+    if cfg.policy.preview_features not in ("difference", "increments"):
+        raise ConfigError(f"policy.preview_features={cfg.policy.preview_features!r}: must be 'difference' "
+                          "(preview minus the current reference) or 'increments' (each preview sample minus "
+                          "the one before)")
     try:
         check_history(cfg.policy.history_frames, cfg.policy.history_stride)
     except ConfigError as exc:

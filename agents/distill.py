@@ -49,12 +49,13 @@ from tqdm.auto import tqdm
 
 from agents.config import env_kwargs_of, load_train_config
 from agents.history import History
-from agents.policy import LoadedPolicy, feature_map, save_policy
+from agents.policy import OBS_PREVIEW0, OBS_REF, LoadedPolicy, feature_map, save_policy
 from agents.residual import ResidualForceVectorEnv
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
 from pneumatic_env import laws as L
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.references import next_jump
 from pneumatic_env.seeds import TRAINING_SEED_LIMIT
 
 __all__ = ["DistillSettings", "teacher_action", "collect", "fit", "distill"]
@@ -74,7 +75,7 @@ class DistillSettings:
     keep_every: int = 2  # record every k-th agent step (neighbouring steps are nearly equal)
     seed: int = 0
     steps: int | None = None  # agent steps per episode; None: the config's env.max_episode_steps
-    teacher: str = "beta"  # "beta": a* from beta(t) only; "exact": the plant's whole flow gain beta h
+    teacher: str = "beta"  # gain space: "beta" (a* from beta(t)), "exact" (beta h); v space: "anticipate"
 
     def __post_init__(self) -> None:
         for name in ("rounds", "episodes", "n_envs", "epochs", "batch_size", "keep_every"):
@@ -91,35 +92,63 @@ class DistillSettings:
             raise ConfigError(f"distill teacher={self.teacher!r}: must be one of {list(TEACHERS)}")
 
 
-#: the teachers (module docstring): what the privileged gain correction knows
-TEACHERS = ("beta", "exact")
-
+#: the teachers (module docstring) and the residual space each one acts in
+TEACHERS = {"beta": "gain", "exact": "gain", "anticipate": "v"}
 
 @njit(cache=True)
-def _exact_gain(S: np.ndarray, P: np.ndarray, C: np.ndarray, CS: np.ndarray, out: np.ndarray) -> None:
-    """log of beta_n h_n / (beta(t) h) per row: the factor that makes the model's flow gain the plant's.
+def _anticipate(S: np.ndarray, P: np.ndarray, R: np.ndarray, horizon: float, period: float,
+                out: np.ndarray) -> None:
+    """The anticipation teacher's action per row (module docstring): push toward a jump ahead.
 
-    h_n: Design 1's model h at the measured state (``CS_H``, floored by h_min), h: the true
-    plant's at the true state, both for the direction of the last raw command.
+    The next jump J [N] of the reference within ``horizon`` [s] (the policy's preview), at
+    time-to-go t_j [s], is met half-way: the force starts to move toward the new level at the
+    full spool stroke when t_j <= T = lag + |J| / (2 R), so that the error at the jump is
+    about |J| / 2 on either side instead of |J| after it.  R [N/s] is the true plant's force
+    rate at full stroke toward the jump, relative to the reference's own rate, at the current
+    state: beta h(d) u_max - d alpha g - d dF_d/dt (d = sgn J; h, g of eqs. 9-10 from the true
+    pressures, position and velocity); lag [s] is the valve's (2 zeta / omega for a second-order
+    valve, 1 / omega for a first-order one).  The action is d in the agent period that starts
+    the push and after it, d times the fraction of the period past T in the period before
+    (a v residual's effect on the force is its integral over the period), 0 without a jump ahead
+    or with R <= 0.  It is also 0 once the measured force is already |J| / 2 or more beyond
+    the current reference toward the jump: a push that started early (the student's, in the
+    DAgger rounds) is held there instead of running on, so the student learns to stop too.
     """
     for i in range(S.shape[0]):
-        d = 1.0 if CS[i, CL.CS_URAW] >= 0.0 else -1.0
-        h = K.force_h(S[i, K.S_PL], S[i, K.S_PR], S[i, K.S_X], d, P[i])
-        hn = CS[i, CL.CS_H]
-        if h > 1e-9 and hn > 0.0:
-            out[i] = math.log(C[i, CL.C_BETA_N] * hn / (S[i, K.S_BETA_T] * h))
-        else:
-            out[i] = math.log(C[i, CL.C_BETA_N] / S[i, K.S_BETA_T])
+        out[i] = 0.0
+        jump, tj, dfd = next_jump(R[i], S[i, K.S_T], horizon)
+        if jump == 0.0:
+            continue
+        d = 1.0 if jump > 0.0 else -1.0
+        p = P[i]
+        h = K.force_h(S[i, K.S_PL], S[i, K.S_PR], S[i, K.S_X], d, p)
+        g = K.force_g(S[i, K.S_PL], S[i, K.S_PR], S[i, K.S_X], S[i, K.S_V], p)
+        rate = S[i, K.S_BETA_T] * h * p[K.P_UMAX] - d * S[i, K.S_ALPHA_T] * g - d * dfd
+        # already half-way (the force moved early, e.g. a student's push): hold, do not overshoot
+        if rate > 0.0 and d * S[i, L.X_ERR] < 0.5 * abs(jump):
+            wn = 2.0 * math.pi * p[K.P_VF]
+            lag = 2.0 * p[K.P_VZ] / wn if int(p[K.P_VORD]) == 2 else 1.0 / wn
+            frac = (lag + abs(jump) / (2.0 * rate) - tj + period) / period
+            out[i] = d * min(1.0, max(0.0, frac))
 
 
 def teacher_action(venv: Any, teacher: str = "beta") -> np.ndarray:
-    """a* of every sub-env of a gain-space residual vector env, shape (N,), in [-1, 1].
+    """a* of every sub-env of a residual vector env, shape (N,), in [-1, 1].
+
+    ``"anticipate"`` (v space): :func:`_anticipate` over the env's ``jump_preview`` horizon
+    (if set, else its reference preview's), so the student can see every jump it acts on.
 
     ``"beta"``: log(beta_n / beta(t)) / log(scale).  ``"exact"``: log(beta_n h_n / (beta(t)
     h)) / log(scale), the whole flow-gain mismatch (beta, dead volumes, the model's state).
     On an adaptive base (``design1_adaptive``) the action is the correction on top of its
     own online factor: log(ka) is subtracted.
     """
+    if teacher == "anticipate":
+        out = np.empty(venv.num_envs)
+        cfg = venv.config
+        horizon = cfg.jump_preview if cfg.jump_preview > 0 else cfg.preview_steps * cfg.preview_dt
+        _anticipate(venv._s, venv._p, venv._r, horizon, float(venv.agent_period), out)
+        return out
     if teacher == "exact":
         lg = np.empty(venv.num_envs)
         _exact_gain(venv._s, venv._p, venv._c, venv._cs, lg)
@@ -151,6 +180,10 @@ class _Student:
         self.net = torch.nn.Sequential(*layers)
         self.mean = np.zeros(n_in)
         self.var = np.ones(n_in)
+        # (reference index, preview indices) per history frame: the preview features are scaled
+        # by the reference's own spread (see fit)
+        self.preview_groups: list[tuple[int, np.ndarray]] = []
+        self.unit_scaled = np.zeros(0, dtype=int)  # features already in [0, 1]: mean 0, variance 1
         self.clip = 10.0
         self.eps = 1e-8
 
@@ -206,9 +239,23 @@ def collect(venv: Any, fmap: np.ndarray, frames: int, stride: int, steps: int, e
 
 def fit(student: _Student, x: np.ndarray, y: np.ndarray, epochs: int, batch_size: int, lr: float,
         rng: np.random.Generator) -> float:
-    """Fit the student to (x, y) by mean squared error; set its normalisation from x; return the last epoch's loss."""
+    """Fit the student to (x, y) by mean squared error; set its normalisation from x; return the last epoch's loss.
+
+    Every feature is standardised by its own mean and variance over the data, except the
+    reference preview's: those are centred on 0 and scaled by the spread of the reference
+    itself (``student.preview_groups``; the next jump's size ``env.jump_preview`` too), and the
+    next jump's time to go / horizon, already in [0, 1], is left as it is
+    (``student.unit_scaled``).  Such an entry is mostly 0 (or 1) with rare other values, so
+    its own variance is tiny and every jump above a few tens of N would sit at the clip (10
+    standard deviations): the student could not tell a 60 N step from a 300 N drop.
+    """
     student.mean = x.mean(axis=0).astype(np.float64)
     student.var = x.var(axis=0).astype(np.float64)
+    for ref, prev in student.preview_groups:
+        student.mean[prev] = 0.0
+        student.var[prev] = student.var[ref]
+    student.mean[student.unit_scaled] = 0.0
+    student.var[student.unit_scaled] = 1.0
     xn = torch.from_numpy(student.normalise(x))
     yt = torch.from_numpy(y.astype(np.float32))[:, None]
     opt = torch.optim.Adam(student.net.parameters(), lr=lr)
@@ -254,11 +301,12 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     ``output/distill.json`` (settings, per-round statistics, wall time); returns the summary.
     """
     cfg = load_train_config(config)
-    if cfg.env.residual_space != "gain" or cfg.env.base != "design1":
-        raise ConfigError(f"{config}: distill needs env.residual_space 'gain' on base design1 "
-                          f"(got {cfg.env.residual_space!r} on {cfg.env.base!r}): the teacher's action "
-                          "log(beta_n / beta) / log(scale) is defined in the gain space only")
     s = settings
+    space = TEACHERS[s.teacher]
+    if cfg.env.residual_space != space or cfg.env.base != "design1":
+        raise ConfigError(f"{config}: the {s.teacher!r} teacher needs env.residual_space {space!r} on base design1 "
+                          f"(got {cfg.env.residual_space!r} on {cfg.env.base!r}); the gain teachers (beta, exact) "
+                          "act in the gain space, the anticipation teacher in the v space")
     if s.seed + s.n_envs > TRAINING_SEED_LIMIT:
         raise ConfigError(f"distill seed {s.seed} + n_envs {s.n_envs} must stay below the training-seed limit "
                           f"{TRAINING_SEED_LIMIT} (pneumatic_env.seeds)")
@@ -271,8 +319,15 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     venv = ResidualForceVectorEnv(num_envs=s.n_envs, max_episode_steps=None, **kw)
     venv.reset(seed=[s.seed + i for i in range(s.n_envs)])
     fmap = feature_map(int(venv.single_observation_space.shape[0]), int(kw.get("preview_steps", 0)),
-                       int(venv.config.beta_estimate))
+                       CL.extra_entries(venv.config), cfg.policy.preview_features == "increments")
     student = _Student(fmap.shape[0] * frames, list(cfg.policy.net_arch), cfg.policy.activation, s.seed)
+    n_feat, n_prev = fmap.shape[0], int(kw.get("preview_steps", 0))
+    jump = venv.config.jump_preview > 0  # the last two entries: the next jump J / force_scale, its time / horizon
+    own = np.concatenate([OBS_PREVIEW0 + np.arange(n_prev), [n_feat - 2] if jump else []]).astype(int)
+    if own.size:
+        student.preview_groups = [(f * n_feat + OBS_REF, f * n_feat + own) for f in range(frames)]
+    if jump:
+        student.unit_scaled = np.array([f * n_feat + n_feat - 1 for f in range(frames)])
     rng = np.random.default_rng(s.seed)
     t0 = time.time()
     xs: list[np.ndarray] = []

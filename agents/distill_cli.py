@@ -1,4 +1,4 @@
-"""``pneumatic-force distill``: a gain-space residual policy distilled from the beta teacher.
+"""``pneumatic-force distill``: a residual policy distilled from a privileged teacher (DAgger).
 
 A light module (argument parsing only) so that ``pneumatic-force --help`` does not load numba,
 torch or the envs; the work is :func:`agents.distill.distill` (procedure in its docstring and
@@ -16,9 +16,9 @@ __all__ = ["add_arguments", "main"]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``pneumatic-force distill``."""
     parser.add_argument("--config", default="residual_gain",
-                        help="training config (name in configs/train/ or a YAML path) with env.residual_space "
-                             "'gain' on design1; its policy block gives the network and the history "
-                             "(default residual_gain)")
+                        help="training config (name in configs/train/ or a YAML path) on design1, with "
+                             "env.residual_space 'gain' (teachers beta, exact) or 'v' (teacher anticipate); its "
+                             "policy block gives the network and the history (default residual_gain)")
     parser.add_argument("-o", "--output", "--out", dest="out", default="runs/residual_distill",
                         help="output folder of the policy (must be new or empty; default runs/residual_distill)")
     parser.add_argument("--rounds", type=int, default=4, help="DAgger rounds after the teacher's (default 4)")
@@ -29,9 +29,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="agent steps per episode (default: the config's env.max_episode_steps)")
     parser.add_argument("--noise", type=float, default=0.1, help="std of the exploration noise on a [-] (default 0.1)")
     parser.add_argument("--seed", type=int, default=0, help="first training plant seed (plants seed + i; default 0)")
-    parser.add_argument("--teacher", choices=["beta", "exact"], default="beta",
-                        help="beta: the correction of beta(t) only (default); exact: of the plant's whole flow "
-                             "gain beta h (dead volumes and the model's state included)")
+    parser.add_argument("--teacher", choices=["beta", "exact", "anticipate"], default="beta",
+                        help="gain space: beta, the correction of beta(t) only (default); exact, of the plant's "
+                             "whole flow gain beta h (dead volumes and the model's state included).  v space: "
+                             "anticipate, push toward a jump of the reference seen in the preview so that the "
+                             "error is split around it")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

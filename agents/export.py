@@ -38,12 +38,14 @@ def _linear_layers(seq: Any) -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
 
 
 def export_sb3(model: Any, vecnormalize: Any, env_kwargs: Mapping[str, Any],
-               meta: Mapping[str, Any] | None = None, history: tuple[int, int] = (1, 1)) -> LoadedPolicy:
+               meta: Mapping[str, Any] | None = None, history: tuple[int, int] = (1, 1),
+               increments: bool = False) -> LoadedPolicy:
     """Export a stable-baselines3 PPO/SAC model (MlpPolicy) to a :class:`LoadedPolicy`.
 
     ``vecnormalize``: the ``VecNormalize`` wrapper used in training (or ``None`` for no
     normalisation); ``env_kwargs``: what :class:`~agents.residual.ResidualForceEnv` takes;
-    ``history``: (frames, stride) of the observation history the model was trained on.
+    ``history``: (frames, stride) of the observation history the model was trained on;
+    ``increments``: its preview features (:func:`agents.policy.feature_map`).
     """
     frames, stride = history
     n_in = int(model.observation_space.shape[0])
@@ -53,7 +55,7 @@ def export_sb3(model: Any, vecnormalize: Any, env_kwargs: Mapping[str, Any],
     if env_kwargs.get("task") == "position":  # no preview samples: the identity
         fmap = np.eye(n_obs)
     else:
-        fmap = feature_map(n_obs, int(env_kwargs.get("preview_steps", 0)), estimate_entries(env_kwargs))
+        fmap = feature_map(n_obs, int(env_kwargs.get("preview_steps", 0)), estimate_entries(env_kwargs), increments)
     if vecnormalize is not None and getattr(vecnormalize, "norm_obs", False):
         mean = np.asarray(vecnormalize.obs_rms.mean, dtype=np.float64)
         var = np.asarray(vecnormalize.obs_rms.var, dtype=np.float64)

@@ -55,6 +55,7 @@ import numpy as np
 from agents.checkpoints import atomic_write
 from agents.history import History, check_history
 from agents.residual import ResidualForceEnv, ResidualForceVectorEnv
+from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv
@@ -86,14 +87,17 @@ OBS_PREVIEW0 = 11
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # SAC's clamp of its log_std head
 
 
-def feature_map(n_obs: int, preview_steps: int, extra: int = 0) -> np.ndarray:
+def feature_map(n_obs: int, preview_steps: int, extra: int = 0, increments: bool = False) -> np.ndarray:
     """Return the fixed linear feature map (n_obs, n_obs) applied to a residual env observation.
 
     The identity, except rows ``11 .. 11 + preview_steps - 1``: preview sample minus the
     current reference (both / force_scale), so a reference about to change (a tooth drop, a
     triangle's turn) shows as a clear signal instead of a small difference of two large
-    numbers.  ``extra``: entries after the preview (1 with ``env.beta_estimate``), passed as
-    they are.
+    numbers.  ``increments`` (the training config's ``policy.preview_features: increments``):
+    preview sample k minus sample k - 1 instead (the first one minus the current reference),
+    so that a jump of the reference is one large entry at its time slot and a smooth
+    reference gives small ones.  ``extra``: entries after the preview (1 with
+    ``env.beta_estimate``), passed as they are.
     """
     if n_obs != OBS_PREVIEW0 + preview_steps + extra:
         raise PolicyLoadError(
@@ -102,17 +106,21 @@ def feature_map(n_obs: int, preview_steps: int, extra: int = 0) -> np.ndarray:
         )
     a = np.eye(n_obs)
     for k in range(preview_steps):
-        a[OBS_PREVIEW0 + k, OBS_REF] = -1.0
+        a[OBS_PREVIEW0 + k, OBS_PREVIEW0 + k - 1 if increments and k > 0 else OBS_REF] = -1.0
     return a
 
 
 def estimate_entries(env_kwargs: Mapping[str, Any]) -> int:
-    """1 if a policy's env (``env_kwargs``) appends the online beta estimate, else 0."""
-    if env_kwargs.get("beta_estimate") is not None:
-        return int(bool(env_kwargs["beta_estimate"]))
+    """Entries a policy's env (``env_kwargs``) appends after the preview: 1 for the online
+    beta estimate, 2 for the rate limits (``pneumatic_env.closed_loop.extra_entries``)."""
     block = env_kwargs.get("config")
-    env = block.get("env") if isinstance(block, Mapping) else None
-    return int(bool((env or {}).get("beta_estimate", False)))
+    env = (block.get("env") if isinstance(block, Mapping) else None) or {}
+
+    def flag(name: str) -> bool:
+        return bool(env_kwargs[name]) if env_kwargs.get(name) is not None else bool(env.get(name, False))
+
+    jp = env_kwargs["jump_preview"] if env_kwargs.get("jump_preview") is not None else env.get("jump_preview", 0.0)
+    return (1 if flag("beta_estimate") else 0) + (2 if flag("rate_limits") else 0) + (2 if float(jp) > 0 else 0)
 
 
 def config_block(cfg: Any) -> dict[str, Any]:
@@ -135,11 +143,12 @@ def config_block(cfg: Any) -> dict[str, Any]:
 class FeatureObservation(gym.ObservationWrapper):
     """Applies :func:`feature_map` to the residual env's observation (float32 Box)."""
 
-    def __init__(self, env: gym.Env, preview_steps: int) -> None:
+    def __init__(self, env: gym.Env, preview_steps: int, increments: bool = False) -> None:
         super().__init__(env)
         n = int(env.observation_space.shape[0])
-        extra = int(getattr(getattr(env.unwrapped, "config", None), "beta_estimate", False))
-        self.matrix = feature_map(n, preview_steps, extra).astype(np.float32)
+        cfg = getattr(env.unwrapped, "config", None)
+        extra = CL.extra_entries(cfg) if cfg is not None else 0
+        self.matrix = feature_map(n, preview_steps, extra, increments).astype(np.float32)
         bound = float(np.abs(self.matrix).sum(axis=1).max() * np.max(env.observation_space.high))
         self.observation_space = gym.spaces.Box(-bound, bound, (n,), np.float32)
 
@@ -152,8 +161,9 @@ def make_residual_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | No
                       features: bool = False, nominal: Any = None) -> gym.Env:
     """Build a :class:`agents.residual.ResidualForceEnv` from a policy's ``env_kwargs``.
 
-    ``features=True`` wraps it in :class:`FeatureObservation` (what the network was trained
-    on; :meth:`LoadedPolicy.predict` expects the *raw* observation and applies the map itself).
+    ``features=True`` wraps it in :class:`FeatureObservation` with the default preview
+    features (``difference``; :meth:`LoadedPolicy.predict` expects the *raw* observation and
+    applies the policy's own stored map itself).
     """
     kw = dict(env_kwargs)
     if kw.pop("task", "force") == "position":  # PneumaticPositionResidual-v0 (agents.position_residual)
@@ -312,7 +322,7 @@ class LoadedPolicy:
         return ResidualForceVectorEnv(num_envs, nominal=nominal, **{**self.env_kwargs, **kwargs})
 
     #: EnvConfig fields that shape the observation the policy reads (scales, clip, preview)
-    _OBS_FIELDS = ("base_obs", "beta_estimate", "preview_steps", "preview_dt", "force_scale", "force_rate_scale", "integral_scale",
+    _OBS_FIELDS = ("base_obs", "beta_estimate", "rate_limits", "jump_preview", "preview_steps", "preview_dt", "force_scale", "force_rate_scale", "integral_scale",
                    "pressure_scale", "velocity_scale", "obs_clip")
 
     def hardware_env_kwargs(self, config: Any = None) -> dict[str, Any]:

@@ -100,8 +100,9 @@ def residual_setup(env: Any, config: Any, base: Any, residual_scale: float, agen
     cfg = residual_config(config, agent_period, residual_scale, residual_space, **overrides)
     env.base_controller = make_base_controller(base, cfg.plant if nominal is None else nominal)
     env._base_kind = int(env.base_controller.kind)
-    if (cfg.base_obs == "model_rate" or cfg.beta_estimate) and env._base_kind != 1:
-        raise ConfigError("env.base_obs='model_rate' and env.beta_estimate need the Design 1 base controller "
+    if (cfg.base_obs == "model_rate" or cfg.beta_estimate or cfg.rate_limits) and env._base_kind != 1:
+        raise ConfigError("env.base_obs='model_rate', env.beta_estimate and env.rate_limits need the Design 1 "
+                          "base controller "
                           "(Design 2 has no model force rate)")
     env._space = CL.residual_space_code(residual_space, residual_scale, env._base_kind)
     env.residual_scale = float(residual_scale)

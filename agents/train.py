@@ -104,6 +104,7 @@ from agents.history import History
 from agents.policy import feature_map, make_residual_env, save_policy
 from agents.residual import ResidualForceVectorEnv
 from agents.sb3_vec import make_sb3_vec_env
+from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.references import Reference
 
@@ -139,7 +140,8 @@ def _make_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
         raw = DummyVecEnv([factory] * cfg.n_envs)
     probe = make_residual_env(env_kwargs).unwrapped.config
     return _TrainingWrapper(raw, int(env_kwargs.get("preview_steps", 0)), cfg.reward, float(probe.force_scale),
-                            (cfg.policy.history_frames, cfg.policy.history_stride), int(probe.beta_estimate))
+                            (cfg.policy.history_frames, cfg.policy.history_stride), CL.extra_entries(probe),
+                            cfg.policy.preview_features == "increments")
 
 
 class _TrainingWrapper(VecEnvWrapper):
@@ -157,10 +159,11 @@ class _TrainingWrapper(VecEnvWrapper):
     """
 
     def __init__(self, venv: Any, preview_steps: int, reward: RewardSection, force_scale: float,
-                 history: tuple[int, int] = (1, 1), extra: int = 0) -> None:
+                 history: tuple[int, int] = (1, 1), extra: int = 0, increments: bool = False) -> None:
         n = int(venv.observation_space.shape[0])
-        # extra: entries after the preview (1: the online beta estimate, env.beta_estimate)
-        self.matrix = feature_map(n, preview_steps, extra).astype(np.float32)
+        # extra: entries after the preview (1: the online beta estimate, env.beta_estimate);
+        # increments: the policy's preview_features (agents.policy.feature_map)
+        self.matrix = feature_map(n, preview_steps, extra, increments).astype(np.float32)
         bound = float(np.abs(self.matrix).sum(axis=1).max() * np.max(venv.observation_space.high))
         self.history = History(venv.num_envs, n, *history)
         w = self.history.width
@@ -301,7 +304,8 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
 
     def export(m: Any) -> Any:
         return export_sb3(m, m.get_vec_normalize_env(), env_kwargs, meta,
-                          (cfg.policy.history_frames, cfg.policy.history_stride))
+                          (cfg.policy.history_frames, cfg.policy.history_stride),
+                          increments=cfg.policy.preview_features == "increments")
 
     v = cfg.validation
     val_plants = draw_plants(env_kwargs["config"], v.n_plants, v.plant_seed)

@@ -113,5 +113,5 @@ def make_training_env(config: str | Path = "residual_ppo", features: bool = True
     if reward:
         env = TrainingReward(env, cfg.reward.kind, cfg.reward.scale, cfg.reward.action_rate_penalty)
     if features:
-        env = FeatureObservation(env, int(kw.get("preview_steps", 0)))
+        env = FeatureObservation(env, int(kw.get("preview_steps", 0)), cfg.policy.preview_features == "increments")
     return env

@@ -10,7 +10,7 @@ the help stays fast:
 * ``benchmark``  the paper benchmark, tables and figures (:mod:`baselines.benchmark`)
 * ``tune``       retune Design 1's gains for a preset (:mod:`baselines.tuning`)
 * ``train``      train a residual policy with stable-baselines3 (:mod:`agents.train_cli`)
-* ``distill``    a gain-space residual distilled from the beta teacher (:mod:`agents.distill_cli`)
+* ``distill``    a residual distilled from a privileged teacher (beta, exact, anticipate) (:mod:`agents.distill_cli`)
 * ``sweep``      a resumable hyperparameter sweep of a training config (:mod:`agents.sweep`)
 * ``hardware``   sensor read-out and a first safe run on a rig (:mod:`pneumatic_env.hardware.cli`)
 * ``freqresp``   Bode plot of the nonlinear plant, open or closed loop (:mod:`baselines.freqresp`)
@@ -32,7 +32,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "synthesize": ("baselines.synthesize_cli", "synthesise LMI gains, print K, P, poles, plot D-region"),
     "tune": ("baselines.tuning", "retune Design 1's gains for a preset (the benchmark's design1_tuned)"),
     "train": ("agents.train_cli", "train a residual policy (stable-baselines3)"),
-    "distill": ("agents.distill_cli", "distill a gain-space residual policy from the beta teacher (DAgger)"),
+    "distill": ("agents.distill_cli", "distill a residual policy from a privileged teacher (DAgger)"),
     "sweep": ("agents.sweep", "hyperparameter sweep of a training config, resumable (local or Ray)"),
     "hardware": ("pneumatic_env.hardware.cli", "sensor read-out and a first safe run on a rig (emulated or NI-DAQmx)"),
     "freqresp": ("baselines.freqresp", "frequency response (Bode) of the nonlinear plant, open or closed loop"),

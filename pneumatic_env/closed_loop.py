@@ -56,7 +56,9 @@ from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env
     X_FM,
     X_BRATIO,
     X_IERR,
+    X_RDN,
     X_RMODEL,
+    X_RUP,
     X_UAPP,
     X_UBASE,
     X_URES,
@@ -69,11 +71,11 @@ from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env
     design2_law,
     residual_space_code,
 )
-from .references import ref_eval
+from .references import next_jump, ref_eval
 from .stability import row_finite
 
 __all__ = ["step_row", "step_batch", "step_row_checked", "reset_row", "fill_obs", "clip_obs", "loop_config", "obs_size",
-           "step_reward", "reward_weights", "fill_info", "info_dict", "INFO_KEYS", "INFO_FLOAT_KEYS", "N_INFO",
+           "step_reward", "reward_weights", "fill_info", "info_dict", "INFO_KEYS", "INFO_FLOAT_KEYS", "N_INFO", "extra_entries",
            "design1_law", "design2_law", "control_command", "residual_space_code",
            "RESIDUAL_SPACES", "N_CTRL", "N_CSTATE", "N_CFG", "N_ROW"]
 
@@ -94,7 +96,9 @@ G_BASEOBS = 12  # 1: include the base command in the observation
 G_RSPACE = 13  # residual space: 0 spool command, 1 Design 1's virtual input v, 2 Design 1's gain (control_command)
 G_RATEOBS = 14  # 1: the base slot of the observation is Design 1's model force rate, not its command
 G_ESTOBS = 15  # 1: the observation ends with the online log10(beta / beta_n) estimate
-N_CFG = 16
+G_RLIMOBS = 16  # 1: ... then with the corrected model's full-stroke force rates up and down (env.rate_limits)
+G_JUMPH = 17  # > 0: ... then with the next jump of the reference within this horizon [s] (env.jump_preview)
+N_CFG = 18
 #: what the observation's base slot (index 10 of a residual env) shows: ``env.base_obs``
 BASE_OBS = {"command": 0.0, "model_rate": 1.0}
 #: columns of an optional trace log
@@ -143,13 +147,20 @@ def loop_config(cfg: EnvConfig, kind: int = 0, *, residual_scale: float = 0.0, r
     v[G_RSPACE] = residual_space
     v[G_RATEOBS] = BASE_OBS[cfg.base_obs]
     v[G_ESTOBS] = 1.0 if cfg.beta_estimate else 0.0
+    v[G_RLIMOBS] = 1.0 if cfg.rate_limits else 0.0
+    v[G_JUMPH] = cfg.jump_preview
     return v
 
 
 def obs_size(cfg: EnvConfig, base_obs: bool) -> int:
     """Length of the observation of an env with ``cfg``: 10 signals, the base slot of a
-    residual env (``base_obs``), the preview samples, the online beta estimate."""
-    return 10 + (1 if base_obs else 0) + cfg.preview_steps + (1 if cfg.beta_estimate else 0)
+    residual env (``base_obs``), the preview samples, then :func:`extra_entries`."""
+    return 10 + (1 if base_obs else 0) + cfg.preview_steps + extra_entries(cfg)
+
+
+def extra_entries(cfg: EnvConfig) -> int:
+    """Entries after the preview: 1 for the online beta estimate, 2 for the rate limits, 2 for the next jump."""
+    return (1 if cfg.beta_estimate else 0) + (2 if cfg.rate_limits else 0) + (2 if cfg.jump_preview > 0 else 0)
 
 
 def reward_weights(cfg: EnvConfig) -> tuple[float, float, float]:
@@ -308,6 +319,15 @@ def fill_obs(s: np.ndarray, p: np.ndarray, r: np.ndarray, cfg: np.ndarray, prev_
     if cfg[G_ESTOBS] > 0.0:
         obs[j] = s[X_BRATIO]
         j += 1
+    if cfg[G_RLIMOBS] > 0.0:
+        obs[j] = s[X_RUP] / cfg[G_DS]
+        obs[j + 1] = s[X_RDN] / cfg[G_DS]
+        j += 2
+    if cfg[G_JUMPH] > 0.0:
+        jump, tj, _ = next_jump(r, t, cfg[G_JUMPH])
+        obs[j] = jump / fs
+        obs[j + 1] = tj / cfg[G_JUMPH]
+        j += 2
     clip_obs(obs, j, clip)
 
 

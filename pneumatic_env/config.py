@@ -133,6 +133,13 @@ class EnvConfig:
     beta / beta_n whatever the rig's size; Design 1 bases only).  ``beta_estimate``: append
     the loop's online least-squares estimate log10(beta / beta_n) [-]
     (:func:`pneumatic_env.laws.beta_ratio_update`; Design 1 bases only) to the observation.
+    ``rate_limits``: append the force rates [N/s] that the model, corrected by that estimate,
+    predicts at full spool stroke toward more force and toward less, at the measured state,
+    theta beta_n h_n(+-1) u_max -+ alpha_n g, / force_rate_scale (Design 1 bases only): how
+    fast the force can move, whatever the rig's size and beta.  ``jump_preview`` [s]: append
+    the next jump of the reference within that horizon, J / force_scale and its time to go /
+    jump_preview (0 and 1 without a jump ahead; :func:`pneumatic_env.references.next_jump`);
+    0 (the default) adds nothing.
     """
 
     plant: PlantParams = field(default_factory=PlantParams)
@@ -152,11 +159,14 @@ class EnvConfig:
     nominal_follows: tuple[str, ...] = ()
     base_obs: str = "command"
     beta_estimate: bool = False
+    rate_limits: bool = False
+    jump_preview: float = 0.0
 
     def __post_init__(self) -> None:
         self._check_follows()
-        if not isinstance(self.beta_estimate, bool):
-            raise ConfigError(f"env.beta_estimate={self.beta_estimate!r}: must be true or false")
+        for name in ("beta_estimate", "rate_limits"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"env.{name}={getattr(self, name)!r}: must be true or false")
         if self.base_obs not in ("command", "model_rate"):
             raise ConfigError(f"env.base_obs={self.base_obs!r}: must be 'command' (u_base / u_max) or 'model_rate' "
                               "(Design 1's model force rate of the applied command / force_rate_scale)")
@@ -168,6 +178,9 @@ class EnvConfig:
             raise ConfigError(f"env.frame_skip={self.frame_skip}: must be >= 1")
         if not 0 <= self.preview_steps <= 64:
             raise ConfigError(f"env.preview_steps={self.preview_steps}: must be in [0, 64]")
+        jp = self.jump_preview
+        if isinstance(jp, bool) or not isinstance(jp, int | float) or not 0.0 <= jp <= 0.2:
+            raise ConfigError(f"env.jump_preview={jp!r}: must be a horizon in [0, 0.2] s (0: off)")
         for name in ("preview_dt", "reward_force_scale", "force_scale", "force_rate_scale",
                      "integral_scale", "pressure_scale", "velocity_scale", "obs_clip"):
             v = getattr(self, name)

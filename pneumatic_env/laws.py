@@ -95,7 +95,9 @@ X_UAPP = K.N_STATE + 6  # applied command [m]
 X_FM = K.N_STATE + 7  # measured force [N]
 X_RMODEL = K.N_STATE + 8  # Design 1's model force rate of the applied command, beta_n h u - alpha_n g [N/s]
 X_BRATIO = K.N_STATE + 9  # log10 of the online estimate of beta / beta_n [-] (beta_ratio_update)
-N_ROW = K.N_STATE + 10
+X_RUP = K.N_STATE + 10  # the corrected model's force rate at full stroke +u_max [N/s] (env.rate_limits)
+X_RDN = K.N_STATE + 11  # ... and its magnitude at full stroke -u_max [N/s]
+N_ROW = K.N_STATE + 12
 
 @njit(cache=True, error_model="numpy")
 def design1_law(plm: float, prm: float, xm: float, vf: float, fd: float, dfd: float,
@@ -303,7 +305,27 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
     s[X_RMODEL] = c[C_BETA_N] * cs[CS_H] * u - c[C_ALPHA_N] * cs[CS_G] if kind == 1 else 0.0
     if kind == 1:
         beta_ratio_update(s, c, cs, u, dt, pn)
+        rate_limits(s, c, cs, pn)
     return u
+
+
+@njit(cache=True, error_model="numpy")
+def rate_limits(s: np.ndarray, c: np.ndarray, cs: np.ndarray, pn: np.ndarray) -> None:
+    """How fast the force can move: ``s[X_RUP]``, ``s[X_RDN]`` [N/s] (``env.rate_limits``).
+
+    The model's force rate at full stroke, dF/dt = theta beta_n h_n(d) d u_max - alpha_n g,
+    toward more force (d = +1) and, as a magnitude, toward less (d = -1), with h_n (eq. 10,
+    floored at h_min) from the measured pressures and position on the controller's nominal
+    plant, g of this period, and theta = 10 ** s[X_BRATIO] the online estimate of beta / beta_n.
+    """
+    th = 10.0 ** s[X_BRATIO]
+    hmin = c[C_HMIN]
+    hup = max(K.force_h(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], 1.0, pn), hmin)
+    hdn = max(K.force_h(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], -1.0, pn), hmin)
+    q = th * c[C_BETA_N] * c[C_UMAX]
+    ag = c[C_ALPHA_N] * cs[CS_G]
+    s[X_RUP] = q * hup - ag
+    s[X_RDN] = q * hdn + ag
 
 
 @njit(cache=True, error_model="numpy")

@@ -14,6 +14,8 @@ Shapes (``t`` in s, phase offset ``phi`` in rad, all start at F_d(0) = offset ri
   T seconds, then held at f1
 * ``random``:   offset + sum_k a_k sin(2 pi f_k t + phi_k), a smooth band-limited signal with
   sum |a_k| = A (so |F_d - offset| <= A)
+* ``square``:   offset + A sgn(sin(2 pi f t + phi)) (+A at the zero crossings), dF_d/dt = 0: a
+  jump of 2 A up and one down every period (the training draws' jumps in both directions)
 """
 
 from __future__ import annotations
@@ -26,9 +28,10 @@ from numba import njit
 
 from .exceptions import ConfigError
 
-__all__ = ["Reference", "REF_KINDS", "ref_eval", "N_REF", "random_reference"]
+__all__ = ["Reference", "REF_KINDS", "ref_eval", "N_REF", "random_reference", "next_jump", "JUMP_MIN", "JUMP_DT"]
 
-REF_KINDS: dict[str, int] = {"sine": 0, "triangle": 1, "tooth": 2, "step": 3, "chirp": 4, "random": 5}
+REF_KINDS: dict[str, int] = {"sine": 0, "triangle": 1, "tooth": 2, "step": 3, "chirp": 4, "random": 5,
+                             "square": 6}
 R_KIND = 0
 R_AMP = 1
 R_FREQ = 2
@@ -81,6 +84,10 @@ def ref_eval(r: np.ndarray, t: float) -> tuple[float, float]:
             arg = _TWO_PI * (f * tt + 0.5 * (f1 - f) * tt + f1 * (t - tt))
             finst = f1
         return off + a * math.sin(arg), a * _TWO_PI * finst * math.cos(arg)
+    if kind == 6:
+        if math.sin(_TWO_PI * f * t + r[R_PHASE]) >= 0.0:
+            return off + a, 0.0
+        return off - a, 0.0
     # random: sum of sines
     val = off
     der = 0.0
@@ -90,6 +97,30 @@ def ref_eval(r: np.ndarray, t: float) -> tuple[float, float]:
         val += r[R_A + k] * math.sin(arg)
         der += r[R_A + k] * w * math.cos(arg)
     return val, der
+
+
+#: a change of the reference of more than JUMP_MIN [N] within one JUMP_DT [s] sample is a jump
+#: (20 kN/s: the fastest smooth reference of the presets, a 150 N sine at 5 Hz, moves at most
+#: 4.7 kN/s, i.e. 0.47 N per sample)
+JUMP_MIN = 2.0
+JUMP_DT = 1e-4
+
+
+@njit(cache=True, error_model="numpy")
+def next_jump(r: np.ndarray, t: float, horizon: float) -> tuple[float, float, float]:
+    """The first jump of reference ``r`` in (t, t + horizon]: (J [N], time to go [s], dF_d/dt at t [N/s]).
+
+    Scanned at :data:`JUMP_DT`; the jump lies between two samples and its time to go is their
+    midpoint.  Without a jump ahead: (0, ``horizon``, dF_d/dt at t).
+    """
+    prev, dfd = ref_eval(r, t)
+    n = int(horizon / JUMP_DT + 0.5)
+    for j in range(1, n + 1):
+        f, _ = ref_eval(r, t + j * JUMP_DT)
+        if abs(f - prev) > JUMP_MIN:
+            return f - prev, (j - 0.5) * JUMP_DT, dfd
+        prev = f
+    return 0.0, horizon, dfd
 
 
 @dataclass(frozen=True)

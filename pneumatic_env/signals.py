@@ -64,6 +64,16 @@ def observation_spec(cfg: Any, base_obs: bool) -> tuple[ObsEntry, ...]:
     if getattr(cfg, "beta_estimate", False):
         spec.append(ObsEntry("beta_ratio_estimate", "-", 1.0, 0.0,
                              "online least-squares estimate log10(beta / beta_n) (laws.beta_ratio_update)"))
+    if getattr(cfg, "rate_limits", False):
+        spec.append(ObsEntry("force_rate_up_max", "N/s", float(cfg.force_rate_scale), 0.0,
+                             "corrected model's force rate at full stroke +u_max (laws.rate_limits)"))
+        spec.append(ObsEntry("force_rate_down_max", "N/s", float(cfg.force_rate_scale), 0.0,
+                             "corrected model's force-rate magnitude at full stroke -u_max (laws.rate_limits)"))
+    jp = float(getattr(cfg, "jump_preview", 0.0))
+    if jp > 0:
+        spec.append(ObsEntry("next_jump", "N", fs, 0.0,
+                             f"the reference's next jump within {jp} s (0 if none; references.next_jump)"))
+        spec.append(ObsEntry("next_jump_time", "s", jp, 0.0, "its time to go (1 = the horizon if none)"))
     return tuple(spec)
 
 

@@ -193,3 +193,39 @@ def test_a_slow_valve_does_not_run_the_estimate_away(valve_hz: float, ref: Refer
     assert rms[1] < 1.5 * rms[0]  # the runaway was 60x (64 N against 1 N)
     sat = np.mean(np.abs(logs[1][10000:, 3]) >= plant.spool_max * 0.999)
     assert sat < 0.01  # no saturated limit cycle
+
+
+def test_rate_limits_are_the_full_stroke_force_rates() -> None:
+    """env.rate_limits: the two entries are theta beta_n h_n(+-1) u_max -+ alpha_n g by hand from
+    the measured state; on a plant equal to its model (no noise, a 1 kHz valve) the force then
+    moves at that rate when the spool is driven to full stroke."""
+    from pneumatic_env import kernel as K
+
+    kw = dict(config="paper_rig", residual_space="spool", residual_scale=2.0, beta=BETA_N, alpha=1.1999,
+              pressure_noise=0.0, position_noise=0.0, valve_frequency=1000.0, beta_estimate=True, rate_limits=True)
+    env = ResidualForceEnv(**kw)
+    obs, _ = env.reset(seed=0, options={"reference": Reference("sine", 20.0, 0.5)})
+    for _ in range(300):
+        obs, *_ = env.step(np.zeros(1, np.float32))
+    u = env.unwrapped
+    s, c, cs, pn = u._s, u._c, u._cs, u._pn
+    th = 10 ** s[CL.X_BRATIO]
+    hup = max(K.force_h(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], 1.0, pn), c[CL.C_HMIN])
+    want_up = th * BETA_N * hup * c[CL.C_UMAX] - c[CL.C_ALPHA_N] * cs[CL.CS_G]
+    ds = u.config.force_rate_scale
+    assert obs[-2] * ds == pytest.approx(want_up, rel=1e-5)
+    assert abs(th - 1.0) < 0.1                      # the model is the plant
+    for direction, idx in ((1.0, -2), (-1.0, -1)):
+        env2 = ResidualForceEnv(**kw)
+        obs, info = env2.reset(seed=0, options={"reference": Reference("sine", 20.0, 0.5)})
+        for _ in range(300):
+            obs, _, _, _, info = env2.step(np.zeros(1, np.float32))
+        rate = obs[idx] * ds
+        obs, _, _, _, info = env2.step(np.array([direction], np.float32))   # full stroke: u_base +- 2 u_max, clipped
+        f0 = info["force_true"]
+        for _ in range(2):                           # the next 2 ms, the spool settled at the stop
+            obs, _, _, _, info = env2.step(np.array([direction], np.float32))
+        measured = direction * (info["force_true"] - f0) / 0.002
+        assert measured == pytest.approx(rate, rel=0.05)
+        env2.close()
+    env.close()

@@ -138,7 +138,7 @@ def test_missing_block_file_and_bad_yaml(tmp_path: Path) -> None:
     ({"randomize": {"mass": {"low": 0.3}}}, "mass"),
     ({"randomize": {"valve_order": [0, 2]}}, "valve_order"),
     ({"randomize": {"load_mode": ["free", "sometimes"]}}, "sometimes"),
-    ({"reference": {"kinds": ["square"]}}, "square"),
+    ({"reference": {"kinds": ["pulse"]}}, "pulse"),
     ({"reference": {"amplitude": "ninety"}}, "amplitude"),
 ])
 def test_wrong_type(tmp_path: Path, block: dict, match: str) -> None:

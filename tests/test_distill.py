@@ -57,7 +57,7 @@ def test_tiny_distillation_writes_a_loadable_gain_policy(tmp_path: Path) -> None
 
 
 def test_distill_refuses_bad_input_before_compute(tmp_path: Path) -> None:
-    with pytest.raises(ConfigError, match="residual_space 'gain'"):
+    with pytest.raises(ConfigError, match="needs env.residual_space .gain."):
         distill(ROOT / "configs" / "train" / "residual_v.yaml", tmp_path / "a", DistillSettings(steps=5), progress=False)
     occupied = tmp_path / "b"
     occupied.mkdir()
@@ -92,3 +92,181 @@ def test_shipped_residual_gain_loads_and_runs_on_sim_and_vector_envs() -> None:
     assert np.all(np.isfinite(acts)) and max(abs(x) for x in acts) > 0.0  # it acts, within [-1, 1]
     env.close()
     venv.close()
+
+
+# ---------------------------------------------------------------------------------------
+# the anticipation teacher (v space)
+
+def _v_env(n: int) -> ResidualForceVectorEnv:
+    return ResidualForceVectorEnv(num_envs=n, config="paper_rig", residual_space="v", residual_scale=30000.0,
+                                  base={"kind": "design1", "adaptive": True},
+                                  preview_steps=40, preview_dt=0.001)
+
+
+def test_anticipation_teacher_starts_the_push_at_lag_plus_half_the_jump_over_the_rate() -> None:
+    """A +60 N step at t = 0.5 s: no push 30 ms before, +1 from lag + 30 N / R before (R, lag
+    from the true plant by hand), 0 on a sine and on a step beyond the 40 ms preview."""
+    from agents.distill import _anticipate
+    from pneumatic_env import kernel as K
+    from pneumatic_env.references import Reference
+
+    venv = _v_env(3)
+    refs = [Reference("step", 60.0, offset=-30.0, t_step=0.5), Reference("sine", 90.0, 5.0),
+            Reference("step", 60.0, offset=-30.0, t_step=2.0)]
+    venv.reset(seed=[0, 0, 0], options={"reference": refs})
+    zero = np.zeros((3, 1), dtype=np.float32)
+    starts = []
+    for k in range(500):
+        a = teacher_action(venv, "anticipate")
+        assert a[1] == 0.0 and a[2] == 0.0
+        if a[0] != 0.0:
+            starts.append((k, a[0]))
+        if k == 470:                       # 30 ms before the step: the push has not started
+            assert a[0] == 0.0
+        if k == 490:                       # 10 ms before: T by hand from the true state
+            s, p = venv._s[0], venv._p[0]
+            h = K.force_h(s[K.S_PL], s[K.S_PR], s[K.S_X], 1.0, p)
+            g = K.force_g(s[K.S_PL], s[K.S_PR], s[K.S_X], s[K.S_V], p)
+            rate = s[K.S_BETA_T] * h * p[K.P_UMAX] - s[K.S_ALPHA_T] * g
+            lag = 2 * p[K.P_VZ] / (2 * math.pi * p[K.P_VF])
+            t_push = lag + 30.0 / rate
+            assert 0.003 < t_push < 0.010
+        venv.step(zero)
+    first, a_first = starts[0]
+    assert 0.0 < a_first <= 1.0 and all(v == 1.0 for _, v in starts[1:])
+    assert 500 - first == pytest.approx(t_push * 1000, abs=1.5)   # in agent periods of 1 ms
+    venv.step(zero)
+    out = np.empty(3)
+    _anticipate(venv._s, venv._p, venv._r, 0.04, 1e-3, out)       # after the step: nothing ahead
+    assert out[0] == 0.0
+    venv.close()
+
+
+def test_anticipation_teacher_splits_the_error_around_a_jump() -> None:
+    """Driven by the teacher, design1_adaptive meets a 90 N tooth's 180 N drop half-way: the
+    peak error after t = 1 s falls from about the jump (180 N) to about half of it, and the rms
+    falls too; a sine is untouched (a = 0 throughout, the same run bit for bit)."""
+    from pneumatic_env.references import Reference
+
+    res = {}
+    for mode in ("zero", "teacher"):
+        venv = _v_env(2)
+        venv.reset(seed=[0, 0], options={"reference": [Reference("tooth", 90.0, 1.0), Reference("sine", 90.0, 1.0)],
+                                         "noise_seed": [5, 5]})
+        err = []
+        for k in range(3000):
+            a = teacher_action(venv, "anticipate") if mode == "teacher" else np.zeros(2)
+            _, _, _, _, info = venv.step(a.astype(np.float32)[:, None])
+            if k >= 1000:
+                err.append(info["force_measured"] - info["force_ref"])
+        venv.close()
+        res[mode] = np.array(err)
+    z, t = res["zero"], res["teacher"]
+    assert np.max(np.abs(z[:, 0])) > 150.0
+    assert np.max(np.abs(t[:, 0])) < 0.62 * np.max(np.abs(z[:, 0]))
+    assert np.sqrt(np.mean(t[:, 0] ** 2)) < 0.7 * np.sqrt(np.mean(z[:, 0] ** 2))
+    np.testing.assert_array_equal(t[:, 1], z[:, 1])
+
+
+def test_anticipate_teacher_needs_the_v_space(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="'anticipate' teacher needs env.residual_space 'v'"):
+        distill(GAIN, tmp_path / "a", DistillSettings(steps=5, teacher="anticipate"), progress=False)
+    with pytest.raises(ConfigError, match="'beta' teacher needs env.residual_space 'gain'"):
+        distill(ROOT / "configs" / "train" / "residual_anticipate.yaml", tmp_path / "b", DistillSettings(steps=5),
+                progress=False)
+
+
+def test_increment_features_show_a_jump_as_one_entry() -> None:
+    """feature_map(increments=True): preview k minus preview k - 1; a step 3 samples ahead is
+    the single entry 3 (value J / force_scale), a ramp gives equal small entries."""
+    from agents.policy import OBS_PREVIEW0, OBS_REF, feature_map
+
+    n_prev = 6
+    obs = np.zeros(OBS_PREVIEW0 + n_prev + 1)
+    obs[OBS_REF] = 0.1
+    obs[OBS_PREVIEW0:OBS_PREVIEW0 + n_prev] = [0.1, 0.1, 0.34, 0.34, 0.34, 0.34]   # +60 N / 250 N at slot 2
+    obs[-1] = 0.3                                                                    # the estimate entry
+    inc = feature_map(obs.size, n_prev, 1, increments=True) @ obs
+    dif = feature_map(obs.size, n_prev, 1) @ obs
+    np.testing.assert_allclose(inc[OBS_PREVIEW0:OBS_PREVIEW0 + n_prev], [0, 0, 0.24, 0, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(dif[OBS_PREVIEW0:OBS_PREVIEW0 + n_prev], [0, 0, 0.24, 0.24, 0.24, 0.24], atol=1e-12)
+    assert inc[-1] == dif[-1] == 0.3 and inc[OBS_REF] == 0.1
+    ramp = obs.copy()
+    ramp[OBS_PREVIEW0:OBS_PREVIEW0 + n_prev] = 0.1 + 0.01 * np.arange(1, n_prev + 1)
+    np.testing.assert_allclose((feature_map(obs.size, n_prev, 1, True) @ ramp)[OBS_PREVIEW0:OBS_PREVIEW0 + n_prev],
+                               0.01, atol=1e-12)
+
+
+@pytest.mark.parametrize("variant", ["shipped", "preview40"])
+def test_tiny_anticipation_distillation_writes_a_v_policy_with_its_features(tmp_path: Path, variant: str) -> None:
+    """The anticipation config (the next jump, no raw preview) and a variant with a 40 ms raw
+    preview in increments: the policy keeps its feature map, and the entries whose scale is
+    known (preview, the jump's size: the reference's spread; the jump's time: already in
+    [0, 1]) are not standardised by their own, mostly-zero spread."""
+    import yaml
+
+    from agents.policy import OBS_PREVIEW0, OBS_REF, feature_map
+
+    cfg_path = ROOT / "configs" / "train" / "residual_anticipate.yaml"
+    n_prev = 0
+    if variant == "preview40":
+        raw = yaml.safe_load(cfg_path.read_text())
+        raw["env"]["overrides"].update(preview_steps=40, preview_dt=0.001, jump_preview=0.0)
+        raw["policy"]["preview_features"] = "increments"
+        cfg_path = tmp_path / "preview40.yaml"
+        cfg_path.write_text(yaml.safe_dump(raw))
+        n_prev = 40
+    out = tmp_path / "ant"
+    s = DistillSettings(rounds=1, episodes=1, n_envs=4, epochs=1, steps=60, batch_size=64, teacher="anticipate",
+                        noise=0.03)
+    distill(cfg_path, out, s, progress=False)
+    pol = load_policy(out)
+    assert pol.env_kwargs["residual_space"] == "v" and pol.env_kwargs["residual_scale"] == 30000.0
+    n = pol.feature_matrix.shape[0]
+    extra = 5 if variant == "shipped" else 3              # estimate + 2 rate limits (+ 2 jump entries)
+    np.testing.assert_array_equal(pol.feature_matrix, feature_map(n, n_prev, extra, increments=n_prev > 0))
+    for f in range(pol.history_frames):
+        ref_var = pol.obs_var[f * n + OBS_REF]
+        assert ref_var > 0.0
+        own = list(range(f * n + OBS_PREVIEW0, f * n + OBS_PREVIEW0 + n_prev))
+        if variant == "shipped":
+            own.append(f * n + n - 2)                      # the jump's size
+            assert pol.obs_mean[f * n + n - 1] == 0.0 and pol.obs_var[f * n + n - 1] == 1.0
+        assert np.all(pol.obs_mean[own] == 0.0) and np.all(pol.obs_var[own] == ref_var)
+    env = pol.make_env()
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    for _ in range(5):
+        obs, *_ = env.step(pol.predict(obs).astype(np.float32))
+    env.close()
+
+
+def test_unknown_preview_features_are_refused(tmp_path: Path) -> None:
+    import yaml
+
+    from agents.config import load_train_config
+
+    raw = yaml.safe_load((ROOT / "configs" / "train" / "residual_anticipate.yaml").read_text())
+    raw["policy"]["preview_features"] = "deltas"
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(raw))
+    with pytest.raises(ConfigError, match="preview_features='deltas'"):
+        load_train_config(p)
+
+
+def test_ppo_training_with_increment_features_exports_them(tmp_path: Path) -> None:
+    """The PPO path (training wrapper and export) uses the same increment map as the distiller."""
+    import dataclasses
+
+    from agents.config import load_train_config
+    from agents.policy import feature_map
+    from agents.train import train
+
+    cfg = load_train_config(ROOT / "configs" / "train" / "tiny.yaml")
+    cfg = dataclasses.replace(cfg, policy=dataclasses.replace(cfg.policy, preview_features="increments"),
+                              validation=dataclasses.replace(cfg.validation, every_steps=10_000))
+    train(cfg, tmp_path / "run", progress_bar=False, verbose=0)
+    pol = load_policy(tmp_path / "run" / "policy")
+    n = pol.feature_matrix.shape[0]
+    np.testing.assert_array_equal(pol.feature_matrix, feature_map(n, 2, 0, increments=True))
+    assert not np.array_equal(pol.feature_matrix, feature_map(n, 2, 0))

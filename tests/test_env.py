@@ -402,7 +402,7 @@ def test_reset_options_plant_and_reference() -> None:
     ({"no_such_key": 1}, "no_such_key"),
     ({"alpha": 2.0}, "alpha"),
     ({"plant": {"mass": 1.0}}, "PlantParams"),
-    ({"reference": {"kind": "square"}}, "square"),
+    ({"reference": {"kind": "pulse"}}, "pulse"),
     ({"reference": {"bogus": 1}}, "bogus"),
     ({"reference": 3}, "Reference"),
 ])

@@ -1068,3 +1068,23 @@ def test_model_rate_and_beta_estimate_reach_the_hardware_observation() -> None:
         env.close()
     with pytest.raises(ConfigError, match="Design 1"):
         fake_env(base="design2", beta_estimate=True)
+
+
+def test_rate_limits_and_the_next_jump_reach_the_hardware_observation() -> None:
+    """env.rate_limits and env.jump_preview on the rig: the loop's laws.rate_limits slots, then
+    the next jump (none on a sine); the rate limits are refused on a Design 2 base."""
+    env, _ = fake_env(base="design1", beta_estimate=True, rate_limits=True, jump_preview=0.04)
+    try:
+        assert env.observation_names[-4:] == ("force_rate_up_max", "force_rate_down_max", "next_jump", "next_jump_time")
+        obs, _ = env.reset(seed=0, options={"reference": SINE})
+        for _ in range(200):
+            obs, *_ = env.step(np.zeros(1, np.float32))
+        s = env.loop.s
+        ds = env.config.force_rate_scale
+        assert obs[-4] == pytest.approx(s[CL.X_RUP] / ds, rel=1e-5) and obs[-3] == pytest.approx(s[CL.X_RDN] / ds, rel=1e-5)
+        assert obs[-4] > 0 and obs[-3] > 0 and obs[-5] == pytest.approx(s[CL.X_BRATIO], abs=1e-6)
+        assert obs[-2] == 0.0 and obs[-1] == 1.0                       # a sine: no jump ahead
+    finally:
+        env.close()
+    with pytest.raises(ConfigError, match="rate_limits"):
+        fake_env(base="design2", rate_limits=True)

@@ -138,6 +138,21 @@ def test_triangle_and_tooth_known_values() -> None:
     np.testing.assert_allclose(d, 200.0)
 
 
+def test_square_known_values() -> None:
+    """f = 2 Hz, A = 30 N, offset 10 N: +A for the first half period, a 2 A drop at t = 0.25 s,
+    a 2 A rise at t = 0.5 s; derivative 0; the phase shifts it like a sine's."""
+    sq = Reference("square", 30.0, 2.0, 10.0)
+    v, d = sq(np.array([0.0, 0.1, 0.25 - 1e-9, 0.25 + 1e-9, 0.4, 0.5 + 1e-9, 0.7]))
+    np.testing.assert_allclose(v, [40.0, 40.0, 40.0, -20.0, -20.0, 40.0, 40.0], atol=1e-9)
+    np.testing.assert_array_equal(d, 0.0)
+    shifted = Reference("square", 30.0, 2.0, 10.0, phase=math.pi / 2)   # sgn(cos): drop at 0.125 s
+    v, _ = shifted(np.array([0.12, 0.13]))
+    np.testing.assert_allclose(v, [40.0, -20.0], atol=1e-9)
+    # mean over a period is the offset
+    t = np.linspace(0.0, 0.5, 50001)[:-1]
+    assert np.mean(sq(t)[0]) == pytest.approx(10.0, abs=0.01)
+
+
 def test_step_values() -> None:
     v, d = Reference("step", 40.0, offset=5.0, t_step=0.1)(np.array([0.0, 0.0999, 0.1, 1.0]))
     np.testing.assert_array_equal(v, [5.0, 5.0, 45.0, 45.0])
@@ -192,7 +207,7 @@ def test_sample_reference_from_spec() -> None:
 
 
 @pytest.mark.parametrize("kw,match", [
-    ({"kind": "square"}, "square"),
+    ({"kind": "pulse"}, "pulse"),
     ({"amplitude": math.nan}, "amplitude"),
     ({"frequency": -1.0}, "frequenc"),
     ({"duration": 0.0}, "duration"),
@@ -205,7 +220,7 @@ def test_reference_validation(kw: dict, match: str) -> None:
 
 
 def test_every_kind_is_tested() -> None:
-    assert set(REF_KINDS) == {"sine", "triangle", "tooth", "step", "chirp", "random"}
+    assert set(REF_KINDS) == {"sine", "triangle", "tooth", "step", "chirp", "random", "square"}
 
 
 # ---------------------------------------------------------------------------------------
@@ -247,3 +262,42 @@ def test_reference_entries_of_the_observation() -> None:
     assert obs[2] == pytest.approx(d[0] / 2000.0, rel=1e-6)
     assert info["force_ref"] == pytest.approx(v[0], rel=1e-12)
     assert info["force_ref_rate"] == pytest.approx(d[0], rel=1e-12)
+
+
+# ---------------------------------------------------------------------------------------
+# the next jump ahead (references.next_jump, env.jump_preview)
+
+
+def test_next_jump_finds_size_and_time_of_a_step_a_drop_and_nothing_on_a_sine() -> None:
+    from pneumatic_env.references import JUMP_DT, next_jump
+
+    step = Reference("step", 60.0, offset=-30.0, t_step=0.5).to_array()
+    j, tj, dfd = next_jump(step, 0.47, 0.04)
+    assert j == pytest.approx(60.0) and tj == pytest.approx(0.03, abs=JUMP_DT) and dfd == 0.0
+    assert next_jump(step, 0.45, 0.04) == (0.0, 0.04, 0.0)            # beyond the horizon
+    assert next_jump(step, 0.51, 0.04)[0] == 0.0                       # already past
+    tooth = Reference("tooth", 50.0, 2.0).to_array()                   # drop of 100 N at t = 0.25 s
+    j, tj, dfd = next_jump(tooth, 0.24, 0.02)
+    assert j == pytest.approx(-100.0, abs=0.05) and tj == pytest.approx(0.01, abs=JUMP_DT) and dfd == 200.0
+    square = Reference("square", 30.0, 2.0).to_array()                 # rises by 60 N at t = 0.5 s
+    assert next_jump(square, 0.49, 0.02)[0] == pytest.approx(60.0)
+    sine = Reference("sine", 150.0, 5.0).to_array()                    # the fastest smooth reference: no jump
+    assert all(next_jump(sine, t, 0.2)[0] == 0.0 for t in np.linspace(0, 0.2, 21))
+
+
+def test_jump_preview_entries_of_the_observation() -> None:
+    """env.jump_preview = 0.04 s: the last two entries are J / force_scale and t_j / 0.04 of
+    the next jump seen from the env's time, (0, 1) without one."""
+    env = gym.make("PneumaticForce-v0", jump_preview=0.04)
+    assert env.unwrapped.observation_names[-2:] == ("next_jump", "next_jump_time")
+    obs, info = env.reset(seed=0, options={"reference": Reference("step", 60.0, offset=-30.0, t_step=0.1)})
+    seen = []
+    for _ in range(120):
+        obs, _, _, _, info = env.step(np.zeros(1, np.float32))
+        seen.append((info["time"], obs[-2], obs[-1]))
+    for t, j, tn in seen:
+        if 0.1 - 0.04 + 2e-4 < t < 0.1 - 2e-4:
+            assert j == pytest.approx(60.0 / 250.0) and tn == pytest.approx((0.1 - t) / 0.04, abs=0.01)
+        elif t < 0.1 - 0.04 - 2e-4 or t > 0.1 + 2e-4:
+            assert j == 0.0 and tn == 1.0
+    env.close()

@@ -110,8 +110,9 @@ class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
         self.driver = driver if driver is not None else make_driver(self.hw, nidaqmx_module)
         self.loop = HardwareLoop(self.driver, self.hw, base=base, residual_scale=residual_scale,
                                  residual_space=residual_space)
-        if (cfg.base_obs == "model_rate" or cfg.beta_estimate) and self.loop._kind != 1:
-            raise ConfigError("env.base_obs='model_rate' and env.beta_estimate need the Design 1 base controller "
+        if (cfg.base_obs == "model_rate" or cfg.beta_estimate or cfg.rate_limits) and self.loop._kind != 1:
+            raise ConfigError("env.base_obs='model_rate', env.beta_estimate and env.rate_limits need the Design 1 "
+                              "base controller "
                               "(the model force rate and the beta estimate are Design 1's model's)")
         # the base controller runs in Python (the hardware loop), not in the jitted loop: kind 0
         self._cfg = CL.loop_config(cfg, 0, base_obs=base is not None)
