@@ -270,3 +270,39 @@ def test_ppo_training_with_increment_features_exports_them(tmp_path: Path) -> No
     n = pol.feature_matrix.shape[0]
     np.testing.assert_array_equal(pol.feature_matrix, feature_map(n, 2, 0, increments=True))
     assert not np.array_equal(pol.feature_matrix, feature_map(n, 2, 0))
+
+
+def test_shipped_residual_anticipate_loads_runs_and_meets_a_drop_half_way() -> None:
+    """Regression: the shipped jump-anticipation policy loads (v space on design1_adaptive), the
+    vector env agrees with the single env, and on paper_rig's 90 N tooth it pushes before the
+    drop and cuts the peak error after t = 1 s from about 180 N to well below it."""
+    from agents.evaluate import metrics_from_logs, policy_logs
+    from baselines.nominal import nominal_model
+    from pneumatic_env.config import load_config
+    from pneumatic_env.references import Reference
+
+    pol = load_policy(ROOT / "policies" / "residual_anticipate")
+    assert pol.env_kwargs["residual_space"] == "v" and pol.meta["algo"] == "distill"
+    assert pol.env_kwargs["base"]["adaptive"] is True
+    env = pol.make_env()
+    venv = pol.make_vector_env(1, max_episode_steps=None)
+    obs, _ = env.reset(seed=4)
+    obs_v, _ = venv.reset(seed=4)
+    assert np.array_equal(obs_v[0], obs)
+    pol.reset()
+    for _ in range(30):
+        a = pol.predict(obs[None, :])[0].astype(np.float32)
+        obs, _, term, _, _ = env.step(a)
+        obs_v, *_ = venv.step(a[None, :])
+        assert np.array_equal(obs_v[0], obs) and not term
+    env.close()
+    venv.close()
+    nom = nominal_model("paper_rig")
+    plant = load_config("paper_rig").plant
+    tooth = Reference("tooth", 90.0, 1.0)
+    logs = policy_logs(pol, [plant], [tooth], [0], 2.0, nominal=nom.plant)
+    peak, rms = metrics_from_logs(logs, 1.0)[0]
+    lg = logs[0]
+    before = lg[(lg[:, 0] > 1.49) & (lg[:, 0] < 1.4999)]
+    assert np.min(before[:, 1] - before[:, 2]) < -40.0      # the force already moves down before the drop
+    assert peak < 130.0 and rms < 12.0                     # design1: about 185 N and 16.5 N
