@@ -132,6 +132,24 @@ def _anticipate(S: np.ndarray, P: np.ndarray, R: np.ndarray, horizon: float, per
             out[i] = d * min(1.0, max(0.0, frac))
 
 
+@njit(cache=True)
+def _exact_gain(S: np.ndarray, P: np.ndarray, C: np.ndarray, CS: np.ndarray, out: np.ndarray) -> None:
+    """log of beta_n h_n / (beta(t) h) per row: the factor that makes the model's flow gain the plant's.
+
+    h_n: Design 1's model h at the measured state (``CS_H``, floored by h_min), h: the true
+    plant's at the true state, both for the direction of the last raw command.
+    """
+    for i in range(S.shape[0]):
+        d = 1.0 if CS[i, CL.CS_URAW] >= 0.0 else -1.0
+        h = K.force_h(S[i, K.S_PL], S[i, K.S_PR], S[i, K.S_X], d, P[i])
+        hn = CS[i, CL.CS_H]
+        if h > 1e-9 and hn > 0.0:
+            out[i] = math.log(C[i, CL.C_BETA_N] * hn / (S[i, K.S_BETA_T] * h))
+        else:
+            out[i] = math.log(C[i, CL.C_BETA_N] / S[i, K.S_BETA_T])
+
+
+
 def teacher_action(venv: Any, teacher: str = "beta") -> np.ndarray:
     """a* of every sub-env of a residual vector env, shape (N,), in [-1, 1].
 
