@@ -1,6 +1,14 @@
-"""A residual policy distilled from a privileged teacher (DAgger), for the ``gain`` residual space.
+"""A residual policy distilled from a privileged teacher (DAgger).
 
-In the ``gain`` residual space (:func:`pneumatic_env.closed_loop.control_command`) the action
+Two kinds of teacher (``DistillSettings.teacher``, :data:`TEACHERS`):
+
+* ``beta`` and ``exact``, in the ``gain`` residual space: the model correction below;
+* ``anticipate``, in the ``v`` space (:func:`_anticipate`, the shipped
+  ``policies/residual_anticipate``): with a jump of the reference ahead, push the force toward
+  the new level at full authority from lag + |J| / (2 R) before it (R: the true plant's
+  full-stroke force rate), so that the error is split around the jump; nothing otherwise.
+
+The gain teachers.  In the ``gain`` residual space (:func:`pneumatic_env.closed_loop.control_command`) the action
 ``a`` multiplies Design 1's linearizing command by ``kg = scale ** a``: Design 1 with its
 model's beta_n replaced by beta_n / kg.  On a plant whose true lumped flow coefficient is
 beta(t) the action
@@ -8,10 +16,10 @@ beta(t) the action
     a*(t) = log(beta_n / beta(t)) / log(scale)          (clipped to [-1, 1])
 
 restores the exact feedback linearization.  A *teacher* that reads the simulator's beta(t)
-(state slot ``S_BETA_T``) can act so; a real rig cannot.  The *student* is the policy that
-ships: an MLP that sees only what the rig measures (the residual env's observation, through
+(state slot ``S_BETA_T``) can act so; a real rig cannot.  The *student* (for every teacher) is
+the policy that ships: an MLP that sees only what the rig measures (the residual env's observation, through
 the same feature map and observation history as every other residual policy) and learns to
-output a*.  Training is supervised regression with dataset aggregation (DAgger, Ross et al.
+output a*.  Training (for every teacher) is supervised regression with dataset aggregation (DAgger, Ross et al.
 2011):
 
 1. round 0: the teacher's action (plus Gaussian noise ``noise`` [-]) drives ``n_envs`` plants
