@@ -32,42 +32,27 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numpy as np  # noqa: E402
 
 from agents.distill import _anticipate  # noqa: E402
-from agents.evaluate import _step_logged, metrics_from_logs, policy_logs  # noqa: E402
+from agents.evaluate import metrics_from_logs, policy_logs  # noqa: E402
 from agents.policy import load_policy, make_residual_env  # noqa: E402
 from baselines.benchmark import draw_plants, noise_seeds, resolve_scenarios  # noqa: E402
 from baselines.nominal import nominal_model, policy_on_nominal  # noqa: E402
 from baselines.rollout import simulate_batch  # noqa: E402
-from pneumatic_env import closed_loop as CL  # noqa: E402
 from pneumatic_env.config import load_config  # noqa: E402
 
 
-def base_logs(pol, plants, refs, seeds, nominal, teacher: bool, duration: float = 3.0) -> np.ndarray:
-    """The policy's env with the action 0 (the base alone) or the teacher's; logs at 100 us."""
-    kw = pol.env_kwargs
-    envs = [make_residual_env(kw, nominal=nominal) for _ in plants]
-    for env, pl, rf, sd in zip(envs, plants, refs, seeds, strict=True):
-        env.reset(options={"noise_seed": int(sd), "plant": pl, "reference": rf})
-    u = [e.unwrapped for e in envs]
-    S, P, R, PN, C, CS, CFG = (np.stack([getattr(e, k) for e in u]) for k in ("_s", "_p", "_r", "_pn", "_c", "_cs", "_cfg"))
-    noise = np.stack([e._noise for e in u])
-    obs = np.stack([e._obs for e in u])
-    n = int(CFG[0, CL.G_N])
-    period = float(kw["agent_period"])
-    steps = int(round(duration / period))
-    horizon = float(u[0].config.jump_preview) or u[0].config.preview_steps * u[0].config.preview_dt
-    log = np.zeros((len(plants), steps * n, CL.N_LOG))
-    act = np.zeros(len(plants))
-    for k in range(steps):
+def rule_logs(pol, plants, refs, seeds, nominal, teacher: bool, duration: float = 3.0) -> np.ndarray:
+    """The policy's env driven by the action 0 (the base alone) or by the teacher; logs at 100 us."""
+    cfg = make_residual_env(pol.env_kwargs).unwrapped.config
+    horizon = float(cfg.jump_preview) or cfg.preview_steps * cfg.preview_dt
+    period = float(pol.env_kwargs["agent_period"])
+
+    def rule(S: np.ndarray, P: np.ndarray, R: np.ndarray) -> np.ndarray:
+        out = np.zeros(S.shape[0])
         if teacher:
-            _anticipate(S, P, R, horizon, period, act)
-        for i in np.flatnonzero(CFG[:, CL.G_K0] + n > noise.shape[1]):  # as policy_logs
-            k0 = int(CFG[i, CL.G_K0])
-            left = noise.shape[1] - k0
-            noise[i, :left] = noise[i, k0:]
-            noise[i, left:] = u[i]._noise_rng.standard_normal((noise.shape[1] - left, 3))
-            CFG[i, CL.G_K0] = 0
-        _step_logged(S, P, R, noise, act, PN, C, CS, CFG, obs, log, k * n)
-    return log
+            _anticipate(S, P, R, horizon, period, out)
+        return out
+
+    return policy_logs(pol, plants, refs, seeds, duration, nominal=nominal, rule=rule)
 
 
 def main() -> int:
@@ -91,9 +76,9 @@ def main() -> int:
         pl = [sc.plant_for(p) for p in plants]
         rf = [sc.reference()] * len(pl)
         runs = {"design1": simulate_batch(pl, rf, [nom.design1()] * len(pl), 3.0, list(seeds)),
-                "base": base_logs(pol, pl, rf, seeds, nom.plant, teacher=False),
+                "base": rule_logs(pol, pl, rf, seeds, nom.plant, teacher=False),
                 "policy": policy_logs(pol, pl, rf, seeds, 3.0, nominal=nom.plant),
-                "teacher": base_logs(pol, pl, rf, seeds, nom.plant, teacher=True)}
+                "teacher": rule_logs(pol, pl, rf, seeds, nom.plant, teacher=True)}
         m = {k: metrics_from_logs(v, 1.0) for k, v in runs.items()}
         print(f"  {sc.id:22s} " + "  ".join(f"{k} {v[:, 1].mean():6.2f} / {v[:, 0].mean():6.1f}" for k, v in m.items()))
         if sc.id.startswith("tooth"):

@@ -76,6 +76,12 @@ def test_shipped_residual_gain_loads_and_runs_on_sim_and_vector_envs() -> None:
     """Regression: the shipped policy loads, acts in the gain space, and the vector env agrees."""
     pol = load_policy(ROOT / "policies" / "residual_gain")
     assert pol.env_kwargs["residual_space"] == "gain" and pol.meta["algo"] == "distill"
+    acts = _sim_and_vector_agree(pol)
+    assert np.all(np.isfinite(acts)) and max(abs(x) for x in acts) > 0.0  # it acts, within [-1, 1]
+
+
+def _sim_and_vector_agree(pol, steps: int = 30) -> list[float]:
+    """Run ``pol`` on its single env and its vector env side by side; they must agree bit for bit."""
     env = pol.make_env()
     venv = pol.make_vector_env(1, max_episode_steps=None)
     obs, _ = env.reset(seed=4)
@@ -83,15 +89,15 @@ def test_shipped_residual_gain_loads_and_runs_on_sim_and_vector_envs() -> None:
     assert np.array_equal(obs_v[0], obs)
     pol.reset()
     acts = []
-    for _ in range(30):
+    for _ in range(steps):
         a = pol.predict(obs[None, :])[0].astype(np.float32)
         acts.append(float(a[0]))
-        obs, _, term, trunc, info = env.step(a)
+        obs, _, term, _, _ = env.step(a)
         obs_v, *_ = venv.step(a[None, :])
         assert np.array_equal(obs_v[0], obs) and not term
-    assert np.all(np.isfinite(acts)) and max(abs(x) for x in acts) > 0.0  # it acts, within [-1, 1]
     env.close()
     venv.close()
+    return acts
 
 
 # ---------------------------------------------------------------------------------------
@@ -284,19 +290,7 @@ def test_shipped_residual_anticipate_loads_runs_and_meets_a_drop_half_way() -> N
     pol = load_policy(ROOT / "policies" / "residual_anticipate")
     assert pol.env_kwargs["residual_space"] == "v" and pol.meta["algo"] == "distill"
     assert pol.env_kwargs["base"]["adaptive"] is True
-    env = pol.make_env()
-    venv = pol.make_vector_env(1, max_episode_steps=None)
-    obs, _ = env.reset(seed=4)
-    obs_v, _ = venv.reset(seed=4)
-    assert np.array_equal(obs_v[0], obs)
-    pol.reset()
-    for _ in range(30):
-        a = pol.predict(obs[None, :])[0].astype(np.float32)
-        obs, _, term, _, _ = env.step(a)
-        obs_v, *_ = venv.step(a[None, :])
-        assert np.array_equal(obs_v[0], obs) and not term
-    env.close()
-    venv.close()
+    _sim_and_vector_agree(pol)
     nom = nominal_model("paper_rig")
     plant = load_config("paper_rig").plant
     tooth = Reference("tooth", 90.0, 1.0)
