@@ -105,7 +105,7 @@ TEACHERS = {"beta": "gain", "exact": "gain", "anticipate": "v"}
 
 @njit(cache=True)
 def _anticipate(S: np.ndarray, P: np.ndarray, R: np.ndarray, horizon: float, period: float,
-                out: np.ndarray) -> None:
+                out: np.ndarray, jmin: float = 2.0) -> None:
     """The anticipation teacher's action per row (module docstring): push toward a jump ahead.
 
     The next jump J [N] of the reference within ``horizon`` [s] (the policy's preview), at
@@ -121,23 +121,45 @@ def _anticipate(S: np.ndarray, P: np.ndarray, R: np.ndarray, horizon: float, per
     or with R <= 0.  It is also 0 once the measured force is already |J| / 2 or more beyond
     the current reference toward the jump: a push that started early (the student's, in the
     DAgger rounds) is held there instead of running on, so the student learns to stop too.
+    Only jumps larger than ``jmin`` [N] count (the env's ``jump_min``, what its
+    ``jump_preview`` observation shows).
     """
     for i in range(S.shape[0]):
         out[i] = 0.0
-        jump, tj, dfd = next_jump(R[i], S[i, K.S_T], horizon)
+        jump, tj, dfd = next_jump(R[i], S[i, K.S_T], horizon, jmin)
         if jump == 0.0:
             continue
         d = 1.0 if jump > 0.0 else -1.0
         p = P[i]
         h = K.force_h(S[i, K.S_PL], S[i, K.S_PR], S[i, K.S_X], d, p)
         g = K.force_g(S[i, K.S_PL], S[i, K.S_PR], S[i, K.S_X], S[i, K.S_V], p)
-        rate = S[i, K.S_BETA_T] * h * p[K.P_UMAX] - d * S[i, K.S_ALPHA_T] * g - d * dfd
-        # already half-way (the force moved early, e.g. a student's push): hold, do not overshoot
-        if rate > 0.0 and d * S[i, L.X_ERR] < 0.5 * abs(jump):
-            wn = 2.0 * math.pi * p[K.P_VF]
-            lag = 2.0 * p[K.P_VZ] / wn if int(p[K.P_VORD]) == 2 else 1.0 / wn
-            frac = (lag + abs(jump) / (2.0 * rate) - tj + period) / period
-            out[i] = d * min(1.0, max(0.0, frac))
+        out[i] = push_toward_jump(jump, tj, dfd, S[i, K.S_BETA_T] * h * p[K.P_UMAX] - d * S[i, K.S_ALPHA_T] * g,
+                                  valve_lag(p), S[i, L.X_ERR], period)
+
+
+@njit(cache=True)
+def valve_lag(p: np.ndarray) -> float:
+    """The valve's lag [s] of plant array ``p``: 2 zeta / omega (second order), 1 / omega (first)."""
+    wn = 2.0 * math.pi * p[K.P_VF]
+    return 2.0 * p[K.P_VZ] / wn if int(p[K.P_VORD]) == 2 else 1.0 / wn
+
+
+@njit(cache=True)
+def push_toward_jump(jump: float, tj: float, dfd: float, full_rate: float, lag: float, err: float,
+                     period: float) -> float:
+    """The anticipation rule of :func:`_anticipate` for one row, from its inputs.
+
+    ``jump`` [N] at time to go ``tj`` [s], the reference's rate ``dfd`` [N/s], the force rate
+    at full stroke toward the jump ``full_rate`` [N/s] (> 0), the valve's ``lag`` [s], the
+    measured force error F - F_d ``err`` [N], the agent ``period`` [s]; returns a in [-1, 1].
+    """
+    d = 1.0 if jump > 0.0 else -1.0
+    rate = full_rate - d * dfd
+    # already half-way (the force moved early, e.g. a student's push): hold, do not overshoot
+    if rate <= 0.0 or d * err >= 0.5 * abs(jump):
+        return 0.0
+    frac = (lag + abs(jump) / (2.0 * rate) - tj + period) / period
+    return d * min(1.0, max(0.0, frac))
 
 
 @njit(cache=True)
@@ -173,7 +195,7 @@ def teacher_action(venv: Any, teacher: str = "beta") -> np.ndarray:
         out = np.empty(venv.num_envs)
         cfg = venv.config
         horizon = cfg.jump_preview if cfg.jump_preview > 0 else cfg.preview_steps * cfg.preview_dt
-        _anticipate(venv._s, venv._p, venv._r, horizon, float(venv.agent_period), out)
+        _anticipate(venv._s, venv._p, venv._r, horizon, float(venv.agent_period), out, cfg.jump_min)
         return out
     if teacher == "exact":
         lg = np.empty(venv.num_envs)

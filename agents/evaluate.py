@@ -67,7 +67,8 @@ class _Policy(Protocol):
 def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequence[Reference],
                 seeds: Sequence[int], duration: float = 3.0, deterministic: bool = True,
                 nominal: PlantParams | None = None, follow: Sequence[str] = (),
-                rule: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+                rule: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
+                ) -> np.ndarray:
     """Run ``policy`` on many rows; return the logs (N, n, len(LOG_COLUMNS)) at 100 us.
 
     ``policy`` is a :class:`~agents.policy.LoadedPolicy`; row i is (plants[i], references[i],
@@ -79,9 +80,9 @@ def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequ
     nominal plant when the rows come from another rig.  A policy with an observation history
     is reset before the run.  ``follow``: plant fields the base controller's model takes from
     each row's plant (a preset's ``env.nominal_follows``).  ``rule``: instead of the policy's
-    ``predict``, a function of the rows' state, plant and reference arrays (S, P, R) that
-    returns the actions, e.g. a privileged teacher (``benchmarks/anticipation.py``); the
-    policy then only gives the env.
+    ``predict``, a function of the rows' state, plant, reference and base-model arrays (S, P,
+    R, PN) that returns the actions, e.g. a privileged teacher or a hand-written rule
+    (``benchmarks/anticipation.py``); the policy then only gives the env.
     """
     m = len(plants)
     if not (len(references) == len(seeds) == m) or m == 0:
@@ -111,7 +112,7 @@ def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequ
     LOG = np.zeros((m, n_steps * n, CL.N_LOG))
     A = np.zeros(m)
     for k in range(n_steps):
-        act = np.asarray(policy.predict(OBS, deterministic=deterministic) if rule is None else rule(S, P, R),
+        act = np.asarray(policy.predict(OBS, deterministic=deterministic) if rule is None else rule(S, P, R, PN),
                          dtype=np.float32).reshape(m)
         A[:] = np.clip(act.astype(np.float64), -1.0, 1.0)
         if not np.all(np.isfinite(A)):

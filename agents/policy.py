@@ -322,7 +322,7 @@ class LoadedPolicy:
         return ResidualForceVectorEnv(num_envs, nominal=nominal, **{**self.env_kwargs, **kwargs})
 
     #: EnvConfig fields that shape the observation the policy reads (scales, clip, preview)
-    _OBS_FIELDS = ("base_obs", "beta_estimate", "rate_limits", "jump_preview", "preview_steps", "preview_dt", "force_scale", "force_rate_scale", "integral_scale",
+    _OBS_FIELDS = ("base_obs", "beta_estimate", "rate_limits", "jump_preview", "jump_min", "preview_steps", "preview_dt", "force_scale", "force_rate_scale", "integral_scale",
                    "pressure_scale", "velocity_scale", "obs_clip")
 
     def hardware_env_kwargs(self, config: Any = None) -> dict[str, Any]:

@@ -98,7 +98,8 @@ G_RATEOBS = 14  # 1: the base slot of the observation is Design 1's model force 
 G_ESTOBS = 15  # 1: the observation ends with the online log10(beta / beta_n) estimate
 G_RLIMOBS = 16  # 1: ... then with the corrected model's full-stroke force rates up and down (env.rate_limits)
 G_JUMPH = 17  # > 0: ... then with the next jump of the reference within this horizon [s] (env.jump_preview)
-N_CFG = 18
+G_JUMPMIN = 18  # the smallest jump it shows [N] (env.jump_min)
+N_CFG = 19
 #: what the observation's base slot (index 10 of a residual env) shows: ``env.base_obs``
 BASE_OBS = {"command": 0.0, "model_rate": 1.0}
 #: columns of an optional trace log
@@ -149,6 +150,7 @@ def loop_config(cfg: EnvConfig, kind: int = 0, *, residual_scale: float = 0.0, r
     v[G_ESTOBS] = 1.0 if cfg.beta_estimate else 0.0
     v[G_RLIMOBS] = 1.0 if cfg.rate_limits else 0.0
     v[G_JUMPH] = cfg.jump_preview
+    v[G_JUMPMIN] = cfg.jump_min
     return v
 
 
@@ -324,7 +326,7 @@ def fill_obs(s: np.ndarray, p: np.ndarray, r: np.ndarray, cfg: np.ndarray, prev_
         obs[j + 1] = s[X_RDN] / cfg[G_DS]
         j += 2
     if cfg[G_JUMPH] > 0.0:
-        jump, tj, _ = next_jump(r, t, cfg[G_JUMPH])
+        jump, tj, _ = next_jump(r, t, cfg[G_JUMPH], cfg[G_JUMPMIN])
         obs[j] = jump / fs
         obs[j + 1] = tj / cfg[G_JUMPH]
         j += 2

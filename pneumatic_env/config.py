@@ -139,7 +139,8 @@ class EnvConfig:
     fast the force can move, whatever the rig's size and beta.  ``jump_preview`` [s]: append
     the next jump of the reference within that horizon, J / force_scale and its time to go /
     jump_preview (0 and 1 without a jump ahead; :func:`pneumatic_env.references.next_jump`);
-    0 (the default) adds nothing.
+    0 (the default) adds nothing.  ``jump_min`` [N]: the smallest jump it shows (2 N, the
+    default: any change faster than 20 kN/s).
     """
 
     plant: PlantParams = field(default_factory=PlantParams)
@@ -161,6 +162,7 @@ class EnvConfig:
     beta_estimate: bool = False
     rate_limits: bool = False
     jump_preview: float = 0.0
+    jump_min: float = 2.0
 
     def __post_init__(self) -> None:
         self._check_follows()
@@ -181,6 +183,10 @@ class EnvConfig:
         jp = self.jump_preview
         if isinstance(jp, bool) or not isinstance(jp, int | float) or not 0.0 <= jp <= 0.2:
             raise ConfigError(f"env.jump_preview={jp!r}: must be a horizon in [0, 0.2] s (0: off)")
+        jm = self.jump_min
+        if isinstance(jm, bool) or not isinstance(jm, int | float) or not 2.0 <= jm <= 1000.0:
+            raise ConfigError(f"env.jump_min={jm!r}: must be a jump size in [2, 1000] N (2 N in 100 us: "
+                              "faster than any smooth reference)")
         for name in ("preview_dt", "reward_force_scale", "force_scale", "force_rate_scale",
                      "integral_scale", "pressure_scale", "velocity_scale", "obs_clip"):
             v = getattr(self, name)

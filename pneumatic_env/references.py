@@ -107,17 +107,18 @@ JUMP_DT = 1e-4
 
 
 @njit(cache=True, error_model="numpy")
-def next_jump(r: np.ndarray, t: float, horizon: float) -> tuple[float, float, float]:
+def next_jump(r: np.ndarray, t: float, horizon: float, jmin: float = JUMP_MIN) -> tuple[float, float, float]:
     """The first jump of reference ``r`` in (t, t + horizon]: (J [N], time to go [s], dF_d/dt at t [N/s]).
 
-    Scanned at :data:`JUMP_DT`; the jump lies between two samples and its time to go is their
-    midpoint.  Without a jump ahead: (0, ``horizon``, dF_d/dt at t).
+    A jump is a change of more than ``jmin`` [N] (at least :data:`JUMP_MIN`) within one
+    :data:`JUMP_DT` sample; it lies between two samples and its time to go is their midpoint.
+    Without a jump ahead: (0, ``horizon``, dF_d/dt at t).
     """
     prev, dfd = ref_eval(r, t)
     n = int(horizon / JUMP_DT + 0.5)
     for j in range(1, n + 1):
         f, _ = ref_eval(r, t + j * JUMP_DT)
-        if abs(f - prev) > JUMP_MIN:
+        if abs(f - prev) > jmin:
             return f - prev, (j - 0.5) * JUMP_DT, dfd
         prev = f
     return 0.0, horizon, dfd

@@ -300,3 +300,24 @@ def test_shipped_residual_anticipate_loads_runs_and_meets_a_drop_half_way() -> N
     before = lg[(lg[:, 0] > 1.49) & (lg[:, 0] < 1.4999)]
     assert np.min(before[:, 1] - before[:, 2]) < -40.0      # the force already moves down before the drop
     assert peak < 130.0 and rms < 12.0                     # design1: about 185 N and 16.5 N
+
+
+def test_jumps_below_jump_min_are_neither_shown_nor_anticipated() -> None:
+    """env.jump_min = 40 N: a 20 N step is invisible to the jump observation and the teacher
+    leaves it to the base (a = 0 throughout); a 60 N step is shown and anticipated."""
+    from pneumatic_env.references import Reference
+
+    venv = ResidualForceVectorEnv(num_envs=2, config="paper_rig", residual_space="v", residual_scale=30000.0,
+                                  base={"kind": "design1", "adaptive": True}, jump_preview=0.04, jump_min=40.0)
+    obs, _ = venv.reset(seed=[0, 0], options={"reference": [Reference("step", 20.0, offset=-10.0, t_step=0.5),
+                                                            Reference("step", 60.0, offset=-30.0, t_step=0.5)]})
+    pushed = np.zeros(2, dtype=bool)
+    shown = np.zeros(2, dtype=bool)
+    for _ in range(520):
+        pushed |= teacher_action(venv, "anticipate") != 0.0
+        obs, *_ = venv.step(np.zeros((2, 1), dtype=np.float32))
+        shown |= obs[:, -2] != 0.0
+    assert list(pushed) == [False, True] and list(shown) == [False, True]
+    venv.close()
+    with pytest.raises(ConfigError, match="jump_min"):
+        ResidualForceVectorEnv(num_envs=1, config="paper_rig", jump_min=1.0)

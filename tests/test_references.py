@@ -276,6 +276,8 @@ def test_next_jump_finds_size_and_time_of_a_step_a_drop_and_nothing_on_a_sine() 
     assert j == pytest.approx(60.0) and tj == pytest.approx(0.03, abs=JUMP_DT) and dfd == 0.0
     assert next_jump(step, 0.45, 0.04) == (0.0, 0.04, 0.0)            # beyond the horizon
     assert next_jump(step, 0.51, 0.04)[0] == 0.0                       # already past
+    assert next_jump(step, 0.47, 0.04, 60.0)[0] == 0.0                 # jmin: only larger jumps count
+    assert next_jump(step, 0.47, 0.04, 59.0)[0] == pytest.approx(60.0)
     tooth = Reference("tooth", 50.0, 2.0).to_array()                   # drop of 100 N at t = 0.25 s
     j, tj, dfd = next_jump(tooth, 0.24, 0.02)
     assert j == pytest.approx(-100.0, abs=0.05) and tj == pytest.approx(0.01, abs=JUMP_DT) and dfd == 200.0

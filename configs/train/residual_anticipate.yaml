@@ -25,6 +25,8 @@ env:
   overrides:
     preview_steps: 0          # no raw preview samples: the next jump instead (below)
     jump_preview: 0.04        # s: the reference's next jump within 40 ms, its size and time to go
+    jump_min: 40.0            # N: smaller jumps are left to the base (below about 2 R lag, 34-42 N on the
+                              # rigs, the half-way move is over before the valve has opened)
     base_obs: model_rate
     beta_estimate: true
     rate_limits: true         # the corrected model's full-stroke force rates up and down [N/s]
