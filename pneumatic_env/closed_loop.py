@@ -69,6 +69,7 @@ from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env
     design1_law_dv,
     design1_law_kv,
     design2_law,
+    rate_limits,
     residual_space_code,
 )
 from .references import next_jump, ref_eval
@@ -268,6 +269,8 @@ def step_row(s: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, act
     scale = cfg[G_SCALE]
     for i in range(n):
         u = control_command(s, r, action, kind, space, scale, pn, c, cs, dt, umax)
+        if i == n - 1 and kind == 1 and cfg[G_RLIMOBS] > 0.0:  # read by the observation only
+            rate_limits(s, c, cs, pn)
         K.rk4_period(s, u, p)
         nz = noise[k0 + i]
         K.measure(s, p, nz[0], nz[1], nz[2], False)

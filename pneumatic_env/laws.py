@@ -305,13 +305,17 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
     s[X_RMODEL] = c[C_BETA_N] * cs[CS_H] * u - c[C_ALPHA_N] * cs[CS_G] if kind == 1 else 0.0
     if kind == 1:
         beta_ratio_update(s, c, cs, u, dt, pn)
-        rate_limits(s, c, cs, pn)
     return u
 
 
 @njit(cache=True, error_model="numpy")
 def rate_limits(s: np.ndarray, c: np.ndarray, cs: np.ndarray, pn: np.ndarray) -> None:
     """How fast the force can move: ``s[X_RUP]``, ``s[X_RDN]`` [N/s] (``env.rate_limits``).
+
+    Called right after :func:`control_command` (Design 1 only), and only where something
+    reads it: in the jitted loop in the last control period of an agent step of an env with
+    ``env.rate_limits`` (``closed_loop.step_row``), in the hardware loop every period when its
+    env asks for it; it is not part of the control law.
 
     The model's force rate at full stroke, dF/dt = theta beta_n h_n(d) d u_max - alpha_n g,
     toward more force (d = +1) and, as a magnitude, toward less (d = -1), with h_n (eq. 10,

@@ -114,6 +114,7 @@ class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
             raise ConfigError("env.base_obs='model_rate', env.beta_estimate and env.rate_limits need the Design 1 "
                               "base controller "
                               "(the model force rate and the beta estimate are Design 1's model's)")
+        self.loop.rate_limits = bool(cfg.rate_limits)
         # the base controller runs in Python (the hardware loop), not in the jitted loop: kind 0
         self._cfg = CL.loop_config(cfg, 0, base_obs=base is not None)
         self._obs = np.zeros(n_obs, dtype=np.float32)

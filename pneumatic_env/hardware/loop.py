@@ -129,6 +129,7 @@ class HardwareLoop:
         self.watchdog = Watchdog(hw.safety.watchdog_timeout, self._on_watchdog)
         self.controller = make_base_controller(base, self.plant)
         self._kind = 0 if self.controller is None else int(self.controller.kind)
+        self.rate_limits = False  # also write laws.rate_limits every period (set by an env with env.rate_limits)
         self._space = CL.residual_space_code(residual_space, residual_scale, self._kind or 1)
         self._pn0 = self.p.copy()
         self._c0 = np.zeros(CL.N_CTRL)
@@ -314,6 +315,8 @@ class HardwareLoop:
                 # the simulation's residual rule (pneumatic_env.laws.control_command), not a copy
                 u = CL.control_command(s, self.r, action, self._kind, self._space, self.residual_scale,
                                        pn, c, cs, dt, umax)
+                if self.rate_limits and self._kind == 1:  # env.rate_limits: read by the observation only
+                    CL.rate_limits(s, c, cs, pn)
                 if not math.isfinite(u) or not math.isfinite(s[CL.X_UBASE]):
                     raise HardwareError(f"base controller returned a non-finite command {u!r} m")
                 self._write(u)
