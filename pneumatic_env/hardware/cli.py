@@ -3,6 +3,7 @@
 * ``read``: valve at neutral, sample the three inputs for ``--seconds`` and print mean and
   standard deviation in volts and in SI units (the calibration procedure of
   ``docs/hardware.md`` uses it);
+* ``excite``: the identification recipe of :mod:`.excite` (segment logs + manifest in ``--output``);
 * ``run``: a short force-tracking run with Design 1 (or Design 2) through
   ``PneumaticForceHardware-v0``; prints the tracking error and the loop's timing; the valve
   is at neutral when it returns, whatever happened.
@@ -31,7 +32,9 @@ __all__ = ["add_arguments", "main"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``read`` and ``run`` actions and their options."""
-    parser.add_argument("action", choices=["read", "run"], help="read: sensor read-out; run: first safe run")
+    parser.add_argument("action", choices=["read", "run", "excite"],
+                        help="read: sensor read-out; run: first safe run; excite: the identification "
+                             "recipe (pneumatic_env.hardware.excite), logs into --output DIR")
     parser.add_argument("--preset", "--config", dest="config", default="emulated", metavar="PRESET",
                         help="hardware preset in configs/hardware/ or a YAML path (default: emulated; "
                              "--config is the old spelling)")
@@ -46,7 +49,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--t-start", type=float, default=1.0,
                         help="run: error metrics from this time on [s] (default: 1)")
     parser.add_argument("-o", "--output", "--csv", dest="csv", default=None,
-                        help="run: write the trace (SI units) to this CSV file (--csv is the old spelling)")
+                        help="run: write the trace (SI units) to this CSV file (--csv is the old spelling); "
+                             "excite: the folder of the segment logs and their manifest")
+    parser.add_argument("--unpaced", action="store_true",
+                        help="excite, emulated rig only: no wall-clock pacing (the lock-step plant gives the "
+                             "same logs, faster)")
+    parser.add_argument("--seed", type=int, default=None, help="excite, emulated rig: sensor-noise seed")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="excite: replace the logs of an earlier run in --output")
 
 
 def _read(env: object, seconds: float) -> int:
@@ -120,6 +130,14 @@ def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
 
 def main(args: argparse.Namespace) -> int:
     """Run the chosen action; the environment (and the valve) is closed on every path."""
+    if args.action == "excite":
+        from .excite import excite
+
+        if not args.csv:
+            raise ConfigError("hardware excite: --output DIR is required (the folder of the logs)")
+        man = excite(args.config, args.csv, seconds=args.seconds, unpaced=args.unpaced, seed=args.seed,
+                     overwrite=args.overwrite)
+        return 0 if man["complete"] else 1
     seconds = args.seconds if args.seconds is not None else (2.0 if args.action == "read" else 5.0)
     if not seconds > 0:
         raise ConfigError(f"--seconds={seconds}: must be > 0")

@@ -1,0 +1,626 @@
+"""The staged fit: valve and thermodynamics first, friction second, then intervals and checks.
+
+Stage 1 fits the valve and thermodynamic parameters (``beta``, ``alpha``, the dead volumes, the
+valve's frequency, damping and null offset) to the measured pressures, replayed with the
+measured piston motion imposed (:func:`.replays.pressure_replay`), so the still unknown friction
+does not enter.  Stage 2 fits the friction (``static_friction``, ``coulomb_friction``,
+``viscous_friction``, ``stribeck_velocity``; ``mass`` when asked) to the measured position and
+pressures, replayed through the whole kernel over short windows started from the measured state
+(:func:`.replays.window_replay`).  Each stage is a bounded nonlinear least squares
+(``scipy.optimize.least_squares``, trust-region reflective) on residuals weighted by the sensor
+noise; every Jacobian is one batched call (the point and its finite-difference perturbations,
+rows in parallel).
+
+The sensor noise comes from the ``hold`` segments (valve centred, piston at rest): the standard
+deviation of the pressures and the position about a straight line, less the DAQ quantization's
+share (q^2 / 12).
+
+Intervals (95 %): from the Jacobian, ``1.96 sqrt(diag(s^2 (J^T J)^-1))`` inflated for the
+residuals' lag-1 correlation rho by (1 + rho) / (1 - rho); and by bootstrap over segments
+(segments drawn with replacement, one Gauss-Newton step from the fit on each draw).  The
+reported interval is the union of the two.  A parameter whose interval is wider than its value,
+or whose column of the Jacobian is zero (the logs do not move the residuals when it changes),
+is named in a warning; so are pairs correlated beyond ``CORRELATION_WARN``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.signal import savgol_filter
+
+from .. import kernel as K
+from ..exceptions import ConfigError
+from ..params import PlantParams
+from .logs import LogSet, SegmentLog
+from .replays import pressure_replay, window_replay
+
+__all__ = [
+    "STAGE1",
+    "STAGE2",
+    "NOISE",
+    "DEFAULT_FIT",
+    "FitSpec",
+    "ParamResult",
+    "FitResult",
+    "identify_logs",
+    "estimate_noise",
+    "CORRELATION_WARN",
+]
+
+#: stage 1: valve and thermodynamics (``valve_null_offset`` [m] is the spool position at a
+#: centred command; not a PlantParams field: a correction of the valve calibration's neutral)
+STAGE1: tuple[str, ...] = ("beta", "alpha", "dead_volume_left", "dead_volume_right", "valve_frequency",
+                           "valve_damping", "valve_null_offset")
+#: stage 2: friction and, when asked, the moving mass
+STAGE2: tuple[str, ...] = ("static_friction", "coulomb_friction", "viscous_friction", "stribeck_velocity",
+                           "lugre_stiffness", "lugre_damping", "mass")
+#: from the hold segments, not by least squares
+NOISE: tuple[str, ...] = ("pressure_noise", "position_noise")
+DEFAULT_FIT: tuple[str, ...] = ("beta", "alpha", "dead_volume_left", "dead_volume_right", "valve_frequency",
+                                "valve_damping", "valve_null_offset", "static_friction", "coulomb_friction",
+                                "viscous_friction", "stribeck_velocity", "pressure_noise", "position_noise")
+CORRELATION_WARN = 0.98
+#: relative 95 % half-width above which a parameter counts as not determined by the logs
+UNDETERMINED = 0.5
+#: length of the stage-2 windows [s]
+WINDOW = 0.2
+
+# (lower, upper, scale) of each fittable parameter; None: from the plant
+_BOUNDS: dict[str, tuple[float, float]] = {
+    "beta": (0.02, 3.0), "alpha": (1.0, 1.3997), "dead_volume_left": (2e-7, 5e-4),
+    "dead_volume_right": (2e-7, 5e-4), "valve_frequency": (5.0, 1000.0), "valve_damping": (0.05, 3.0),
+    "valve_null_offset": (-1.0, 1.0), "static_friction": (0.0, 1000.0), "coulomb_friction": (0.1, 1000.0),
+    "viscous_friction": (0.0, 1e4), "stribeck_velocity": (1e-4, 1.0), "lugre_stiffness": (1e3, 1e8),
+    "lugre_damping": (0.0, 1e5), "mass": (0.01, 100.0),
+}
+_UNITS = {"valve_null_offset": "m"}
+
+
+@dataclass(frozen=True)
+class FitSpec:
+    """What is fitted (``fit``: names from :data:`STAGE1`, :data:`STAGE2`, :data:`NOISE`) and
+    what is fixed (``fixed``: PlantParams overrides applied before the fit, e.g. a measured
+    mass).  Everything else comes from the rig's preset (geometry and supply: the datasheet)."""
+
+    fit: tuple[str, ...] = DEFAULT_FIT
+    fixed: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        allowed = set(STAGE1) | set(STAGE2) | set(NOISE)
+        fit = tuple(self.fit)
+        bad = [n for n in fit if n not in allowed]
+        if bad:
+            raise ConfigError(f"identification fit: {bad} cannot be fitted; allowed {sorted(allowed)}")
+        if len(set(fit)) != len(fit):
+            raise ConfigError(f"identification fit: a name is repeated in {list(fit)}")
+        both = sorted(set(fit) & set(self.fixed))
+        if both:
+            raise ConfigError(f"identification: {both} both fitted and fixed")
+        object.__setattr__(self, "fit", fit)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any] | None) -> FitSpec:
+        """From a YAML block ``{fit: [names], fixed: {name: value}}``."""
+        d = dict(d or {})
+        bad = set(d) - {"fit", "fixed"}
+        if bad:
+            raise ConfigError(f"identification spec: unknown key(s) {sorted(bad)}; allowed fit, fixed")
+        fit = d.get("fit", list(DEFAULT_FIT))
+        fixed = d.get("fixed") or {}
+        if not isinstance(fit, list) or not all(isinstance(n, str) for n in fit):
+            raise ConfigError("identification spec: fit must be a list of parameter names")
+        if not isinstance(fixed, dict):
+            raise ConfigError("identification spec: fixed must be a mapping of PlantParams fields to values")
+        return cls(fit=tuple(fit), fixed=dict(fixed))
+
+
+@dataclass
+class ParamResult:
+    """One parameter's estimate (SI units) with its 95 % intervals."""
+
+    name: str
+    value: float
+    initial: float
+    stage: str
+    ci_jacobian: tuple[float, float] = (math.nan, math.nan)
+    ci_bootstrap: tuple[float, float] = (math.nan, math.nan)
+    determined: bool = True
+    note: str = ""
+
+    @property
+    def ci(self) -> tuple[float, float]:
+        """The reported 95 % interval: the union of the Jacobian's and the bootstrap's."""
+        lo = [v for v in (self.ci_jacobian[0], self.ci_bootstrap[0]) if math.isfinite(v)]
+        hi = [v for v in (self.ci_jacobian[1], self.ci_bootstrap[1]) if math.isfinite(v)]
+        return (min(lo) if lo else math.nan, max(hi) if hi else math.nan)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        unit = _UNITS.get(self.name) or PlantParams.unit(self.name)
+        return {"value": self.value, "unit": unit, "initial": self.initial, "stage": self.stage,
+                "ci95": list(self.ci), "ci95_jacobian": list(self.ci_jacobian),
+                "ci95_bootstrap": list(self.ci_bootstrap), "determined": self.determined, "note": self.note}
+
+
+@dataclass
+class FitResult:
+    """Everything :func:`identify_logs` found."""
+
+    plant: PlantParams                  #: the fitted plant (control period of the logs)
+    params: dict[str, ParamResult]
+    offset: float                       #: valve null offset [m]
+    correlations: dict[str, Any]
+    warnings: list[str]
+    residuals: dict[str, Any]
+    stages: dict[str, Any]
+    validation: dict[str, Any]
+    traces: dict[str, Any]              #: held-out segments: measured and replayed arrays
+
+
+# ---------------------------------------------------------------------------------------
+# preparation
+
+
+@dataclass
+class _Prepared:
+    segs: list[SegmentLog]
+    u: np.ndarray
+    xs: np.ndarray
+    vs: np.ndarray
+    pl: np.ndarray
+    pr: np.ndarray
+    x: np.ndarray
+    plsm: np.ndarray
+    prsm: np.ndarray
+    starts: np.ndarray
+    pl0: np.ndarray
+    pr0: np.ndarray
+    windows: np.ndarray
+    win_seg: np.ndarray
+
+
+def _smooth(y: np.ndarray, n: int, order: int, deriv: int = 0, delta: float = 1.0) -> np.ndarray:
+    if len(y) < n + 2:
+        if deriv:
+            return np.gradient(y, delta)
+        return y.copy()
+    return savgol_filter(y, n, order, deriv=deriv, delta=delta, mode="interp")
+
+
+def _prepare(segs: list[SegmentLog], period: float, with_windows: bool) -> _Prepared:
+    u, xs, vs, pl, pr, x, plsm, prsm = ([] for _ in range(8))
+    starts = [0]
+    pl0, pr0 = [], []
+    wins, wseg = [], []
+    nw = max(5, int(round(WINDOW / period)))
+    for gi, s in enumerate(segs):
+        u.append(s.u)
+        xsm = _smooth(s.x, 11, 2)
+        xs.append(xsm)
+        vs.append(_smooth(s.x, 21, 2, deriv=1, delta=period))
+        pl.append(s.pl)
+        pr.append(s.pr)
+        x.append(s.x)
+        plsm.append(_smooth(s.pl, 7, 2))
+        prsm.append(_smooth(s.pr, 7, 2))
+        m = s.neutral_rows if s.neutral_rows >= 5 else 0
+        pl0.append(float(np.mean(s.pl[:m])) if m else float(plsm[-1][0]))
+        pr0.append(float(np.mean(s.pr[:m])) if m else float(prsm[-1][0]))
+        k0 = starts[-1]
+        if with_windows and s.kind != "hold":
+            for a in range(0, s.n - 5, nw):
+                wins.append((k0 + a, k0 + min(a + nw, s.n)))
+                wseg.append(gi)
+        starts.append(k0 + s.n)
+    cat = np.concatenate
+    return _Prepared(segs=segs, u=cat(u), xs=cat(xs), vs=cat(vs), pl=cat(pl), pr=cat(pr), x=cat(x),
+                     plsm=cat(plsm), prsm=cat(prsm), starts=np.array(starts, dtype=np.int64),
+                     pl0=np.array(pl0), pr0=np.array(pr0),
+                     windows=np.array(wins, dtype=np.int64).reshape(-1, 2), win_seg=np.array(wseg, dtype=np.int64))
+
+
+def estimate_noise(logs: LogSet, plant: PlantParams) -> dict[str, Any]:
+    """Sensor noise (1 sigma) from the hold segments; ``None`` values when there are none."""
+    holds = logs.by_kind("hold")
+    out: dict[str, Any] = {"pressure_noise": None, "position_noise": None, "n": 0}
+    if not holds:
+        return out
+    rp, rx = [], []
+    for s in holds:
+        t = np.arange(s.n)
+        for y in (s.pl, s.pr):
+            rp.append(y - np.polyval(np.polyfit(t, y, 1), t))
+        rx.append(s.x - np.polyval(np.polyfit(t, s.x, 1), t))
+    rp_a, rx_a = np.concatenate(rp), np.concatenate(rx)
+    n = len(rx_a)
+    sp2 = max(float(np.var(rp_a)) - plant.pressure_quantum ** 2 / 12.0, 0.0)
+    sx2 = max(float(np.var(rx_a)) - plant.position_quantum ** 2 / 12.0, 0.0)
+    out.update(pressure_noise=math.sqrt(sp2), position_noise=math.sqrt(sx2), n=n, n_pressure=len(rp_a))
+    # 95 % interval of a standard deviation from n samples (chi-square, normal approximation)
+    for key, m in (("pressure_noise", len(rp_a)), ("position_noise", n)):
+        val = out[key]
+        half = 1.96 / math.sqrt(2.0 * max(m - 1, 1))
+        out[key + "_ci"] = (val * (1 - half), val * (1 + half))
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# the least-squares machinery
+
+
+class _Problem:
+    """Residuals of one stage as a function of the scaled parameters q (theta = c + s q)."""
+
+    def __init__(self, names: list[str], base: np.ndarray, offset: float, c: np.ndarray, sc: np.ndarray,
+                 run: Callable[[np.ndarray, np.ndarray], np.ndarray], bar: Any = None) -> None:
+        self.names = names
+        self.base = base
+        self.offset0 = offset
+        self.c = c
+        self.sc = sc
+        self.run = run
+        self.bar = bar
+        self.idx = [_INDEX.get(n, -1) for n in names]
+        self._cache: dict[bytes, np.ndarray] = {}
+        self.nfev = 0
+
+    def theta(self, q: np.ndarray) -> np.ndarray:
+        return self.c + self.sc * q
+
+    def rows(self, qs: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        P = np.repeat(self.base[None, :], len(qs), axis=0)
+        off = np.full(len(qs), self.offset0)
+        for r, q in enumerate(qs):
+            th = self.theta(q)
+            for i, k in enumerate(self.idx):
+                if k < 0:
+                    off[r] = th[i]
+                else:
+                    P[r, k] = th[i]
+        return P, off
+
+    def fun(self, q: np.ndarray) -> np.ndarray:
+        key = q.tobytes()
+        if key not in self._cache:
+            P, off = self.rows([q])
+            self._cache = {key: self.run(P, off)[0]}
+            self.nfev += 1
+            if self.bar is not None:
+                self.bar.update(1)
+        return self._cache[key]
+
+    def jac(self, q: np.ndarray, step: float = 1e-3) -> np.ndarray:
+        r0 = self.fun(q)
+        qs = []
+        for i in range(len(q)):
+            qi = q.copy()
+            qi[i] += step
+            qs.append(qi)
+        P, off = self.rows(qs)
+        R = self.run(P, off)
+        if self.bar is not None:
+            self.bar.update(1)
+        return ((R - r0[None, :]) / step).T
+
+
+_INDEX = {n: K._I[n] for n in STAGE1 + STAGE2 if n in K._I}
+
+
+def _scale(name: str, value: float, umax: float) -> float:
+    if name == "valve_null_offset":
+        return 0.01 * umax
+    return 0.1 * abs(value) if value != 0 else 1.0
+
+
+def _solve(prob: _Problem, q0: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_nfev: int) -> Any:
+    return least_squares(prob.fun, q0, jac=prob.jac, bounds=(lo, hi), method="trf", x_scale="jac",
+                         max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10)
+
+
+def _lag1(r: np.ndarray) -> float:
+    if len(r) < 3:
+        return 0.0
+    a = r[:-1] - r[:-1].mean()
+    b = r[1:] - r[1:].mean()
+    den = math.sqrt(float(a @ a) * float(b @ b))
+    return float(a @ b) / den if den > 0 else 0.0
+
+
+def _intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarray, n_boot: int,
+               rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(Jacobian CI (p, 2), bootstrap CI (p, 2), correlation (p, p), column norms (p,)) in theta units."""
+    n, p = J.shape
+    colnorm = np.linalg.norm(J, axis=0)
+    JTJ = J.T @ J
+    s2 = float(r @ r) / max(n - p, 1)
+    rho = min(max(_lag1(r), 0.0), 0.99)
+    infl = (1 + rho) / (1 - rho)
+    try:
+        cov = np.linalg.pinv(JTJ, rcond=1e-13) * s2 * infl
+    except np.linalg.LinAlgError:
+        cov = np.full((p, p), np.nan)
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    sd[colnorm <= 1e-12 * max(colnorm.max(), 1e-300)] = np.inf
+    ci_j = np.stack([theta - 1.96 * sd, theta + 1.96 * sd], axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sd, sd)
+    uniq = np.unique(groups)
+    if len(uniq) >= 2 and n_boot > 0:
+        blocks = {g: np.flatnonzero(groups == g) for g in uniq}
+        draws = []
+        for _ in range(n_boot):
+            pick = rng.choice(uniq, size=len(uniq), replace=True)
+            idx = np.concatenate([blocks[g] for g in pick])
+            Jb, rb = J[idx], r[idx]
+            step, *_ = np.linalg.lstsq(Jb, -rb, rcond=1e-12)
+            draws.append(theta + step)
+        d = np.array(draws)
+        ci_b = np.stack([np.percentile(d, 2.5, axis=0), np.percentile(d, 97.5, axis=0)], axis=1)
+    else:
+        ci_b = np.full((p, 2), np.nan)
+    return ci_j, ci_b, corr, colnorm
+
+
+# ---------------------------------------------------------------------------------------
+# the whole fit
+
+
+def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None, n_boot: int = 200,
+                  max_nfev: int = 40, progress: bool = True, seed: int = 0) -> FitResult:
+    """Fit ``spec`` to ``logs``, starting from the rig's nominal ``plant`` (module docstring)."""
+    spec = spec or FitSpec()
+    plant = plant.replace(**spec.fixed) if spec.fixed else plant
+    period = logs.period
+    if abs(plant.control_period - period) > 1e-12:
+        sub = max(1, math.ceil(period / 5e-5 - 1e-9))
+        plant = plant.replace(control_period=period, substeps=sub)
+    umax = plant.spool_max
+    warns: list[str] = []
+    rng = np.random.default_rng(seed)
+    absent = logs.manifest.get("absent") or []
+    if absent:
+        warns.append(f"segments planned but absent from the logs: {absent} (the run was cut short)")
+
+    # --- sensor noise ------------------------------------------------------------------
+    noise = estimate_noise(logs, plant)
+    sig_p = noise["pressure_noise"] if noise["pressure_noise"] else plant.pressure_noise
+    sig_x = noise["position_noise"] if noise["position_noise"] else plant.position_noise
+    if noise["pressure_noise"] is None:
+        warns.append("pressure_noise, position_noise: no hold segment (valve centred, piston at rest) in the "
+                     "logs; the noise is not determined (the preset's values are used as the fit's weights)")
+    sig_p = max(sig_p, 1.0)
+    sig_x = max(sig_x, 1e-7)
+
+    fit_segs = [s for s in logs.segments if not s.holdout]
+    held = [s for s in logs.segments if s.holdout]
+    if not fit_segs:
+        raise ConfigError("identify: every segment is held out; nothing left to fit")
+    if not held:
+        warns.append("no held-out segment: the validation uses the fitted segments themselves")
+        held = fit_segs
+    prep = _prepare(fit_segs, period, with_windows=True)
+    params: dict[str, ParamResult] = {}
+    stages: dict[str, Any] = {}
+    cur = plant
+    offset = 0.0
+    base = cur.to_array()
+    correlations: dict[str, Any] = {}
+    resid_info: dict[str, Any] = {}
+
+    def make_bar(desc: str, total: int) -> Any:
+        if not progress:
+            return None
+        from tqdm.auto import tqdm
+
+        return tqdm(total=total, desc=desc, unit="eval", leave=True)
+
+    # --- stage 1: valve and thermodynamics on the pressures, motion imposed --------------
+    names1 = [n for n in STAGE1 if n in spec.fit]
+    N = len(prep.u)
+    seg_of_row = np.repeat(np.arange(len(prep.starts) - 1), np.diff(prep.starts))
+    if names1:
+        meas = np.stack([prep.pl, prep.pr], axis=1)
+
+        def run1(P: np.ndarray, off: np.ndarray) -> np.ndarray:
+            out = np.empty((P.shape[0], N, 2))
+            pressure_replay(P, off, prep.u, prep.xs, prep.starts, prep.pl0, prep.pr0, out)
+            return ((out - meas[None]) / sig_p).reshape(P.shape[0], -1)
+
+        theta0 = np.array([offset if n == "valve_null_offset" else float(getattr(cur, n)) for n in names1])
+        lo = np.array([_BOUNDS[n][0] * (umax if n == "valve_null_offset" else 1.0) for n in names1])
+        hi = np.array([_BOUNDS[n][1] * (umax if n == "valve_null_offset" else 1.0) for n in names1])
+        if "alpha" in names1:
+            hi[names1.index("alpha")] = plant.zeta
+        sc = np.array([_scale(n, v, umax) for n, v in zip(names1, theta0, strict=True)])
+        bar = make_bar("identify stage 1 (valve, thermodynamics)", max_nfev * 2)
+        prob = _Problem(names1, base, offset, theta0, sc, run1, bar)
+        sol = _solve(prob, np.zeros(len(names1)), (lo - theta0) / sc, (hi - theta0) / sc, max_nfev)
+        if bar is not None:
+            bar.close()
+        th = prob.theta(sol.x)
+        r = prob.fun(sol.x)
+        J = prob.jac(sol.x) / sc[None, :]
+        groups = np.repeat(seg_of_row, 2)
+        ci_j, ci_b, corr, coln = _intervals(J, r, groups, th, n_boot, rng)
+        for i, n in enumerate(names1):
+            params[n] = ParamResult(n, float(th[i]), float(theta0[i]), "valve/thermodynamics",
+                                    (float(ci_j[i, 0]), float(ci_j[i, 1])), (float(ci_b[i, 0]), float(ci_b[i, 1])))
+        correlations["stage1"] = {"names": names1, "matrix": np.nan_to_num(corr).round(4).tolist()}
+        stages["stage1"] = {"names": names1, "nfev": prob.nfev, "cost": float(sol.cost), "status": int(sol.status),
+                            "message": str(sol.message), "rms_weighted": float(np.sqrt(np.mean(r * r)))}
+        for i, n in enumerate(names1):
+            if n == "valve_null_offset":
+                offset = float(th[i])
+            else:
+                base[_INDEX[n]] = th[i]
+        _flag(params, names1, coln, corr, warns)
+        resid_info["stage1_pressure_rms_Pa"] = float(np.sqrt(np.mean(r * r))) * sig_p
+
+    # --- stage 2: friction on position and pressures, whole kernel over windows ----------
+    names2 = [n for n in STAGE2 if n in spec.fit]
+    if names2 and len(prep.windows) == 0:
+        warns.append(f"{', '.join(names2)}: no segment with motion in the logs; not determined "
+                     "(kept at the preset's values)")
+        for n in names2:
+            v = float(getattr(cur, n))
+            params[n] = ParamResult(n, v, v, "friction", determined=False, note="no motion segment")
+        names2 = []
+    if names2:
+        moving = [s for s in fit_segs if s.kind in ("move", "ramp", "free")]
+        if not moving:
+            warns.append("no move or ramp segment in the logs: the friction is fitted from the small motions of "
+                         "the valve segments only")
+        win = prep.windows
+        x0 = prep.xs[win[:, 0]]
+        v0 = prep.vs[win[:, 0]]
+        pl0 = prep.plsm[win[:, 0]]
+        pr0 = prep.prsm[win[:, 0]]
+        rows = np.concatenate([np.arange(a, b) for a, b in win])
+        meas2 = np.stack([prep.pl[rows] / sig_p, prep.pr[rows] / sig_p, prep.x[rows] / sig_x], axis=1)
+        wscale = np.array([1.0 / sig_p, 1.0 / sig_p, 1.0 / sig_x])
+
+        def run2(P: np.ndarray, off: np.ndarray) -> np.ndarray:
+            out = np.zeros((P.shape[0], N, 3))
+            window_replay(P, off, prep.u, win, x0, v0, pl0, pr0, out)
+            return (out[:, rows, :] * wscale[None, None, :] - meas2[None]).reshape(P.shape[0], -1)
+
+        theta0 = np.array([float(getattr(cur, n)) for n in names2])
+        lo = np.array([_BOUNDS[n][0] for n in names2])
+        hi = np.array([_BOUNDS[n][1] for n in names2])
+        sc = np.array([_scale(n, v, umax) for n, v in zip(names2, theta0, strict=True)])
+        bar = make_bar("identify stage 2 (friction)", max_nfev * 2)
+        prob = _Problem(names2, base, offset, theta0, sc, run2, bar)
+        sol = _solve(prob, np.zeros(len(names2)), (lo - theta0) / sc, (hi - theta0) / sc, max_nfev)
+        if bar is not None:
+            bar.close()
+        th = prob.theta(sol.x)
+        r = prob.fun(sol.x)
+        J = prob.jac(sol.x) / sc[None, :]
+        wrow = np.repeat(np.arange(len(win)), np.diff(win, axis=1).ravel())
+        groups = np.repeat(prep.win_seg[wrow], 3)
+        ci_j, ci_b, corr, coln = _intervals(J, r, groups, th, n_boot, rng)
+        for i, n in enumerate(names2):
+            params[n] = ParamResult(n, float(th[i]), float(theta0[i]), "friction",
+                                    (float(ci_j[i, 0]), float(ci_j[i, 1])), (float(ci_b[i, 0]), float(ci_b[i, 1])))
+            base[_INDEX[n]] = th[i]
+        correlations["stage2"] = {"names": names2, "matrix": np.nan_to_num(corr).round(4).tolist()}
+        stages["stage2"] = {"names": names2, "nfev": prob.nfev, "cost": float(sol.cost), "status": int(sol.status),
+                            "message": str(sol.message), "rms_weighted": float(np.sqrt(np.mean(r * r))),
+                            "windows": int(len(win)), "window_s": WINDOW}
+        _flag(params, names2, coln, corr, warns)
+
+    # --- noise ---------------------------------------------------------------------------
+    for n in NOISE:
+        if n in spec.fit:
+            val = noise[n]
+            if val is None:
+                v = float(getattr(cur, n))
+                params[n] = ParamResult(n, v, v, "noise", determined=False, note="no hold segment")
+            else:
+                ci = noise[n + "_ci"]
+                params[n] = ParamResult(n, float(val), float(getattr(cur, n)), "noise", ci, ci)
+
+    # --- the fitted plant ------------------------------------------------------------------
+    changes: dict[str, Any] = {}
+    for n, pr in params.items():
+        if n == "valve_null_offset":
+            continue
+        changes[n] = pr.value
+    if "static_friction" in changes or "coulomb_friction" in changes:
+        fs = changes.get("static_friction", cur.static_friction)
+        fc = changes.get("coulomb_friction", cur.coulomb_friction)
+        if fs < fc:
+            warns.append(f"static_friction {fs:.3g} N fitted below coulomb_friction {fc:.3g} N: set equal "
+                         "(no Stribeck peak seen in the logs)")
+            changes["static_friction"] = fc
+            if "static_friction" in params:
+                params["static_friction"].value = fc
+    fitted = cur.replace(**changes)
+
+    # --- validation on held-out segments ----------------------------------------------------
+    validation, traces = _validate(held, fitted, offset, period, sig_p, sig_x)
+    resid_info.update(validation["summary"])
+    return FitResult(plant=fitted, params=params, offset=offset, correlations=correlations, warnings=warns,
+                     residuals=resid_info, stages=stages, validation=validation,
+                     traces={"noise": noise, "held": traces})
+
+
+def _flag(params: dict[str, ParamResult], names: list[str], coln: np.ndarray, corr: np.ndarray,
+          warns: list[str]) -> None:
+    """Mark and warn about parameters the logs do not determine, and strong correlations."""
+    top = float(coln.max()) if len(coln) else 0.0
+    for i, n in enumerate(names):
+        pr = params[n]
+        lo, hi = pr.ci
+        scale = abs(pr.value) if n != "valve_null_offset" else 0.0
+        if coln[i] <= 1e-9 * max(top, 1e-300):
+            pr.determined = False
+            pr.note = "the logs do not depend on it"
+            warns.append(f"{n}: not determined by the logs (the replayed signals do not change with it); "
+                         f"kept at {pr.value:.4g}")
+        elif n != "valve_null_offset" and (not math.isfinite(hi - lo) or (hi - lo) / 2 > UNDETERMINED * scale):
+            pr.determined = False
+            pr.note = "95 % interval wider than half its value"
+            warns.append(f"{n}: not determined by the logs (95 % interval {lo:.4g} .. {hi:.4g} around {pr.value:.4g})")
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            c = corr[i, j]
+            if math.isfinite(c) and abs(c) > CORRELATION_WARN:
+                warns.append(f"{names[i]} and {names[j]} are correlated ({c:+.3f}): the logs determine a "
+                             "combination of them better than each")
+
+
+def _validate(held: list[SegmentLog], fitted: PlantParams, offset: float, period: float, sig_p: float,
+              sig_x: float) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Replay the held-out segments with the fitted plant; residuals against the sensor noise."""
+    prep = _prepare(held, period, with_windows=True)
+    N = len(prep.u)
+    P = fitted.to_array()[None, :]
+    off = np.array([offset])
+    outp = np.empty((1, N, 2))
+    pressure_replay(P, off, prep.u, prep.xs, prep.starts, prep.pl0, prep.pr0, outp)
+    outw = np.full((1, N, 3), np.nan)
+    win = prep.windows
+    if len(win):
+        window_replay(P, off, prep.u, win, prep.xs[win[:, 0]], prep.vs[win[:, 0]], prep.plsm[win[:, 0]],
+                      prep.prsm[win[:, 0]], outw)
+    per_seg = []
+    traces = []
+    for g, s in enumerate(held):
+        a, b = int(prep.starts[g]), int(prep.starts[g + 1])
+        ep = np.concatenate([outp[0, a:b, 0] - s.pl, outp[0, a:b, 1] - s.pr])
+        ew_p = np.concatenate([outw[0, a:b, 0] - s.pl, outw[0, a:b, 1] - s.pr])
+        ew_x = outw[0, a:b, 2] - s.x
+        okp = np.isfinite(ew_p)
+        okx = np.isfinite(ew_x)
+        row = {"segment": s.name, "kind": s.kind,
+               "pressure_rms_Pa": float(np.sqrt(np.mean(ep ** 2))),
+               "pressure_ratio": float(np.sqrt(np.mean(ep ** 2)) / sig_p),
+               "window_pressure_ratio": float(np.sqrt(np.mean(ew_p[okp] ** 2)) / sig_p) if okp.any() else math.nan,
+               "window_position_rms_m": float(np.sqrt(np.mean(ew_x[okx] ** 2))) if okx.any() else math.nan,
+               "window_position_ratio": float(np.sqrt(np.mean(ew_x[okx] ** 2)) / sig_x) if okx.any() else math.nan}
+        per_seg.append(row)
+        traces.append({"segment": s.name, "t": s.t, "pl": s.pl, "pr": s.pr, "x": s.x,
+                       "pl_rep": outp[0, a:b, 0], "pr_rep": outp[0, a:b, 1],
+                       "pl_win": outw[0, a:b, 0], "pr_win": outw[0, a:b, 1], "x_win": outw[0, a:b, 2],
+                       "area_left": fitted.area_left, "area_right": fitted.area_right})
+    allp = np.array([r["pressure_ratio"] for r in per_seg])
+    summ = {"heldout_pressure_ratio": float(np.sqrt(np.mean(allp ** 2))),
+            "heldout_window_position_ratio": float(np.nanmax([r["window_position_ratio"] for r in per_seg]))
+            if per_seg else math.nan,
+            "sensor_noise_used": {"pressure_noise": sig_p, "position_noise": sig_x}}
+    return {"segments": per_seg, "summary": summ}, traces
+
+
+def spec_names(spec: FitSpec, plant: PlantParams) -> tuple[list[str], list[str]]:
+    """(fitted names, fixed PlantParams names) for the report: every other field is fixed."""
+    fitted = list(spec.fit)
+    fixed = [f.name for f in dataclasses.fields(PlantParams) if f.name not in fitted]
+    return fitted, fixed
