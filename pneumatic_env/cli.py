@@ -13,6 +13,7 @@ the help stays fast:
 * ``distill``    a residual distilled from a privileged teacher (beta, exact, anticipate) (:mod:`agents.distill_cli`)
 * ``sweep``      a resumable hyperparameter sweep of a training config (:mod:`agents.sweep`)
 * ``hardware``   sensor read-out and a first safe run on a rig (:mod:`pneumatic_env.hardware.cli`)
+* ``identify``   fit a rig's plant to the logs of ``hardware excite`` (:mod:`pneumatic_env.identification.cli`)
 * ``freqresp``   Bode plot of the nonlinear plant, open or closed loop (:mod:`baselines.freqresp`)
 * ``step``       force step response metrics per controller (:mod:`baselines.step_response`)
 """
@@ -34,7 +35,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "train": ("agents.train_cli", "train a residual policy (stable-baselines3)"),
     "distill": ("agents.distill_cli", "distill a residual policy from a privileged teacher (DAgger)"),
     "sweep": ("agents.sweep", "hyperparameter sweep of a training config, resumable (local or Ray)"),
-    "hardware": ("pneumatic_env.hardware.cli", "sensor read-out and a first safe run on a rig (emulated or NI-DAQmx)"),
+    "hardware": ("pneumatic_env.hardware.cli", "sensor read-out, a first safe run, the identification excitation on a rig (emulated or NI-DAQmx)"),
+    "identify": ("pneumatic_env.identification.cli", "fit a rig's plant parameters to `hardware excite` logs; write a preset"),
     "freqresp": ("baselines.freqresp", "frequency response (Bode) of the nonlinear plant, open or closed loop"),
     "step": ("baselines.step_response", "force step response: rise time, overshoot, settling time per controller"),
 }

@@ -69,6 +69,8 @@ DEFAULT_FIT: tuple[str, ...] = ("beta", "alpha", "dead_volume_left", "dead_volum
 CORRELATION_WARN = 0.98
 #: relative 95 % half-width above which a parameter counts as not determined by the logs
 UNDETERMINED = 0.5
+#: RK4 step of the fit's replays [s] (against a 25 us reference: under 1 Pa and 0.1 um)
+FIT_STEP = 2e-4
 #: length of the stage-2 windows [s]
 WINDOW = 0.2
 
@@ -210,9 +212,16 @@ def _prepare(segs: list[SegmentLog], period: float, with_windows: bool) -> _Prep
         x.append(s.x)
         plsm.append(_smooth(s.pl, 7, 2))
         prsm.append(_smooth(s.pr, 7, 2))
+        # initial pressures: the mean of the neutral start if the piston rested there (sealed
+        # chambers, constant pressures), else a local quadratic fit at the first row
         m = s.neutral_rows if s.neutral_rows >= 5 else 0
-        pl0.append(float(np.mean(s.pl[:m])) if m else float(plsm[-1][0]))
-        pr0.append(float(np.mean(s.pr[:m])) if m else float(prsm[-1][0]))
+        if m and float(np.ptp(xsm[:m])) < 1e-4:
+            pl0.append(float(np.mean(s.pl[:m])))
+            pr0.append(float(np.mean(s.pr[:m])))
+        else:
+            t = np.arange(min(15, s.n))
+            pl0.append(float(np.polyval(np.polyfit(t, s.pl[:len(t)], min(2, len(t) - 1)), 0.0)))
+            pr0.append(float(np.polyval(np.polyfit(t, s.pr[:len(t)], min(2, len(t) - 1)), 0.0)))
         k0 = starts[-1]
         if with_windows and s.kind != "hold":
             for a in range(0, s.n - 5, nw):
@@ -378,9 +387,7 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
     spec = spec or FitSpec()
     plant = plant.replace(**spec.fixed) if spec.fixed else plant
     period = logs.period
-    if abs(plant.control_period - period) > 1e-12:
-        sub = max(1, math.ceil(period / 5e-5 - 1e-9))
-        plant = plant.replace(control_period=period, substeps=sub)
+    plant = _fit_grid(plant, period)
     umax = plant.spool_max
     warns: list[str] = []
     rng = np.random.default_rng(seed)
@@ -550,6 +557,18 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
     return FitResult(plant=fitted, params=params, offset=offset, correlations=correlations, warnings=warns,
                      residuals=resid_info, stages=stages, validation=validation,
                      traces={"noise": noise, "held": traces})
+
+
+def _fit_grid(plant: PlantParams, period: float) -> PlantParams:
+    """The plant on the logs' period with RK4 steps of about ``FIT_STEP`` (finer if the stability
+    check asks for it): the replays' integration grid."""
+    sub = max(1, math.ceil(period / FIT_STEP - 1e-9))
+    for _ in range(8):
+        try:
+            return plant.replace(control_period=period, substeps=sub)
+        except ConfigError:
+            sub *= 2
+    return plant.replace(control_period=period, substeps=sub)
 
 
 def _flag(params: dict[str, ParamResult], names: list[str], coln: np.ndarray, corr: np.ndarray,
