@@ -54,6 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--unpaced", action="store_true",
                         help="excite, emulated rig only: no wall-clock pacing (the lock-step plant gives the "
                              "same logs, faster)")
+    parser.add_argument("--in-process", action="store_true",
+                        help="excite, emulated rig only: run the emulated plant in this process (same protocol, no "
+                             "child process; implies --unpaced)")
     parser.add_argument("--seed", type=int, default=None, help="excite, emulated rig: sensor-noise seed")
     parser.add_argument("--overwrite", action="store_true",
                         help="excite: replace the logs of an earlier run in --output")
@@ -136,7 +139,7 @@ def main(args: argparse.Namespace) -> int:
         if not args.csv:
             raise ConfigError("hardware excite: --output DIR is required (the folder of the logs)")
         man = excite(args.config, args.csv, seconds=args.seconds, unpaced=args.unpaced, seed=args.seed,
-                     overwrite=args.overwrite)
+                     overwrite=args.overwrite, in_process=args.in_process)
         return 0 if man["complete"] else 1
     seconds = args.seconds if args.seconds is not None else (2.0 if args.action == "read" else 5.0)
     if not seconds > 0:

@@ -394,6 +394,10 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
     absent = logs.manifest.get("absent") or []
     if absent:
         warns.append(f"segments planned but absent from the logs: {absent} (the run was cut short)")
+    edited = logs.manifest.get("edited") or []
+    if edited:
+        warns.append(f"{edited}: changed since the excitation run (checksum differs from the manifest's); "
+                     "they passed every check, but make sure the edit was meant")
 
     # --- sensor noise ------------------------------------------------------------------
     noise = estimate_noise(logs, plant)
@@ -632,10 +636,14 @@ def _validate(held: list[SegmentLog], fitted: PlantParams, offset: float, period
                        "area_left": fitted.area_left, "area_right": fitted.area_right})
     allp = np.array([r["pressure_ratio"] for r in per_seg])
     summ = {"heldout_pressure_ratio": float(np.sqrt(np.mean(allp ** 2))),
-            "heldout_window_position_ratio": float(np.nanmax([r["window_position_ratio"] for r in per_seg]))
-            if per_seg else math.nan,
+            "heldout_window_position_ratio": _nanmax([r["window_position_ratio"] for r in per_seg]),
             "sensor_noise_used": {"pressure_noise": sig_p, "position_noise": sig_x}}
     return {"segments": per_seg, "summary": summ}, traces
+
+
+def _nanmax(vals: list[float]) -> float:
+    ok = [v for v in vals if math.isfinite(v)]
+    return max(ok) if ok else math.nan
 
 
 def spec_names(spec: FitSpec, plant: PlantParams) -> tuple[list[str], list[str]]:

@@ -189,15 +189,11 @@ def load_logs(folder: str | Path, plant: PlantParams) -> LogSet:
         plant = plant.replace(control_period=float(period))
     cal = man.get("calibration") or {}
     segs = []
+    edited: list[str] = []
     for e in man["segments"]:
         f = folder / str(e.get("file", ""))
         if not f.is_file():
             raise LogError(f"{mpath}: segment {e.get('name')!r} lists {f.name}, which is missing from {folder}")
-        sha = e.get("sha256")
-        if sha and hashlib.sha256(f.read_bytes()).hexdigest() != sha:
-            meas = _read_measured(f, int(e.get("rows", -1)))  # names a truncation first, if that is it
-            raise LogError(f"{f}: its checksum does not match the manifest's (the file was changed after the "
-                           f"run); {len(meas[_MEASURED[0]])} rows read")
         with warnings.catch_warnings():
             warnings.simplefilter("error", ReplayWarning)
             try:
@@ -216,6 +212,9 @@ def load_logs(folder: str | Path, plant: PlantParams) -> LogSet:
         _check_units(f, pl, pr, x, plant)
         for name, vals in (("p_left", pl), ("p_right", pr), ("x", x)):
             _check_saturation(f, name, vals, cal.get(name))
+        sha = e.get("sha256")
+        if sha and hashlib.sha256(f.read_bytes()).hexdigest() != sha:
+            edited.append(f.name)
         segs.append(SegmentLog(name=str(e["name"]), kind=str(e.get("kind", "")), entry=e, t=log.t, u=log.u,
                                pl=pl, pr=pr, x=x, holdout=bool(e.get("holdout", False)),
                                neutral_rows=int(e.get("neutral_rows", 0))))
@@ -223,4 +222,6 @@ def load_logs(folder: str | Path, plant: PlantParams) -> LogSet:
     absent = [n for n in planned if n not in {s.name for s in segs}]
     if absent:
         man = {**man, "absent": absent}
+    if edited:
+        man = {**man, "edited": edited}
     return LogSet(folder=folder, manifest=man, segments=segs, period=float(period))
