@@ -2,6 +2,8 @@
 # is the paper's rig (PlantParams defaults), the emulated "true" plant differs from it in the
 # values a user would not know before identifying the rig (emulator.plant, below). The
 # identifier is never told these values; docs/identification.md does not quote them.
+# The plant runs in lock-step with the loop (emulator.mode) and overruns are counted, not fatal
+# (safety.max_overruns): a walk-through that gives the same numbers on a loaded PC.
 default:
   driver: emulated
   control_period: 1.0e-3
@@ -28,9 +30,9 @@ default:
     watchdog_timeout: 0.05
     watchdog_action: fault
     overrun_tolerance: 0.5
-    max_overruns: 200
+    max_overruns: 1000000
   emulator:
-    mode: realtime
+    mode: lockstep
     seed: 7
     reset_plant: true
     integration_period: 1.0e-4

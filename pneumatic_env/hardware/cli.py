@@ -42,6 +42,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="duration [s] (default: read 2, run 5)")
     parser.add_argument("--controller", choices=["design1", "design2"], default="design1",
                         help="run: the classical controller (default: design1)")
+    parser.add_argument("--model", default=None, metavar="PRESET",
+                        help="run: the controller's nominal model from this simulation preset (its nominal: block, "
+                             "e.g. OUT/identified.yaml of `identify`); default: the hardware preset's plant with "
+                             "Table 2's alpha_n, beta_n")
     parser.add_argument("--amplitude", type=float, default=None,
                         help="run: sine amplitude [N] (default: the config's reference)")
     parser.add_argument("--frequency", type=float, default=None, help="run: sine frequency [Hz]")
@@ -91,7 +95,20 @@ def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
     freq = args.frequency if args.frequency is not None else spec.frequency[0]
     ref = Reference(kind="sine", amplitude=amp, frequency=freq, offset=args.offset)
     plant = env.plant  # type: ignore[attr-defined]
-    ctrl = make_controller(args.controller, plant).controller()
+    if getattr(args, "model", None):
+        from baselines.nominal import nominal_model
+
+        import dataclasses
+
+        model = nominal_model(args.model)
+        # the hardware loop's period and grid (the control law integrates its error on it)
+        model = dataclasses.replace(model, plant=model.plant.replace(control_period=plant.control_period,
+                                                                     substeps=plant.substeps))
+        print(f"{args.controller}: nominal model {model.source} (alpha_n {model.alpha_n:.4g}, beta_n "
+              f"{model.beta_n:.4g})")
+        ctrl = make_controller(args.controller, model).controller()
+    else:
+        ctrl = make_controller(args.controller, plant).controller()
     _, info = env.reset(seed=0, options={"reference": ref})  # type: ignore[attr-defined]
     ctrl.reset()
     n = int(round(seconds / (env.hw.control_period * cfg.frame_skip)))  # type: ignore[attr-defined]
