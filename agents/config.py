@@ -317,7 +317,7 @@ def env_config(cfg: TrainConfig) -> Any:
 
 
 def env_kwargs_of(cfg: TrainConfig) -> dict[str, Any]:
-    """Return the :class:`~agents.residual.ResidualForceEnv` keyword arguments of a config.
+    """Return the :class:`~pneumatic_env.residual.ResidualForceEnv` keyword arguments of a config.
 
     The env config is fully resolved into a block, so the saved policy is self-contained.
     """

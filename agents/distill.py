@@ -58,12 +58,12 @@ from tqdm.auto import tqdm
 from agents.config import env_kwargs_of, load_train_config
 from agents.history import History
 from agents.policy import OBS_PREVIEW0, OBS_REF, LoadedPolicy, feature_map, save_policy
-from agents.residual import ResidualForceVectorEnv
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
 from pneumatic_env import laws as L
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.references import next_jump
+from pneumatic_env.residual import ResidualForceVectorEnv
 from pneumatic_env.seeds import TRAINING_SEED_LIMIT
 
 __all__ = ["DistillSettings", "teacher_action", "collect", "fit", "distill"]

@@ -2,7 +2,7 @@
 
 * :func:`policy_logs` runs a policy on many (plant, reference, noise seed) rows and returns
   the per-control-period logs (100 us, columns ``pneumatic_env.closed_loop.LOG_COLUMNS``),
-  exactly comparable with :func:`baselines.rollout.simulate_batch` for the same seeds (the
+  exactly comparable with :func:`pneumatic_env.rollout.simulate_batch` for the same seeds (the
   residual env's ``noise_seed`` reset option draws the same sensor noise stream).
 * :data:`PAPER_SUITE` is the reference set of the paper: Table 3 (sine 1 Hz, 75..100 N),
   Table 4 (sine 90 N, 0.5..3 Hz) and the triangle and tooth of Figs. 7-8 (90 N, 1 Hz: the
@@ -29,15 +29,15 @@ import numpy as np
 from numba import njit, prange
 
 from agents.policy import make_residual_env
-from baselines.controllers import make_controller
-from baselines.rollout import force_metrics, simulate_batch
-from baselines.scenarios import PAPER_SUITE  # (table, label, reference) rows, defined there once
+from evaluation.scenarios import PAPER_SUITE  # (table, label, reference) rows, defined there once
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.config import follow_indices, load_config
+from pneumatic_env.controllers.factory import make_controller
 from pneumatic_env.env import make_config, sample_plant
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
+from pneumatic_env.rollout import force_metrics, simulate_batch
 from pneumatic_env.seeds import TEST_SEED
 
 __all__ = [
@@ -75,14 +75,14 @@ def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequ
     seeds[i]), run for ``duration`` [s].
     One residual env per row, stepped in lockstep so that the policy runs once per agent
     period on the whole batch.  ``seeds[i]`` is the sensor-noise seed (identical noise to
-    ``baselines.rollout.simulate_batch(..., seeds=seeds)``).  ``nominal``: the base
+    ``pneumatic_env.rollout.simulate_batch(..., seeds=seeds)``).  ``nominal``: the base
     controller's model (default: the policy's training preset's plant); give the preset's own
     nominal plant when the rows come from another rig.  A policy with an observation history
     is reset before the run.  ``follow``: plant fields the base controller's model takes from
     each row's plant (a preset's ``env.nominal_follows``).  ``rule``: instead of the policy's
     ``predict``, a function of the rows' state, plant, reference and base-model arrays (S, P,
     R, PN) that returns the actions, e.g. a privileged teacher or a hand-written rule
-    (``benchmarks/anticipation.py``); the policy then only gives the env.
+    (``scripts/anticipation.py``); the policy then only gives the env.
     """
     m = len(plants)
     if not (len(references) == len(seeds) == m) or m == 0:
@@ -141,7 +141,7 @@ def _step_logged(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
 
 def design1_logs(plants: Sequence[PlantParams], references: Sequence[Reference], seeds: Sequence[int],
                  duration: float = 3.0, base: Any = "design1", nominal: PlantParams | None = None) -> np.ndarray:
-    """Run the base controller alone on the same rows (``baselines.rollout.simulate_batch``)."""
+    """Run the base controller alone on the same rows (``pneumatic_env.rollout.simulate_batch``)."""
     ctrl = make_controller(base, nominal)
     return simulate_batch(list(plants), list(references), [ctrl] * len(plants), duration, list(seeds))
 

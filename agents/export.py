@@ -43,7 +43,7 @@ def export_sb3(model: Any, vecnormalize: Any, env_kwargs: Mapping[str, Any],
     """Export a stable-baselines3 PPO/SAC model (MlpPolicy) to a :class:`LoadedPolicy`.
 
     ``vecnormalize``: the ``VecNormalize`` wrapper used in training (or ``None`` for no
-    normalisation); ``env_kwargs``: what :class:`~agents.residual.ResidualForceEnv` takes;
+    normalisation); ``env_kwargs``: what :class:`~pneumatic_env.residual.ResidualForceEnv` takes;
     ``history``: (frames, stride) of the observation history the model was trained on;
     ``increments``: its preview features (:func:`agents.policy.feature_map`).
     """

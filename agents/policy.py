@@ -27,7 +27,7 @@ them).  The computation, for a batch of raw env observations ``obs`` of shape (B
    ``log_std`` head) before the clip/squash.
 
 The action is the normalised residual in [-1, 1] of
-:class:`agents.residual.ResidualForceEnv`, in the residual space that ``env_kwargs`` names
+:class:`pneumatic_env.residual.ResidualForceEnv`, in the residual space that ``env_kwargs`` names
 (``residual_space``: ``"spool"``, the default of files without the key, adds
 ``residual_scale * u_max * a`` to the spool command; ``"v"`` adds ``residual_scale * a``
 [N/s] to Design 1's virtual input before its feedback linearization; ``"gain"`` multiplies
@@ -54,11 +54,11 @@ import numpy as np
 
 from agents.checkpoints import atomic_write
 from agents.history import History, check_history
-from agents.residual import ResidualForceEnv, ResidualForceVectorEnv
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv
+from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv
 
 __all__ = [
     "FORMAT",
@@ -159,7 +159,7 @@ class FeatureObservation(gym.ObservationWrapper):
 
 def make_residual_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | None = None,
                       features: bool = False, nominal: Any = None) -> gym.Env:
-    """Build a :class:`agents.residual.ResidualForceEnv` from a policy's ``env_kwargs``.
+    """Build a :class:`pneumatic_env.residual.ResidualForceEnv` from a policy's ``env_kwargs``.
 
     ``features=True`` wraps it in :class:`FeatureObservation` with the default preview
     features (``difference``; :meth:`LoadedPolicy.predict` expects the *raw* observation and
@@ -182,7 +182,7 @@ def make_residual_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | No
 class LoadedPolicy:
     """A residual policy ready for numpy inference (see the module docstring).
 
-    ``env_kwargs``: keyword arguments of :class:`agents.residual.ResidualForceEnv` that
+    ``env_kwargs``: keyword arguments of :class:`pneumatic_env.residual.ResidualForceEnv` that
     reproduce the training env (``config`` is the full env config block, so the policy does
     not depend on a preset file that may change later); ``layers``: (W, b) per layer, the last
     one the mean-action head; ``activation``: hidden activation; ``squash``: ``"clip"``
@@ -316,7 +316,7 @@ class LoadedPolicy:
     def make_vector_env(self, num_envs: int, nominal: Any = None, **kwargs: Any) -> gym.vector.VectorEnv:
         """Build the native vector env of the policy's residual env (``num_envs`` plants).
 
-        ``kwargs`` go to :class:`agents.residual.ResidualForceVectorEnv`
+        ``kwargs`` go to :class:`pneumatic_env.residual.ResidualForceVectorEnv`
         (``max_episode_steps``, ``autoreset_mode``, ...).
         """
         return ResidualForceVectorEnv(num_envs, nominal=nominal, **{**self.env_kwargs, **kwargs})

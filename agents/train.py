@@ -16,7 +16,7 @@ A training config (``configs/train/<name>.yaml``) is checked key by key by
     seed: 0                     # model seed; training env i is seeded seed + i
     n_envs: 8                   # parallel environments
     vec_env: native             # dummy (one process) | subproc (one process per env) |
-                                # native (agents.residual.ResidualForceVectorEnv: one jitted kernel)
+                                # native (pneumatic_env.residual.ResidualForceVectorEnv: one jitted kernel)
     torch_threads: 1
     lr_schedule: constant       # constant | linear (learning_rate -> 0 over the run)
     output_dir: runs/residual_ppo   # default runs/<name> (outside the package)
@@ -102,11 +102,11 @@ from agents.evaluate import draw_plants
 from agents.export import export_sb3
 from agents.history import History
 from agents.policy import feature_map, make_residual_env, save_policy
-from agents.residual import ResidualForceVectorEnv
 from agents.sb3_vec import make_sb3_vec_env
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.references import Reference
+from pneumatic_env.residual import ResidualForceVectorEnv
 
 __all__ = [
     "TrainConfig",

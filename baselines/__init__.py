@@ -1,14 +1,11 @@
-"""The paper's classical force controllers and their LMI gain synthesis.
+"""Gain synthesis and LTI analysis of the paper's controllers.
 
-* :class:`baselines.design1.Design1`: feedback linearization + PI + nonlinear damping;
-* :class:`baselines.design2.Design2`: the pure linear PI;
-* :mod:`baselines.lmi`: D-region pole-clustering synthesis with cvxpy.
+* :mod:`baselines.lmi`: D-region pole-clustering synthesis of Design 2's gains with cvxpy;
+* :mod:`baselines.linear_control`: the controllers and the linearized plant as LTI objects
+  (python-control): closed-loop transfer functions, margins;
+* :mod:`baselines.synthesize_cli`: ``pneumatic-force synthesize``.
+
+The controllers themselves live beside their laws in :mod:`pneumatic_env.controllers`.
 """
 
 from __future__ import annotations
-
-from .design1 import Design1
-from .design2 import Design2
-from .rollout import ClosedLoopRun, simulate
-
-__all__ = ["Design1", "Design2", "ClosedLoopRun", "simulate"]

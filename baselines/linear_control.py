@@ -42,11 +42,10 @@ import numpy as np
 import scipy.linalg
 
 from pneumatic_env import kernel as K
+from pneumatic_env.controllers.design1 import Design1
+from pneumatic_env.controllers.design2 import Design2
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.linearization import LinearModel, linear_model, require_control
-
-from .design1 import Design1
-from .design2 import Design2
 
 __all__ = [
     "LinearDesign",

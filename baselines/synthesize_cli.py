@@ -31,10 +31,9 @@ import os
 from pathlib import Path
 from typing import Any
 
+from baselines.linear_control import margins_report
 from pneumatic_env.config import load_config
 from pneumatic_env.exceptions import ConfigError
-
-from .linear_control import margins_report
 
 __all__ = ["add_arguments", "main", "OBJECTIVES", "build_region"]
 
@@ -85,7 +84,7 @@ def build_region(lambda_min: float | None, lambda_max: float | None,
     Raises :class:`~pneumatic_env.exceptions.ConfigError` for a damping ratio outside (0, 1)
     and :class:`~pneumatic_env.exceptions.InfeasibleRegionError` for an ill-formed strip.
     """
-    from .lmi import (
+    from baselines.lmi import (
         DRegion,  # cvxpy (heavy): kept off the import of this module (pneumatic-force --help)
     )
 
@@ -99,7 +98,7 @@ def build_region(lambda_min: float | None, lambda_max: float | None,
 
 def main(args: argparse.Namespace) -> int:
     """Run the synthesis, print the report, write the figures and ``synthesis.json``."""
-    from .lmi import run_synthesize  # cvxpy (heavy): kept off pneumatic-force --help
+    from baselines.lmi import run_synthesize  # cvxpy (heavy): kept off pneumatic-force --help
 
     out = Path(args.out)
     if out.exists() and not out.is_dir():

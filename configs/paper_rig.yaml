@@ -1,7 +1,7 @@
 # The paper's rig: Table 2 values and the assumptions of docs/model.md sec. 10 are the PlantParams defaults;
 # the values below are the rig-specific choices of this preset, each a physically meaningful
 # parameter that the paper does not pin down. They were chosen with
-# `python benchmarks/calibrate_paper_rig.py` (a grid over these knobs, scored on the paper's
+# `python scripts/calibrate_paper_rig.py` (a grid over these knobs, scored on the paper's
 # Tables 3 and 4); docs/benchmark.md reports how close the preset lands and where it misses.
 # No randomization: every reset gives the same plant; the reference is the paper's 90 N, 1 Hz sine.
 default:

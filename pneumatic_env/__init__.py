@@ -4,7 +4,7 @@
 
 * ``PneumaticForce-v0``: the simulated plant (:class:`pneumatic_env.env.PneumaticForceEnv`);
 * ``PneumaticForceResidual-v0``: Design 1 at 100 us underneath an agent at 1 ms
-  (:class:`agents.residual.ResidualForceEnv`);
+  (:class:`pneumatic_env.residual.ResidualForceEnv`);
 * ``PneumaticForceHardware-v0``: the same interface on a real rig
   (:class:`pneumatic_env.hardware.env.PneumaticForceHardwareEnv`);
 * ``PneumaticPosition-v0``: piston position tracking on the same plant, the agent on the spool
@@ -78,8 +78,8 @@ if "PneumaticForce-v0" not in registry:
 if "PneumaticForceResidual-v0" not in registry:
     register(
         id="PneumaticForceResidual-v0",
-        entry_point="agents.residual:ResidualForceEnv",
-        vector_entry_point="agents.residual:ResidualForceVectorEnv",
+        entry_point="pneumatic_env.residual:ResidualForceEnv",
+        vector_entry_point="pneumatic_env.residual:ResidualForceVectorEnv",
         max_episode_steps=2000,
     )
 if "PneumaticForceHardware-v0" not in registry:

@@ -7,14 +7,14 @@ the help stays fast:
 
 * ``simulate``   replay a logged spool-command CSV open loop (:mod:`pneumatic_env.replay`)
 * ``synthesize`` LMI gain synthesis, poles and D-region plots (:mod:`baselines.synthesize_cli`)
-* ``benchmark``  the paper benchmark, tables and figures (:mod:`baselines.benchmark`)
-* ``tune``       retune Design 1's gains for a preset (:mod:`baselines.tuning`)
+* ``benchmark``  the paper benchmark, tables and figures (:mod:`evaluation.benchmark`)
+* ``tune``       retune Design 1's gains for a preset (:mod:`evaluation.tuning`)
 * ``train``      train a residual policy with stable-baselines3 (:mod:`agents.train_cli`)
 * ``distill``    a residual distilled from a privileged teacher (beta, exact, anticipate) (:mod:`agents.distill_cli`)
 * ``sweep``      a resumable hyperparameter sweep of a training config (:mod:`agents.sweep`)
 * ``hardware``   sensor read-out and a first safe run on a rig (:mod:`pneumatic_env.hardware.cli`)
-* ``freqresp``   Bode plot of the nonlinear plant, open or closed loop (:mod:`baselines.freqresp`)
-* ``step``       force step response metrics per controller (:mod:`baselines.step_response`)
+* ``freqresp``   Bode plot of the nonlinear plant, open or closed loop (:mod:`evaluation.freqresp`)
+* ``step``       force step response metrics per controller (:mod:`evaluation.step_response`)
 """
 
 from __future__ import annotations
@@ -27,16 +27,16 @@ __all__ = ["main", "SUBCOMMANDS"]
 
 #: name -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "benchmark": ("baselines.benchmark", "run the paper benchmark (Tables 3 and 4, Figs. 5-9)"),
+    "benchmark": ("evaluation.benchmark", "run the paper benchmark (Tables 3 and 4, Figs. 5-9)"),
     "simulate": ("pneumatic_env.replay", "replay a spool-command CSV open loop through the model"),
     "synthesize": ("baselines.synthesize_cli", "synthesise LMI gains, print K, P, poles, plot D-region"),
-    "tune": ("baselines.tuning", "retune Design 1's gains for a preset (the benchmark's design1_tuned)"),
+    "tune": ("evaluation.tuning", "retune Design 1's gains for a preset (the benchmark's design1_tuned)"),
     "train": ("agents.train_cli", "train a residual policy (stable-baselines3)"),
     "distill": ("agents.distill_cli", "distill a residual policy from a privileged teacher (DAgger)"),
     "sweep": ("agents.sweep", "hyperparameter sweep of a training config, resumable (local or Ray)"),
     "hardware": ("pneumatic_env.hardware.cli", "sensor read-out and a first safe run on a rig (emulated or NI-DAQmx)"),
-    "freqresp": ("baselines.freqresp", "frequency response (Bode) of the nonlinear plant, open or closed loop"),
-    "step": ("baselines.step_response", "force step response: rise time, overshoot, settling time per controller"),
+    "freqresp": ("evaluation.freqresp", "frequency response (Bode) of the nonlinear plant, open or closed loop"),
+    "step": ("evaluation.step_response", "force step response: rise time, overshoot, settling time per controller"),
 }
 
 

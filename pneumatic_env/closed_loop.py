@@ -26,8 +26,8 @@ from numba import njit, prange
 from . import kernel as K
 from .config import EnvConfig
 from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env.laws)
-    C_ALPHA_N,
     C_ADAPT,
+    C_ALPHA_N,
     C_AW,
     C_BETA_N,
     C_HMIN,
@@ -50,11 +50,11 @@ from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env
     N_CTRL,
     N_ROW,
     RESIDUAL_SPACES,
+    X_BRATIO,
     X_DFD,
     X_ERR,
     X_FD,
     X_FM,
-    X_BRATIO,
     X_IERR,
     X_RDN,
     X_RMODEL,

@@ -12,7 +12,7 @@ left running.
 folder) through Ray's object store as bytes, so workers never need a shared file system:
 a worker on another machine cannot open a path of the head node.
 
-The job modules using this: :mod:`baselines.distributed` (``benchmark --engine ray``),
+The job modules using this: :mod:`evaluation.benchmark.distributed` (``benchmark --engine ray``),
 :mod:`agents.seeds` (``train --seeds``) and :mod:`agents.sweep` (``sweep``).
 """
 

@@ -76,7 +76,14 @@ from gymnasium import spaces
 
 from . import closed_loop as CL
 from . import kernel as K
-from .config import EnvConfig, ReferenceSpec, _reference_spec, config_from_dict, follow_indices, load_config
+from .config import (
+    EnvConfig,
+    ReferenceSpec,
+    _reference_spec,
+    config_from_dict,
+    follow_indices,
+    load_config,
+)
 from .constraints import Constraints, make_constraints
 from .exceptions import ActionError, ConfigError, DivergenceError
 from .params import PlantParams
@@ -323,7 +330,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         ``options`` keys: any PlantParams field (pins it), ``"plant"`` (a PlantParams,
         replaces the draw), ``"reference"`` (a Reference or a dict of Reference fields),
         ``"noise_seed"`` (an int: sensor noise from ``numpy.random.default_rng(noise_seed)``,
-        the same stream as :func:`baselines.rollout.simulate` with that seed, so a policy
+        the same stream as :func:`pneumatic_env.rollout.simulate` with that seed, so a policy
         and the classical controllers can be compared on identical noise).
         """
         opts = reset_options(options)
@@ -369,7 +376,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._last_obs = self._obs.copy()
         return self._last_obs.copy(), info
 
-    # ---- hooks of the residual env (agents.residual) -----------------------------------
+    # ---- hooks of the residual env (pneumatic_env.residual) -----------------------------------
     def _residual_settings(self) -> dict[str, Any]:
         """Keyword arguments of :func:`closed_loop.loop_config` for the residual (none here)."""
         return {}

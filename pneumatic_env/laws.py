@@ -8,7 +8,7 @@ from :mod:`pneumatic_env.hardware.loop`).  docs/model.md sec. 11 gives the equat
 What lives here:
 
 * the **controller parameter vector** ``c`` (slots ``C_*``, :data:`N_CTRL`; filled by
-  ``baselines.design1.Design1.arrays`` / ``baselines.design2.Design2.arrays``) and the
+  ``pneumatic_env.controllers.design1.Design1.arrays`` / ``pneumatic_env.controllers.design2.Design2.arrays``) and the
   **controller state** ``cs`` (slots ``CS_*``, :data:`N_CSTATE`: the integral, the last raw
   command, the saturation flag, g, h, v);
 * the **state row's loop slots** ``X_*`` after the plant's ``kernel.S_*`` (:data:`N_ROW`):
@@ -41,7 +41,7 @@ C_ALPHA_N = 0  # nominal alpha_n [-]
 C_BETA_N = 1  # nominal beta_n [-]
 C_K1 = 2  # gain on int F~ [1/s^2]
 C_K2 = 3  # gain on F~ [1/s]
-C_KAPPA = 4  # nonlinear damping gain kappa [s^2/N^2 ... see baselines.design1]
+C_KAPPA = 4  # nonlinear damping gain kappa [s^2/N^2 ... see pneumatic_env.controllers.design1]
 C_PI10 = 5  # (P^-1)[1, 0] [-]
 C_PI11 = 6  # (P^-1)[1, 1] [-]
 C_THETA = 7  # Theta of eq. 17 [N/s] (0 for a pure force reference)

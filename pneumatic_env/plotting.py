@@ -50,7 +50,7 @@ class TraceRenderer:
     This keeps one figure whose axes stay fixed while the data fit: time runs on a fixed axis
     "time before now" [s] (the current time in the corner), the force and pressure ranges
     widen or narrow in round steps only when needed.  Between such changes a frame restores
-    the cached background and draws only the lines (``benchmarks/bench_render.py`` measures
+    the cached background and draws only the lines (``scripts/bench_render.py`` measures
     it).  Panels: force vs reference [N], valve command [V], chamber pressures [kPa].
     """
 

@@ -13,7 +13,7 @@ Two settings (one class, two registered ids):
 * ``PneumaticPosition-v0`` (``base=None``): the action is the normalised spool command,
   as in PneumaticForce-v0;
 * ``PneumaticPositionResidual-v0`` (``base="cascade_fc"``): the cascade baseline
-  (:class:`baselines.cascade.Cascade`: outer position law with the LuGre friction
+  (:class:`pneumatic_env.controllers.cascade.Cascade`: outer position law with the LuGre friction
   estimate -> Design 1) runs at every 100 us period and the action is a residual on its
   force objective, ``F_d += residual_force * a`` [N] (default 20 N).  ``base="cascade"``
   (no friction compensation), ``"pid"`` (the spool PID; the residual is then
@@ -222,7 +222,7 @@ def make_position_config(config: str | PositionConfig | dict | None = None, **ov
 def _make_base(base: Any, nominal: PlantParams) -> Any:
     if base is None:
         return None
-    from baselines.cascade import Cascade, PidSpool, make_position_controller
+    from pneumatic_env.controllers.cascade import Cascade, PidSpool, make_position_controller
 
     if isinstance(base, Cascade | PidSpool):
         return base

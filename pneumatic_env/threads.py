@@ -3,7 +3,7 @@
 On a small machine stable-baselines3 with torch's default thread pool runs several times
 slower than with one torch thread: the simulation is serial, the networks are tiny (64x64),
 and torch's OpenMP workers, plus numba's when its parallel loops have run, spin on the cores
-the simulation needs (measured in ``benchmarks/bench_sb3_threads.py``, figures in
+the simulation needs (measured in ``scripts/bench_sb3_threads.py``, figures in
 ``docs/performance.md``).  Two things help:
 
 * ``OMP_WAIT_POLICY=PASSIVE`` (idle OpenMP threads sleep), which OpenMP reads once, when its

@@ -219,7 +219,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         self._noise_rngs: list[np.random.Generator] = [np.random.default_rng(0)] * n
         self._has_reset = False
 
-    # ---- hooks of the residual vector env (agents.residual) ------------------------------
+    # ---- hooks of the residual vector env (pneumatic_env.residual) ------------------------------
     def _residual_settings(self) -> dict[str, Any]:
         """Keyword arguments of :func:`closed_loop.loop_config` for the residual (none here)."""
         return {}

@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 
 from agents.distill import DistillSettings, teacher_action
-from agents.residual import ResidualForceEnv, ResidualForceVectorEnv
-from baselines.controllers import make_controller
-from baselines.design1 import Design1
-from baselines.rollout import simulate_batch
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import laws as L
+from pneumatic_env.controllers.design1 import Design1
+from pneumatic_env.controllers.factory import make_controller
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
+from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv
+from pneumatic_env.rollout import simulate_batch
 
 BETA_N = 0.7023
 
@@ -95,7 +95,7 @@ def test_design1_adaptive_id_needs_its_preset() -> None:
     with pytest.raises(ConfigError, match="design1_adaptive"):
         make_controller("design1_adaptive")
     c = make_controller("design1_adaptive", PlantParams(), preset="wide_full")
-    from baselines.tuned import load_tuned, tuned_path
+    from pneumatic_env.controllers.tuned import load_tuned, tuned_path
 
     assert tuned_path("wide_full", adaptive=True).name == "design1_adaptive_wide_full.yaml"
     assert c.adaptive and list(c.K) == load_tuned("wide_full", adaptive=True)["gains"]["K"]

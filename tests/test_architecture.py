@@ -11,7 +11,7 @@
   line starting with ``size:`` (e.g. ``size: one jitted kernel and its layout, kept together``).
 * **Layers**: no module of ``pneumatic_env`` (the simulation, the envs, the rig package
   ``pneumatic_env.hardware``) imports ``agents`` (the RL package); the rig builds its classical
-  controller through the factory ``baselines.controllers``.
+  controller through the factory ``pneumatic_env.controllers.factory``.
 * **Framework-free core**: ``pneumatic_env.kernel`` and ``pneumatic_env.laws``, and every
   project module they import (transitively), import none of gymnasium, torch,
   stable_baselines3.
@@ -28,13 +28,13 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("pneumatic_env", "baselines", "agents")
+PACKAGES = ("pneumatic_env", "baselines", "agents", "evaluation")
 #: Lines above which a module must state a reason (``size:`` in its docstring).
 MAX_LINES = 500
 FRAMEWORKS = ("gymnasium", "torch", "stable_baselines3")
 #: Known exceptions, each naming its issue; an entry that no longer applies fails the test, so
 #: the list only shrinks.  (Issue 15 left none: the benchmark and the LMI synthesis are packages
-#: of small modules, baselines.position_benchmark states its size.)
+#: of small modules, evaluation.position_benchmark states its size.)
 KNOWN_CIRCLES: tuple[frozenset[str], ...] = ()
 KNOWN_OVERSIZED: tuple[str, ...] = ()
 CORE = ("pneumatic_env.kernel", "pneumatic_env.laws")

@@ -1,7 +1,7 @@
-"""Tests of the paper benchmark (baselines/benchmark/, ``pneumatic-force benchmark``).
+"""Tests of the paper benchmark (evaluation/benchmark/, ``pneumatic-force benchmark``).
 
 Runs are short (0.3 s, window from 0.1 s) so the whole file stays fast; the full-length
-default run is timed by benchmarks/bench_paper_suite.py.
+default run is timed by scripts/bench_paper_suite.py.
 """
 
 from __future__ import annotations
@@ -15,19 +15,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from baselines import benchmark as B
-from baselines.benchmark import pipeline as BP
-from baselines.design1 import Design1
-from baselines.design2 import Design2
-from baselines.rollout import force_metrics, simulate
+from evaluation import benchmark as B
+from evaluation.benchmark import pipeline as BP
 from pneumatic_env import cli
 from pneumatic_env.config import load_config
+from pneumatic_env.controllers.design1 import Design1
+from pneumatic_env.controllers.design2 import Design2
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
+from pneumatic_env.rollout import force_metrics, simulate
 
 SHORT = ["--duration", "0.3", "--window-start", "0.1", "--no-progress"]
 
 # The paper's Tables 3 and 4, typed again column by column from the paper's text
-# (seed/force-control-paper.md), independently of baselines.benchmark.
+# (seed/force-control-paper.md), independently of evaluation.benchmark.
 T3_AMPS = [75, 80, 85, 90, 95, 100]
 T3_D1_PEAK = [9.04, 10.74, 9.63, 10.35, 9.53, 9.91]
 T3_D2_PEAK = [22.28, 22.77, 23.26, 23.85, 26.11, 26.71]
@@ -202,7 +202,7 @@ def test_read_results_loads_a_run_and_names_what_is_wrong(tmp_path: Path) -> Non
 def test_the_paper_suite_is_defined_once() -> None:
     """agents.evaluate tabulates the benchmark's own paper scenarios, in the paper's rows."""
     from agents.evaluate import PAPER_SUITE
-    from baselines.scenarios import PAPER_SCENARIOS
+    from evaluation.scenarios import PAPER_SCENARIOS
 
     assert [ref for _, _, ref in PAPER_SUITE] == [s.reference() for s in B.SCENARIOS]
     assert list(B.SCENARIOS) == list(PAPER_SCENARIOS)
@@ -241,7 +241,7 @@ def test_plant_draws_and_noise_seeds(random_preset: str) -> None:
 
 
 def test_lean_rollouts_match_simulate(random_preset: str) -> None:
-    """Chunked, statistics-on-the-fly rows equal baselines.rollout.simulate + force_metrics."""
+    """Chunked, statistics-on-the-fly rows equal pneumatic_env.rollout.simulate + force_metrics."""
     wide = load_config(random_preset)
     plants = B.draw_plants(wide, 2, 3)
     seeds = B.noise_seeds(3, 2)

@@ -1,8 +1,8 @@
-"""Tests of the paper's controllers (baselines/design1.py, baselines/design2.py).
+"""Tests of the paper's controllers (pneumatic_env/controllers/design1.py, pneumatic_env/controllers/design2.py).
 
 The laws are the jitted ``design1_law`` / ``design2_law`` of ``pneumatic_env.closed_loop``;
-closed-loop runs go through ``baselines.rollout`` (the whole loop jitted) or through the
-Gymnasium env stepped from Python with :class:`~baselines.design1.ControllerState`.
+closed-loop runs go through ``pneumatic_env.rollout`` (the whole loop jitted) or through the
+Gymnasium env stepped from Python with :class:`~pneumatic_env.controllers.design1.ControllerState`.
 
 Error metrics: peak and rms of F_measured - F_d [N] for t >= 1 s of a 3 s run, unless a test
 says otherwise.  Figures quoted in comments were measured with these exact runs.
@@ -15,15 +15,15 @@ import math
 import numpy as np
 import pytest
 
-from baselines.design1 import PAPER_K, ControllerState, Design1, lyapunov_p
-from baselines.design2 import PAPER_KI, PAPER_KP, Design2
-from baselines.rollout import ZeroController, force_metrics, simulate, simulate_batch
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as KN
+from pneumatic_env.controllers.design1 import PAPER_K, ControllerState, Design1, lyapunov_p
+from pneumatic_env.controllers.design2 import PAPER_KI, PAPER_KP, Design2
 from pneumatic_env.env import PneumaticForceEnv
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
+from pneumatic_env.rollout import ZeroController, force_metrics, simulate, simulate_batch
 
 NOMINAL = PlantParams()
 #: No valve lag, no sensor noise, no quantization (the "nominal plant" of issue 3).
@@ -524,7 +524,7 @@ def test_python_face_on_env_matches_jitted_rollout(design: object) -> None:
     """The Python face on the env reproduces the jitted rollout's force traces.
 
     ``ctrl.action(info)`` stepping PneumaticForce-v0 (frame_skip = 1) from Python gives the
-    traces of ``baselines.rollout.simulate`` on the same plant, reference and noise seed, to
+    traces of ``pneumatic_env.rollout.simulate`` on the same plant, reference and noise seed, to
     float tolerance (the action is float32, hence not bit-identical commands).
     """
     n = 5000
@@ -575,12 +575,12 @@ def test_design1_from_synthesis_uses_the_lmi_gains_and_p() -> None:
     assert rms < 1.0
 
 
-# ---- the one controller factory (baselines.controllers) -----------------------------------
+# ---- the one controller factory (pneumatic_env.controllers.factory) -----------------------------------
 def test_factory_rules_for_the_model() -> None:
     """PlantParams: ids on that plant, instances kept; NominalModel: everything rebased on it."""
-    from baselines.controllers import CONTROLLER_IDS, make_controller, make_controllers
-    from baselines.nominal import nominal_from_config
     from pneumatic_env.config import EnvConfig
+    from pneumatic_env.controllers.factory import CONTROLLER_IDS, make_controller, make_controllers
+    from pneumatic_env.controllers.nominal import nominal_from_config
 
     rig = PlantParams(stroke=0.4, supply_pressure=7e5)
     d1 = make_controller("design1", rig)
@@ -606,10 +606,10 @@ def test_factory_rules_for_the_model() -> None:
 
 
 def test_old_factory_names_are_the_factory() -> None:
-    """agents.residual and the hardware loop build the very controller the factory builds."""
-    from agents.residual import make_base_controller
-    from baselines.controllers import controller_state, make_controller
+    """pneumatic_env.residual and the hardware loop build the very controller the factory builds."""
+    from pneumatic_env.controllers.factory import controller_state, make_controller
     from pneumatic_env.hardware.loop import make_base_controller as hw_make
+    from pneumatic_env.residual import make_base_controller
 
     rig = PlantParams(mass=1.0)
     for spec in ("design1", "design2", {"kind": "design1", "K": [300.0, 90.0]}):

@@ -17,8 +17,8 @@ import pytest
 
 from agents.distill import DistillSettings, distill, teacher_action
 from agents.policy import load_policy
-from agents.residual import ResidualForceVectorEnv
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.residual import ResidualForceVectorEnv
 
 ROOT = Path(__file__).resolve().parent.parent
 GAIN = ROOT / "configs" / "train" / "residual_gain.yaml"
@@ -283,8 +283,8 @@ def test_shipped_residual_anticipate_loads_runs_and_meets_a_drop_half_way() -> N
     vector env agrees with the single env, and on paper_rig's 90 N tooth it pushes before the
     drop and cuts the peak error after t = 1 s from about 180 N to well below it."""
     from agents.evaluate import metrics_from_logs, policy_logs
-    from baselines.nominal import nominal_model
     from pneumatic_env.config import load_config
+    from pneumatic_env.controllers.nominal import nominal_model
     from pneumatic_env.references import Reference
 
     pol = load_policy(ROOT / "policies" / "residual_anticipate")

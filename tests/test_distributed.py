@@ -19,7 +19,7 @@ import yaml
 
 from agents.seeds import aggregate_seeds, parse_seeds, t_interval
 from agents.sweep import load_sweep, run_sweep, trial_params
-from baselines.benchmark.distributed import default_chunk_plants, plant_chunks
+from evaluation.benchmark.distributed import default_chunk_plants, plant_chunks
 from pneumatic_env.engines import check_engine, pack_folder, unpack_folder
 from pneumatic_env.exceptions import ConfigError
 
@@ -244,7 +244,7 @@ def test_policy_travels_as_bytes_not_as_a_path(tmp_path: Path) -> None:
     import numpy as np
 
     from agents.policy import load_policy
-    from baselines.benchmark import distributed as D
+    from evaluation.benchmark import distributed as D
 
     src = tmp_path / "pol"
     shutil.copytree(ROOT / "policies" / "residual_ppo", src)

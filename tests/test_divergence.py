@@ -57,8 +57,8 @@ def test_validation_refuses_plants_beyond_the_limit(changes: dict, mode: str, na
 
 
 def test_the_suggested_substeps_make_it_stable_and_finite() -> None:
-    from baselines.design1 import Design1
-    from baselines.rollout import simulate
+    from pneumatic_env.controllers.design1 import Design1
+    from pneumatic_env.rollout import simulate
 
     plant = PlantParams(mass=0.005, substeps=19, initial_position=0.45, load_mode="force", load_force_offset=-200.0)
     assert check_stability(plant.to_dict()) is None
@@ -136,9 +136,9 @@ def test_quantizer_keeps_nan_a_nan() -> None:
 
 
 def test_simulate_and_benchmark_fail_naming_plant_and_time() -> None:
-    from baselines.benchmark import SCENARIOS, run_classical
-    from baselines.design1 import Design1
-    from baselines.rollout import simulate, simulate_batch
+    from evaluation.benchmark import SCENARIOS, run_classical
+    from pneumatic_env.controllers.design1 import Design1
+    from pneumatic_env.rollout import simulate, simulate_batch
 
     bad = _unvalidated(mass=0.005)
     ref = Reference(kind="sine", amplitude=90, frequency=1, offset=150)

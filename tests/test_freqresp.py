@@ -1,4 +1,4 @@
-"""baselines.freqresp: stepped sines through the nonlinear plant."""
+"""evaluation.freqresp: stepped sines through the nonlinear plant."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from baselines.freqresp import (
+from evaluation.freqresp import (
     closed_loop_response,
     estimate_response,
     open_loop_response,

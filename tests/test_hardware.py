@@ -23,11 +23,9 @@ import numpy as np
 import pytest
 
 import pneumatic_env  # noqa: F401 - registers the ids
-from agents.residual import ResidualForceEnv
-from baselines.design1 import Design1
-from baselines.rollout import simulate
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
+from pneumatic_env.controllers.design1 import Design1
 from pneumatic_env.env import INFO_KEYS, PneumaticForceEnv
 from pneumatic_env.exceptions import ActionError, ConfigError, HardwareError, SafetyFault
 from pneumatic_env.hardware import make_driver
@@ -45,6 +43,8 @@ from pneumatic_env.hardware.env import HARDWARE_INFO_KEYS, PneumaticForceHardwar
 from pneumatic_env.hardware.loop import HARDWARE_INFO_EXTRAS, check_action, ingest_sample
 from pneumatic_env.hardware.nidaq import DAQMX_READ_TIMEOUT, NiDaqDriver
 from pneumatic_env.references import Reference
+from pneumatic_env.residual import ResidualForceEnv
+from pneumatic_env.rollout import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 NEUTRAL = 5.0

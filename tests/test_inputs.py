@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.residual import ResidualForceEnv
 from pneumatic_env.config import load_config
 from pneumatic_env.env import PneumaticForceEnv
 from pneumatic_env.exceptions import ActionError, ConfigError
+from pneumatic_env.residual import ResidualForceEnv
 from pneumatic_env.vector import PneumaticForceVectorEnv
 
 A = np.array([0.2], dtype=np.float32)

@@ -7,8 +7,6 @@ import math
 import numpy as np
 import pytest
 
-from baselines.design1 import Design1
-from baselines.design2 import Design2
 from baselines.linear_control import (
     closed_loop_response,
     closed_loop_tf,
@@ -22,6 +20,8 @@ from baselines.linear_control import (
 )
 from pneumatic_env import kernel as K
 from pneumatic_env.config import load_config
+from pneumatic_env.controllers.design1 import Design1
+from pneumatic_env.controllers.design2 import Design2
 from pneumatic_env.linearization import linear_model
 
 PLANT = load_config("paper_rig").plant

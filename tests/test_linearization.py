@@ -178,8 +178,8 @@ def test_linearize_returns_a_named_statespace() -> None:
 def test_core_imports_without_python_control() -> None:
     code = (
         "import sys; sys.modules['control'] = None\n"
-        "import pneumatic_env, pneumatic_env.env, pneumatic_env.linearization, baselines.freqresp, "
-        "baselines.linear_control, baselines.step_response\n"
+        "import pneumatic_env, pneumatic_env.env, pneumatic_env.linearization, evaluation.freqresp, "
+        "baselines.linear_control, evaluation.step_response\n"
         "from pneumatic_env.linearization import linearize\n"
         "from pneumatic_env.params import PlantParams\n"
         "try:\n    linearize(PlantParams())\nexcept ImportError as e:\n    print(e)\n"

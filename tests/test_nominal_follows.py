@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 
 from agents.evaluate import policy_logs
-from agents.residual import ResidualForceEnv, ResidualForceVectorEnv
-from baselines.benchmark.run import run_classical, run_policy
-from baselines.controllers import make_controllers
-from baselines.nominal import nominal_model, policy_on_nominal
-from baselines.scenarios import PAPER_SCENARIOS
+from evaluation.benchmark.run import run_classical, run_policy
+from evaluation.scenarios import PAPER_SCENARIOS
 from pneumatic_env.config import FOLLOWABLE, config_from_dict, follow_indices, load_config
+from pneumatic_env.controllers.factory import make_controllers
+from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
+from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv
 from tests.test_residual_gain import _policy
 
 FOLLOW = ["area_left", "area_right", "supply_pressure", "port_width"]
@@ -115,8 +115,8 @@ def test_the_training_preset_loads_and_follows_only_datasheet_fields() -> None:
 def test_ray_engine_refuses_a_following_preset(tmp_path) -> None:
     import argparse
 
-    from baselines.benchmark.cli import add_arguments
-    from baselines.benchmark.plan import prepare
+    from evaluation.benchmark.cli import add_arguments
+    from evaluation.benchmark.plan import prepare
 
     parser = argparse.ArgumentParser()
     add_arguments(parser)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from baselines.benchmark import prepare
+from evaluation.benchmark import prepare
 from pneumatic_env.cli import build_parser
 from pneumatic_env.exceptions import ConfigError
 

@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 import pneumatic_env  # noqa: F401  (registers the ids)
-from baselines.cascade import (
+from pneumatic_env import position_loop as PL
+from pneumatic_env.config import load_config
+from pneumatic_env.controllers.cascade import (
     Cascade,
     PidSpool,
     force_loop_bandwidth,
@@ -19,9 +21,7 @@ from baselines.cascade import (
     simulate_position,
     simulate_position_batch,
 )
-from baselines.design1 import Design1
-from pneumatic_env import position_loop as PL
-from pneumatic_env.config import load_config
+from pneumatic_env.controllers.design1 import Design1
 from pneumatic_env.exceptions import ActionError, ConfigError
 from pneumatic_env.position import PneumaticPositionEnv, load_position_config
 from pneumatic_env.position_refs import (
@@ -270,7 +270,7 @@ def test_position_residual_trains_exports_and_benchmarks(tmp_path) -> None:
 
     from agents.policy import load_policy
     from agents.position_residual import train_position_residual
-    from baselines.position_benchmark import main as bench_main
+    from evaluation.position_benchmark import main as bench_main
 
     folder = train_position_residual(64, tmp_path / "run", seed=0, n_envs=1, n_steps=64, max_episode_steps=100)
     pol = load_policy(folder)
@@ -292,7 +292,7 @@ def test_position_residual_trains_exports_and_benchmarks(tmp_path) -> None:
 def test_position_benchmark_refuses_bad_arguments(tmp_path) -> None:
     import argparse
 
-    from baselines.position_benchmark import main as bench_main
+    from evaluation.position_benchmark import main as bench_main
 
     base = dict(controllers="cascade_fc", scenarios="step_10mm", plants=1, seed=0, preset="paper_rig", policy=None,
                 out=str(tmp_path / "b"), no_figures=True, no_progress=True, duration=3.0, window_start=1.0)
@@ -351,8 +351,8 @@ def test_make_vec_gives_independent_sub_envs() -> None:
 
 def test_python_face_matches_the_jitted_loop() -> None:
     """PositionControllerState (for rigs) issues the commands of the simulation's loop."""
-    from baselines.cascade import PositionControllerState
     from pneumatic_env import kernel as K
+    from pneumatic_env.controllers.cascade import PositionControllerState
 
     ref = PositionReference("sine", 0.25, 0.05, 1.0)
     for ctrl in (Cascade(inner=Design1(nominal=PLANT)), PidSpool(nominal=PLANT)):

@@ -23,9 +23,9 @@ import pytest
 
 ray = pytest.importorskip("ray")
 
-from baselines import benchmark as B  # noqa: E402
-from baselines.benchmark.distributed import run_suite_ray  # noqa: E402
-from baselines.nominal import policy_on_nominal  # noqa: E402
+from evaluation import benchmark as B  # noqa: E402
+from evaluation.benchmark.distributed import run_suite_ray  # noqa: E402
+from pneumatic_env.controllers.nominal import policy_on_nominal  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "configs" / "train" / "tiny.yaml"

@@ -17,13 +17,13 @@ import pytest
 
 from agents.evaluate import design1_logs, draw_plants, policy_logs
 from agents.policy import LoadedPolicy, config_block, feature_map
-from agents.residual import ResidualForceEnv
-from baselines.design1 import Design1
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
 from pneumatic_env.config import load_config
+from pneumatic_env.controllers.design1 import Design1
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.references import Reference
+from pneumatic_env.residual import ResidualForceEnv
 
 
 def _policy(bias: float = 0.0, scale: float = 10.0, preview_steps: int = 2, hidden: int = 8) -> LoadedPolicy:

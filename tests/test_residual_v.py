@@ -17,11 +17,11 @@ import pytest
 from agents.evaluate import design1_logs, draw_plants, policy_logs
 from agents.history import History
 from agents.policy import LoadedPolicy, config_block, feature_map, load_policy, save_policy
-from agents.residual import ResidualForceEnv, ResidualForceVectorEnv
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.config import load_config
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.references import Reference
+from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -122,8 +122,8 @@ def test_residual_space_is_checked() -> None:
 
 def test_control_command_v_space_splits_base_and_residual() -> None:
     """u_base is Design 1's command without dv at the same h; u = u_base + u_res; spool unchanged."""
-    from baselines.design1 import Design1
     from pneumatic_env import kernel as K
+    from pneumatic_env.controllers.design1 import Design1
 
     pn, c = Design1().arrays()
     s = np.zeros(CL.N_ROW)
@@ -368,9 +368,9 @@ def test_tuned_base_recipe_with_zero_residual_is_the_benchmarks_design1_tuned_bi
     as the benchmark's design1_tuned controller (gains read from configs/tuned/) alone.
     """
     from agents.train import env_kwargs_of, load_train_config
-    from baselines.nominal import nominal_model, policy_on_nominal
-    from baselines.rollout import simulate_batch
-    from baselines.tuning import tuned_design1
+    from evaluation.tuning import tuned_design1
+    from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal
+    from pneumatic_env.rollout import simulate_batch
 
     cfg = load_train_config(ROOT / "configs" / "train" / "residual_v_tuned.yaml")
     kw = env_kwargs_of(cfg)

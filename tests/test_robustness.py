@@ -1,5 +1,5 @@
 """Tests of issue 10's evaluation: the robustness suite, second_rig and nominal models,
-design1_tuned, the seeds, and the verdict (baselines/scenarios.py, nominal.py, tuning.py,
+design1_tuned, the seeds, and the verdict (evaluation/scenarios.py, nominal.py, tuning.py,
 verdict.py, pneumatic_env/seeds.py).
 
 Runs are short (0.3 s, window from 0.1 s); the full-length figures are in docs/benchmark.md.
@@ -14,19 +14,24 @@ import numpy as np
 import pytest
 import yaml
 
-from baselines import benchmark as B
-from baselines import tuned as TD
-from baselines import tuning as T
-from baselines.design1 import Design1
-from baselines.nominal import base_on_nominal, nominal_from_config, nominal_model, policy_on_nominal
-from baselines.rollout import force_metrics, simulate
-from baselines.scenarios import ALL_SCENARIOS, PAPER_SCENARIOS, ROBUSTNESS_SCENARIOS
-from baselines.verdict import Rules, format_verdict, policy_verdict
+from evaluation import benchmark as B
+from evaluation import tuning as T
+from evaluation.scenarios import ALL_SCENARIOS, PAPER_SCENARIOS, ROBUSTNESS_SCENARIOS
+from evaluation.verdict import Rules, format_verdict, policy_verdict
 from pneumatic_env import cli
 from pneumatic_env import seeds as SEEDS
 from pneumatic_env.config import load_config
+from pneumatic_env.controllers import tuned as TD
+from pneumatic_env.controllers.design1 import Design1
+from pneumatic_env.controllers.nominal import (
+    base_on_nominal,
+    nominal_from_config,
+    nominal_model,
+    policy_on_nominal,
+)
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
+from pneumatic_env.rollout import force_metrics, simulate
 
 SHORT = ["--duration", "0.3", "--window-start", "0.1", "--no-progress", "--no-figures"]
 ROOT = Path(__file__).resolve().parent.parent

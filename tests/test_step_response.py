@@ -1,4 +1,4 @@
-"""baselines.step_response: step metrics (known answers) and simulated steps."""
+"""evaluation.step_response: step metrics (known answers) and simulated steps."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from baselines.step_response import step_metrics, step_response
-from baselines.step_response import step_response as rollout_step_response
+from evaluation.step_response import step_metrics, step_response
+from evaluation.step_response import step_response as rollout_step_response
 from pneumatic_env.cli import main as cli_main
 from pneumatic_env.exceptions import ConfigError
 
@@ -51,9 +51,9 @@ def test_refusals() -> None:
 
 def test_simulated_steps_agree_with_the_linearized_loops() -> None:
     control = pytest.importorskip("control")
-    from baselines.design2 import Design2
     from baselines.linear_control import closed_loop_tf, linear_design
     from pneumatic_env.config import load_config
+    from pneumatic_env.controllers.design2 import Design2
     from pneumatic_env.linearization import linear_model
 
     plant = load_config("paper_rig").plant

@@ -16,11 +16,11 @@ from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode
 
 import pneumatic_env  # noqa: F401  (registers the ids)
-from agents.residual_vector import ResidualForceVectorEnv
 from pneumatic_env.env import INFO_KEYS
 from pneumatic_env.exceptions import ActionError, ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
+from pneumatic_env.residual import ResidualForceVectorEnv
 from pneumatic_env.vector import PneumaticForceVectorEnv
 
 #: a randomized domain (plants, loads, references), so every sub-env differs
@@ -171,11 +171,11 @@ def test_residual_vector_design2_and_scale() -> None:
 
 
 def test_residual_make_vec_when_registered() -> None:
-    """make_vec on PneumaticForceResidual-v0 once agents.residual exports the class."""
-    import agents.residual as residual
+    """make_vec on PneumaticForceResidual-v0 once pneumatic_env.residual exports the class."""
+    import pneumatic_env.residual as residual
 
     if not hasattr(residual, "ResidualForceVectorEnv"):
-        pytest.skip("agents.residual does not export ResidualForceVectorEnv yet")
+        pytest.skip("pneumatic_env.residual does not export ResidualForceVectorEnv yet")
     venv = gym.make_vec("PneumaticForceResidual-v0", num_envs=2, vectorization_mode="vector_entry_point")
     assert isinstance(venv, ResidualForceVectorEnv) and venv.max_episode_steps == 2000
 

@@ -46,9 +46,9 @@ Every public name is importable from ``baselines.lmi`` itself.
 
 from __future__ import annotations
 
-from .envelope import Design2Envelope, design2_envelope, input_gain_h
-from .plot import plot_dregion
-from .region import (
+from baselines.lmi.envelope import Design2Envelope, design2_envelope, input_gain_h
+from baselines.lmi.plot import plot_dregion
+from baselines.lmi.region import (
     BETA_NOMINAL,
     BETA_RANGE,
     BETA_TILDE_RANGE,
@@ -60,8 +60,8 @@ from .region import (
     d_stability_margin,
     dstable_interval,
 )
-from .report import DESIGN2_FALLBACK, compare_design2, run_synthesize
-from .synthesis import (
+from baselines.lmi.report import DESIGN2_FALLBACK, compare_design2, run_synthesize
+from baselines.lmi.synthesis import (
     LmiResult,
     Objective,
     max_uncertainty_ratio,

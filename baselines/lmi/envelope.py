@@ -17,11 +17,10 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike
 
+from baselines.lmi.region import BETA_RANGE, _check_range
 from pneumatic_env import kernel as K
 from pneumatic_env.exceptions import ConfigError, SynthesisError
 from pneumatic_env.params import PlantParams
-
-from .region import BETA_RANGE, _check_range
 
 __all__ = ["Design2Envelope", "design2_envelope", "input_gain_h"]
 

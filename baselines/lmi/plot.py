@@ -13,8 +13,8 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .region import DRegion, _check_range, _grid, closed_loop_poles
-from .synthesis import LmiResult
+from baselines.lmi.region import DRegion, _check_range, _grid, closed_loop_poles
+from baselines.lmi.synthesis import LmiResult
 
 __all__ = ["plot_dregion"]
 

@@ -6,7 +6,7 @@ The linear part of the force error dynamics is ``X' = (A - b B K) X`` with
 :func:`closed_loop_poles` the poles for given ``K`` and ``b``, :func:`d_stability_margin` and
 :func:`dstable_interval` how far inside (or outside) they stay over an interval.  Also the
 uncertainty of Table 2 (:data:`BETA_RANGE`, :data:`BETA_TILDE_RANGE`) and the paper's gains
-(defined in :mod:`baselines.design1` and :mod:`baselines.design2`, named here for the LMI
+(defined in :mod:`pneumatic_env.controllers.design1` and :mod:`pneumatic_env.controllers.design2`, named here for the LMI
 reports).
 """
 
@@ -20,11 +20,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from pneumatic_env.controllers.design1 import PAPER_K
+from pneumatic_env.controllers.design2 import PAPER_KI, PAPER_KP
+from pneumatic_env.controllers.nominal import TABLE2_BETA_N
 from pneumatic_env.exceptions import ConfigError, InfeasibleRegionError
-
-from ..design1 import PAPER_K
-from ..design2 import PAPER_KI, PAPER_KP
-from ..nominal import TABLE2_BETA_N
 
 __all__ = [
     "BETA_RANGE",
@@ -41,16 +40,16 @@ __all__ = [
 
 #: Table 2: bounds of the lumped flow coefficient beta (dimensionless).
 BETA_RANGE: tuple[float, float] = (0.075, 1.3297)
-#: Table 2: nominal beta_n (dimensionless), :data:`baselines.nominal.TABLE2_BETA_N`.
+#: Table 2: nominal beta_n (dimensionless), :data:`pneumatic_env.controllers.nominal.TABLE2_BETA_N`.
 BETA_NOMINAL: float = TABLE2_BETA_N
 #: Multiplicative uncertainty beta~ = beta / beta_n of Design 1, ~ (0.1068, 1.8933).
 BETA_TILDE_RANGE: tuple[float, float] = (BETA_RANGE[0] / BETA_NOMINAL, BETA_RANGE[1] / BETA_NOMINAL)
 #: Paper Sec. 6, Design 1: K = [k_1, k_2] on X = (int F~, F~), in (1/s^2, 1/s)
-#: (:data:`baselines.design1.PAPER_K`).
+#: (:data:`pneumatic_env.controllers.design1.PAPER_K`).
 PAPER_K_DESIGN1: tuple[float, float] = PAPER_K
-#: Paper Sec. 6, Design 2 as printed: proportional gain K_p in m/N (:data:`baselines.design2.PAPER_KP`).
+#: Paper Sec. 6, Design 2 as printed: proportional gain K_p in m/N (:data:`pneumatic_env.controllers.design2.PAPER_KP`).
 PAPER_KP_DESIGN2: float = PAPER_KP
-#: Paper Sec. 6, Design 2 as printed: integral gain K_i in m/(N s) (:data:`baselines.design2.PAPER_KI`).
+#: Paper Sec. 6, Design 2 as printed: integral gain K_i in m/(N s) (:data:`pneumatic_env.controllers.design2.PAPER_KI`).
 PAPER_KI_DESIGN2: float = PAPER_KI
 
 #: The double integrator of the force error: X' = A X + B b v with X = (int F~, F~).

@@ -17,12 +17,9 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import ArrayLike
 
-from pneumatic_env.exceptions import InfeasibleRegionError
-from pneumatic_env.params import PlantParams
-
-from .envelope import Design2Envelope, design2_envelope
-from .plot import plot_dregion
-from .region import (
+from baselines.lmi.envelope import Design2Envelope, design2_envelope
+from baselines.lmi.plot import plot_dregion
+from baselines.lmi.region import (
     BETA_NOMINAL,
     BETA_TILDE_RANGE,
     PAPER_K_DESIGN1,
@@ -34,13 +31,15 @@ from .region import (
     d_stability_margin,
     dstable_interval,
 )
-from .synthesis import (
+from baselines.lmi.synthesis import (
     LmiResult,
     Objective,
     max_uncertainty_ratio,
     synthesize_design2,
     synthesize_gains,
 )
+from pneumatic_env.exceptions import InfeasibleRegionError
+from pneumatic_env.params import PlantParams
 
 __all__ = ["DESIGN2_FALLBACK", "compare_design2", "run_synthesize"]
 

@@ -20,10 +20,8 @@ from typing import Any, Literal, get_args
 import cvxpy as cp
 import numpy as np
 
-from pneumatic_env.exceptions import ConfigError, InfeasibleRegionError, SolverError, SynthesisError
-
-from .envelope import Design2Envelope, design2_envelope
-from .region import (
+from baselines.lmi.envelope import Design2Envelope, design2_envelope
+from baselines.lmi.region import (
     _A,
     _B,
     BETA_TILDE_RANGE,
@@ -34,6 +32,7 @@ from .region import (
     _readonly,
     closed_loop_poles,
 )
+from pneumatic_env.exceptions import ConfigError, InfeasibleRegionError, SolverError, SynthesisError
 
 __all__ = [
     "Objective",

@@ -1,5 +1,5 @@
 # Design 1 gains tuned for preset 'second_rig' by `pneumatic-force tune --preset second_rig --plants 2 --seed 31000000 --scenarios all`
-# (procedure: baselines/tuning.py, docs/benchmark.md). Read by the benchmark's design1_tuned.
+# (procedure: evaluation/tuning.py, docs/benchmark.md). Read by the benchmark's design1_tuned.
 format: pneumatic-force design1_tuned gains
 preset: second_rig
 command:
@@ -19,7 +19,7 @@ scenarios: all
 n_scenarios: 37
 nominal: 'second_rig.yaml: its nominal block: alpha_n 1.1999, beta_n 0.85, S_l 0.000804 m^2, S_r 0.000804 m^2, L
   0.4 m, P_s 501 kPa, V_d 2.5e-05/2.5e-05 m^3, W 0.01 m, u_max 0.002 m'
-procedure: 'baselines/tuning.py (docs/benchmark.md, design1_tuned): two-stage grid, worst-row criterion with tolerance
+procedure: 'evaluation/tuning.py (docs/benchmark.md, design1_tuned): two-stage grid, worst-row criterion with tolerance
   0.02, mean rms ratio as tie-break'
 gains:
   K:

@@ -1,5 +1,5 @@
 # Design 1 gains tuned for preset 'wide_full' by `pneumatic-force tune --preset wide_full --plants 6 --seed 31000000 --scenarios all`
-# (procedure: baselines/tuning.py, docs/benchmark.md). Read by the benchmark's design1_tuned.
+# (procedure: evaluation/tuning.py, docs/benchmark.md). Read by the benchmark's design1_tuned.
 format: pneumatic-force design1_tuned gains
 preset: wide_full
 command:
@@ -19,7 +19,7 @@ scenarios: all
 n_scenarios: 37
 nominal: 'wide_full.yaml: its plant with Table 2''s alpha_n, beta_n (no nominal block): alpha_n 1.1999, beta_n 0.7023,
   S_l 0.00049 m^2, S_r 0.00049 m^2, L 0.5 m, P_s 608 kPa, V_d 1.5e-05/1.5e-05 m^3, W 0.005 m, u_max 0.002 m'
-procedure: 'baselines/tuning.py (docs/benchmark.md, design1_tuned): two-stage grid, worst-row criterion with tolerance
+procedure: 'evaluation/tuning.py (docs/benchmark.md, design1_tuned): two-stage grid, worst-row criterion with tolerance
   0.02, mean rms ratio as tie-break'
 gains:
   K:

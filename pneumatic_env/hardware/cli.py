@@ -20,7 +20,7 @@ import sys
 
 import numpy as np
 
-from baselines.controllers import make_controller
+from pneumatic_env.controllers.factory import make_controller
 from pneumatic_env.references import Reference
 
 from ..exceptions import ConfigError

@@ -4,7 +4,7 @@ This is the hardware twin of :func:`pneumatic_env.closed_loop.step_row`.  It fil
 state row (``kernel.S_*`` and ``closed_loop.X_*`` slots) from the driver's calibrated sensor
 sample, so the observation is written by the very same :func:`closed_loop.fill_obs`, the base
 controller is the very same jitted law (through
-:class:`baselines.design1.ControllerState`), and ``info`` carries the same keys.
+:class:`pneumatic_env.controllers.design1.ControllerState`), and ``info`` carries the same keys.
 
 One control period (``period`` [s]):
 
@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.controllers import controller_state
+from pneumatic_env.controllers.factory import controller_state
 
 from .. import closed_loop as CL
 from .. import kernel as K
@@ -93,8 +93,8 @@ def ingest_sample(s: np.ndarray, p: np.ndarray, r: np.ndarray, plm: float, prm: 
 
 
 def make_base_controller(base: Any, plant: Any) -> Any:
-    """The base controller's :class:`baselines.design1.ControllerState` on the rig's ``plant``
-    (``None`` for ``base=None``): :func:`baselines.controllers.controller_state`, the factory's
+    """The base controller's :class:`pneumatic_env.controllers.design1.ControllerState` on the rig's ``plant``
+    (``None`` for ``base=None``): :func:`pneumatic_env.controllers.factory.controller_state`, the factory's
     rig face (gains kept, the hardware config's plant as the model, Table 2's alpha_n, beta_n).
     """
     return controller_state(base, plant)

@@ -1,0 +1,70 @@
+"""One benchmark run, start to end: plan -> rollouts -> rows -> checks -> verdict -> files.
+
+:func:`run` draws the plants and noise seeds (:mod:`~evaluation.benchmark.suite`), builds the
+controllers and runs every row (:mod:`~evaluation.benchmark.run`, or the Ray engine
+:mod:`~evaluation.benchmark.distributed`), reduces the rows (:func:`~evaluation.benchmark.schema.build_rows`),
+computes the calibration checks (:mod:`~evaluation.benchmark.checks`) and, with a policy, the
+verdict (:mod:`evaluation.verdict`), then writes the figures
+(:mod:`~evaluation.benchmark.figures`), results.json and results.csv
+(:mod:`~evaluation.benchmark.schema`) and report.md (:mod:`~evaluation.benchmark.report`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from evaluation.benchmark.checks import calibration_checks
+from evaluation.benchmark.distributed import run_suite_ray
+from evaluation.benchmark.figures import write_figures
+from evaluation.benchmark.plan import BenchmarkPlan
+from evaluation.benchmark.report import report_markdown
+from evaluation.benchmark.run import SuiteResult, make_controllers, run_classical, run_policy
+from evaluation.benchmark.schema import build_rows, results_dict, write_results
+from evaluation.benchmark.suite import POLICY_ID, draw_plants, noise_seeds
+from evaluation.verdict import Rules, policy_verdict
+from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal
+
+__all__ = ["run"]
+
+
+def run(plan: BenchmarkPlan) -> dict[str, Any]:
+    """Run the plan, write every output into ``plan.out`` and return the results dict."""
+    cfg = plan.config
+    plants = draw_plants(cfg, plan.n_plants, plan.seed)
+    seeds = noise_seeds(plan.seed, plan.n_plants)
+    traced = [s.id for s in plan.scenarios if s.figure] if plan.figures else []
+    if plan.nominal is None:
+        plan.nominal = nominal_model(plan.preset_path)
+    ctrls = make_controllers(plan.controller_ids, plan.nominal, str(plan.preset_path))
+    res: SuiteResult | None = None
+    engine: dict[str, Any] = {"name": "local"}
+    if plan.engine == "ray":
+        res, engine = run_suite_ray(plan, plants, seeds, traced, plan.address, plan.cpus_per_task,
+                                    plan.chunk_plants)
+        if plan.policy is not None:
+            ctrls[POLICY_ID] = plan.policy
+    elif ctrls:
+        res = run_classical(ctrls, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
+                            traced, plan.progress, cfg.nominal_follows)
+    if plan.policy is not None and plan.engine != "ray":
+        # the policy's base controller keeps its gains but runs on the preset's nominal model
+        pres = run_policy(policy_on_nominal(plan.policy, plan.nominal), plan.scenarios, plants, seeds,
+                          plan.duration, plan.window_start,
+                          traced, plan.progress, follow=cfg.nominal_follows)
+        res = pres if res is None else res.merge(pres)
+        ctrls[POLICY_ID] = plan.policy
+    assert res is not None
+    rows = build_rows(res)
+    checks = calibration_checks(rows)
+    verdict = None
+    if plan.policy is not None:
+        rules = Rules() if cfg.randomize else Rules.for_rig()
+        verdict = policy_verdict(rows, rules)
+        verdict["rule_set"] = ("held-out plants (randomized preset): issue 10's five rules" if cfg.randomize else
+                               "one rig (no randomize block): no row worse than design1, reduction reported")
+    plan.out.mkdir(parents=True, exist_ok=True)
+    figures = write_figures(plan, res, rows) if plan.figures else []
+    results = results_dict(plan, plants, seeds, ctrls, rows, checks, figures, verdict, engine)
+    write_results(plan.out, results)
+    (plan.out / "report.md").write_text(report_markdown(plan, results, checks, figures))
+    return results
