@@ -98,12 +98,12 @@ from agents.config import (  # noqa: F401  (re-exported: the schema's home is ag
     env_kwargs_of,
     load_train_config,
 )
-from agents.evaluate import draw_plants
 from agents.export import export_sb3
 from agents.history import History
 from agents.policy import feature_map, make_residual_env, save_policy
 from agents.sb3_vec import make_sb3_vec_env
 from pneumatic_env import closed_loop as CL
+from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.references import Reference
 from pneumatic_env.residual import ResidualForceVectorEnv

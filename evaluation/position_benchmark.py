@@ -59,7 +59,7 @@ from pneumatic_env.controllers.cascade import (
     make_position_controller,
     simulate_position_batch,
 )
-from pneumatic_env.env import sample_plant
+from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv, load_position_config
@@ -201,12 +201,6 @@ def _load_preset(name: str) -> tuple[EnvConfig, str]:
             return load_position_config(name).base, "position"
         except ConfigError:
             raise first from None
-
-
-def draw_position_plants(cfg: EnvConfig, n: int, seed: int) -> list[PlantParams]:
-    """``n`` plants from ``cfg.randomize`` with ``numpy.random.default_rng(seed)`` (in order)."""
-    rng = np.random.default_rng(seed)
-    return [sample_plant(cfg, rng) for _ in range(n)]
 
 
 def _progress(total: int, desc: str, enabled: bool) -> Any:
@@ -451,7 +445,7 @@ def main(args: argparse.Namespace) -> int:
                                   "trained on PneumaticPositionResidual-v0 (env_kwargs task: position)")
     if not ids and policy is None:
         raise ConfigError("nothing to run: give --controllers and/or --policy")
-    plants = draw_position_plants(cfg, n_plants, seed)
+    plants = draw_plants(cfg, n_plants, seed)
     seeds = [seed + i for i in range(n_plants)]
     results, traces = run_position(ids, scenarios, plants, seeds, cfg.plant, policy,
                                    progress=not getattr(args, "no_progress", False))

@@ -49,7 +49,7 @@ import numpy as np
 import yaml
 
 from evaluation.benchmark.run import run_classical
-from evaluation.benchmark.suite import draw_plants, noise_seeds, resolve_scenarios
+from evaluation.benchmark.suite import noise_seeds, resolve_scenarios
 from pneumatic_env.config import load_config, preset_path
 from pneumatic_env.controllers.design1 import PAPER_K, Design1
 from pneumatic_env.controllers.nominal import nominal_model
@@ -61,6 +61,7 @@ from pneumatic_env.controllers.tuned import (
     tuned_path,
     write_tuned,
 )
+from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.seeds import TUNE_SEED, seed_role
 

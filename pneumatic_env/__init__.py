@@ -1,6 +1,7 @@
 """pneumatic-force: a pneumatic servo actuator force-control toolkit.
 
-``import pneumatic_env`` registers the Gymnasium ids:
+``import pneumatic_env`` registers the Gymnasium ids (:mod:`pneumatic_env.registration`; as soon
+as gymnasium is imported, so that the kernel and the laws alone load no framework):
 
 * ``PneumaticForce-v0``: the simulated plant (:class:`pneumatic_env.env.PneumaticForceEnv`);
 * ``PneumaticForceResidual-v0``: Design 1 at 100 us underneath an agent at 1 ms
@@ -16,6 +17,8 @@
 from __future__ import annotations
 
 import hashlib as _hashlib
+import importlib.abc as _abc
+import importlib.util as _util
 import os as _os
 import sys as _sys
 from pathlib import Path as _Path
@@ -46,8 +49,6 @@ def _set_numba_cache_dir() -> None:
 
 _set_numba_cache_dir()
 
-from gymnasium.envs.registration import register, registry  # noqa: E402
-
 from .config import EnvConfig, load_config  # noqa: E402
 from .exceptions import ActionError, ConfigError, PneumaticForceError  # noqa: E402
 from .linearization import linearize  # noqa: E402  (python-control needed only when called)
@@ -68,39 +69,41 @@ __all__ = [
 ]
 __version__ = "0.1.0"
 
-if "PneumaticForce-v0" not in registry:
-    register(
-        id="PneumaticForce-v0",
-        entry_point="pneumatic_env.env:PneumaticForceEnv",
-        vector_entry_point="pneumatic_env.vector:PneumaticForceVectorEnv",
-        max_episode_steps=20000,
-    )
-if "PneumaticForceResidual-v0" not in registry:
-    register(
-        id="PneumaticForceResidual-v0",
-        entry_point="pneumatic_env.residual:ResidualForceEnv",
-        vector_entry_point="pneumatic_env.residual:ResidualForceVectorEnv",
-        max_episode_steps=2000,
-    )
-if "PneumaticForceHardware-v0" not in registry:
-    register(
-        id="PneumaticForceHardware-v0",
-        entry_point="pneumatic_env.hardware.env:PneumaticForceHardwareEnv",
-        nondeterministic=True,
-        max_episode_steps=20000,
-    )
-if "PneumaticPosition-v0" not in registry:
-    register(
-        id="PneumaticPosition-v0",
-        entry_point="pneumatic_env.position:PneumaticPositionEnv",
-        vector_entry_point="pneumatic_env.position_vector:PneumaticPositionVectorEnv",
-        max_episode_steps=4000,
-    )
-if "PneumaticPositionResidual-v0" not in registry:
-    register(
-        id="PneumaticPositionResidual-v0",
-        entry_point="pneumatic_env.position:PneumaticPositionEnv",
-        vector_entry_point="pneumatic_env.position_vector:PneumaticPositionVectorEnv",
-        kwargs={"base": "cascade_fc"},
-        max_episode_steps=4000,
-    )
+
+class _RegisterWhenGymnasiumLoads(_abc.MetaPathFinder):
+    """Runs :func:`pneumatic_env.registration.register_envs` right after gymnasium is imported.
+
+    A one-shot import hook: it lets the normal finders locate gymnasium, wraps the loader so
+    that the registration follows gymnasium's own initialisation, and removes itself.  So
+    ``import pneumatic_env.kernel`` (or ``laws``) loads no framework, and the documented
+    ``import pneumatic_env; gymnasium.make("PneumaticForce-v0")`` still finds its id.
+    """
+
+    def find_spec(self, name: str, path: object = None, target: object = None) -> object:
+        """The real spec of ``gymnasium``, its loader wrapped; None for every other module."""
+        if name != "gymnasium":
+            return None
+        if self in _sys.meta_path:
+            _sys.meta_path.remove(self)
+        spec = _util.find_spec(name)
+        loader = getattr(spec, "loader", None)
+        if loader is None or not hasattr(loader, "exec_module"):
+            return spec
+        run = loader.exec_module
+
+        def exec_module(module: object) -> None:
+            run(module)
+            from .registration import register_envs
+
+            register_envs()
+
+        loader.exec_module = exec_module
+        return spec
+
+
+if "gymnasium" in _sys.modules:
+    from .registration import register_envs as _register_envs
+
+    _register_envs()
+elif not any(isinstance(f, _RegisterWhenGymnasiumLoads) for f in _sys.meta_path):
+    _sys.meta_path.insert(0, _RegisterWhenGymnasiumLoads())

@@ -93,7 +93,7 @@ from .signals import NamedSignals
 INFO_KEYS = CL.INFO_KEYS  # re-exported: the info layout is defined with its builder, closed_loop.fill_info
 
 __all__ = [
-    "PneumaticForceEnv", "make_config", "sample_plant", "sample_reference", "check_action",
+    "PneumaticForceEnv", "make_config", "sample_plant", "draw_plants", "sample_reference", "check_action",
     "resolve_reference", "reset_options", "ResetOptions", "INFO_KEYS",
 ]
 
@@ -139,6 +139,24 @@ def sample_plant(cfg: EnvConfig, rng: np.random.Generator, pinned: dict[str, Any
     if plant.initial_position > plant.stroke:
         plant = plant.replace(initial_position=plant.stroke / 2)
     return plant
+
+
+def draw_plants(config: str | EnvConfig | dict, n: int, seed: int) -> list[PlantParams]:
+    """``n`` plants drawn in order from the ``randomize`` block of ``config`` (the one plant set).
+
+    ``config``: a preset name, a YAML path, a config block or an :class:`EnvConfig`.  The
+    generator is ``numpy.random.default_rng(seed)`` and plant i is its i-th
+    :func:`sample_plant` draw, so the first k plants do not depend on ``n`` (the seeds'
+    roles: :mod:`pneumatic_env.seeds`).  Without a ``randomize`` block every plant is the
+    config's plant.  The plants must share one control period (a batch steps them together).
+    """
+    cfg = make_config(config)
+    rng = np.random.default_rng(seed)
+    plants = [sample_plant(cfg, rng) for _ in range(n)]
+    dts = {p.control_period for p in plants}
+    if len(dts) > 1:
+        raise ConfigError(f"the plants must share one control period, got {sorted(dts)} s")
+    return plants
 
 
 def sample_reference(spec: ReferenceSpec, rng: np.random.Generator) -> Reference:

@@ -12,11 +12,11 @@ exactly when they share a seed.  The roles and their streams:
 | validation | :data:`VALIDATION_PLANT_SEED` (777) | :data:`VALIDATION_NOISE_SEED0` + i (900 000 + i) | the trainer's validation callback (``validation:`` section) |
 | tuning | :data:`TUNE_SEED` (31 000 000) | ``TUNE_SEED + i`` | ``pneumatic-force tune`` (``design1_tuned``) |
 | test | :data:`TEST_SEED` (20 240 917) | ``TEST_SEED + i`` | ``pneumatic-force benchmark --seed 20240917`` (the shipped figures) |
+| suite table | :data:`TEST_SEED` | :data:`SUITE_NOISE_SEED0` + i (7 000 000 + i) | :func:`evaluation.policy_table.suite_table` |
 
 The benchmark and the tuner follow the benchmark's convention (plants from ``default_rng(S)``,
-plant i's noise from ``default_rng(S + i)``).  :data:`TEST_SEED` is also
-``agents.evaluate.TEST_PLANT_SEED``, so the benchmark's held-out plants are the residual
-evaluation's.  Keep training seeds below :data:`TRAINING_SEED_LIMIT`: every other stream lies
+plant i's noise from ``default_rng(S + i)``).  The suite table of a policy draws its plants
+from :data:`TEST_SEED` too, so the benchmark's held-out plants are the residual evaluation's.  Keep training seeds below :data:`TRAINING_SEED_LIMIT`: every other stream lies
 above it.
 """
 
@@ -28,6 +28,7 @@ __all__ = [
     "VALIDATION_NOISE_SEED0",
     "TUNE_SEED",
     "TEST_SEED",
+    "SUITE_NOISE_SEED0",
     "MAX_PLANTS",
     "training_streams",
     "benchmark_streams",
@@ -43,6 +44,8 @@ VALIDATION_NOISE_SEED0 = 900_000
 TUNE_SEED = 31_000_000
 #: Held-out test plants of the shipped figures (benchmark convention).
 TEST_SEED = 20_240_917
+#: Noise seeds of the policy suite table: plant i's noise is ``SUITE_NOISE_SEED0 + i``.
+SUITE_NOISE_SEED0 = 7_000_000
 #: The largest plant count for which the streams above stay disjoint (noise seeds S + i).
 MAX_PLANTS = 10_000
 

@@ -39,11 +39,12 @@ from numba import njit  # noqa: E402
 from agents.distill import _anticipate, push_toward_jump, valve_lag  # noqa: E402
 from agents.evaluate import metrics_from_logs, policy_logs  # noqa: E402
 from agents.policy import load_policy, make_residual_env  # noqa: E402
-from evaluation.benchmark import draw_plants, noise_seeds, resolve_scenarios  # noqa: E402
+from evaluation.benchmark import noise_seeds, resolve_scenarios  # noqa: E402
 from pneumatic_env import closed_loop as CL  # noqa: E402
 from pneumatic_env import kernel as K  # noqa: E402
 from pneumatic_env.config import load_config  # noqa: E402
 from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal  # noqa: E402
+from pneumatic_env.env import draw_plants  # noqa: E402
 from pneumatic_env.references import Reference, next_jump  # noqa: E402
 from pneumatic_env.rollout import simulate_batch  # noqa: E402
 

@@ -28,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from evaluation import benchmark as B  # noqa: E402
 from pneumatic_env.config import load_config  # noqa: E402
+from pneumatic_env.env import draw_plants  # noqa: E402
 
 
 def _args(out: Path, **kw: object) -> argparse.Namespace:
@@ -51,7 +52,7 @@ def _time_command(out: Path, repeats: int, **kw: object) -> list[tuple[float, fl
 
 def _time_rollouts(repeats: int, n_plants: int) -> list[tuple[float, float]]:
     cfg = load_config("paper_rig")
-    plants = B.draw_plants(cfg, n_plants, 0)
+    plants = draw_plants(cfg, n_plants, 0)
     seeds = B.noise_seeds(0, n_plants)
     ctrls = B.make_controllers(["design1", "design2"], cfg.plant)
     times = []

@@ -32,11 +32,12 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numpy as np  # noqa: E402
 
-from evaluation.benchmark import draw_plants, noise_seeds, resolve_scenarios, run_classical  # noqa: E402
+from evaluation.benchmark import noise_seeds, resolve_scenarios, run_classical  # noqa: E402
 from pneumatic_env.config import load_config  # noqa: E402
 from pneumatic_env.controllers.design1 import PAPER_K  # noqa: E402
 from pneumatic_env.controllers.nominal import nominal_model  # noqa: E402
 from pneumatic_env.controllers.tuned import load_tuned, tuned_design1, tuned_path  # noqa: E402
+from pneumatic_env.env import draw_plants  # noqa: E402
 
 
 def main() -> int:

@@ -5,7 +5,7 @@
                                         [--plant-seed 31337] [--duration 3.0] [--json OUT.json]
 
 For each run, ``RUN_DIR/best_policy`` (the checkpoint the validation callback chose) runs the
-paper suite (:data:`agents.evaluate.PAPER_SUITE`, 13 rows) beside its base controller alone
+paper suite (:data:`evaluation.scenarios.PAPER_SUITE`, 13 rows) beside its base controller alone
 on ``--n-plants`` plants of ``--config`` drawn with ``--plant-seed`` (a seed used neither by
 training, whose envs draw from seeds 0..n_envs-1 + the model seed, nor by validation, 777),
 identical noise for both.  Printed per run: mean rms over the rows and its change vs Design 1,
@@ -37,8 +37,8 @@ def main() -> int:
     """Evaluate every run's best policy and print the table."""
     import numpy as np
 
-    from agents.evaluate import suite_table
     from agents.policy import load_policy
+    from evaluation.policy_table import suite_table
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path)

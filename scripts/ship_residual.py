@@ -7,7 +7,7 @@
 
 Copies the exported policy (``RUN_DIR/best_policy`` = lowest *validation* rms, or
 ``RUN_DIR/policy`` = the last one) with its training config and training curve into DEST,
-runs :func:`agents.evaluate.suite_table` (Design 1 vs Design 1 + residual on ``--n-plants``
+runs :func:`evaluation.policy_table.suite_table` (Design 1 vs Design 1 + residual on ``--n-plants``
 plants drawn from ``--config`` with the held-out test seed, identical noise), prints the
 table and writes ``DEST/evaluation.json`` and ``DEST/README.md`` (command, training time on
 this machine, the table; with ``--seeds-json``, the output of ``scripts/residual_seeds.py
@@ -43,8 +43,10 @@ def main() -> int:
     ap.add_argument("--train-command", default="scripts/train_residual.sh runs/residual_v")
     args = ap.parse_args()
 
-    from agents.evaluate import draw_plants, suite_table
     from agents.policy import load_policy
+    from evaluation.policy_table import suite_table
+    from pneumatic_env.env import draw_plants
+    from pneumatic_env.seeds import TEST_SEED
 
     src = args.run_dir / ("best_policy" if args.which == "best" else "policy")
     pol = load_policy(src)
@@ -67,7 +69,7 @@ def main() -> int:
     out = res.to_dict()
     out.update({"policy": str(src), "which": args.which, "eval_wall_time_s": t_eval,
                 "per_plant": {"columns": ["peak", "rms"], "rows": [r.label for r in res.rows],
-                              "plant_beta": [p.beta for p in draw_plants(args.config, args.n_plants)],
+                              "plant_beta": [p.beta for p in draw_plants(args.config, args.n_plants, TEST_SEED)],
                               "design1": res.raw["design1"].round(4).tolist(),
                               "policy": res.raw["policy"].round(4).tolist()}})
     (args.dest / "evaluation.json").write_text(json.dumps(out, indent=2) + "\n")

@@ -106,8 +106,9 @@ def test_zero_residual_on_the_adaptive_base_is_the_adaptive_controller() -> None
     """Bit for bit: a policy acting 0 on a design1_adaptive base = design1_adaptive alone."""
     import dataclasses
 
-    from agents.evaluate import design1_logs, draw_plants, policy_logs
+    from agents.evaluate import design1_logs, policy_logs
     from pneumatic_env.config import load_config
+    from pneumatic_env.env import draw_plants
     from tests.test_residual_gain import _policy
 
     base = {"kind": "design1", "adaptive": True}

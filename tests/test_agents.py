@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.evaluate import PAPER_SUITE, design1_logs, draw_plants, policy_logs, suite_table
+from agents.evaluate import design1_logs, policy_logs
 from agents.policy import LoadedPolicy, feature_map, load_policy, save_policy
 from agents.train import (
     config_from_mapping,
@@ -21,7 +21,10 @@ from agents.train import (
     load_train_config,
     train,
 )
+from evaluation.policy_table import suite_table
+from evaluation.scenarios import PAPER_SUITE
 from pneumatic_env.config import load_config
+from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -328,13 +331,13 @@ SHIPPED = ROOT / "policies" / "residual_ppo"
 
 def test_shipped_policy_loads_and_beats_design1_on_held_out_plants() -> None:
     """A short regression check of the committed policy (the full table is in its README)."""
-    from agents.evaluate import TEST_NOISE_SEED0, TEST_PLANT_SEED
+    from pneumatic_env.seeds import SUITE_NOISE_SEED0, TEST_SEED
 
     pol = load_policy(SHIPPED)
     assert pol.meta["algo"] == "ppo" and pol.env_kwargs.get("residual_space") == "v"
-    plants = draw_plants("wide", 4, seed=TEST_PLANT_SEED)
+    plants = draw_plants("wide", 4, seed=TEST_SEED)
     refs = [PAPER_SUITE[3][2]] * 4  # sine 90 N 1 Hz
-    seeds = [TEST_NOISE_SEED0 + i for i in range(4)]
+    seeds = [SUITE_NOISE_SEED0 + i for i in range(4)]
     from agents.evaluate import metrics_from_logs
 
     m_pol = metrics_from_logs(policy_logs(pol, plants, refs, seeds, duration=2.0), t_start=1.0)

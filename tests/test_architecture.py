@@ -1,28 +1,32 @@
 """The architecture rules (docs/architecture.md), read from the source with ``ast``.
 
-* **No import circles** among the modules of ``pneumatic_env/``, ``baselines/`` and ``agents/``.
-  Every ``import`` counts, at the top of a file *and* inside functions (an import in a function
-  is still a dependency; it only runs later), with relative imports resolved.  An edge goes to
-  the module named: ``from a.b import c`` is an edge to ``a.b.c`` when that is a module, else
-  to ``a.b``.  Parent packages are not counted (importing ``a.b.c`` runs ``a/__init__``, but a
-  package's ``__init__`` re-exporting its modules is not a circle of design).  Imports under
+* **Layers**: every module of ``pneumatic_env/``, ``baselines/``, ``agents/`` and
+  ``evaluation/`` belongs to one layer of :data:`LAYERS` (lowest first), and no module imports
+  a module of a higher layer.  Every import counts: at the top of a file, inside functions,
+  and by string (a gymnasium entry point ``"pkg.mod:Class"``, a subcommand's module name
+  ``"pkg.mod"``: any string constant that is a project module's dotted name).
+* **No import circles** among those modules (same edges).  An edge goes to the module named:
+  ``from a.b import c`` is an edge to ``a.b.c`` when that is a module, else to ``a.b``, with
+  relative imports resolved.  Parent packages are not counted (importing ``a.b.c`` runs
+  ``a/__init__``, but a package's ``__init__`` is not a dependency of design).  Imports under
   ``if TYPE_CHECKING:`` are left out (they never run).
 * **Module size**: a module over :data:`MAX_LINES` lines states why in its docstring, on a
   line starting with ``size:`` (e.g. ``size: one jitted kernel and its layout, kept together``).
-* **Layers**: no module of ``pneumatic_env`` (the simulation, the envs, the rig package
-  ``pneumatic_env.hardware``) imports ``agents`` (the RL package); the rig builds its classical
-  controller through the factory ``pneumatic_env.controllers.factory``.
 * **Framework-free core**: ``pneumatic_env.kernel`` and ``pneumatic_env.laws``, and every
   project module they import (transitively), import none of gymnasium, torch,
-  stable_baselines3.
+  stable_baselines3; and importing them in a fresh interpreter loads none of those (this runs
+  ``pneumatic_env/__init__`` too, whose gymnasium registration waits for gymnasium).
 
-Known exceptions (:data:`KNOWN_CIRCLES`, :data:`KNOWN_OVERSIZED`) name their issue, and an
+Known exceptions (:data:`KNOWN_CIRCLES`, :data:`KNOWN_OVERSIZED`) name their reason, and an
 entry that no longer applies fails the test, so the lists can only shrink.
 """
 
 from __future__ import annotations
 
 import ast
+import fnmatch
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -38,6 +42,26 @@ FRAMEWORKS = ("gymnasium", "torch", "stable_baselines3")
 KNOWN_CIRCLES: tuple[frozenset[str], ...] = ()
 KNOWN_OVERSIZED: tuple[str, ...] = ()
 CORE = ("pneumatic_env.kernel", "pneumatic_env.laws")
+#: The layers, lowest first: (name, module patterns (fnmatch)).  A module imports only modules
+#: of its own layer or lower ones; docs/architecture.md gives the reasons.
+LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("support", ("pneumatic_env.exceptions", "pneumatic_env.resources", "pneumatic_env.seeds",
+                 "pneumatic_env.signals", "pneumatic_env.threads", "pneumatic_env.engines",
+                 "pneumatic_env.outdir", "pneumatic_env.plotting")),
+    ("plant", ("pneumatic_env.params", "pneumatic_env.stability", "pneumatic_env.kernel",
+               "pneumatic_env.laws", "pneumatic_env.references", "pneumatic_env.position_refs",
+               "pneumatic_env.linearization")),
+    ("loop", ("pneumatic_env.config", "pneumatic_env.closed_loop", "pneumatic_env.constraints",
+              "pneumatic_env.vector_kernels", "pneumatic_env.position_loop")),
+    ("controllers", ("pneumatic_env.controllers", "pneumatic_env.controllers.*", "pneumatic_env.rollout")),
+    ("envs", ("pneumatic_env", "pneumatic_env.registration", "pneumatic_env.env", "pneumatic_env.vector",
+              "pneumatic_env.position", "pneumatic_env.position_vector", "pneumatic_env.residual",
+              "pneumatic_env.replay", "pneumatic_env.hardware", "pneumatic_env.hardware.*")),
+    ("synthesis", ("baselines", "baselines.*")),
+    ("agents", ("agents", "agents.*")),
+    ("evaluation", ("evaluation", "evaluation.*")),
+    ("command line", ("pneumatic_env.cli",)),
+)
 
 
 def module_files(root: Path | None = None) -> dict[str, Path]:
@@ -89,11 +113,49 @@ def imported_names(module: str, path: Path, known: dict[str, Path] | None = None
     return names
 
 
+def string_imports(path: Path, known: dict[str, Path]) -> set[str]:
+    """The project modules that string constants of ``path`` name (``"a.b"`` or ``"a.b:obj"``).
+
+    The whole string must be the name (a docstring or a message that mentions a module does
+    not count); only dotted names or ``module:attr`` count, so a bare word like ``"agents"``
+    is not read as an import.
+    """
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str):
+            name, _, attr = node.value.partition(":")
+            if name in known and ("." in name or attr) and (not attr or attr.isidentifier()):
+                out.add(name)
+    return out
+
+
 def import_graph(files: dict[str, Path] | None = None) -> dict[str, set[str]]:
     """module -> the project modules it imports (edges as in the module docstring)."""
     files = module_files() if files is None else files
-    return {mod: {n for n in imported_names(mod, path, files) if n in files and n != mod}
+    return {mod: {n for n in imported_names(mod, path, files) | string_imports(path, files)
+                  if n in files and n != mod}
             for mod, path in files.items()}
+
+
+def layer_of(module: str, layers: tuple[tuple[str, tuple[str, ...]], ...] = LAYERS) -> int | None:
+    """Index in ``layers`` of the layer ``module`` belongs to (the first match), None if none."""
+    for i, (_, patterns) in enumerate(layers):
+        if any(fnmatch.fnmatchcase(module, p) for p in patterns):
+            return i
+    return None
+
+
+def up_arrows(graph: dict[str, set[str]],
+              layers: tuple[tuple[str, tuple[str, ...]], ...] = LAYERS) -> list[str]:
+    """One line per edge from a lower layer to a higher one (``a (layer) -> b (layer)``)."""
+    out = []
+    for mod in sorted(graph):
+        la = layer_of(mod, layers)
+        for target in sorted(graph[mod]):
+            lb = layer_of(target, layers)
+            if la is not None and lb is not None and lb > la:
+                out.append(f"{mod} ({layers[la][0]}) -> {target} ({layers[lb][0]})")
+    return out
 
 
 def strongly_connected(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -214,19 +276,38 @@ def test_core_imports_no_framework(core: str) -> None:
     assert not bad, f"{core} must stay framework free: " + "; ".join(bad)
 
 
-def test_pneumatic_env_imports_no_agents() -> None:
-    """The simulation and rig packages never import the RL package (in-function imports too)."""
-    graph = import_graph()
-    bad = sorted(f"{m} -> {t}" for m, ts in graph.items() if m.split(".")[0] == "pneumatic_env"
-                 for t in ts if t.split(".")[0] == "agents")
-    assert not bad, "pneumatic_env imports agents: " + ", ".join(bad)
+def test_every_module_has_a_layer() -> None:
+    """Each module of the four packages belongs to one layer of LAYERS (a new module is placed)."""
+    missing = sorted(m for m in module_files() if layer_of(m) is None)
+    assert not missing, "modules without a layer (add them to LAYERS and docs/architecture.md): " + ", ".join(missing)
+
+
+def test_no_import_runs_up_a_layer() -> None:
+    """No import (top level, in a function, or by string) goes from a lower layer to a higher one."""
+    bad = up_arrows(import_graph())
+    assert not bad, f"{len(bad)} import(s) up a layer:\n" + "\n".join(bad)
+
+
+@pytest.mark.parametrize("core", CORE)
+def test_core_loads_no_framework_in_a_fresh_interpreter(core: str) -> None:
+    """``import pneumatic_env.kernel`` (laws) in a new process loads no gymnasium, torch, sb3."""
+    code = (f"import sys, {core}\n"
+            f"print(sorted(m for m in {FRAMEWORKS!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
+    assert out.stdout.strip() == "[]", f"import {core} loaded {out.stdout.strip()}"
+
+
+def test_gymnasium_ids_registered_after_a_plain_import() -> None:
+    """``import pneumatic_env`` then gymnasium finds every id (the registration waits for gymnasium)."""
+    code = ("import pneumatic_env, gymnasium\n"
+            "from pneumatic_env.registration import ENVS\n"
+            "print(sorted(set(ENVS) - set(gymnasium.registry)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
+    assert out.stdout.strip() == "[]", f"ids not registered: {out.stdout.strip()}"
 
 
 def test_cli_help_imports_no_subcommand_module() -> None:
     """``pneumatic-force --help`` lists the subcommands without importing their modules."""
-    import subprocess
-    import sys
-
     code = ("import sys, contextlib, io\n"
             "from pneumatic_env import cli\n"
             "with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):\n"
@@ -251,3 +332,19 @@ def test_checker_finds_a_circle_through_a_function_import(tmp_path: Path) -> Non
     comps = strongly_connected(graph)
     assert comps == [["pkg.a", "pkg.b"]]
     assert one_cycle(graph, comps[0]) == ["pkg.a", "pkg.b", "pkg.a"]
+
+
+def test_checker_finds_string_imports_and_up_arrows(tmp_path: Path) -> None:
+    """A string entry point is an edge; an edge from a lower layer to a higher one is named."""
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "low.py").write_text('"""A docstring naming pkg.high."""\nENTRY = "pkg.high:Env"\nWORD = "pkg"\n'
+                               'MSG = "pkg.high: a message"\n')
+    (pkg / "high.py").write_text("from . import low\n")
+    files = {"pkg": pkg / "__init__.py", "pkg.low": pkg / "low.py", "pkg.high": pkg / "high.py"}
+    graph = import_graph(files)
+    assert graph["pkg.low"] == {"pkg.high"} and graph["pkg.high"] == {"pkg.low"}
+    layers = (("low", ("pkg", "pkg.low")), ("high", ("pkg.high",)))
+    assert up_arrows(graph, layers) == ["pkg.low (low) -> pkg.high (high)"]
+    assert layer_of("pkg.other", layers) is None

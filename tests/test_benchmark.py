@@ -21,6 +21,7 @@ from pneumatic_env import cli
 from pneumatic_env.config import load_config
 from pneumatic_env.controllers.design1 import Design1
 from pneumatic_env.controllers.design2 import Design2
+from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.rollout import force_metrics, simulate
 
@@ -201,8 +202,7 @@ def test_read_results_loads_a_run_and_names_what_is_wrong(tmp_path: Path) -> Non
 
 def test_the_paper_suite_is_defined_once() -> None:
     """agents.evaluate tabulates the benchmark's own paper scenarios, in the paper's rows."""
-    from agents.evaluate import PAPER_SUITE
-    from evaluation.scenarios import PAPER_SCENARIOS
+    from evaluation.scenarios import PAPER_SCENARIOS, PAPER_SUITE
 
     assert [ref for _, _, ref in PAPER_SUITE] == [s.reference() for s in B.SCENARIOS]
     assert list(B.SCENARIOS) == list(PAPER_SCENARIOS)
@@ -231,10 +231,10 @@ def test_same_seed_same_numbers(tmp_path: Path, random_preset: str) -> None:
 def test_plant_draws_and_noise_seeds(random_preset: str) -> None:
     """Plant draws and noise seeds are prefix-stable in N and distinct."""
     rig = load_config("paper_rig")
-    assert all(p == rig.plant for p in B.draw_plants(rig, 3, 0))
+    assert all(p == rig.plant for p in draw_plants(rig, 3, 0))
     wide = load_config(random_preset)
-    five = B.draw_plants(wide, 5, 11)
-    assert B.draw_plants(wide, 3, 11) == five[:3]  # the first draws do not depend on N
+    five = draw_plants(wide, 5, 11)
+    assert draw_plants(wide, 3, 11) == five[:3]  # the first draws do not depend on N
     assert B.noise_seeds(11, 3) == B.noise_seeds(11, 5)[:3]
     assert B.noise_seeds(5, 3) == [5, 6, 7]  # plant 0 of seed S is simulate(..., seed=S)
     assert len(set(B.noise_seeds(0, 50))) == 50
@@ -243,7 +243,7 @@ def test_plant_draws_and_noise_seeds(random_preset: str) -> None:
 def test_lean_rollouts_match_simulate(random_preset: str) -> None:
     """Chunked, statistics-on-the-fly rows equal pneumatic_env.rollout.simulate + force_metrics."""
     wide = load_config(random_preset)
-    plants = B.draw_plants(wide, 2, 3)
+    plants = draw_plants(wide, 2, 3)
     seeds = B.noise_seeds(3, 2)
     scen = B.resolve_scenarios("sine_90N_2Hz,tooth_90N_1Hz")
     ctrls = {"design1": Design1(nominal=wide.plant), "design2": Design2(nominal=wide.plant)}

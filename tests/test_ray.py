@@ -26,6 +26,7 @@ ray = pytest.importorskip("ray")
 from evaluation import benchmark as B  # noqa: E402
 from evaluation.benchmark.distributed import run_suite_ray  # noqa: E402
 from pneumatic_env.controllers.nominal import policy_on_nominal  # noqa: E402
+from pneumatic_env.env import draw_plants
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "configs" / "train" / "tiny.yaml"
@@ -54,7 +55,7 @@ def _plan(tmp: Path, *extra: str) -> B.BenchmarkPlan:
 
 def test_benchmark_on_ray_is_bit_identical_to_local(ray_cluster: object, tmp_path: Path) -> None:
     plan = _plan(tmp_path, "--policy", str(POLICY))
-    plants = B.draw_plants(plan.config, plan.n_plants, plan.seed)
+    plants = draw_plants(plan.config, plan.n_plants, plan.seed)
     seeds = B.noise_seeds(plan.seed, plan.n_plants)
     trace = ["tooth_90N_1Hz"]
     local = B.run_classical(B.make_controllers(plan.controller_ids, plan.config.plant), plan.scenarios, plants,
@@ -83,7 +84,7 @@ def test_ray_policy_rows_run_on_the_scenarios_plant_overrides(ray_cluster: objec
     """A load case (plant overrides) reaches the policy's rows on Ray as locally, bit for bit."""
     plan = _plan(tmp_path, "--policy", str(POLICY), "--scenarios", "load_const_40N_sine_90N_1Hz",
                  "--controllers", "design1", "--plants", "2")
-    plants = B.draw_plants(plan.config, plan.n_plants, plan.seed)
+    plants = draw_plants(plan.config, plan.n_plants, plan.seed)
     seeds = B.noise_seeds(plan.seed, plan.n_plants)
     local = B.run_policy(policy_on_nominal(plan.policy, plan.nominal), plan.scenarios, plants, seeds,
                          plan.duration, plan.window_start)

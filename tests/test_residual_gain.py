@@ -15,12 +15,13 @@ import math
 import numpy as np
 import pytest
 
-from agents.evaluate import design1_logs, draw_plants, policy_logs
+from agents.evaluate import design1_logs, policy_logs
 from agents.policy import LoadedPolicy, config_block, feature_map
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
 from pneumatic_env.config import load_config
 from pneumatic_env.controllers.design1 import Design1
+from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.references import Reference
 from pneumatic_env.residual import ResidualForceEnv

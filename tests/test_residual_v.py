@@ -14,11 +14,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.evaluate import design1_logs, draw_plants, policy_logs
+from agents.evaluate import design1_logs, policy_logs
 from agents.history import History
 from agents.policy import LoadedPolicy, config_block, feature_map, load_policy, save_policy
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.config import load_config
+from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.references import Reference
 from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv

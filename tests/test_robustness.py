@@ -29,6 +29,7 @@ from pneumatic_env.controllers.nominal import (
     nominal_model,
     policy_on_nominal,
 )
+from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.rollout import force_metrics, simulate
@@ -88,7 +89,7 @@ def test_robustness_ids_are_the_documented_ones() -> None:
 def test_every_scenario_fits_every_preset(preset: str) -> None:
     """Overrides give valid plants on each preset (positions scale with the stroke)."""
     cfg = load_config(preset)
-    for p in B.draw_plants(cfg, 4, 5):
+    for p in draw_plants(cfg, 4, 5):
         for s in ALL_SCENARIOS:
             q = s.plant_for(p)
             assert 0.0 <= q.initial_position <= q.stroke
@@ -103,7 +104,7 @@ def test_every_scenario_fits_every_preset(preset: str) -> None:
 def test_overrides_are_applied_on_top_of_each_plant() -> None:
     """A robustness row equals simulate() on the scenario's plant (overrides applied) exactly."""
     cfg = load_config("wide_full")
-    plants = B.draw_plants(cfg, 2, 8)
+    plants = draw_plants(cfg, 2, 8)
     seeds = B.noise_seeds(8, 2)
     scen = B.resolve_scenarios("stop_right_sine_40N_off60N_1Hz,contact_20kNpm_sine_40N_off60N_1Hz,chirp_90N_0.5to5Hz")
     nom = nominal_model("wide_full")
@@ -328,17 +329,14 @@ def test_default_seed_streams_are_disjoint() -> None:
     cfg = load_config("wide_full")
     key = lambda p: (p.beta, p.alpha, p.mass)  # noqa: E731
     drawn = {
-        "train": {key(B.draw_plants(cfg, 1, s)[0]) for s in train},
-        "validation": {key(p) for p in B.draw_plants(cfg, 20, SEEDS.VALIDATION_PLANT_SEED)},
-        "tune": {key(p) for p in B.draw_plants(cfg, 12, SEEDS.TUNE_SEED)},
-        "test": {key(p) for p in B.draw_plants(cfg, 30, SEEDS.TEST_SEED)},
+        "train": {key(draw_plants(cfg, 1, s)[0]) for s in train},
+        "validation": {key(p) for p in draw_plants(cfg, 20, SEEDS.VALIDATION_PLANT_SEED)},
+        "tune": {key(p) for p in draw_plants(cfg, 12, SEEDS.TUNE_SEED)},
+        "test": {key(p) for p in draw_plants(cfg, 30, SEEDS.TEST_SEED)},
     }
     for i, a in enumerate(names):
         for b in names[i + 1:]:
             assert not drawn[a] & drawn[b], (a, b)
-    from agents.evaluate import TEST_PLANT_SEED
-
-    assert TEST_PLANT_SEED == SEEDS.TEST_SEED
     assert SEEDS.seed_role(SEEDS.TEST_SEED, 30).startswith("test")
     assert "training" in SEEDS.seed_role(0, 30) and "tuning" in SEEDS.seed_role(SEEDS.TUNE_SEED + 3, 5)
 

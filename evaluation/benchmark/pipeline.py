@@ -20,9 +20,10 @@ from evaluation.benchmark.plan import BenchmarkPlan
 from evaluation.benchmark.report import report_markdown
 from evaluation.benchmark.run import SuiteResult, make_controllers, run_classical, run_policy
 from evaluation.benchmark.schema import build_rows, results_dict, write_results
-from evaluation.benchmark.suite import POLICY_ID, draw_plants, noise_seeds
+from evaluation.benchmark.suite import POLICY_ID, noise_seeds
 from evaluation.verdict import Rules, policy_verdict
 from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal
+from pneumatic_env.env import draw_plants
 
 __all__ = ["run"]
 

@@ -10,14 +10,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import numpy as np
-
 from evaluation.scenarios import ALL_SCENARIOS, PAPER_SCENARIOS, ROBUSTNESS_SCENARIOS, Scenario
-from pneumatic_env.config import EnvConfig
 from pneumatic_env.controllers.factory import CONTROLLER_IDS as FACTORY_IDS
-from pneumatic_env.env import sample_plant
 from pneumatic_env.exceptions import ConfigError
-from pneumatic_env.params import PlantParams
 
 __all__ = [
     "DEFAULT_DURATION",
@@ -29,7 +24,6 @@ __all__ = [
     "paper_figures",
     "resolve_scenarios",
     "resolve_controllers",
-    "draw_plants",
     "noise_seeds",
 ]
 
@@ -99,20 +93,6 @@ def resolve_controllers(spec: str | Sequence[str]) -> list[str]:
 
 
 # ---- plants and noise ------------------------------------------------------------------------
-def draw_plants(cfg: EnvConfig, n: int, seed: int) -> list[PlantParams]:
-    """Draw ``n`` plants in order with :func:`~pneumatic_env.env.sample_plant`.
-
-    The generator is ``numpy.random.default_rng(seed)``; the first k draws do not depend on
-    ``n``.  Without a ``randomize`` block every plant is ``cfg.plant``.
-    """
-    rng = np.random.default_rng(seed)
-    plants = [sample_plant(cfg, rng) for _ in range(n)]
-    dts = {p.control_period for p in plants}
-    if len(dts) != 1:
-        raise ConfigError(f"the plants must share one control period, got {sorted(dts)} s")
-    return plants
-
-
 def noise_seeds(seed: int, n: int) -> list[int]:
     """Sensor-noise seed of plant i: ``seed + i`` (``numpy.random.default_rng`` of it)."""
     return [seed + i for i in range(n)]
