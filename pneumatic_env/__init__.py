@@ -15,36 +15,11 @@
 
 from __future__ import annotations
 
-import hashlib as _hashlib
-import os as _os
-import sys as _sys
-from pathlib import Path as _Path
+# numba's cache: keyed per jitted module on its sources and what it imports (before any
+# jitted module below is defined); see pneumatic_env.numba_cache
+from .numba_cache import install as _install_numba_cache
 
-
-def _set_numba_cache_dir() -> None:
-    """Key numba's on-disk cache by a hash of this project's sources.
-
-    Numba invalidates a cached function only when *its own* file changes, so an edit of
-    ``kernel.py`` would leave callers in ``closed_loop.py`` running stale machine code.  A
-    cache folder per source hash makes every edit recompile everything.  An explicit
-    ``NUMBA_CACHE_DIR`` is respected.
-    """
-    if "NUMBA_CACHE_DIR" in _os.environ:
-        return
-    root = _Path(__file__).resolve().parent.parent
-    h = _hashlib.sha1()
-    for pkg in ("pneumatic_env", "baselines", "agents"):
-        for f in sorted((root / pkg).rglob("*.py")):
-            h.update(f.name.encode())
-            h.update(f.read_bytes())
-    base = _Path(_os.environ.get("XDG_CACHE_HOME") or _Path.home() / ".cache")
-    cache = str(base / "pneumatic-force" / f"numba-{h.hexdigest()[:16]}")
-    _os.environ["NUMBA_CACHE_DIR"] = cache
-    if "numba" in _sys.modules:  # already imported: its config was read, update it
-        _sys.modules["numba"].config.CACHE_DIR = cache
-
-
-_set_numba_cache_dir()
+_install_numba_cache()
 
 from gymnasium.envs.registration import register, registry  # noqa: E402
 

@@ -11,8 +11,8 @@ loop (:func:`baselines.benchmark.run.policy_rows`), so every call of the policy 
 batch as locally and its float results are the same too.
 
 Workers: a worker imports this module to run its first task, and with it the project (which
-registers the Gymnasium ids and points numba at the source-hash keyed cache
-``~/.cache/pneumatic-force/numba-<hash>``),
+registers the Gymnasium ids and points numba at the project's cache
+``~/.cache/pneumatic-force/numba/``, keyed per jitted module: :mod:`pneumatic_env.numba_cache`),
 so a worker loads the compiled kernels from that disk cache on its first task and keeps
 them in memory for every later task (Ray reuses worker processes); each task limits
 numba's threads to its CPU reservation.  The policy goes to the workers as the bytes of its
