@@ -38,7 +38,7 @@ from pathlib import Path
 
 #: the project's top-level packages (``[tool.setuptools.packages.find] include`` of
 #: pyproject.toml): the files whose jitted functions this cache serves
-PACKAGES = ("pneumatic_env", "baselines", "agents")
+PACKAGES = ("pneumatic_env", "baselines", "agents", "evaluation")
 
 #: the repository (or site-packages) folder that holds :data:`PACKAGES`
 ROOT = Path(__file__).resolve().parent.parent
