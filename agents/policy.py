@@ -65,6 +65,7 @@ __all__ = [
     "FORMAT_VERSION",
     "LoadedPolicy",
     "load_policy",
+    "export_fix",
     "save_policy",
     "feature_map",
     "FeatureObservation",
@@ -413,6 +414,13 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"{type(o).__name__} is not JSON serialisable")
 
 
+def export_fix(zip_path: str | Path) -> str:
+    """The Python line that exports the SB3 zip ``zip_path`` of a train run (see :func:`agents.export.export_saved`)."""
+    out = str(Path(zip_path).with_suffix("")) + "_policy"
+    return (f"from agents.export import export_saved; from agents.policy import save_policy; "
+            f"save_policy(export_saved({str(zip_path)!r}), {out!r})")
+
+
 def load_policy(path: str | Path) -> LoadedPolicy:
     """Read a saved policy (its folder, or its policy.json / policy.npz path).
 
@@ -425,9 +433,10 @@ def load_policy(path: str | Path) -> LoadedPolicy:
                               "and policy.npz)")
     jpath, npath = _paths(path)
     if Path(path).suffix == ".zip":
-        raise PolicyLoadError(f"{path}: a stable-baselines3 zip, not an exported policy; export it with "
-                              "save_policy(export_sb3(model, model.get_vec_normalize_env(), env_kwargs), folder) from "
-                              "agents.policy (pneumatic-force train does this into <output>/policy/)")
+        raise PolicyLoadError(f"{path}: a stable-baselines3 zip, not an exported policy (pneumatic-force train "
+                              "exports its policy into <output>/policy/). Export a saved zip of a train run "
+                              f"(with the .vecnormalize.npz and .json beside it) in Python: {export_fix(path)}  "
+                              "(docs/residual.md, 'Exporting a saved SB3 model')")
     for p in (jpath, npath):
         if not p.exists():
             raise PolicyLoadError(f"{path}: missing {p.name} (a saved policy is a folder with policy.json and policy.npz)")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 import re
 import subprocess
 import sys
@@ -221,14 +222,35 @@ def test_plain_ppo_on_the_training_env_exports_the_same_policy() -> None:
     np.testing.assert_allclose(np.ravel(a_pol), np.ravel(a_sb3), rtol=1e-5, atol=1e-5)
 
 
-def test_sb3_zip_error_names_the_whole_export_call(tmp_path: Path) -> None:
+def test_sb3_zip_error_prints_a_fix_that_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The fix printed for an SB3 zip imports what it names and exports a saved train zip."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from agents import checkpoints as ckpt
     from agents.policy import load_policy
+    from agents.wrappers import make_training_env, training_env_kwargs
     from pneumatic_env.exceptions import PolicyLoadError
 
+    kw, cfg = training_env_kwargs("tiny")
+    venv = VecNormalize(DummyVecEnv([lambda: make_training_env("tiny", reward=False)]))
+    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=32, n_epochs=1, seed=0, device="cpu",
+                policy_kwargs={"net_arch": [8]})
+    model.learn(64)
     z = tmp_path / "model.zip"
-    z.write_bytes(b"PK")
-    with pytest.raises(PolicyLoadError, match=re.escape("save_policy(export_sb3(")):
+    ckpt.save_checkpoint(model, z, cfg.to_dict())  # as pneumatic-force train saves model.zip
+    with pytest.raises(PolicyLoadError) as exc:
         load_policy(z)
+    fix = re.search(r"in Python: (.*?)  \(docs", str(exc.value))
+    assert fix is not None, str(exc.value)
+    monkeypatch.chdir(tmp_path)
+    exec(fix.group(1), {})  # noqa: S102 - the printed line, as a user would paste it
+    pol = load_policy(tmp_path / "model_policy")
+    assert json.loads(json.dumps(pol.env_kwargs)) == json.loads(json.dumps(kw))  # tuples vs lists
+    obs_raw, _ = pol.make_env().reset(seed=1)
+    feat = venv.normalize_obs(make_training_env("tiny", reward=False).observation(obs_raw))
+    a_sb3, _ = model.predict(feat, deterministic=True)
+    np.testing.assert_allclose(np.ravel(pol.predict(obs_raw[None, :])), np.ravel(a_sb3), rtol=1e-5, atol=1e-5)
 
 
 # ---- dependencies -----------------------------------------------------------------------
