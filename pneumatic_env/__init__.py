@@ -104,3 +104,9 @@ if "PneumaticPositionResidual-v0" not in registry:
         kwargs={"base": "cascade_fc"},
         max_episode_steps=4000,
     )
+
+# valve to neutral on SIGTERM/SIGHUP/SIGQUIT... for every open rig: installed here, from the
+# main thread, so that a rig built later in a worker thread is covered (pneumatic_env.shutdown)
+from . import shutdown as _shutdown  # noqa: E402
+
+_shutdown.install_signal_handlers()

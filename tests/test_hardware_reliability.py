@@ -6,6 +6,7 @@ says what to do, and the tests that need a real card (``-m hardware``).
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -139,6 +140,53 @@ def test_a_rig_built_in_a_worker_thread_goes_neutral_on_sighup(tmp_path: Path) -
     assert proc.returncode == -signal.SIGHUP
 
 
+_WORKER_THREAD_RIG = """
+    import os, signal, sys, threading, time
+    import numpy as np
+    import gymnasium as gym
+    import pneumatic_env  # a plain import, in the main thread: nothing of the hardware package yet
+
+    assert "pneumatic_env.hardware" not in sys.modules
+
+    def work():
+        global env
+        from pneumatic_env.hardware.config import make_hardware_config
+        from pneumatic_env.hardware.driver import BaseDriver
+
+        class Recorder(BaseDriver):
+            def __init__(self, hw, path):
+                super().__init__(hw.calibration, hw.control_period)
+                self.f = open(path, "a", buffering=1)
+            def _open(self): pass
+            def _close(self): self.f.write("closed\\n")
+            def _write_raw(self, v): self.f.write(f"{v}\\n")
+            def _read_raw(self): return (2.5, 2.5, 5.0), None
+
+        hw = make_hardware_config("emulated", safety={"watchdog_timeout": 30.0})
+        env = gym.make("PneumaticForceHardware-v0", config=hw, driver=Recorder(hw, sys.argv[1]))
+        env.reset(seed=0)
+        env.step(np.array([1.0], np.float32))
+
+    t = threading.Thread(target=work)
+    t.start(); t.join()
+    os.kill(os.getpid(), getattr(signal, sys.argv[2]))
+    time.sleep(5)
+"""
+
+
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1"])
+def test_a_gym_made_rig_in_a_worker_thread_goes_neutral_on_terminating_signals(tmp_path: Path, sig: str) -> None:
+    """After a plain ``import pneumatic_env``, a rig made in a worker thread goes neutral on each signal."""
+    log = tmp_path / "writes.txt"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.run([sys.executable, "-c", textwrap.dedent(_WORKER_THREAD_RIG), str(log), sig], env=env,
+                          capture_output=True, text=True, timeout=180, cwd=tmp_path)
+    lines = log.read_text().split()
+    assert "10.0" in lines and lines[-2:] == ["5.0", "closed"], (lines, proc.stderr)
+    assert proc.returncode == -getattr(signal, sig), proc.stderr
+    assert "RuntimeWarning" not in proc.stderr
+
+
 # ---- item 7: the config as a whole ------------------------------------------------------------
 @pytest.mark.parametrize(("preset", "changes", "match"), [
     ("emulated", {"safety": {"watchdog_timeout": 0.001}}, r"shorter than 2 control periods"),
@@ -214,3 +262,38 @@ def test_real_card_opens_reads_and_goes_neutral() -> None:
     finally:
         env.close()
     assert drv.last_volts == drv.calibration.valve.v_neutral
+
+
+# ---- the emulated dry run of docs/hardware.md on a loaded PC -------------------------------------
+def _overrunning(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every loop tick reported 2 periods late: what a PC at load 10 does to a 1 ms loop."""
+    from pneumatic_env.hardware.driver import LoopTimer
+
+    orig = LoopTimer.wait
+    monkeypatch.setattr(LoopTimer, "wait", lambda self: (orig(self)[0], 2.0 * self.period))
+
+
+def _cli_run(*extra: str) -> int:
+    import argparse
+
+    from pneumatic_env.hardware import cli
+
+    p = argparse.ArgumentParser()
+    cli.add_arguments(p)
+    return cli.main(p.parse_args(["run", "--seconds", "0.4", "--t-start", "0.1", *extra]))
+
+
+def test_the_emulated_dry_run_succeeds_and_reports_overruns(monkeypatch: pytest.MonkeyPatch,
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    _overrunning(monkeypatch)
+    assert _cli_run() == 0
+    out = capsys.readouterr().out
+    assert re.search(r"timing \(lock-step dry run.*\): 39\d of 400 periods overran", out), out
+    assert "timing NOT OK for a real rig" in out and "What to do" in out
+
+
+def test_the_strict_dry_run_ends_on_overruns_as_the_rig_would(monkeypatch: pytest.MonkeyPatch,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    _overrunning(monkeypatch)
+    assert _cli_run("--strict-timing", "--seconds", "0.4") == 1
+    assert "loop overruns (> max_overruns = 200)" in capsys.readouterr().out

@@ -7,6 +7,13 @@
   ``PneumaticForceHardware-v0``; prints the tracking error and the loop's timing; the valve
   is at neutral when it returns, whatever happened.
 
+**Dry run on the emulated rig** (``driver: emulated``): by default ``run`` puts the emulated
+plant in lock-step (one control period of plant per loop period, whatever the host did) and
+measures the loop's timing without enforcing it (overruns and watchdog trips are counted and
+reported against the config's limits, not faulted), so the first run succeeds on a loaded
+PC and says whether the real rig would hold the period. ``--strict-timing`` runs the config as
+written (its ``emulator.mode``, ``max_overruns`` and watchdog), as the real rig would.
+
 Works on the emulated rig (``--config emulated``, the default) and on a real one
 (``--config paper_rig_ni`` or a YAML path).  Provides ``add_arguments(parser)`` and
 ``main(args) -> int`` for :mod:`pneumatic_env.cli`; run alone as
@@ -45,6 +52,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--offset", type=float, default=0.0, help="run: sine offset [N]")
     parser.add_argument("--t-start", type=float, default=1.0,
                         help="run: error metrics from this time on [s] (default: 1)")
+    parser.add_argument("--strict-timing", action="store_true",
+                        help="run: on the emulated rig, enforce the config's timing limits (emulator.mode, "
+                             "max_overruns, watchdog) as on a real rig; default: a lock-step dry run that "
+                             "reports the timing without ending the run")
     parser.add_argument("-o", "--output", "--csv", dest="csv", default=None,
                         help="run: write the trace (SI units) to this CSV file (--csv is the old spelling)")
 
@@ -106,11 +117,13 @@ def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
     print(f"period: median {np.median(periods) * 1e3:.3f} ms, max {np.max(periods) * 1e3:.3f} ms; "
           f"jitter max {np.max(jitter) * 1e3:.3f} ms; overruns {info['overruns']}; "
           f"watchdog trips {info['watchdog_trips']}")
+    if getattr(env, "dry_run", None) is not None:
+        _timing_verdict(env.dry_run, len(periods), info["overruns"], info["watchdog_trips"])  # type: ignore[attr-defined]
     print(f"valve set point range: {tr[:, 4].min():.2f} .. {tr[:, 4].max():.2f} V; "
           f"position range {tr[:, 7].min() * 1e3:.1f} .. {tr[:, 7].max() * 1e3:.1f} mm")
     if args.csv:
         header = "t,force_measured,force_ref,u_applied,valve_volts,p_left_measured,p_right_measured,x_measured"
-        np.savetxt(args.csv, tr, delimiter=",", header=header, comments="")
+        np.savetxt(args.csv, tr, delimiter=",", header=header, comments="", fmt="%.9g")
         print(f"trace written to {args.csv}")
     if term:
         print(f"episode terminated: {info['fault']}")
@@ -118,12 +131,45 @@ def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
     return 0
 
 
+def _timing_verdict(limits: object, periods: int, overruns: int, trips: int) -> None:
+    """Say whether the real rig would have held the period (the dry run measured, not enforced)."""
+    lim = limits  # the config's SafetyLimits
+    print(f"timing (lock-step dry run: measured, not enforced): {overruns} of {periods} periods overran "
+          f"({100.0 * overruns / max(periods, 1):.1f} %), {trips} watchdog trip(s)")
+    bad = overruns > lim.max_overruns or (trips > 0 and lim.watchdog_action == "fault")  # type: ignore[attr-defined]
+    if not bad:
+        print("timing OK: within the config's limits (max_overruns = "
+              f"{lim.max_overruns}, watchdog {lim.watchdog_timeout * 1e3:.0f} ms)")  # type: ignore[attr-defined]
+        return
+    print(f"timing NOT OK for a real rig: with max_overruns = {lim.max_overruns} and a "  # type: ignore[attr-defined]
+          f"{lim.watchdog_timeout * 1e3:.0f} ms watchdog this run would have ended early. "  # type: ignore[attr-defined]
+          "What to do: stop other load on the PC (a quiet PC, performance CPU governor), or raise "
+          "control_period (e.g. 2.0e-3 s), and measure with benchmarks/bench_hardware_loop.py "
+          "(docs/hardware.md, section 5); --strict-timing runs this check as the rig would")
+
+
+def _dry_run_overrides(config: str, seconds: float) -> tuple[dict, object | None]:
+    """Overrides of the lock-step dry run on an emulated config, and the config's own limits."""
+    from .config import make_hardware_config
+
+    hw = make_hardware_config(config)
+    if hw.driver != "emulated":
+        return {}, None
+    n = int(seconds / hw.control_period) + 2
+    return {"emulator": {"mode": "lockstep"},
+            "safety": {"max_overruns": max(n, hw.safety.max_overruns), "watchdog_action": "neutral"}}, hw.safety
+
+
 def main(args: argparse.Namespace) -> int:
     """Run the chosen action; the environment (and the valve) is closed on every path."""
     seconds = args.seconds if args.seconds is not None else (2.0 if args.action == "read" else 5.0)
-    if not seconds > 0:
-        raise ConfigError(f"--seconds={seconds}: must be > 0")
-    env = PneumaticForceHardwareEnv(args.config)
+    if not (seconds > 0 and seconds <= 3600):
+        raise ConfigError(f"--seconds={seconds}: must be in (0, 3600]")
+    overrides, limits = ({}, None)
+    if args.action == "run" and not getattr(args, "strict_timing", False):
+        overrides, limits = _dry_run_overrides(args.config, seconds)
+    env = PneumaticForceHardwareEnv(args.config, **overrides)
+    env.dry_run = limits  # type: ignore[attr-defined]
     try:
         if args.action == "read":
             return _read(env, seconds)

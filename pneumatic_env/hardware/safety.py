@@ -13,27 +13,30 @@ take (see ``docs/hardware.md``).  What this module adds on top:
   :class:`~pneumatic_env.exceptions.SafetyFault` until an explicit ``rearm()``.
 * :class:`Watchdog`: a thread that drives the valve to neutral when a non-neutral command
   has not been refreshed for ``watchdog_timeout`` seconds (the agent stopped stepping).
-* :func:`register_for_shutdown`: neutral at interpreter exit (``atexit``) and on SIGTERM or
-  SIGHUP (a closed terminal) for every open rig, whatever the program was doing.  The signal
-  handlers are installed when this module is first imported from the main thread (Python runs
-  handlers in the main thread only, and only the main thread may install them), so a rig built
-  later in a worker thread is covered too; :data:`SHUTDOWN_SIGNALS` lists the signals.
+* :func:`register_for_shutdown` (from :mod:`pneumatic_env.shutdown`): neutral at interpreter
+  exit (``atexit``) and on every terminating signal (:data:`SHUTDOWN_SIGNALS`: SIGTERM, SIGHUP,
+  SIGQUIT, ...) for every open rig, whatever the program was doing.  The handlers are installed
+  by ``import pneumatic_env`` from the main thread (Python runs handlers in the main thread
+  only, and only the main thread may install them), so a rig built later in a worker thread
+  is covered too.
 """
 
 from __future__ import annotations
 
-import atexit
 import math
-import os
-import signal
 import threading
 import time
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Protocol
 
 from ..exceptions import ConfigError, SafetyFault
+from ..shutdown import (
+    SHUTDOWN_SIGNALS,
+    install_signal_handlers,
+    register_for_shutdown,
+    unregister_for_shutdown,
+)
 from .driver import SENSOR_CHANNELS, Calibration, SensorSample
 
 __all__ = [
@@ -226,87 +229,3 @@ class Watchdog:
 
 # ---------------------------------------------------------------------------------------
 # neutral at exit and on SIGTERM
-class _Closable(Protocol):
-    def emergency_close(self) -> None: ...
-
-
-_OPEN: weakref.WeakSet[Any] = weakref.WeakSet()
-_atexit_installed = False
-#: the signals that drive every open rig to neutral before the process dies of them
-SHUTDOWN_SIGNALS: tuple[signal.Signals, ...] = tuple(
-    getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
-_prev_handlers: dict[int, Any] = {}
-
-
-def _close_all() -> None:
-    for obj in list(_OPEN):
-        try:
-            obj.emergency_close()
-        except Exception:  # noqa: BLE001 - best effort for every rig
-            pass
-
-
-def _on_signal(signum: int, frame: Any) -> None:
-    _close_all()
-    prev = _prev_handlers.get(signum, signal.SIG_DFL)
-    if callable(prev):
-        prev(signum, frame)
-        return
-    if prev == signal.SIG_IGN:
-        return
-    # default action: die of the signal, as the sender expects
-    signal.signal(signum, signal.SIG_DFL)
-    os.kill(os.getpid(), signum)
-
-
-_on_sigterm = _on_signal  # the name of earlier versions
-
-
-def install_signal_handlers() -> bool:
-    """Install the SIGTERM/SIGHUP handlers (once, chaining earlier ones); True if installed.
-
-    Only possible from the main thread; returns False elsewhere (then :func:`register_for_shutdown`
-    warns).  Called at import of this module and again at every registration.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        return all(sig in _prev_handlers for sig in SHUTDOWN_SIGNALS)
-    for sig in SHUTDOWN_SIGNALS:
-        if sig in _prev_handlers:
-            continue
-        try:
-            prev = signal.getsignal(sig)
-            signal.signal(sig, _on_signal)
-        except (ValueError, OSError):  # not allowed here (e.g. an embedded interpreter)
-            continue
-        _prev_handlers[sig] = prev
-    return all(sig in _prev_handlers for sig in SHUTDOWN_SIGNALS)
-
-
-def register_for_shutdown(obj: _Closable) -> None:
-    """Call ``obj.emergency_close()`` at exit and on SIGTERM/SIGHUP (handlers installed once).
-
-    A previous handler of each signal is chained.  If the handlers could not be installed
-    (this module was first imported outside the main thread), a ``RuntimeWarning`` says so:
-    then only ``atexit`` and the hardware watchdog (NI cards that have one; the emulated rig's
-    own) cover a kill.
-    """
-    global _atexit_installed
-    _OPEN.add(obj)
-    if not _atexit_installed:
-        atexit.register(_close_all)
-        _atexit_installed = True
-    if not install_signal_handlers():
-        import warnings
-
-        warnings.warn("pneumatic_env.hardware: SIGTERM/SIGHUP handlers are not installed (the hardware "
-                      "package was first imported outside the main thread); a kill leaves the valve at its "
-                      "last command unless a hardware watchdog acts. Import pneumatic_env.hardware from the "
-                      "main thread first", RuntimeWarning, stacklevel=2)
-
-
-def unregister_for_shutdown(obj: _Closable) -> None:
-    """Forget ``obj`` (after a normal close)."""
-    _OPEN.discard(obj)
-
-
-install_signal_handlers()  # at import: a rig built later in a worker thread is covered too
