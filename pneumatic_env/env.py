@@ -264,6 +264,9 @@ def reset_options(options: dict[str, Any] | None, *, num_envs: int | None = None
     for ns in seeds:
         if ns is not None and (isinstance(ns, bool) or not isinstance(ns, int | np.integer)):
             raise ConfigError(f"reset options['noise_seed']={ns!r}: must be an int{each}")
+        if ns is not None and not 0 <= int(ns) < 2**63:
+            raise ConfigError(f"reset options['noise_seed']={ns!r}: must be an int in [0, 2**63){each} "
+                              "(numpy's generators take no negative seed)")
     return out
 
 

@@ -54,7 +54,7 @@ C_ADAPT = 13  # 1: Design 1 divides its linearizing command by the online beta /
 N_CTRL = 14
 # ---- controller state cs ------------------------------------------------------------------
 CS_I = 0  # integral of the force error [N s]
-CS_URAW = 1  # last unsaturated command [m]
+CS_URAW = 1  # last unsaturated command [m] (non-finite when the law's was; the applied one is then 0)
 CS_SAT = 2  # 1 if the last command saturated
 CS_G = 3  # last g [N/s]
 CS_H = 4  # last h [N/(s m)]
@@ -167,9 +167,9 @@ def design2_law(plm: float, prm: float, fd: float, pn: np.ndarray, c: np.ndarray
 def _saturate_and_integrate(u: float, e: float, c: np.ndarray, cs: np.ndarray, dt: float,
                             g: float, h: float, v: float) -> float:
     umax = c[C_UMAX]
+    cs[CS_URAW] = u  # as the law computed it: a non-finite one stays visible (the rig's fault guard)
     if not math.isfinite(u):
         u = 0.0
-    cs[CS_URAW] = u
     sat = False
     if u > umax:
         u = umax

@@ -199,6 +199,18 @@ def test_a_gym_made_rig_in_a_worker_thread_goes_neutral_on_terminating_signals(t
     ("emulated", {"calibration": {"p_right": {"gain": 100.0, "offset": 101e3}}}, r"below the supply"),
     ("emulated", {"calibration": {"x": {"gain": 50.0}}}, r"calibration.x.*span at most 4 strokes"),
     ("emulated", {"calibration": {"valve": {"v_neutral": 2.0}}}, r"v_neutral=2 V"),
+    ("paper_rig_ni", {"ni": {"valve": "Dev1/ai3"}}, r"ni.valve='Dev1/ai3': must be an analog output"),
+    ("paper_rig_ni", {"ni": {"x": "Dev1/ao1"}}, r"ni.x='Dev1/ao1': must be an analog input"),
+    ("paper_rig_ni", {"ni": {"p_left": "Dev1/ai0:2"}}, r"a channel range or list"),
+    ("paper_rig_ni", {"ni": {"p_right": "Dev1/ai1,Dev1/ai4"}}, r"a channel range or list"),
+    ("paper_rig_ni", {"ni": {"p_left": "ai0"}}, r"not an NI physical channel name"),
+    ("paper_rig_ni", {"ni": {"ai_max": 5.0}}, r"does not cover calibration.p_left's range \[0, 10\] V"),
+    ("paper_rig_ni", {"ni": {"ai_min": -1e6}}, r"ni.ai_min=-1000000.0 V: must be a number within \+-10 V"),
+    ("paper_rig_ni", {"ni": {"read_timeout": 5.0}}, r"read_timeout=5 s > 1 s"),
+    ("paper_rig_ni", {"ni": {"read_timeout": 0.2}}, r"not below safety.watchdog_timeout"),
+    ("paper_rig_ni", {"calibration": {"x": {"tolerance": 6.0}}}, r"more than half the sensor's range"),
+    ("emulated", {"emulator": {"reply_timeout": 1e9}}, r"reply_timeout=1e\+09 s > 60 s"),
+    ("emulated", {"emulator": {"startup_timeout": 1e7}}, r"startup_timeout=1e\+07 s > 3600 s"),
 ])
 def test_inconsistent_hardware_configs_are_refused(preset: str, changes: dict, match: str) -> None:
     with pytest.raises(ConfigError, match=match):
@@ -262,6 +274,42 @@ def test_real_card_opens_reads_and_goes_neutral() -> None:
     finally:
         env.close()
     assert drv.last_volts == drv.calibration.valve.v_neutral
+
+
+# ---- the rig's faults: a broken base controller, a bad reset ------------------------------------
+def test_a_base_command_turning_non_finite_is_a_fault_not_a_zero_command() -> None:
+    """The law maps a non-finite command to 0 (the simulation's split); on the rig it is a fault."""
+    from pneumatic_env import closed_loop as CL
+
+    env, drv = fake_env(base="design1")
+    try:
+        env.reset(seed=0)
+        env.step(np.array([0.0], np.float32))
+        env.unwrapped.loop.controller.c[CL.C_BETA_N] = 0.0  # a broken model: u = num / 0
+        with pytest.raises(HardwareError, match="base controller's command turned non-finite"):
+            env.step(np.array([0.0], np.float32))
+        assert drv.writes[-1] == NEUTRAL
+        with pytest.raises(SafetyFault):
+            env.step(np.array([0.0], np.float32))  # latched
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("seed", [-1, 2**64, True, 1.5])
+def test_a_bad_noise_seed_is_refused_and_the_emulator_lives_on(seed: object) -> None:
+    env = PneumaticForceHardwareEnv("emulated", safety={"watchdog_timeout": 1.0, "max_overruns": 10**6},
+                                    emulator={"mode": "lockstep"})
+    try:
+        env.reset(seed=0)
+        with pytest.raises(ConfigError, match="noise_seed"):
+            env.reset(options={"noise_seed": seed})
+        with pytest.raises(ConfigError, match="noise seed"):
+            env.unwrapped.driver.reset_plant(seed)
+        env.reset(options={"noise_seed": 3})  # the child still answers
+        env.step(A)
+        assert env.unwrapped.driver.status()["n_writes"] > 0
+    finally:
+        env.close()
 
 
 # ---- the emulated dry run of docs/hardware.md on a loaded PC -------------------------------------

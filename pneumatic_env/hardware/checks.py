@@ -14,6 +14,12 @@ values and the rule:
   more than the watchdog timeout must count as an overrun); ``max_overruns <= 10000``;
   ``force_max`` no larger than what the supply can push (``max(S_l, S_r) (P_s - P_e)``) and
   ``pressure_max`` no more than 10 % above the supply (larger limits never trip: they are off);
+* **NI inputs** (``driver: ni``): channel names are one physical channel of the right
+  direction (checked by :class:`~pneumatic_env.hardware.config.NiChannels`: ``ai`` for the
+  sensors, ``ao`` for the valve, no range or list); ``[ai_min, ai_max]`` covers every sensor's
+  ``[v_min, v_max]`` (else its readings saturate at the input range); ``read_timeout <
+  watchdog_timeout``; a sensor ``tolerance`` at most half
+  its range;
 * **calibration sanity**: each pressure sensor reads at most ``P_e + 10 % (P_s - P_e)`` at its
   lowest voltage and at least ``P_s`` at its highest (absolute Pa: a gauge offset forgotten, a
   kPa/Pa slip or a sensor whose range ends below the supply fail this); the position sensor's
@@ -44,7 +50,29 @@ def check_hardware_config(hw: Any) -> None:
                           "agent's computing time per step")
     if hw.driver == "ni":
         _check_protection_can_act(hw)
+        _check_ni_inputs(hw)
     _check_calibration(hw)
+
+
+def _check_ni_inputs(hw: Any) -> None:
+    """The NI input range covers every sensor's range; reads end before the watchdog; tolerances can trip."""
+    ni, cal = hw.ni, hw.calibration
+    for name in ("p_left", "p_right", "x"):
+        c = getattr(cal, name)
+        if c.v_min < ni.ai_min or c.v_max > ni.ai_max:
+            raise ConfigError(f"ni.ai_min/ai_max=[{ni.ai_min:g}, {ni.ai_max:g}] V does not cover calibration.{name}'s "
+                              f"range [{c.v_min:g}, {c.v_max:g}] V: its readings would saturate at the input range "
+                              "(a pressure or position beyond it reads as the edge); widen the input range "
+                              "(e.g. -10..10 V) or fix v_min/v_max")
+    if ni.read_timeout >= hw.safety.watchdog_timeout:
+        raise ConfigError(f"ni.read_timeout={ni.read_timeout:g} s is not below safety.watchdog_timeout="
+                          f"{hw.safety.watchdog_timeout:g} s: a hanging read would outlast the watchdog")
+    for name in ("p_left", "p_right", "x"):
+        c = getattr(cal, name)
+        if c.tolerance > 0.5 * (c.v_max - c.v_min):
+            raise ConfigError(f"calibration.{name}.tolerance={c.tolerance:g} V is more than half the sensor's "
+                              f"range ({c.v_min:g}..{c.v_max:g} V): the plausibility check would pass readings no working "
+                              "sensor gives (a short to a supply rail, a wrong sensor)")
 
 
 def _check_protection_can_act(hw: Any) -> None:

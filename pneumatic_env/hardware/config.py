@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -54,6 +55,29 @@ DRIVERS = ("emulated", "ni")
 #: ``realtime``: the emulated plant follows the wall clock; ``lockstep``: it advances exactly
 #: one control period per loop period, whatever the wall clock did.
 EMULATOR_MODES = ("realtime", "lockstep")
+
+
+#: upper bounds of settings that only make a fault slower to notice
+MAX_READ_TIMEOUT = 1.0  # s, ni.read_timeout
+MAX_REPLY_TIMEOUT = 60.0  # s, emulator.reply_timeout
+MAX_STARTUP_TIMEOUT = 3600.0  # s, emulator.startup_timeout
+_CHANNEL = re.compile(r"^(?P<dev>[A-Za-z][A-Za-z0-9_-]*)/(?P<kind>ai|ao|port|ctr|di|do)(?P<num>[0-9]+)$")
+
+
+def _check_channel(name: str, chan: str, kind: str) -> None:
+    """One NI physical channel ``<device>/<kind><n>`` of the right direction (ai in, ao out)."""
+    if any(c in chan for c in ":,"):
+        raise ConfigError(f"ni.{name}={chan!r}: a channel range or list; give one physical channel, e.g. "
+                          f"Dev1/{kind}0")
+    m = _CHANNEL.match(chan.strip())
+    if m is None:
+        raise ConfigError(f"ni.{name}={chan!r}: not an NI physical channel name <device>/{kind}<n> "
+                          f"(e.g. Dev1/{kind}0, cDAQ1Mod1/{kind}0)")
+    if m.group("kind") != kind:
+        what = "an analog input (ai)" if kind == "ai" else "an analog output (ao)"
+        raise ConfigError(f"ni.{name}={chan!r}: must be {what}, got a {m.group('kind')} channel"
+                          + (" (the valve is driven by an analog output)" if kind == "ao" else
+                             " (the sensors are read by analog inputs)"))
 
 
 def _pos(where: str, v: Any) -> float:
@@ -94,6 +118,10 @@ class EmulatorOptions:
             raise ConfigError("emulator.reset_plant must be true or false")
         for name in ("integration_period", "reply_timeout", "startup_timeout"):
             object.__setattr__(self, name, _pos(f"emulator.{name}", getattr(self, name)))
+        for name, top in (("reply_timeout", MAX_REPLY_TIMEOUT), ("startup_timeout", MAX_STARTUP_TIMEOUT)):
+            if getattr(self, name) > top:
+                raise ConfigError(f"emulator.{name}={getattr(self, name):g} s > {top:g} s: a hung emulator would "
+                                  "go unnoticed that long")
         if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) or self.substeps < 1:
             raise ConfigError(f"emulator.substeps={self.substeps!r}: must be an integer >= 1")
         if not isinstance(self.plant, dict):
@@ -138,6 +166,8 @@ class NiChannels:
             v = getattr(self, name)
             if not isinstance(v, str) or not v:
                 raise ConfigError(f"ni.{name}={v!r}: must be a non-empty string")
+        for name, kind in (("p_left", "ai"), ("p_right", "ai"), ("x", "ai"), ("valve", "ao")):
+            _check_channel(name, getattr(self, name), kind)
         chans = [self.p_left, self.p_right, self.x]
         if len(set(chans)) != 3:
             raise ConfigError(f"ni: the three analog inputs must be distinct, got {chans}")
@@ -146,6 +176,15 @@ class NiChannels:
         if not self.ai_min < self.ai_max:
             raise ConfigError("ni: ai_min must be < ai_max [V]")
         object.__setattr__(self, "read_timeout", _pos("ni.read_timeout", self.read_timeout))
+        for name in ("ai_min", "ai_max"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or abs(v) > 10.0:
+                raise ConfigError(f"ni.{name}={v!r} V: must be a number within +-10 V (an NI analog input's "
+                                  "largest range)")
+        if self.read_timeout > MAX_READ_TIMEOUT:
+            raise ConfigError(f"ni.read_timeout={self.read_timeout:g} s > {MAX_READ_TIMEOUT:g} s: a sensor read "
+                              "that may block this long holds the valve at its last command meanwhile; a "
+                              "single-point read takes well under a millisecond")
 
 
 @dataclass(frozen=True)

@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 
 from .. import kernel as K
-from ..exceptions import HardwareError
+from ..exceptions import ConfigError, HardwareError
 from ..params import PlantParams
 from .driver import BaseDriver, Calibration, PlantTruth, SensorCalibration, ValveCalibration
 
@@ -361,7 +361,14 @@ class EmulatedRig(BaseDriver):
         return truth.t_plant + self._plant_offset
 
     def reset_plant(self, seed: int | None = None) -> bool:
-        """Put the emulated plant back to its initial state (and reseed its noise)."""
+        """Put the emulated plant back to its initial state (and reseed its noise).
+
+        ``seed``: None (keep the noise stream) or an int in [0, 2**63); anything else is a
+        :class:`ConfigError` before the child hears of it (a bad seed must not kill it).
+        """
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)
+                                 or not 0 <= int(seed) < 2**63):
+            raise ConfigError(f"emulated rig: noise seed {seed!r} must be None or an int in [0, 2**63)")
         with self._lock:
             self._require_open()
             self._request(("reset", seed), "reset", max(self.reply_timeout, 2.0))

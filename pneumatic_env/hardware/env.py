@@ -132,8 +132,8 @@ class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
         """Valve neutral, (emulator) plant to its initial state, first sample; see the docstring."""
+        opts = reset_options(options, rig=True)  # checked first: a refused reset changes nothing
         super().reset(seed=seed)
-        opts = reset_options(options, rig=True)
         ref, noise_seed = resolve_reference(opts.reference), opts.noise_seed
         self.reference = resolve_reference(ref, sample_reference(self.config.reference, self.np_random))
         if noise_seed is None:

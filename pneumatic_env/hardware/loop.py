@@ -317,8 +317,13 @@ class HardwareLoop:
                                        pn, c, cs, dt, umax)
                 if self.rate_limits and self._kind == 1:  # env.rate_limits: read by the observation only
                     CL.rate_limits(s, c, cs, pn)
-                if not math.isfinite(u) or not math.isfinite(s[CL.X_UBASE]):
-                    raise HardwareError(f"base controller returned a non-finite command {u!r} m")
+                if not math.isfinite(u) or not math.isfinite(s[CL.X_UBASE]) or (
+                        ctrl is not None and not math.isfinite(ctrl.cs[CL.CS_URAW])):
+                    # the law maps a non-finite command to 0 (the simulation's split); on a rig
+                    # that would hide a broken controller: a fault, valve neutral
+                    raise HardwareError(f"base controller's command turned non-finite "
+                                        f"({ctrl.cs[CL.CS_URAW] if ctrl is not None else u!r} m, measurements finite): "
+                                        "its gains or model are broken; valve driven to neutral")
                 self._write(u)
                 t_tick, late = self.driver.wait_period()
                 dt_tick = t_tick - self._t_last_tick
