@@ -37,6 +37,7 @@ from pneumatic_env import closed_loop as CL
 from pneumatic_env import position_loop as PL
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
+from pneumatic_env.stability import check_log
 from pneumatic_env.position_refs import PositionReference
 
 from .design1 import Design1
@@ -345,6 +346,7 @@ def simulate_position(plant: PlantParams, reference: PositionReference, controll
     log = np.zeros((n, PL.N_LOG))
     obs = np.zeros(32, dtype=np.float32)
     PL.step_row(s, p, r, nz, 0.0, pn, c, cs, pc, pcs, cfg, obs, log)
+    check_log(log, plant, "simulate_position")  # DivergenceError naming the plant and the time
     return PositionRun(log, plant, reference)
 
 
@@ -368,6 +370,8 @@ def simulate_position_batch(plants: list[PlantParams], references: list[Position
 
     Returns the logs, shape (N, n, len(LOG_COLUMNS)); row i equals
     ``simulate_position(plants[i], references[i], controllers[i], duration, seeds[i]).log``.
+    Raises :class:`~pneumatic_env.exceptions.DivergenceError` naming the row's plant and the
+    time if a row's state turned non-finite.
     """
     m = len(plants)
     if not (len(references) == len(controllers) == m):
@@ -391,4 +395,6 @@ def simulate_position_batch(plants: list[PlantParams], references: list[Position
                    for sd in seeds])
     LOG = np.zeros((m, n, PL.N_LOG))
     _batch(P, R, NZ, PN, C, PC, CFG, LOG)
+    for i in range(m):  # a diverged row is an error, never NaN metrics
+        check_log(LOG[i], plants[i], f"simulate_position_batch row {i}")
     return LOG

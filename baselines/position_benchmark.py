@@ -56,6 +56,7 @@ from pneumatic_env.config import EnvConfig, load_config
 from pneumatic_env.env import sample_plant
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.params import PlantParams
+from pneumatic_env.stability import check_log
 from pneumatic_env.position import PneumaticPositionEnv, load_position_config
 from pneumatic_env.position_refs import R_B, R_C, R_D, R_N, PositionReference
 
@@ -222,8 +223,12 @@ def _policy_log(policy: Any, plant: PlantParams, sc: PositionScenario, seed: int
     obs, _ = env.reset(seed=seed, options={"plant": plant, "reference": sc.reference, "noise_seed": seed})
     steps = int(round(sc.duration / (plant.control_period * env.config.frame_skip)))
     for _ in range(steps):
-        obs, *_ = env.step(policy.predict(obs).astype(np.float32))
-    return env.trace_log()
+        obs, _, term, _, info = env.step(policy.predict(obs).astype(np.float32))
+        if term and info.get("diverged"):
+            break
+    log = env.trace_log()
+    check_log(log, plant, f"position benchmark, the policy on {sc.id}")  # DivergenceError, never NaN rows
+    return log
 
 
 def run_position(controller_ids: list[str], scenarios: list[PositionScenario], plants: list[PlantParams],

@@ -56,7 +56,11 @@ reference are drawn with ``self.np_random`` at every reset (``info["plant"]``,
 ``"reference"`` (a PositionReference or a dict of its fields) or ``"noise_seed"``.
 
 ## Episode End
-No termination (the plant is bounded by its end stops).  Truncation by ``TimeLimit``:
+Terminated only if the simulated state becomes non-finite (the integrator diverged, which
+the plant validation makes unlikely): the step returns the last finite observation, the
+reward of the largest observable error (:func:`position_divergence_reward`) and
+``info["diverged"] = True``; further ``step()`` calls raise ``DivergenceError`` until
+``reset()``, as in the force envs.  Truncation by ``TimeLimit``:
 4000 steps as registered (4 s at frame_skip 10).
 
 ## Arguments
@@ -85,9 +89,10 @@ from . import kernel as K
 from . import position_loop as PL
 from .config import CONFIG_DIR, EnvConfig, config_from_dict, load_config, preset_path, read_block
 from .env import _NOISE_ROWS, _PLANT_NAMES, check_action, reset_options, sample_plant
-from .exceptions import ConfigError
+from .exceptions import ConfigError, DivergenceError
 from .params import PlantParams
 from .position_refs import PositionReference, PositionTaskSpec, sample_position_reference
+from .stability import row_finite
 
 __all__ = ["PneumaticPositionEnv", "PositionConfig", "load_position_config", "make_position_config",
            "POSITION_INFO_KEYS"]
@@ -231,6 +236,15 @@ def _make_base(base: Any, nominal: PlantParams) -> Any:
     raise ConfigError(f"base={base!r}: None, 'cascade', 'cascade_fc', 'pid' or a Cascade/PidSpool")
 
 
+def position_divergence_reward(cfg: PositionConfig) -> float:
+    """Reward of a step whose state diverged: that of the largest error the observation shows.
+
+    ``-(obs_clip * error_scale / reward_position_scale)^2`` (-400 with the defaults), so an
+    agent never gains by driving the integrator unstable (the force envs' rule).
+    """
+    return -((cfg.obs_clip * cfg.error_scale / cfg.reward_position_scale) ** 2)
+
+
 class PneumaticPositionEnv(gym.Env):
     """Position tracking with the pneumatic servo actuator (see the module docstring)."""
 
@@ -279,36 +293,76 @@ class PneumaticPositionEnv(gym.Env):
         self._inv_n = 1.0 / cfg.frame_skip
         self._rw = 1.0 / cfg.reward_position_scale**2
         self._noise_rng: np.random.Generator = np.random.default_rng(0)
+        self._diverged = False
+        self._last_obs = self._obs.copy()  # the last observation returned (what a diverged step returns)
 
     # ------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Draw a plant and a reference (``options`` pins them); return the first observation."""
-        super().reset(seed=seed)
+        """Draw a plant and a reference (``options`` pins them); return the first observation.
+
+        Every option is checked before anything changes: a refused reset raises
+        :class:`ConfigError` and leaves the env as it was (plant, reference, arrays, random
+        streams not advanced).
+        """
+        snap = self._snapshot()
+        try:
+            return self._reset(seed, options)
+        except BaseException:
+            self._restore(snap)
+            raise
+
+    _ARRAYS = ("_p", "_r", "_s", "_noise", "_c", "_cs", "_pcs", "_cfg", "_obs")
+
+    def _snapshot(self) -> dict[str, Any]:
+        """What a reset changes: arrays (copies), plant, reference, random streams (their states)."""
+        rng = getattr(self, "_np_random", None)
+        return {"arrays": {k: getattr(self, k).copy() for k in self._ARRAYS},
+                "attrs": {k: getattr(self, k) for k in ("plant", "reference", "_prev_action", "_diverged",
+                                                         "_last_obs", "_np_random_seed", "_tracelog")
+                          if hasattr(self, k)},
+                "rng": (rng, None if rng is None else rng.bit_generator.state),
+                "noise_rng": (self._noise_rng, self._noise_rng.bit_generator.state)}
+
+    def _restore(self, snap: dict[str, Any]) -> None:
+        for k, v in snap["arrays"].items():
+            getattr(self, k)[...] = v  # in place: a vector env's rows are views of its batch
+        for k, v in snap["attrs"].items():
+            setattr(self, k, v)
+        for key, attr in (("rng", "_np_random"), ("noise_rng", "_noise_rng")):
+            gen, state = snap[key]
+            setattr(self, attr, gen)
+            if gen is not None:
+                gen.bit_generator.state = state
+
+    def _reset(self, seed: int | None, options: dict[str, Any] | None) -> tuple[np.ndarray, dict[str, Any]]:
         opts = reset_options(options)  # the force envs' reading of the options
+        super().reset(seed=seed)
         plant, ref, noise_seed, pinned = opts.plant, opts.reference, opts.noise_seed, opts.pinned
         rng = self.np_random
         if plant is not None:
-            self.plant = plant.replace(**pinned) if pinned else plant
+            plant = plant.replace(**pinned) if pinned else plant
             sample_plant(self.config.base, rng)  # keep the random stream aligned with a draw
         else:
-            self.plant = sample_plant(self.config.base, rng, pinned)
-        drawn = sample_position_reference(self.config.reference, rng, self.plant.stroke,
-                                          start=self.plant.initial_position)
+            plant = sample_plant(self.config.base, rng, pinned)
+        drawn = sample_position_reference(self.config.reference, rng, plant.stroke,
+                                          start=plant.initial_position)
         if ref is None:
-            self.reference = drawn
+            reference = drawn
         elif isinstance(ref, PositionReference):
-            self.reference = ref
+            reference = ref
         elif isinstance(ref, dict):
             try:
-                self.reference = PositionReference(**{"stroke": self.plant.stroke, **ref})
+                reference = PositionReference(**{"stroke": plant.stroke, **ref})
             except TypeError as exc:
                 raise ConfigError(f"reset options['reference']: {exc}") from exc
         else:
             raise ConfigError("reset options['reference'] must be a PositionReference or a dict")
-        lo, hi = self.reference.bounds()
-        if lo < 0.0 or hi > self.plant.stroke:
+        lo, hi = reference.bounds()
+        if lo < 0.0 or hi > plant.stroke:
             raise ConfigError(f"reset options['reference'] spans [{lo}, {hi}] m: outside the stroke")
+        self.plant, self.reference = plant, reference
+        self._diverged = False
         self.plant.fill_array(self._p)
         self._r[:] = self.reference.to_array()
         if noise_seed is not None:
@@ -323,6 +377,7 @@ class PneumaticPositionEnv(gym.Env):
         if self._tracelog is not None:
             self._tracelog = []
         PL.fill_obs(self._s, self._p, self._cfg, 0.0, self._obs)
+        self._last_obs = self._obs.copy()
         info = self._info(False)
         info["plant"] = self.plant.to_dict()
         info["reference"] = dataclasses.asdict(self.reference)
@@ -338,16 +393,30 @@ class PneumaticPositionEnv(gym.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold ``action`` for ``frame_skip`` control periods of 100 us."""
         a, clipped = check_action(action)
+        if self._diverged:
+            raise DivergenceError(f"the simulation diverged at t = {self._s[K.S_T]:.6g} s; call reset()")
         if self._cfg[PL.Q_K0] + self._cfg[PL.Q_N] > self._noise_rows:
             self._refill_noise()
         sse = PL.step_row(self._s, self._p, self._r, self._noise, a, self._pn, self._c, self._cs, self._pc,
                           self._pcs, self._cfg, self._obs, self._log)
+        if not (math.isfinite(sse) and row_finite(self._s)):
+            return self._diverge(clipped)
+        self._last_obs = self._obs.copy()
         da = a - self._prev_action
         reward = -sse * self._inv_n * self._rw - self.config.action_rate_penalty * da * da
         self._prev_action = a
         if self._tracelog is not None:
             self._tracelog.append(self._log.copy())
         return self._obs.copy(), float(reward), False, False, self._info(clipped)
+
+    def _diverge(self, clipped: bool) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """End the episode on a non-finite state: the last finite observation, the worst reward."""
+        self._diverged = True
+        self._obs[:] = self._last_obs
+        info = self._info(clipped)
+        info["diverged"] = True
+        info["plant"] = self.plant.to_dict()
+        return self._last_obs.copy(), position_divergence_reward(self.config), True, False, info
 
     def set_trace_logging(self, enabled: bool = True) -> None:
         """Record every 100 us control period (columns ``position_loop.LOG_COLUMNS``, SI units)."""

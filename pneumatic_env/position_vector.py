@@ -11,8 +11,11 @@ random streams are the single env's by construction), and one call of a jitted k
 followed by the same actions, bit for bit, through autoresets (tested).
 
 Autoreset: Gymnasium's default ``NEXT_STEP`` (the step after a truncation ignores that
-sub-env's action, resets it and returns its first observation with reward 0).  Reset options
-are those of the single env, applied to every sub-env.  Info: the single env's
+sub-env's action, resets it and returns its first observation with reward 0).  A sub-env
+whose state turns non-finite terminates (``terminated[i]``, ``info["diverged"]``, its last
+finite observation and the single env's divergence reward); the others carry on.  Reset
+options are those of the single env, applied to every sub-env; a refused reset leaves every
+sub-env as it was.  Info: the single env's
 :data:`~pneumatic_env.position.POSITION_INFO_KEYS` as arrays of length N with ``"_key"``
 masks (``step_info=False``: ``{}``).
 """
@@ -31,7 +34,8 @@ from numba import njit, prange
 from . import kernel as K
 from . import position_loop as PL
 from .exceptions import ActionError, ConfigError
-from .position import POSITION_INFO_KEYS, PneumaticPositionEnv
+from .position import POSITION_INFO_KEYS, PneumaticPositionEnv, position_divergence_reward
+from .stability import rows_finite
 from .vector import PARALLEL_MIN_ENVS
 
 __all__ = ["PneumaticPositionVectorEnv"]
@@ -116,6 +120,8 @@ class PneumaticPositionVectorEnv(VectorEnv):
             for k in names:
                 setattr(e, k, self._b[k][i])
         self._prev = np.zeros(n)
+        self._last_obs = self._b["_obs"].copy()
+        self._div_rew = position_divergence_reward(self.config)
         self._steps = np.zeros(n, dtype=np.int64)
         self._done = np.zeros(n, dtype=np.bool_)
         self._has_reset = False
@@ -135,8 +141,15 @@ class PneumaticPositionVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ConfigError(f"reset seed list: one seed per sub-env (num_envs={n}), got {len(seeds)}")
-        for i, e in enumerate(self.envs):
-            e.reset(seed=seeds[i], options=options)
+        snaps = [e._snapshot() for e in self.envs]
+        try:  # all or nothing: a refused reset of one sub-env leaves every sub-env as it was
+            for i, e in enumerate(self.envs):
+                e.reset(seed=seeds[i], options=options)
+        except BaseException:
+            for e, snap in zip(self.envs, snaps, strict=True):
+                e._restore(snap)
+            raise
+        self._last_obs[:] = self._b["_obs"]
         self._prev[:] = 0.0
         self._steps[:] = 0
         self._done[:] = False
@@ -174,9 +187,21 @@ class PneumaticPositionVectorEnv(VectorEnv):
         self._kernel(b["_s"], b["_p"], b["_r"], b["_noise"], a, b["_pn"], b["_c"], b["_cs"], b["_pc"], b["_pcs"],
                      b["_cfg"], b["_obs"], self._prev, active, self._inv_n, self._rw, self._pen, rew)
         self._steps[active] += 1
-        trunc = active & (self.max_episode_steps is not None) & (self._steps >= (self.max_episode_steps or 0))
-        self._done = trunc.copy()
-        return b["_obs"].copy(), rew, np.zeros(n, dtype=np.bool_), trunc, self._info(clipped)
+        finite = np.ones(n, dtype=np.bool_)
+        rows_finite(b["_s"], finite)
+        diverged = active & ~(finite & np.isfinite(rew))
+        for i in np.flatnonzero(diverged):  # the last finite observation, the worst reward
+            b["_obs"][i] = self._last_obs[i]
+            rew[i] = self._div_rew
+        self._last_obs[active] = b["_obs"][active]
+        trunc = active & ~diverged & (self.max_episode_steps is not None) & (
+            self._steps >= (self.max_episode_steps or 0))
+        self._done = trunc | diverged
+        info = self._info(clipped)
+        if diverged.any():
+            info["diverged"] = diverged
+            info["_diverged"] = diverged.copy()
+        return b["_obs"].copy(), rew, diverged, trunc, info
 
     def _info(self, clipped: np.ndarray) -> dict[str, Any]:
         if not self.step_info:

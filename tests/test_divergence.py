@@ -7,6 +7,7 @@ linearized limit does not cover.
 
 from __future__ import annotations
 
+import copy
 import math
 from pathlib import Path
 
@@ -164,3 +165,116 @@ def test_simulate_command_refuses_the_plant_and_writes_nothing(tmp_path: Path, c
     bad = _unvalidated(mass=0.005)
     with pytest.raises(DivergenceError, match="simulate: .*non-finite at t = "):
         replay(bad, read_commands(tmp_path / "in.csv", PlantParams()))
+
+
+# ---- the position stack: the force stack's guards ----------------------------------------------
+def _position_until_diverged(env, action: float = 1.0, steps: int = 4000):  # noqa: ANN001, ANN202
+    obs, _ = env.reset(seed=0, options={"plant": _unvalidated(mass=0.005)})
+    for k in range(steps):
+        prev = obs
+        obs, reward, term, trunc, info = env.step(np.array([action], dtype=np.float32))
+        if term:
+            return k, prev, obs, reward, info
+    raise AssertionError("did not diverge")
+
+
+@pytest.mark.parametrize("base", [None, "cascade_fc"])
+def test_position_env_ends_the_episode_with_a_flag(base: str | None) -> None:
+    """The single and the residual position env: terminated, the flag, finite obs, the worst reward."""
+    from pneumatic_env.position import PneumaticPositionEnv, position_divergence_reward
+
+    env = PneumaticPositionEnv(base=base)
+    _, prev, obs, reward, info = _position_until_diverged(env)
+    assert info["diverged"] is True and info["plant"]["mass"] == 0.005
+    assert np.array_equal(obs, prev) and np.all(np.isfinite(obs))
+    assert reward == position_divergence_reward(env.config) == -400.0
+    with pytest.raises(DivergenceError, match="call reset"):
+        env.step(np.array([0.0], dtype=np.float32))
+    env.reset(seed=1)
+    assert np.all(np.isfinite(env.step(np.array([0.0], dtype=np.float32))[0]))
+
+
+def test_position_vector_env_terminates_the_diverged_sub_env_only() -> None:
+    from pneumatic_env.position_vector import PneumaticPositionVectorEnv
+
+    venv = PneumaticPositionVectorEnv(3)
+    good = PlantParams(initial_position=0.25)
+    venv.reset(seed=0, options={"plant": good})
+    venv.envs[1].reset(seed=1, options={"plant": _unvalidated(mass=0.005)})  # its row of the batch
+    a = np.ones((3, 1), dtype=np.float32)
+    for _ in range(4000):
+        obs, rew, term, trunc, info = venv.step(a)
+        assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rew))
+        if term.any():
+            break
+    assert term.tolist() == [False, True, False]
+    assert info["diverged"].tolist() == [False, True, False] and rew[1] == -400.0
+    obs, rew, term, trunc, info = venv.step(a)  # next-step autoreset of sub-env 1
+    assert not term.any() and rew[1] == 0.0 and np.all(np.isfinite(obs))
+
+
+def _position_state(env) -> tuple:  # noqa: ANN001
+    return (env.plant, env.reference, env._p.copy(), env._s.copy(), env.np_random.bit_generator.state["state"])
+
+
+@pytest.mark.parametrize("options", [
+    {"mass": 0.9, "reference": {"centre": 0.6, "amplitude": 0.3}},   # the mass applies, the reference is refused
+    {"mass": 0.9, "noise_seed": -1},
+    {"mass": 0.9, "reference": 3.0},
+])
+def test_a_refused_position_reset_changes_nothing(options: dict) -> None:
+    from pneumatic_env.position import PneumaticPositionEnv
+
+    ref, env = PneumaticPositionEnv(), PneumaticPositionEnv()
+    ref.reset(seed=0)
+    env.reset(seed=0)
+    before = _position_state(env)
+    with pytest.raises(ConfigError):
+        env.reset(options=options)
+    after = _position_state(env)
+    assert after[0] == before[0] and after[1] == before[1] and after[4] == before[4]
+    assert np.array_equal(after[2], before[2]) and np.array_equal(after[3], before[3])
+    o1, _ = ref.reset()
+    o2, _ = env.reset()  # the next reset draws what it would have drawn
+    assert env.plant == ref.plant and np.array_equal(o1, o2)
+
+
+def test_a_refused_position_vector_reset_changes_no_sub_env() -> None:
+    from pneumatic_env.position_vector import PneumaticPositionVectorEnv
+
+    venv = PneumaticPositionVectorEnv(2)
+    venv.reset(seed=0)
+    before = [_position_state(e) for e in venv.envs]
+    with pytest.raises(ConfigError):
+        venv.reset(options={"mass": 0.9, "reference": {"centre": 0.6, "amplitude": 0.3}})
+    for e, b in zip(venv.envs, before, strict=True):
+        a = _position_state(e)
+        assert a[0] == b[0] and a[4] == b[4] and np.array_equal(a[2], b[2]) and np.array_equal(a[3], b[3])
+
+
+def test_position_simulation_and_benchmark_raise_on_divergence(monkeypatch: pytest.MonkeyPatch) -> None:
+    from baselines.cascade import make_position_controller, simulate_position, simulate_position_batch
+    from baselines.position_benchmark import resolve_position_scenarios, run_position
+    from pneumatic_env.position_refs import PositionReference
+
+    bad = _unvalidated(mass=0.005, initial_position=0.25)
+    ctrl = make_position_controller("pid", PlantParams())
+    ref = PositionReference(centre=0.25, amplitude=0.2, kind="sine", frequency=2.0, stroke=0.5)
+    with pytest.raises(DivergenceError, match=r"simulate_position.*mass=0.005"):
+        simulate_position(bad, ref, ctrl, duration=1.0)
+    with pytest.raises(DivergenceError, match=r"simulate_position_batch row 1.*mass=0.005"):
+        simulate_position_batch([PlantParams(initial_position=0.25), bad], [ref, ref], [ctrl, ctrl], duration=1.0)
+    sc = resolve_position_scenarios("all")[:1]
+    orig = PlantParams.replace
+
+    def replace(self: PlantParams, **kw: object) -> PlantParams:  # the benchmark's replace keeps it broken
+        if self.mass != 0.005:
+            return orig(self, **kw)
+        q = copy.copy(self)
+        for k, v in kw.items():
+            object.__setattr__(q, k, v)
+        return q
+
+    monkeypatch.setattr(PlantParams, "replace", replace)
+    with pytest.raises(DivergenceError, match="mass=0.005"):
+        run_position(["pid"], sc, [PlantParams(), bad], [0, 1], PlantParams())
