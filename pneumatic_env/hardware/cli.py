@@ -27,7 +27,7 @@ import sys
 
 import numpy as np
 
-from baselines.controllers import make_controller
+from pneumatic_env.controllers.factory import make_controller
 from pneumatic_env.references import Reference
 
 from ..exceptions import ConfigError
@@ -144,7 +144,7 @@ def _timing_verdict(limits: object, periods: int, overruns: int, trips: int) -> 
     print(f"timing NOT OK for a real rig: with max_overruns = {lim.max_overruns} and a "  # type: ignore[attr-defined]
           f"{lim.watchdog_timeout * 1e3:.0f} ms watchdog this run would have ended early. "  # type: ignore[attr-defined]
           "What to do: stop other load on the PC (a quiet PC, performance CPU governor), or raise "
-          "control_period (e.g. 2.0e-3 s), and measure with benchmarks/bench_hardware_loop.py "
+          "control_period (e.g. 2.0e-3 s), and measure with scripts/bench_hardware_loop.py "
           "(docs/hardware.md, section 5); --strict-timing runs this check as the rig would")
 
 
