@@ -27,7 +27,7 @@ them).  The computation, for a batch of raw env observations ``obs`` of shape (B
    ``log_std`` head) before the clip/squash.
 
 The action is the normalised residual in [-1, 1] of
-:class:`agents.residual.ResidualForceEnv`, in the residual space that ``env_kwargs`` names
+:class:`pneumatic_env.residual.ResidualForceEnv`, in the residual space that ``env_kwargs`` names
 (``residual_space``: ``"spool"``, the default of files without the key, adds
 ``residual_scale * u_max * a`` to the spool command; ``"v"`` adds ``residual_scale * a``
 [N/s] to Design 1's virtual input before its feedback linearization; ``"gain"`` multiplies
@@ -54,17 +54,18 @@ import numpy as np
 
 from agents.checkpoints import atomic_write
 from agents.history import History, check_history
-from agents.residual import ResidualForceEnv, ResidualForceVectorEnv
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv
+from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv
 
 __all__ = [
     "FORMAT",
     "FORMAT_VERSION",
     "LoadedPolicy",
     "load_policy",
+    "export_fix",
     "save_policy",
     "feature_map",
     "FeatureObservation",
@@ -112,7 +113,8 @@ def feature_map(n_obs: int, preview_steps: int, extra: int = 0, increments: bool
 
 def estimate_entries(env_kwargs: Mapping[str, Any]) -> int:
     """Entries a policy's env (``env_kwargs``) appends after the preview: 1 for the online
-    beta estimate, 2 for the rate limits (``pneumatic_env.closed_loop.extra_entries``)."""
+    beta estimate, 2 for the rate limits (``pneumatic_env.closed_loop.extra_entries``).
+    """
     block = env_kwargs.get("config")
     env = (block.get("env") if isinstance(block, Mapping) else None) or {}
 
@@ -159,7 +161,7 @@ class FeatureObservation(gym.ObservationWrapper):
 
 def make_residual_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | None = None,
                       features: bool = False, nominal: Any = None) -> gym.Env:
-    """Build a :class:`agents.residual.ResidualForceEnv` from a policy's ``env_kwargs``.
+    """Build a :class:`pneumatic_env.residual.ResidualForceEnv` from a policy's ``env_kwargs``.
 
     ``features=True`` wraps it in :class:`FeatureObservation` with the default preview
     features (``difference``; :meth:`LoadedPolicy.predict` expects the *raw* observation and
@@ -182,7 +184,7 @@ def make_residual_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | No
 class LoadedPolicy:
     """A residual policy ready for numpy inference (see the module docstring).
 
-    ``env_kwargs``: keyword arguments of :class:`agents.residual.ResidualForceEnv` that
+    ``env_kwargs``: keyword arguments of :class:`pneumatic_env.residual.ResidualForceEnv` that
     reproduce the training env (``config`` is the full env config block, so the policy does
     not depend on a preset file that may change later); ``layers``: (W, b) per layer, the last
     one the mean-action head; ``activation``: hidden activation; ``squash``: ``"clip"``
@@ -316,7 +318,7 @@ class LoadedPolicy:
     def make_vector_env(self, num_envs: int, nominal: Any = None, **kwargs: Any) -> gym.vector.VectorEnv:
         """Build the native vector env of the policy's residual env (``num_envs`` plants).
 
-        ``kwargs`` go to :class:`agents.residual.ResidualForceVectorEnv`
+        ``kwargs`` go to :class:`pneumatic_env.residual.ResidualForceVectorEnv`
         (``max_episode_steps``, ``autoreset_mode``, ...).
         """
         return ResidualForceVectorEnv(num_envs, nominal=nominal, **{**self.env_kwargs, **kwargs})
@@ -413,6 +415,13 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"{type(o).__name__} is not JSON serialisable")
 
 
+def export_fix(zip_path: str | Path) -> str:
+    """The Python line that exports the SB3 zip ``zip_path`` of a train run (see :func:`agents.export.export_saved`)."""
+    out = str(Path(zip_path).with_suffix("")) + "_policy"
+    return (f"from agents.export import export_saved; from agents.policy import save_policy; "
+            f"save_policy(export_saved({str(zip_path)!r}), {out!r})")
+
+
 def load_policy(path: str | Path) -> LoadedPolicy:
     """Read a saved policy (its folder, or its policy.json / policy.npz path).
 
@@ -425,9 +434,10 @@ def load_policy(path: str | Path) -> LoadedPolicy:
                               "and policy.npz)")
     jpath, npath = _paths(path)
     if Path(path).suffix == ".zip":
-        raise PolicyLoadError(f"{path}: a stable-baselines3 zip, not an exported policy; export it with "
-                              "save_policy(export_sb3(model, model.get_vec_normalize_env(), env_kwargs), folder) from "
-                              "agents.policy (pneumatic-force train does this into <output>/policy/)")
+        raise PolicyLoadError(f"{path}: a stable-baselines3 zip, not an exported policy (pneumatic-force train "
+                              "exports its policy into <output>/policy/). Export a saved zip of a train run "
+                              f"(with the .vecnormalize.npz and .json beside it) in Python: {export_fix(path)}  "
+                              "(docs/residual.md, 'Exporting a saved SB3 model')")
     for p in (jpath, npath):
         if not p.exists():
             raise PolicyLoadError(f"{path}: missing {p.name} (a saved policy is a folder with policy.json and policy.npz)")

@@ -174,7 +174,7 @@ def test_identify_writes_a_loadable_preset_or_nothing(logs_dir: Path, tmp_path: 
     assert cfg.plant.beta == pytest.approx(rec["parameters"]["beta"]["value"])
     lo, hi = cfg.randomize["beta"]
     assert lo < cfg.plant.beta < hi
-    from baselines.nominal import nominal_model
+    from pneumatic_env.controllers.nominal import nominal_model
 
     assert nominal_model(out / "identified.yaml").beta_n == pytest.approx(cfg.plant.beta)
     # a failure while writing leaves no output that looks finished

@@ -1,5 +1,5 @@
 """Tests of issue 10's evaluation: the robustness suite, second_rig and nominal models,
-design1_tuned, the seeds, and the verdict (baselines/scenarios.py, nominal.py, tuning.py,
+design1_tuned, the seeds, and the verdict (evaluation/scenarios.py, nominal.py, tuning.py,
 verdict.py, pneumatic_env/seeds.py).
 
 Runs are short (0.3 s, window from 0.1 s); the full-length figures are in docs/benchmark.md.
@@ -14,19 +14,25 @@ import numpy as np
 import pytest
 import yaml
 
-from baselines import benchmark as B
-from baselines import tuned as TD
-from baselines import tuning as T
-from baselines.design1 import Design1
-from baselines.nominal import base_on_nominal, nominal_from_config, nominal_model, policy_on_nominal
-from baselines.rollout import force_metrics, simulate
-from baselines.scenarios import ALL_SCENARIOS, PAPER_SCENARIOS, ROBUSTNESS_SCENARIOS
-from baselines.verdict import Rules, format_verdict, policy_verdict
+from evaluation import benchmark as B
+from evaluation import tuning as T
+from evaluation.scenarios import ALL_SCENARIOS, PAPER_SCENARIOS, ROBUSTNESS_SCENARIOS
+from evaluation.verdict import Rules, format_verdict, policy_verdict
 from pneumatic_env import cli
 from pneumatic_env import seeds as SEEDS
 from pneumatic_env.config import load_config
+from pneumatic_env.controllers import tuned as TD
+from pneumatic_env.controllers.design1 import Design1
+from pneumatic_env.controllers.nominal import (
+    base_on_nominal,
+    nominal_from_config,
+    nominal_model,
+    policy_on_nominal,
+)
+from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
+from pneumatic_env.rollout import force_metrics, simulate
 
 SHORT = ["--duration", "0.3", "--window-start", "0.1", "--no-progress", "--no-figures"]
 ROOT = Path(__file__).resolve().parent.parent
@@ -83,7 +89,7 @@ def test_robustness_ids_are_the_documented_ones() -> None:
 def test_every_scenario_fits_every_preset(preset: str) -> None:
     """Overrides give valid plants on each preset (positions scale with the stroke)."""
     cfg = load_config(preset)
-    for p in B.draw_plants(cfg, 4, 5):
+    for p in draw_plants(cfg, 4, 5):
         for s in ALL_SCENARIOS:
             q = s.plant_for(p)
             assert 0.0 <= q.initial_position <= q.stroke
@@ -98,7 +104,7 @@ def test_every_scenario_fits_every_preset(preset: str) -> None:
 def test_overrides_are_applied_on_top_of_each_plant() -> None:
     """A robustness row equals simulate() on the scenario's plant (overrides applied) exactly."""
     cfg = load_config("wide_full")
-    plants = B.draw_plants(cfg, 2, 8)
+    plants = draw_plants(cfg, 2, 8)
     seeds = B.noise_seeds(8, 2)
     scen = B.resolve_scenarios("stop_right_sine_40N_off60N_1Hz,contact_20kNpm_sine_40N_off60N_1Hz,chirp_90N_0.5to5Hz")
     nom = nominal_model("wide_full")
@@ -323,17 +329,14 @@ def test_default_seed_streams_are_disjoint() -> None:
     cfg = load_config("wide_full")
     key = lambda p: (p.beta, p.alpha, p.mass)  # noqa: E731
     drawn = {
-        "train": {key(B.draw_plants(cfg, 1, s)[0]) for s in train},
-        "validation": {key(p) for p in B.draw_plants(cfg, 20, SEEDS.VALIDATION_PLANT_SEED)},
-        "tune": {key(p) for p in B.draw_plants(cfg, 12, SEEDS.TUNE_SEED)},
-        "test": {key(p) for p in B.draw_plants(cfg, 30, SEEDS.TEST_SEED)},
+        "train": {key(draw_plants(cfg, 1, s)[0]) for s in train},
+        "validation": {key(p) for p in draw_plants(cfg, 20, SEEDS.VALIDATION_PLANT_SEED)},
+        "tune": {key(p) for p in draw_plants(cfg, 12, SEEDS.TUNE_SEED)},
+        "test": {key(p) for p in draw_plants(cfg, 30, SEEDS.TEST_SEED)},
     }
     for i, a in enumerate(names):
         for b in names[i + 1:]:
             assert not drawn[a] & drawn[b], (a, b)
-    from agents.evaluate import TEST_PLANT_SEED
-
-    assert TEST_PLANT_SEED == SEEDS.TEST_SEED
     assert SEEDS.seed_role(SEEDS.TEST_SEED, 30).startswith("test")
     assert "training" in SEEDS.seed_role(0, 30) and "tuning" in SEEDS.seed_role(SEEDS.TUNE_SEED + 3, 5)
 
