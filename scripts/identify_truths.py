@@ -95,9 +95,9 @@ def prediction(ident_yaml: Path, true_plant: PlantParams) -> tuple[float, list[t
     """Design 1 on the identified nominal model: paper scenarios' rms on the identified vs true plant."""
     from evaluation.benchmark.run import run_classical
     from evaluation.benchmark.suite import resolve_scenarios
+    from pneumatic_env.config import load_config
     from pneumatic_env.controllers.factory import make_controllers
     from pneumatic_env.controllers.nominal import nominal_model
-    from pneumatic_env.config import load_config
 
     cfg = load_config(ident_yaml)
     ctrl = make_controllers(["design1"], nominal_model(ident_yaml))
@@ -128,10 +128,10 @@ def main(argv: list[str] | None = None) -> int:
     errs: dict[str, list[float]] = {n: [] for n in (*TARGETS, *INFO)}
     inside, total = 0, 0
     ratios, walls, preds = [], [], []
+    import yaml
+
     from pneumatic_env.config import load_config  # noqa: F401 - fail early if broken
     from pneumatic_env.identification.outputs import preset_block
-
-    import yaml
 
     for k in range(args.truths):
         rig_name = order[k]

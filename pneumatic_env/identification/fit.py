@@ -27,18 +27,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import least_squares
-from scipy.signal import savgol_filter
 
-from .. import kernel as K
 from ..exceptions import ConfigError
 from ..params import PlantParams
-from .logs import LogSet, SegmentLog
+from .data import WINDOW, estimate_noise, prepare, validate
+from .logs import LogSet
+from .lsq import INDEX, Problem, intervals, scale_of, solve
 from .replays import pressure_replay, window_replay
 
 __all__ = [
@@ -71,8 +69,6 @@ CORRELATION_WARN = 0.98
 UNDETERMINED = 0.5
 #: RK4 step of the fit's replays [s] (against a 25 us reference: under 1 Pa and 0.1 um)
 FIT_STEP = 2e-4
-#: length of the stage-2 windows [s]
-WINDOW = 0.2
 
 # (lower, upper, scale) of each fittable parameter; None: from the plant
 _BOUNDS: dict[str, tuple[float, float]] = {
@@ -89,7 +85,8 @@ _UNITS = {"valve_null_offset": "m"}
 class FitSpec:
     """What is fitted (``fit``: names from :data:`STAGE1`, :data:`STAGE2`, :data:`NOISE`) and
     what is fixed (``fixed``: PlantParams overrides applied before the fit, e.g. a measured
-    mass).  Everything else comes from the rig's preset (geometry and supply: the datasheet)."""
+    mass).  Everything else comes from the rig's preset (geometry and supply: the datasheet).
+    """
 
     fit: tuple[str, ...] = DEFAULT_FIT
     fixed: dict[str, Any] = field(default_factory=dict)
@@ -167,217 +164,6 @@ class FitResult:
 
 
 # ---------------------------------------------------------------------------------------
-# preparation
-
-
-@dataclass
-class _Prepared:
-    segs: list[SegmentLog]
-    u: np.ndarray
-    xs: np.ndarray
-    vs: np.ndarray
-    pl: np.ndarray
-    pr: np.ndarray
-    x: np.ndarray
-    plsm: np.ndarray
-    prsm: np.ndarray
-    starts: np.ndarray
-    pl0: np.ndarray
-    pr0: np.ndarray
-    windows: np.ndarray
-    win_seg: np.ndarray
-
-
-def _smooth(y: np.ndarray, n: int, order: int, deriv: int = 0, delta: float = 1.0) -> np.ndarray:
-    if len(y) < n + 2:
-        if deriv:
-            return np.gradient(y, delta)
-        return y.copy()
-    return savgol_filter(y, n, order, deriv=deriv, delta=delta, mode="interp")
-
-
-def _prepare(segs: list[SegmentLog], period: float, with_windows: bool) -> _Prepared:
-    u, xs, vs, pl, pr, x, plsm, prsm = ([] for _ in range(8))
-    starts = [0]
-    pl0, pr0 = [], []
-    wins, wseg = [], []
-    nw = max(5, int(round(WINDOW / period)))
-    for gi, s in enumerate(segs):
-        u.append(s.u)
-        xsm = _smooth(s.x, 11, 2)
-        xs.append(xsm)
-        vs.append(_smooth(s.x, 21, 2, deriv=1, delta=period))
-        pl.append(s.pl)
-        pr.append(s.pr)
-        x.append(s.x)
-        plsm.append(_smooth(s.pl, 7, 2))
-        prsm.append(_smooth(s.pr, 7, 2))
-        # initial pressures: the mean of the neutral start if the piston rested there (sealed
-        # chambers, constant pressures), else a local quadratic fit at the first row
-        m = s.neutral_rows if s.neutral_rows >= 5 else 0
-        if m and float(np.ptp(xsm[:m])) < 1e-4:
-            pl0.append(float(np.mean(s.pl[:m])))
-            pr0.append(float(np.mean(s.pr[:m])))
-        else:
-            t = np.arange(min(15, s.n))
-            pl0.append(float(np.polyval(np.polyfit(t, s.pl[:len(t)], min(2, len(t) - 1)), 0.0)))
-            pr0.append(float(np.polyval(np.polyfit(t, s.pr[:len(t)], min(2, len(t) - 1)), 0.0)))
-        k0 = starts[-1]
-        if with_windows and s.kind != "hold":
-            for a in range(0, s.n - 5, nw):
-                wins.append((k0 + a, k0 + min(a + nw, s.n)))
-                wseg.append(gi)
-        starts.append(k0 + s.n)
-    cat = np.concatenate
-    return _Prepared(segs=segs, u=cat(u), xs=cat(xs), vs=cat(vs), pl=cat(pl), pr=cat(pr), x=cat(x),
-                     plsm=cat(plsm), prsm=cat(prsm), starts=np.array(starts, dtype=np.int64),
-                     pl0=np.array(pl0), pr0=np.array(pr0),
-                     windows=np.array(wins, dtype=np.int64).reshape(-1, 2), win_seg=np.array(wseg, dtype=np.int64))
-
-
-def estimate_noise(logs: LogSet, plant: PlantParams) -> dict[str, Any]:
-    """Sensor noise (1 sigma) from the hold segments; ``None`` values when there are none."""
-    holds = logs.by_kind("hold")
-    out: dict[str, Any] = {"pressure_noise": None, "position_noise": None, "n": 0}
-    if not holds:
-        return out
-    rp, rx = [], []
-    for s in holds:
-        t = np.arange(s.n)
-        for y in (s.pl, s.pr):
-            rp.append(y - np.polyval(np.polyfit(t, y, 1), t))
-        rx.append(s.x - np.polyval(np.polyfit(t, s.x, 1), t))
-    rp_a, rx_a = np.concatenate(rp), np.concatenate(rx)
-    n = len(rx_a)
-    sp2 = max(float(np.var(rp_a)) - plant.pressure_quantum ** 2 / 12.0, 0.0)
-    sx2 = max(float(np.var(rx_a)) - plant.position_quantum ** 2 / 12.0, 0.0)
-    out.update(pressure_noise=math.sqrt(sp2), position_noise=math.sqrt(sx2), n=n, n_pressure=len(rp_a))
-    # 95 % interval of a standard deviation from n samples (chi-square, normal approximation)
-    for key, m in (("pressure_noise", len(rp_a)), ("position_noise", n)):
-        val = out[key]
-        half = 1.96 / math.sqrt(2.0 * max(m - 1, 1))
-        out[key + "_ci"] = (val * (1 - half), val * (1 + half))
-    return out
-
-
-# ---------------------------------------------------------------------------------------
-# the least-squares machinery
-
-
-class _Problem:
-    """Residuals of one stage as a function of the scaled parameters q (theta = c + s q)."""
-
-    def __init__(self, names: list[str], base: np.ndarray, offset: float, c: np.ndarray, sc: np.ndarray,
-                 run: Callable[[np.ndarray, np.ndarray], np.ndarray], bar: Any = None) -> None:
-        self.names = names
-        self.base = base
-        self.offset0 = offset
-        self.c = c
-        self.sc = sc
-        self.run = run
-        self.bar = bar
-        self.idx = [_INDEX.get(n, -1) for n in names]
-        self._cache: dict[bytes, np.ndarray] = {}
-        self.nfev = 0
-
-    def theta(self, q: np.ndarray) -> np.ndarray:
-        return self.c + self.sc * q
-
-    def rows(self, qs: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        P = np.repeat(self.base[None, :], len(qs), axis=0)
-        off = np.full(len(qs), self.offset0)
-        for r, q in enumerate(qs):
-            th = self.theta(q)
-            for i, k in enumerate(self.idx):
-                if k < 0:
-                    off[r] = th[i]
-                else:
-                    P[r, k] = th[i]
-        return P, off
-
-    def fun(self, q: np.ndarray) -> np.ndarray:
-        key = q.tobytes()
-        if key not in self._cache:
-            P, off = self.rows([q])
-            self._cache = {key: self.run(P, off)[0]}
-            self.nfev += 1
-            if self.bar is not None:
-                self.bar.update(1)
-        return self._cache[key]
-
-    def jac(self, q: np.ndarray, step: float = 1e-3) -> np.ndarray:
-        r0 = self.fun(q)
-        qs = []
-        for i in range(len(q)):
-            qi = q.copy()
-            qi[i] += step
-            qs.append(qi)
-        P, off = self.rows(qs)
-        R = self.run(P, off)
-        if self.bar is not None:
-            self.bar.update(1)
-        return ((R - r0[None, :]) / step).T
-
-
-_INDEX = {n: K._I[n] for n in STAGE1 + STAGE2 if n in K._I}
-
-
-def _scale(name: str, value: float, umax: float) -> float:
-    if name == "valve_null_offset":
-        return 0.01 * umax
-    return 0.1 * abs(value) if value != 0 else 1.0
-
-
-def _solve(prob: _Problem, q0: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_nfev: int) -> Any:
-    return least_squares(prob.fun, q0, jac=prob.jac, bounds=(lo, hi), method="trf", x_scale="jac",
-                         max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10)
-
-
-def _lag1(r: np.ndarray) -> float:
-    if len(r) < 3:
-        return 0.0
-    a = r[:-1] - r[:-1].mean()
-    b = r[1:] - r[1:].mean()
-    den = math.sqrt(float(a @ a) * float(b @ b))
-    return float(a @ b) / den if den > 0 else 0.0
-
-
-def _intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarray, n_boot: int,
-               rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(Jacobian CI (p, 2), bootstrap CI (p, 2), correlation (p, p), column norms (p,)) in theta units."""
-    n, p = J.shape
-    colnorm = np.linalg.norm(J, axis=0)
-    JTJ = J.T @ J
-    s2 = float(r @ r) / max(n - p, 1)
-    rho = min(max(_lag1(r), 0.0), 0.99)
-    infl = (1 + rho) / (1 - rho)
-    try:
-        cov = np.linalg.pinv(JTJ, rcond=1e-13) * s2 * infl
-    except np.linalg.LinAlgError:
-        cov = np.full((p, p), np.nan)
-    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    sd[colnorm <= 1e-12 * max(colnorm.max(), 1e-300)] = np.inf
-    ci_j = np.stack([theta - 1.96 * sd, theta + 1.96 * sd], axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        corr = cov / np.outer(sd, sd)
-    uniq = np.unique(groups)
-    if len(uniq) >= 2 and n_boot > 0:
-        blocks = {g: np.flatnonzero(groups == g) for g in uniq}
-        draws = []
-        for _ in range(n_boot):
-            pick = rng.choice(uniq, size=len(uniq), replace=True)
-            idx = np.concatenate([blocks[g] for g in pick])
-            Jb, rb = J[idx], r[idx]
-            step, *_ = np.linalg.lstsq(Jb, -rb, rcond=1e-12)
-            draws.append(theta + step)
-        d = np.array(draws)
-        ci_b = np.stack([np.percentile(d, 2.5, axis=0), np.percentile(d, 97.5, axis=0)], axis=1)
-    else:
-        ci_b = np.full((p, 2), np.nan)
-    return ci_j, ci_b, corr, colnorm
-
-
-# ---------------------------------------------------------------------------------------
 # the whole fit
 
 
@@ -416,7 +202,7 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
     if not held:
         warns.append("no held-out segment: the validation uses the fitted segments themselves")
         held = fit_segs
-    prep = _prepare(fit_segs, period, with_windows=True)
+    prep = prepare(fit_segs, period, with_windows=True)
     params: dict[str, ParamResult] = {}
     stages: dict[str, Any] = {}
     cur = plant
@@ -449,17 +235,17 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
         hi = np.array([_BOUNDS[n][1] * (umax if n == "valve_null_offset" else 1.0) for n in names1])
         if "alpha" in names1:
             hi[names1.index("alpha")] = plant.zeta
-        sc = np.array([_scale(n, v, umax) for n, v in zip(names1, theta0, strict=True)])
+        sc = np.array([scale_of(n, v, umax) for n, v in zip(names1, theta0, strict=True)])
         bar = make_bar("identify stage 1 (valve, thermodynamics)", max_nfev * 2)
-        prob = _Problem(names1, base, offset, theta0, sc, run1, bar)
-        sol = _solve(prob, np.zeros(len(names1)), (lo - theta0) / sc, (hi - theta0) / sc, max_nfev)
+        prob = Problem(names1, base, offset, theta0, sc, run1, bar)
+        sol = solve(prob, np.zeros(len(names1)), (lo - theta0) / sc, (hi - theta0) / sc, max_nfev)
         if bar is not None:
             bar.close()
         th = prob.theta(sol.x)
         r = prob.fun(sol.x)
         J = prob.jac(sol.x) / sc[None, :]
         groups = np.repeat(seg_of_row, 2)
-        ci_j, ci_b, corr, coln = _intervals(J, r, groups, th, n_boot, rng)
+        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng)
         for i, n in enumerate(names1):
             params[n] = ParamResult(n, float(th[i]), float(theta0[i]), "valve/thermodynamics",
                                     (float(ci_j[i, 0]), float(ci_j[i, 1])), (float(ci_b[i, 0]), float(ci_b[i, 1])))
@@ -470,7 +256,7 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
             if n == "valve_null_offset":
                 offset = float(th[i])
             else:
-                base[_INDEX[n]] = th[i]
+                base[INDEX[n]] = th[i]
         _flag(params, names1, coln, corr, warns)
         resid_info["stage1_pressure_rms_Pa"] = float(np.sqrt(np.mean(r * r))) * sig_p
 
@@ -505,10 +291,10 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
         theta0 = np.array([float(getattr(cur, n)) for n in names2])
         lo = np.array([_BOUNDS[n][0] for n in names2])
         hi = np.array([_BOUNDS[n][1] for n in names2])
-        sc = np.array([_scale(n, v, umax) for n, v in zip(names2, theta0, strict=True)])
+        sc = np.array([scale_of(n, v, umax) for n, v in zip(names2, theta0, strict=True)])
         bar = make_bar("identify stage 2 (friction)", max_nfev * 2)
-        prob = _Problem(names2, base, offset, theta0, sc, run2, bar)
-        sol = _solve(prob, np.zeros(len(names2)), (lo - theta0) / sc, (hi - theta0) / sc, max_nfev)
+        prob = Problem(names2, base, offset, theta0, sc, run2, bar)
+        sol = solve(prob, np.zeros(len(names2)), (lo - theta0) / sc, (hi - theta0) / sc, max_nfev)
         if bar is not None:
             bar.close()
         th = prob.theta(sol.x)
@@ -516,11 +302,11 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
         J = prob.jac(sol.x) / sc[None, :]
         wrow = np.repeat(np.arange(len(win)), np.diff(win, axis=1).ravel())
         groups = np.repeat(prep.win_seg[wrow], 3)
-        ci_j, ci_b, corr, coln = _intervals(J, r, groups, th, n_boot, rng)
+        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng)
         for i, n in enumerate(names2):
             params[n] = ParamResult(n, float(th[i]), float(theta0[i]), "friction",
                                     (float(ci_j[i, 0]), float(ci_j[i, 1])), (float(ci_b[i, 0]), float(ci_b[i, 1])))
-            base[_INDEX[n]] = th[i]
+            base[INDEX[n]] = th[i]
         correlations["stage2"] = {"names": names2, "matrix": np.nan_to_num(corr).round(4).tolist()}
         stages["stage2"] = {"names": names2, "nfev": prob.nfev, "cost": float(sol.cost), "status": int(sol.status),
                             "message": str(sol.message), "rms_weighted": float(np.sqrt(np.mean(r * r))),
@@ -556,7 +342,7 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
     fitted = cur.replace(**changes)
 
     # --- validation on held-out segments ----------------------------------------------------
-    validation, traces = _validate(held, fitted, offset, period, sig_p, sig_x)
+    validation, traces = validate(held, fitted, offset, period, sig_p, sig_x)
     resid_info.update(validation["summary"])
     return FitResult(plant=fitted, params=params, offset=offset, correlations=correlations, warnings=warns,
                      residuals=resid_info, stages=stages, validation=validation,
@@ -565,7 +351,8 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
 
 def _fit_grid(plant: PlantParams, period: float) -> PlantParams:
     """The plant on the logs' period with RK4 steps of about ``FIT_STEP`` (finer if the stability
-    check asks for it): the replays' integration grid."""
+    check asks for it): the replays' integration grid.
+    """
     sub = max(1, math.ceil(period / FIT_STEP - 1e-9))
     for _ in range(8):
         try:
@@ -598,52 +385,6 @@ def _flag(params: dict[str, ParamResult], names: list[str], coln: np.ndarray, co
             if math.isfinite(c) and abs(c) > CORRELATION_WARN:
                 warns.append(f"{names[i]} and {names[j]} are correlated ({c:+.3f}): the logs determine a "
                              "combination of them better than each")
-
-
-def _validate(held: list[SegmentLog], fitted: PlantParams, offset: float, period: float, sig_p: float,
-              sig_x: float) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """Replay the held-out segments with the fitted plant; residuals against the sensor noise."""
-    prep = _prepare(held, period, with_windows=True)
-    N = len(prep.u)
-    P = fitted.to_array()[None, :]
-    off = np.array([offset])
-    outp = np.empty((1, N, 2))
-    pressure_replay(P, off, prep.u, prep.xs, prep.starts, prep.pl0, prep.pr0, outp)
-    outw = np.full((1, N, 3), np.nan)
-    win = prep.windows
-    if len(win):
-        window_replay(P, off, prep.u, win, prep.xs[win[:, 0]], prep.vs[win[:, 0]], prep.plsm[win[:, 0]],
-                      prep.prsm[win[:, 0]], outw)
-    per_seg = []
-    traces = []
-    for g, s in enumerate(held):
-        a, b = int(prep.starts[g]), int(prep.starts[g + 1])
-        ep = np.concatenate([outp[0, a:b, 0] - s.pl, outp[0, a:b, 1] - s.pr])
-        ew_p = np.concatenate([outw[0, a:b, 0] - s.pl, outw[0, a:b, 1] - s.pr])
-        ew_x = outw[0, a:b, 2] - s.x
-        okp = np.isfinite(ew_p)
-        okx = np.isfinite(ew_x)
-        row = {"segment": s.name, "kind": s.kind,
-               "pressure_rms_Pa": float(np.sqrt(np.mean(ep ** 2))),
-               "pressure_ratio": float(np.sqrt(np.mean(ep ** 2)) / sig_p),
-               "window_pressure_ratio": float(np.sqrt(np.mean(ew_p[okp] ** 2)) / sig_p) if okp.any() else math.nan,
-               "window_position_rms_m": float(np.sqrt(np.mean(ew_x[okx] ** 2))) if okx.any() else math.nan,
-               "window_position_ratio": float(np.sqrt(np.mean(ew_x[okx] ** 2)) / sig_x) if okx.any() else math.nan}
-        per_seg.append(row)
-        traces.append({"segment": s.name, "t": s.t, "pl": s.pl, "pr": s.pr, "x": s.x,
-                       "pl_rep": outp[0, a:b, 0], "pr_rep": outp[0, a:b, 1],
-                       "pl_win": outw[0, a:b, 0], "pr_win": outw[0, a:b, 1], "x_win": outw[0, a:b, 2],
-                       "area_left": fitted.area_left, "area_right": fitted.area_right})
-    allp = np.array([r["pressure_ratio"] for r in per_seg])
-    summ = {"heldout_pressure_ratio": float(np.sqrt(np.mean(allp ** 2))),
-            "heldout_window_position_ratio": _nanmax([r["window_position_ratio"] for r in per_seg]),
-            "sensor_noise_used": {"pressure_noise": sig_p, "position_noise": sig_x}}
-    return {"segments": per_seg, "summary": summ}, traces
-
-
-def _nanmax(vals: list[float]) -> float:
-    ok = [v for v in vals if math.isfinite(v)]
-    return max(ok) if ok else math.nan
 
 
 def spec_names(spec: FitSpec, plant: PlantParams) -> tuple[list[str], list[str]]:

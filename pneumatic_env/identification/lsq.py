@@ -1,0 +1,136 @@
+"""The least-squares machinery of the fit: scaled problems, batched Jacobians, intervals."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .. import kernel as K
+
+__all__ = ["Problem", "solve", "intervals", "scale_of", "INDEX"]
+
+
+class Problem:
+    """Residuals of one stage as a function of the scaled parameters q (theta = c + s q)."""
+
+    def __init__(self, names: list[str], base: np.ndarray, offset: float, c: np.ndarray, sc: np.ndarray,
+                 run: Callable[[np.ndarray, np.ndarray], np.ndarray], bar: Any = None) -> None:
+        self.names = names
+        self.base = base
+        self.offset0 = offset
+        self.c = c
+        self.sc = sc
+        self.run = run
+        self.bar = bar
+        self.idx = [INDEX.get(n, -1) for n in names]
+        self._cache: dict[bytes, np.ndarray] = {}
+        self.nfev = 0
+
+    def theta(self, q: np.ndarray) -> np.ndarray:
+        """Parameters [SI] of scaled ``q``."""
+        return self.c + self.sc * q
+
+    def rows(self, qs: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """Packed parameter rows and null offsets of the points ``qs`` (one batch)."""
+        P = np.repeat(self.base[None, :], len(qs), axis=0)
+        off = np.full(len(qs), self.offset0)
+        for r, q in enumerate(qs):
+            th = self.theta(q)
+            for i, k in enumerate(self.idx):
+                if k < 0:
+                    off[r] = th[i]
+                else:
+                    P[r, k] = th[i]
+        return P, off
+
+    def fun(self, q: np.ndarray) -> np.ndarray:
+        """Weighted residuals at ``q`` (cached for the Jacobian at the same point)."""
+        key = q.tobytes()
+        if key not in self._cache:
+            P, off = self.rows([q])
+            self._cache = {key: self.run(P, off)[0]}
+            self.nfev += 1
+            if self.bar is not None:
+                self.bar.update(1)
+        return self._cache[key]
+
+    def jac(self, q: np.ndarray, step: float = 1e-3) -> np.ndarray:
+        """Forward-difference Jacobian: all perturbed points replayed in one batched call."""
+        r0 = self.fun(q)
+        qs = []
+        for i in range(len(q)):
+            qi = q.copy()
+            qi[i] += step
+            qs.append(qi)
+        P, off = self.rows(qs)
+        R = self.run(P, off)
+        if self.bar is not None:
+            self.bar.update(1)
+        return ((R - r0[None, :]) / step).T
+
+
+#: kernel parameter index of every fittable PlantParams field
+INDEX = {n: i for n, i in K._I.items()}
+
+
+def scale_of(name: str, value: float, umax: float) -> float:
+    """Scale of a parameter in the solver's units (10 % of its start; 1 % of u_max for the null)."""
+    if name == "valve_null_offset":
+        return 0.01 * umax
+    return 0.1 * abs(value) if value != 0 else 1.0
+
+
+def solve(prob: Problem, q0: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_nfev: int) -> Any:
+    """Bounded trust-region least squares (scipy) of ``prob`` from ``q0``."""
+    return least_squares(prob.fun, q0, jac=prob.jac, bounds=(lo, hi), method="trf", x_scale="jac",
+                         max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10)
+
+
+def _lag1(r: np.ndarray) -> float:
+    if len(r) < 3:
+        return 0.0
+    a = r[:-1] - r[:-1].mean()
+    b = r[1:] - r[1:].mean()
+    den = math.sqrt(float(a @ a) * float(b @ b))
+    return float(a @ b) / den if den > 0 else 0.0
+
+
+def intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarray, n_boot: int,
+               rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(Jacobian CI (p, 2), bootstrap CI (p, 2), correlation (p, p), column norms (p,)) in theta units."""
+    n, p = J.shape
+    colnorm = np.linalg.norm(J, axis=0)
+    JTJ = J.T @ J
+    s2 = float(r @ r) / max(n - p, 1)
+    rho = min(max(_lag1(r), 0.0), 0.99)
+    infl = (1 + rho) / (1 - rho)
+    try:
+        cov = np.linalg.pinv(JTJ, rcond=1e-13) * s2 * infl
+    except np.linalg.LinAlgError:
+        cov = np.full((p, p), np.nan)
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    sd[colnorm <= 1e-12 * max(colnorm.max(), 1e-300)] = np.inf
+    ci_j = np.stack([theta - 1.96 * sd, theta + 1.96 * sd], axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sd, sd)
+    uniq = np.unique(groups)
+    if len(uniq) >= 2 and n_boot > 0:
+        blocks = {g: np.flatnonzero(groups == g) for g in uniq}
+        draws = []
+        for _ in range(n_boot):
+            pick = rng.choice(uniq, size=len(uniq), replace=True)
+            idx = np.concatenate([blocks[g] for g in pick])
+            Jb, rb = J[idx], r[idx]
+            step, *_ = np.linalg.lstsq(Jb, -rb, rcond=1e-12)
+            draws.append(theta + step)
+        d = np.array(draws)
+        ci_b = np.stack([np.percentile(d, 2.5, axis=0), np.percentile(d, 97.5, axis=0)], axis=1)
+    else:
+        ci_b = np.full((p, 2), np.nan)
+    return ci_j, ci_b, corr, colnorm
+
+
