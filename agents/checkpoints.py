@@ -35,14 +35,13 @@ import contextlib
 import json
 import os
 import re
-import shutil
-import tempfile
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 
+from pneumatic_env import outdir
 from pneumatic_env.exceptions import ConfigError
 
 __all__ = [
@@ -70,6 +69,13 @@ RESUMABLE_ENV_KEYS = ("config", "max_episode_steps")
 RUN_FILES = ("checkpoints", "policy", "best_policy", "eval.csv", "eval_refs.csv", "progress.csv",
              "model.zip", "model.json", "model.vecnormalize.npz", "vecnormalize.pkl", "summary.json",
              "train_config.yaml", "training_curve.png", "log.txt", "progress.json")
+#: the files themselves, as globs (``--overwrite`` removes these; a user's file inside
+#: ``checkpoints/``, ``policy/`` or ``best_policy/`` stays)
+RUN_PATTERNS = ("checkpoints/rl_model_*_steps.*", "policy/policy.json", "policy/policy.npz",
+                "best_policy/policy.json", "best_policy/policy.npz", "eval.csv", "eval_refs.csv", "progress.csv",
+                "progress.until_*.csv", "model.zip", "model.json", "model.vecnormalize.npz", "model.replay.npz",
+                "vecnormalize.pkl", "summary.json", "train_config.yaml", "training_curve.png", "log.txt",
+                "progress.json", "events.out.tfevents.*")
 RESUME_HELP = ("continue from a checkpoint (checkpoints/rl_model_N_steps.zip of a run; its .json, "
                ".vecnormalize.npz and, for SAC, .replay.npz beside it). The model is rebuilt from "
                "--config and must have the same algo/policy/normalize sections and env (except "
@@ -79,27 +85,10 @@ RESUME_HELP = ("continue from a checkpoint (checkpoints/rl_model_N_steps.zip of 
 _CK = re.compile(r"^(?P<stem>.*_(?P<steps>\d+)_steps)\.zip$")
 
 
-# ---- atomic writes -------------------------------------------------------------------------
-@contextlib.contextmanager
-def atomic_write(path: str | Path, mode: str = "wb") -> Iterator[IO[Any]]:
-    """Open a temporary file beside ``path``; on success fsync it and rename it to ``path``.
-
-    On an exception (or a kill) the temporary file is removed (or left as ``.*.tmp``) and
-    ``path`` keeps its previous content.
-    """
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, mode) as f:
-            yield f
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+# ---- atomic writes: the one helper of every command (pneumatic_env.outdir) ----------------
+def atomic_write(path: str | Path, mode: str = "wb") -> Any:
+    """:func:`pneumatic_env.outdir.atomic_write` (binary by default): temporary file, fsync, rename."""
+    return outdir.atomic_write(path, mode)
 
 
 def _write_json(path: Path, data: Mapping[str, Any]) -> None:
@@ -375,17 +364,13 @@ def prepare_run_folder(out: str | Path, resume: str | Path | None = None, resume
             if same_run:
                 raise ConfigError("--overwrite with --resume into the checkpoint's own run folder would delete "
                                   "the checkpoint; resume into a new folder instead")
-            for name in found:
-                target = p / name
-                shutil.rmtree(target) if target.is_dir() else target.unlink()
-            echo(f"--overwrite: removed the previous run's files from {p} ({', '.join(found)})")
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-        with atomic_write(p / ".write_test"):
-            pass
-        (p / ".write_test").unlink()
-    except OSError as exc:
-        raise ConfigError(f"--output {p}: not writable: {exc}") from exc
+            outdir.prepare_output_dir(p, resume=True)  # the lock first: not while another run writes
+            removed = outdir.remove_outputs(p, RUN_PATTERNS)
+            echo(f"--overwrite: removed the previous run's files from {p} ({', '.join(removed[:8])}"
+                 f"{', ...' if len(removed) > 8 else ''})")
+    # the shared rule: writable, locked against a second command into the same folder, and a
+    # new run only into an empty folder (or --overwrite, which removes only run files)
+    outdir.prepare_output_dir(p, overwrite=overwrite, outputs=RUN_PATTERNS, resume=same_run)
     if same_run and (p / "progress.csv").exists():
         os.replace(p / "progress.csv", p / f"progress.until_{resume_steps}.csv")
     return p

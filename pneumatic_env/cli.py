@@ -75,6 +75,7 @@ def _chosen(argv: list[str]) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``pneumatic-force``."""
     from .exceptions import PneumaticForceError
+    from .outdir import release_output_dirs
     from .threads import omp_passive_default
 
     omp_passive_default()  # before any subcommand loads torch or numba's OpenMP layer
@@ -85,6 +86,8 @@ def main(argv: list[str] | None = None) -> int:
     except PneumaticForceError as exc:
         print(f"pneumatic-force {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    finally:
+        release_output_dirs()
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ __all__ = [
     "SafetyFault",
     "PolicyLoadError",
     "DivergenceError",
+    "OutputError",
 ]
 
 
@@ -54,3 +55,7 @@ class PolicyLoadError(PneumaticForceError, ValueError):
 
 class DivergenceError(PneumaticForceError, FloatingPointError):
     """The simulated state became non-finite (the integrator diverged); names plant and time."""
+
+
+class OutputError(PneumaticForceError, OSError):
+    """An output file could not be written (a full disk, a quota); the previous file is intact."""
