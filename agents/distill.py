@@ -43,7 +43,6 @@ says *which* gain would have removed it.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass
@@ -63,6 +62,7 @@ from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
 from pneumatic_env import laws as L
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import prepare_output_dir, write_json
 from pneumatic_env.references import next_jump
 from pneumatic_env.seeds import TRAINING_SEED_LIMIT
 
@@ -102,6 +102,9 @@ class DistillSettings:
 
 #: the teachers (module docstring) and the residual space each one acts in
 TEACHERS = {"beta": "gain", "exact": "gain", "anticipate": "v"}
+#: what ``distill`` writes into its folder (``--overwrite`` removes these, nothing else)
+DISTILL_OUTPUTS = ("policy.json", "policy.npz", "distill.json")
+
 
 @njit(cache=True)
 def _anticipate(S: np.ndarray, P: np.ndarray, R: np.ndarray, horizon: float, period: float,
@@ -339,7 +342,7 @@ def _export(student: _Student, fmap: np.ndarray, env_kwargs: dict[str, Any], fra
 
 
 def distill(config: str | Path, output: str | Path, settings: DistillSettings = DistillSettings(),
-            progress: bool = True) -> dict[str, Any]:
+            progress: bool = True, overwrite: bool = False, auto_fresh: bool = False) -> dict[str, Any]:
     """Distill the teacher into a policy for the training config ``config``; write it to ``output``.
 
     ``config``: a training config (name in ``configs/train/`` or a path) whose ``env`` block
@@ -347,6 +350,8 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     (``net_arch``, ``activation``) and the history (``history_frames``, ``history_stride``).
     Writes ``output/policy.json`` + ``policy.npz`` (the last round's student) and
     ``output/distill.json`` (settings, per-round statistics, wall time); returns the summary.
+    ``output`` follows the output-folder rule of :func:`pneumatic_env.outdir.prepare_output_dir`
+    (new or empty, or ``overwrite`` for this command's files; ``auto_fresh`` for the default).
     """
     cfg = load_train_config(config)
     s = settings
@@ -358,9 +363,7 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     if s.seed + s.n_envs > TRAINING_SEED_LIMIT:
         raise ConfigError(f"distill seed {s.seed} + n_envs {s.n_envs} must stay below the training-seed limit "
                           f"{TRAINING_SEED_LIMIT} (pneumatic_env.seeds)")
-    out = Path(output)
-    if out.exists() and any(out.iterdir()):
-        raise ConfigError(f"{out}: not empty; choose another --output (nothing was computed)")
+    out = prepare_output_dir(output, overwrite, DISTILL_OUTPUTS, auto_fresh=auto_fresh)
     kw = env_kwargs_of(cfg)
     steps = int(cfg.env.max_episode_steps) if s.steps is None else s.steps
     frames, stride = cfg.policy.history_frames, cfg.policy.history_stride
@@ -403,5 +406,5 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     save_policy(pol, out)
     summary = {"output": str(out), "wall_time_s": wall, "agent_steps": total,
                "agent_steps_per_s": total / wall, "rounds": rounds, "settings": s.__dict__}
-    (out / "distill.json").write_text(json.dumps({k: v for k, v in summary.items() if k != "output"}, indent=2) + "\n")
+    write_json(out / "distill.json", {k: v for k, v in summary.items() if k != "output"}, default=None)
     return summary

@@ -10,7 +10,10 @@ from __future__ import annotations
 import argparse
 import json
 
-__all__ = ["add_arguments", "main"]
+__all__ = ["add_arguments", "main", "DEFAULT_OUT"]
+
+#: the default output folder
+DEFAULT_OUT = "runs/residual_distill"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -19,8 +22,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="training config (name in configs/train/ or a YAML path) on design1, with "
                              "env.residual_space 'gain' (teachers beta, exact) or 'v' (teacher anticipate); its "
                              "policy block gives the network and the history (default residual_gain)")
-    parser.add_argument("-o", "--output", "--out", dest="out", default="runs/residual_distill",
-                        help="output folder of the policy (must be new or empty; default runs/residual_distill)")
+    parser.add_argument("-o", "--output", "--out", dest="out", default=DEFAULT_OUT,
+                        help="output folder of the policy (must be new or empty, or --overwrite; default "
+                             "runs/residual_distill, or a fresh runs/residual_distill_2 ... when it holds results)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace this command's files in a non-empty --output (other files are kept)")
     parser.add_argument("--rounds", type=int, default=4, help="DAgger rounds after the teacher's (default 4)")
     parser.add_argument("--episodes", type=int, default=3, help="episodes per round (default 3)")
     parser.add_argument("--n-envs", type=int, default=64, help="plants simulated side by side (default 64)")
@@ -43,7 +49,8 @@ def main(args: argparse.Namespace) -> int:
 
     settings = DistillSettings(rounds=args.rounds, episodes=args.episodes, n_envs=args.n_envs, epochs=args.epochs,
                                noise=args.noise, seed=args.seed, steps=args.steps, teacher=args.teacher)
-    summary = distill(args.config, args.out, settings, progress=not args.no_progress)
+    summary = distill(args.config, args.out, settings, progress=not args.no_progress,
+                      overwrite=getattr(args, "overwrite", False), auto_fresh=args.out == DEFAULT_OUT)
     print(json.dumps({k: summary[k] for k in ("output", "wall_time_s", "agent_steps", "agent_steps_per_s")}))
     for r in summary["rounds"]:
         print(f"round {r['round']} ({r['driver']}): {r['samples']} samples, fit rms(a) {r['fit_rms_a']:.3f}, "

@@ -34,8 +34,6 @@ Units: SI; gain in dB of N/m (open) or N/N (closed), phase in degrees.
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -51,6 +49,8 @@ from pneumatic_env import kernel as K
 from pneumatic_env.config import load_config
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.linearization import linear_model, operating_point
+from pneumatic_env.outdir import prepare_output_dir, save_figure, write_json
+from pneumatic_env.outdir import write_csv as write_table
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import N_REF, Reference
 
@@ -316,6 +316,8 @@ def _check_amplitude(a: float) -> None:
 
 
 # ---- output ------------------------------------------------------------------------------
+#: what ``freqresp`` writes into its folder (``--overwrite`` removes these globs, nothing else)
+FREQRESP_OUTPUTS = ("freqresp_*.csv", "bode_open.png", "bode_closed.png", "freqresp.json")
 _CSV_COLUMNS = ("frequency_hz", "gain_db", "phase_deg", "coherence", "input_amplitude",
                 "output_amplitude_n", "linear_gain_db", "linear_phase_deg")
 
@@ -323,15 +325,10 @@ _CSV_COLUMNS = ("frequency_hz", "gain_db", "phase_deg", "coherence", "input_ampl
 def write_csv(fr: FreqResponse, path: Path) -> None:
     """One row per frequency (columns ``_CSV_COLUMNS``; linear columns empty without --linear)."""
     lg, lp = fr.linear_gain_db(), fr.linear_phase_deg()
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    with tmp.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(_CSV_COLUMNS)
-        for i, f in enumerate(fr.freq_hz):
-            w.writerow([f"{f:.6g}", f"{fr.gain_db[i]:.4f}", f"{fr.phase_deg[i]:.3f}", f"{fr.coherence[i]:.5f}",
-                        f"{fr.input_amplitude[i]:.6g}", f"{fr.output_amplitude[i]:.6g}",
-                        "" if lg is None else f"{lg[i]:.4f}", "" if lp is None else f"{lp[i]:.3f}"])
-    tmp.replace(path)
+    write_table(path, ([f"{f:.6g}", f"{fr.gain_db[i]:.4f}", f"{fr.phase_deg[i]:.3f}", f"{fr.coherence[i]:.5f}",
+                      f"{fr.input_amplitude[i]:.6g}", f"{fr.output_amplitude[i]:.6g}",
+                      "" if lg is None else f"{lg[i]:.4f}", "" if lp is None else f"{lp[i]:.3f}"]
+                     for i, f in enumerate(fr.freq_hz)), _CSV_COLUMNS)
 
 
 def plot_bode(results: list[FreqResponse], path: Path, title: str) -> None:
@@ -358,10 +355,8 @@ def plot_bode(results: list[FreqResponse], path: Path, title: str) -> None:
     ax1.legend(fontsize=8)
     ax1.set_title(title, fontsize=10)
     fig.tight_layout()
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
-    tmp.replace(path)
 
 
 # ---- CLI ---------------------------------------------------------------------------------
@@ -399,7 +394,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar (simulated seconds)")
     parser.add_argument("--output", "-o", "--out", dest="output", default="freqresp", metavar="DIR",
                         help="folder for bode_open.png, bode_closed.png, freqresp_<loop>.csv, freqresp.json "
-                             "(default: ./freqresp)")
+                             "(default: ./freqresp, or a fresh ./freqresp_2 ... when it holds results)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace this command's files in a non-empty --output (other files are kept)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -416,9 +413,6 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError(f"--segments={args.segments}: at least 2 (coherence needs them)")
     if not (0 < args.fmin <= args.fmax):
         raise ConfigError(f"--fmin={args.fmin}, --fmax={args.fmax}: need 0 < fmin <= fmax")
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--output {str(out)!r} exists and is not a directory")
     plant = load_config(args.preset).plant
     if args.freqs is not None:
         try:
@@ -432,6 +426,10 @@ def main(args: argparse.Namespace) -> int:
         if args.policy is None:
             raise ConfigError("--loop policy needs --policy PATH")
         policy = load_policy_arg(args.policy)
+    _check_freqs(freqs, plant)
+    # the shared output rule (pneumatic_env.outdir): checked, created and locked before any compute
+    out = prepare_output_dir(args.output, getattr(args, "overwrite", False), FREQRESP_OUTPUTS,
+                             auto_fresh=str(args.output) == "freqresp")
     common = dict(force=args.force, x0=args.position, blocked=args.load == "blocked", noise=not args.no_noise,
                   seed=args.seed, segments=args.segments)
     results = []
@@ -449,7 +447,6 @@ def main(args: argparse.Namespace) -> int:
                 fr = closed_loop_response(plant, lp, freqs, args.amplitude, linear=lin, policy=policy, **common)
             results.append(fr)
             bar.update(sim_s)
-    out.mkdir(parents=True, exist_ok=True)
     summary: dict[str, Any] = {"preset": str(args.preset), "amplitude_n": args.amplitude,
                                "force_n": args.force, "load": args.load, "loops": {}}
     for fr in results:
@@ -474,6 +471,6 @@ def main(args: argparse.Namespace) -> int:
             plot_bode(group, png, f"{'spool -> force' if kind == 'open' else 'reference -> force'}, {title}")
             print(f"wrote {png}")
     js = out / "freqresp.json"
-    js.write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    write_json(js, summary)
     print(f"wrote {js}")
     return 0

@@ -38,7 +38,6 @@ subcommand, each a short section that nothing else uses.
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 import json
 import math
@@ -55,6 +54,7 @@ from pneumatic_env import position_loop as PL
 from pneumatic_env.config import EnvConfig, load_config
 from pneumatic_env.env import sample_plant
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
+from pneumatic_env.outdir import prepare_output_dir, save_figure, write_csv, write_text
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv, load_position_config
 from pneumatic_env.position_refs import R_B, R_C, R_D, R_N, PositionReference
@@ -70,6 +70,10 @@ __all__ = ["PositionScenario", "POSITION_SCENARIOS", "POSITION_GROUPS", "scenari
            "main", "DEFAULT_CONTROLLERS", "METRICS"]
 
 DEFAULT_CONTROLLERS = ",".join(POSITION_CONTROLLER_IDS)
+#: the default output folder (a fresh ``_2``, ``_3`` ... when it holds results)
+DEFAULT_POSITION_OUT = "out/position_benchmark"
+#: what the position benchmark writes (``--overwrite`` removes these globs, nothing else)
+POSITION_OUTPUTS = ("results.json", "results.csv", "report.md", "figures/position_*.png")
 #: metric name -> (unit in the JSON, scale and unit of the tables)
 METRICS: dict[str, tuple[str, float, str]] = {
     "rms": ("m", 1e3, "mm"), "peak": ("m", 1e3, "mm"), "rms_pct": ("%", 1.0, "%"),
@@ -380,7 +384,7 @@ def _figures(out: Path, rows: list[dict[str, Any]], traces: dict, controllers: l
         ax[1].legend(fontsize=7, loc="upper right")
         fig.suptitle(f"{sc.describe()} (plant 0; grey = metric window)", fontsize=10)
         name = f"figures/position_{sc.id}.png"
-        fig.savefig(out / name, dpi=100)
+        save_figure(fig, out / name, dpi=100)
         names.append(name)
     # summary: rms per scenario and controller
     fig = Figure(figsize=(max(8.0, 0.6 * len(scenarios) + 3), 5))
@@ -400,7 +404,7 @@ def _figures(out: Path, rows: list[dict[str, Any]], traces: dict, controllers: l
     a.legend(fontsize=8)
     fig.suptitle("Position benchmark: rms error per scenario (log scale)", fontsize=10)
     name = "figures/position_summary.png"
-    fig.savefig(out / name, dpi=100)
+    save_figure(fig, out / name, dpi=100)
     names.append(name)
     return names
 
@@ -421,9 +425,9 @@ def _jsonable(obj: Any) -> Any:
 
 def main(args: argparse.Namespace) -> int:
     """``pneumatic-force benchmark --task position``: validate, run, write, print."""
-    out = Path(getattr(args, "output", None) or getattr(args, "out", None) or "out/position_benchmark")
+    out = Path(getattr(args, "output", None) or getattr(args, "out", None) or DEFAULT_POSITION_OUT)
     if str(out) == "out/benchmark":  # the force task's default folder
-        out = Path("out/position_benchmark")
+        out = Path(DEFAULT_POSITION_OUT)
     ctrl_spec = args.controllers if args.controllers not in (None, "design1,design2") else DEFAULT_CONTROLLERS
     ids = [c.strip() for c in ctrl_spec.split(",") if c.strip()]
     for c in ids:
@@ -442,8 +446,6 @@ def main(args: argparse.Namespace) -> int:
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ConfigError(f"--seed={seed!r}: must be an integer >= 0")
     cfg, kind = _load_preset(args.preset)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--output {str(out)!r}: exists and is not a directory")
     policy = None
     if getattr(args, "policy", None):
         policy = load_policy(args.policy)
@@ -452,6 +454,9 @@ def main(args: argparse.Namespace) -> int:
                                   "trained on PneumaticPositionResidual-v0 (env_kwargs task: position)")
     if not ids and policy is None:
         raise ConfigError("nothing to run: give --controllers and/or --policy")
+    # the shared output rule (pneumatic_env.outdir), checked before any compute
+    out = prepare_output_dir(out, getattr(args, "overwrite", False), POSITION_OUTPUTS,
+                             auto_fresh=str(out) == DEFAULT_POSITION_OUT)
     plants = draw_position_plants(cfg, n_plants, seed)
     seeds = [seed + i for i in range(n_plants)]
     results, traces = run_position(ids, scenarios, plants, seeds, cfg.plant, policy,
@@ -485,13 +490,9 @@ def main(args: argparse.Namespace) -> int:
         "metrics_units": {m: u[0] for m, u in METRICS.items()},
         "rows": _jsonable(rows), "figures": figures, "log_columns": list(PL.LOG_COLUMNS),
     }
-    (out / "results.json").write_text(json.dumps(res, indent=1) + "\n")
+    write_text(out / "results.json", json.dumps(res, indent=1) + "\n")
     flat = [k for k in rows[0] if k != "per_plant"]
-    with (out / "results.csv").open("w", newline="") as fh:
-        wr = csv.writer(fh)
-        wr.writerow(flat)
-        for r in rows:
-            wr.writerow(["" if r[k] is None else r[k] for k in flat])
+    write_csv(out / "results.csv", (["" if r[k] is None else r[k] for k in flat] for r in rows), flat)
     table_md = format_position_tables(rows, cols, n_plants, markdown=True)
     cmd = (f"pneumatic-force benchmark --task position --preset {args.preset} --plants {n_plants} --seed {seed} "
            f"--controllers {ctrl_spec} --scenarios {scen_spec} --output {out}")
@@ -499,7 +500,7 @@ def main(args: argparse.Namespace) -> int:
         cmd += f" --policy {args.policy}"
     report = ["# Position benchmark report", "", f"Command: `{cmd}`", "", table_md, "", "## Figures", ""]
     report += [f"![{f}]({f})" for f in figures]
-    (out / "report.md").write_text("\n".join(report) + "\n")
+    write_text(out / "report.md", "\n".join(report) + "\n")
     print(format_position_tables(rows, cols, n_plants))
     print(f"\nWrote {out / 'results.json'}, results.csv, report.md" + (f" and {len(figures)} figures" if figures else ""))
     return 0

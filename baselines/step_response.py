@@ -25,11 +25,8 @@ The step reference has dF_d/dt = 0 (no impulse at the jump), as in the benchmark
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import math
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -40,6 +37,7 @@ from pneumatic_env import closed_loop as CL
 from pneumatic_env.config import load_config
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.linearization import linear_model, require_control
+from pneumatic_env.outdir import prepare_output_dir, save_figure, write_csv, write_json
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 
@@ -75,6 +73,9 @@ class StepResult:
     force: np.ndarray
     reference: np.ndarray
 
+
+#: what ``step`` writes into its folder (``--overwrite`` removes these, nothing else)
+STEP_OUTPUTS = ("step.png", "step.csv", "step.json")
 
 def _first_crossing(t: np.ndarray, e: np.ndarray, level: float) -> float:
     """First time the signed progress ``e`` (0 at the start, 1 at the target) reaches ``level``."""
@@ -188,7 +189,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="overlay the linearized closed loop's step (design1/design2; needs python-control)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--output", "-o", "--out", dest="output", default="step", metavar="DIR",
-                        help="folder for step.png, step.csv, step.json (default: ./step)")
+                        help="folder for step.png, step.csv, step.json (default: ./step, or a fresh ./step_2 "
+                             "... when it holds results)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace this command's files in a non-empty --output (other files are kept)")
 
 
 def _linear_step(name: str, ctrl: Any, plant: PlantParams, offset: float, amplitude: float,
@@ -214,10 +218,10 @@ def main(args: argparse.Namespace) -> int:
         specs.append(load_policy_arg(args.policy))
     if not specs:
         raise ConfigError("no controller: give --controller or --policy")
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--output {str(out)!r} exists and is not a directory")
     plant = load_config(args.preset).plant
+    # the shared output rule (pneumatic_env.outdir): checked, created and locked before any compute
+    out = prepare_output_dir(args.output, getattr(args, "overwrite", False), STEP_OUTPUTS,
+                             auto_fresh=str(args.output) == "step")
 
     results = [step_response(s, plant, args.amplitude, args.offset, args.t_step, args.duration,
                              noise=args.noise, seed=args.seed, band=args.band)
@@ -232,7 +236,6 @@ def main(args: argparse.Namespace) -> int:
     print(f"force step {args.offset:g} -> {args.offset + args.amplitude:g} N at t = {args.t_step:g} s, "
           f"preset {args.preset!r}, sensor noise {'on' if args.noise else 'off'}, band {100 * args.band:g} %")
     print(f"{'controller':<12}{'rise [ms]':>11}{'overshoot [%]':>15}{'settling [ms]':>15}{'final err [N]':>14}")
-    out.mkdir(parents=True, exist_ok=True)
     rows = []
     for res in results:
         m = res.metrics
@@ -245,13 +248,10 @@ def main(args: argparse.Namespace) -> int:
             print(f"{'  linear':<12}{1e3 * lm_.rise_time:>11.1f}{lm_.overshoot_pct:>15.1f}"
                   f"{1e3 * lm_.settling_time:>15.1f}{lm_.final_error:>14.2f}")
             rows.append({"controller": f"{res.controller} (linearized)", **asdict(lm_)})
-    with (out / "step.csv").open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    (out / "step.json").write_text(json.dumps({"preset": str(args.preset), "amplitude_n": args.amplitude,
-                                               "offset_n": args.offset, "t_step_s": args.t_step,
-                                               "noise": args.noise, "rows": rows}, indent=2) + "\n")
+    write_csv(out / "step.csv", ([r[k] for k in rows[0]] for r in rows), list(rows[0]))
+    write_json(out / "step.json", {"preset": str(args.preset), "amplitude_n": args.amplitude,
+                                   "offset_n": args.offset, "t_step_s": args.t_step,
+                                   "noise": args.noise, "rows": rows}, default=None)
     import matplotlib  # heavy: only when a figure is drawn (kept off pneumatic-force --help)
 
     matplotlib.use("Agg")
@@ -269,7 +269,7 @@ def main(args: argparse.Namespace) -> int:
     ax.legend(fontsize=8)
     ax.set_title(f"force step {args.amplitude:g} N, {args.preset}", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out / "step.png", dpi=110)
+    save_figure(fig, out / "step.png", dpi=110)
     plt.close(fig)
     for name in ("step.png", "step.csv", "step.json"):
         print(f"wrote {out / name}")

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from pneumatic_env.outdir import save_figure
 from pneumatic_env.plotting import VOLTS_PER_METRE
 
 from .plan import BenchmarkPlan
@@ -41,7 +42,7 @@ def write_figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, An
 
     def save(fig: Figure, name: str, title: str) -> None:
         FigureCanvasAgg(fig)
-        fig.savefig(figdir / name, dpi=100)
+        save_figure(fig, figdir / name, dpi=100)
         out.append((title, f"figures/{name}"))
 
     for sc in res.scenarios:

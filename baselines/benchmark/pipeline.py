@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from pneumatic_env.outdir import write_text
+
 from ..nominal import nominal_model, policy_on_nominal
 from ..verdict import Rules, policy_verdict
 from .checks import calibration_checks
@@ -66,5 +68,5 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
     figures = write_figures(plan, res, rows) if plan.figures else []
     results = results_dict(plan, plants, seeds, ctrls, rows, checks, figures, verdict, engine)
     write_results(plan.out, results)
-    (plan.out / "report.md").write_text(report_markdown(plan, results, checks, figures))
+    write_text(plan.out / "report.md", report_markdown(plan, results, checks, figures))
     return results

@@ -60,7 +60,8 @@ class BenchmarkPlan:
 #: the default output folder; when it already holds results a fresh ``out/benchmark_N`` is used
 DEFAULT_OUT = "out/benchmark"
 #: what the benchmark writes into its folder (``--overwrite`` replaces these, nothing else)
-BENCHMARK_OUTPUTS = ("results.json", "results.csv", "report.md", "figures")
+#: (glob patterns: a user's own file inside figures/ stays)
+BENCHMARK_OUTPUTS = ("results.json", "results.csv", "report.md", "figures/fig*_*.png", "figures/tables_3_4.png")
 
 
 def _positive_int(name: str, v: Any, lo: int = 1) -> int:
@@ -112,7 +113,8 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
 
 def _default_controllers(args: argparse.Namespace) -> str:
     """``design1,design2``; with ``--policy`` also ``design1_tuned`` and ``design1_adaptive`` when
-    the preset has their tuned gains (a policy is compared with the best classical controllers)."""
+    the preset has their tuned gains (a policy is compared with the best classical controllers).
+    """
     if getattr(args, "policy", None):
         try:
             path = preset_path(args.preset)

@@ -10,7 +10,6 @@ a results.json and checks it against the layout (:func:`check_results_schema`).
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import importlib.metadata
 import json
@@ -25,6 +24,7 @@ import numpy as np
 
 from pneumatic_env.config import EnvConfig, config_from_dict
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import write_csv, write_text
 from pneumatic_env.params import PlantParams
 from pneumatic_env.seeds import seed_role
 
@@ -258,7 +258,7 @@ def results_dict(plan: BenchmarkPlan, plants: Sequence[PlantParams], seeds: Sequ
 
 def write_results(out: Path, results: dict[str, Any]) -> None:
     """Write ``out/results.json`` and ``out/results.csv`` (the rows without the per-plant lists)."""
-    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    write_text(out / "results.json", json.dumps(results, indent=1) + "\n")
     _write_csv(out / "results.csv", results["rows"])
 
 
@@ -286,9 +286,6 @@ def read_results(path: str | Path) -> dict[str, Any]:
 
 def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
     cols = [k for k in rows[0] if k != "per_plant"]
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(cols)
-        for r in rows:
-            w.writerow([" ".join(r[c]) if c == "tables" else ("" if r[c] is None else r[c]) for c in cols])
+    write_csv(path, ([" ".join(r[c]) if c == "tables" else ("" if r[c] is None else r[c]) for c in cols]
+                     for r in rows), cols)
 
