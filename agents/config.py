@@ -30,6 +30,7 @@ from agents.policy import config_block, make_residual_env
 from pneumatic_env.config import load_config
 from pneumatic_env.env import make_config
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import check_name, check_relative_path
 from pneumatic_env.references import Reference
 from pneumatic_env.resources import config_dir
 from pneumatic_env.seeds import VALIDATION_NOISE_SEED0, VALIDATION_PLANT_SEED
@@ -239,6 +240,9 @@ def config_from_mapping(data: Any, name: str = "residual") -> TrainConfig:
     for sec, cls in _SECTIONS.items():
         if sec in top:
             kw[sec] = cls(**_check_fields(cls, top[sec], sec))
+    check_name(kw["name"], "name")  # runs/<name>: a name, never a path out of runs/
+    if kw.get("output_dir") is not None:
+        check_relative_path(kw["output_dir"], "output_dir")
     cfg = TrainConfig(**kw)
     _check_details(cfg)
     return cfg

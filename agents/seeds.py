@@ -62,6 +62,7 @@ import yaml
 from scipy import stats
 from tqdm.auto import tqdm
 
+from agents.checkpoints import RUN_PATTERNS, _holds_run
 from pneumatic_env.engines import (
     check_engine,
     pack_folder,
@@ -70,6 +71,8 @@ from pneumatic_env.engines import (
     worker_threads,
 )
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import prepare_output_dir, save_figure, write_csv, write_json, write_text
+from pneumatic_env.textfile import read_json, read_text
 
 __all__ = [
     "parse_seeds",
@@ -84,6 +87,10 @@ __all__ = [
 
 #: Confidence level of the intervals over seeds.
 CONFIDENCE = 0.95
+#: what ``train --seeds`` writes into its folder (``--overwrite`` removes these globs, nothing else)
+SEEDS_OUTPUTS = ("seeds.json", "seeds_table.csv", "seeds_table.md", "seeds_validation.png",
+                 *(f"seed_*/{pat}" for pat in RUN_PATTERNS), *(f"seed_*.interrupted/{pat}" for pat in RUN_PATTERNS),
+                 *(f"seed_*.tmp/{pat}" for pat in RUN_PATTERNS))
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -150,13 +157,34 @@ def _absolute_env_preset(cfg: Any) -> Any:
 
 
 def _finished(dest: Path) -> bool:
-    return (dest / "summary.json").is_file()
+    """A finished run folder: its ``summary.json`` is a readable JSON object.
+
+    A corrupted one (cut, edited into garbage) says so; the folder is then set aside as
+    ``.interrupted`` and the run trained again.
+    """
+    sj = dest / "summary.json"
+    if not sj.is_file():
+        return False
+    try:
+        ok = isinstance(read_json(sj, "summary"), dict)
+    except ConfigError as exc:
+        print(f"note: {exc}; training {dest.name} again (the folder is kept as {dest.name}.interrupted)")
+        return False
+    if not ok:
+        print(f"note: {sj}: not a training summary; training {dest.name} again")
+    return ok
 
 
 def _check_same_config(dest: Path, cfg: Any) -> None:
     saved = dest / "train_config.yaml"
     if saved.is_file():
-        old = yaml.safe_load(saved.read_text())
+        try:
+            old = yaml.safe_load(read_text(saved, "train_config.yaml"))
+        except yaml.YAMLError as exc:
+            old = exc
+        if not isinstance(old, dict):
+            raise ConfigError(f"{saved}: unreadable or not a training config; cannot tell which config made this "
+                              f"finished run: remove the folder {dest} (or choose another --output) to train it again")
         new = yaml.safe_load(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
         if old != new:
             diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
@@ -195,7 +223,7 @@ def run_trainings(jobs: Sequence[tuple[Any, Any, Path]], engine: str = "local", 
         cfg = _absolute_env_preset(cfg)
         if _finished(dest):
             _check_same_config(dest, cfg)
-            out[key] = json.loads((dest / "summary.json").read_text())
+            out[key] = read_json(dest / "summary.json", "summary")
         else:
             _set_aside(dest)
             todo.append((key, cfg, dest))
@@ -212,7 +240,7 @@ def run_trainings(jobs: Sequence[tuple[Any, Any, Path]], engine: str = "local", 
             tmp = dest.with_name(dest.name + ".tmp")
             summary = train(cfg, tmp, progress_bar=None if progress else False, verbose=1)
             summary["output_dir"] = str(dest)
-            (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+            write_json(tmp / "summary.json", summary)
             tmp.rename(dest)
             landed(key, dest, summary)
         return out
@@ -240,7 +268,7 @@ def run_trainings(jobs: Sequence[tuple[Any, Any, Path]], engine: str = "local", 
                         summary = dict(got["summary"])
                         summary.update(output_dir=str(dest), worker={"host": got["host"], "pid": got["pid"]},
                                        task_wall_s=got["task_wall_s"])
-                        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+                        write_json(tmp / "summary.json", summary)
                         tmp.rename(dest)
                         landed(key, dest, summary)
                         bar.update(int(cfg.total_timesteps))
@@ -310,7 +338,7 @@ def aggregate_seeds(base: str | Path, seeds: Sequence[int], folders: Sequence[st
         "per_seed": {str(s): figs[s] for s in seeds}, "stats": stats,
         "validation_curves": {"timesteps": common, "design1": d1, **band},
     }
-    (base / "seeds.json").write_text(json.dumps(doc, indent=2, default=float) + "\n")
+    write_json(base / "seeds.json", doc)
     _write_table(base, seeds, figs, keys, stats)
     try:
         _plot_band(base / "seeds_validation.png", seeds, curves, common, band, d1)
@@ -330,15 +358,12 @@ def _write_table(base: Path, seeds: Sequence[int], figs: dict[int, dict[str, flo
     rows.append(["mean", *(_fmt(stats[k]["mean"]) for k in keys)])
     rows.append([f"{CONFIDENCE:.0%} interval", *(f"{_fmt(stats[k]['low'])} .. {_fmt(stats[k]['high'])}"
                                                    if stats[k]["low"] is not None else "-" for k in keys)])
-    with (base / "seeds_table.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(head)
-        w.writerows(rows)
+    write_csv(base / "seeds_table.csv", rows, head)
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     lines += ["", f"Final validation of each seed (errors in N; rms_ratio = rms / Design 1's rms). "
               f"Interval: Student t, two-sided {CONFIDENCE:.0%}, over {len(seeds)} seeds."]
-    (base / "seeds_table.md").write_text("\n".join(lines) + "\n")
+    write_text(base / "seeds_table.md", "\n".join(lines) + "\n")
 
 
 def _plot_band(png: Path, seeds: Sequence[int], curves: dict[int, dict[int, dict[str, float]]],
@@ -368,16 +393,27 @@ def _plot_band(png: Path, seeds: Sequence[int], curves: dict[int, dict[int, dict
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(png, dpi=90)
+    save_figure(fig, png, dpi=90)
 
 
 def train_seeds(cfg: Any, seeds: Sequence[int], output: str | Path | None = None, engine: str = "local",
-                address: str | None = None, cpus_per_task: float = 1.0, progress: bool = True) -> dict[str, Any]:
-    """Train ``cfg`` once per seed into ``<output>/seed_<S>/`` and write the aggregate there."""
+                address: str | None = None, cpus_per_task: float = 1.0, progress: bool = True,
+                overwrite: bool = False) -> dict[str, Any]:
+    """Train ``cfg`` once per seed into ``<output>/seed_<S>/`` and write the aggregate there.
+
+    The folder: new or empty, or holding this command's seeds (a rerun trains only what is
+    missing), or ``overwrite`` (removes only the seeds' files); a folder holding a single
+    run is refused (:func:`pneumatic_env.outdir.prepare_output_dir`).
+    """
     base = Path(output or cfg.output_dir or Path("runs") / f"{cfg.name}_seeds")
-    if base.exists() and not base.is_dir():
-        raise ConfigError(f"--output {str(base)!r}: exists and is not a folder")
-    base.mkdir(parents=True, exist_ok=True)
+    if base.is_dir() and not overwrite:
+        single = _holds_run(base)
+        if single:
+            raise ConfigError(f"--output {str(base)!r}: holds a single training run ({', '.join(single[:4])}); "
+                              "--seeds writes one seed_<S>/ folder per seed and the aggregate beside them, which "
+                              "would mix with it: choose another --output")
+    mine = base.is_dir() and (any(base.glob("seed_*")) or (base / "seeds.json").is_file())
+    base = prepare_output_dir(base, overwrite, SEEDS_OUTPUTS, resume=mine and not overwrite)
     jobs = [(s, dataclasses.replace(cfg, seed=int(s), output_dir=None), base / f"seed_{s}") for s in seeds]
     t0 = time.time()
     run_trainings(jobs, engine, address, cpus_per_task, progress)
@@ -385,7 +421,7 @@ def train_seeds(cfg: Any, seeds: Sequence[int], output: str | Path | None = None
     doc = aggregate_seeds(base, list(seeds), [d for _, _, d in jobs])
     doc["wall_time_s"] = wall
     doc["engine"] = engine
-    (base / "seeds.json").write_text(json.dumps(doc, indent=2, default=float) + "\n")
+    write_json(base / "seeds.json", doc)
     return doc
 
 
@@ -403,7 +439,7 @@ def main_seeds(cfg: Any, args: Any) -> int:
     seeds = parse_seeds(args.seeds)
     engine = check_engine(args.engine, args.address)
     doc = train_seeds(cfg, seeds, args.output, engine, args.address, args.cpus_per_task,
-                      progress=not args.no_progress)
+                      progress=not args.no_progress, overwrite=getattr(args, "overwrite", False))
     base = Path(next(iter(doc["folders"].values()))).parent
     print((base / "seeds_table.md").read_text())
     print(json.dumps({"seeds": doc["seeds"], "engine": engine, "wall_time_s": doc["wall_time_s"],

@@ -43,7 +43,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import csv
 import itertools
 import json
 import math
@@ -55,10 +54,13 @@ from typing import Any
 import numpy as np
 import yaml
 
+from agents.checkpoints import RUN_PATTERNS
 from agents.config import config_from_mapping, load_yaml
 from agents.seeds import _final_refs, run_trainings
 from pneumatic_env.engines import add_engine_arguments, check_engine
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import check_relative_path, prepare_output_dir, write_csv, write_text
+from pneumatic_env.textfile import read_json
 
 __all__ = ["METRICS", "SweepSpec", "load_sweep", "trial_params", "trial_config", "score_run", "run_sweep",
            "add_arguments", "main"]
@@ -71,6 +73,10 @@ METRICS: dict[str, str] = {
     "worst_peak": "max over the validation references of the mean peak force error [N]",
     "mean_rms": "mean rms force error over all validation rows [N]",
 }
+#: what a sweep writes into its folder (``--overwrite`` removes these globs, nothing else)
+SWEEP_OUTPUTS = ("sweep.yaml", "trials.jsonl", "results.csv", "results.md",
+                 *(f"trial_*/{pat}" for pat in RUN_PATTERNS), *(f"trial_*.interrupted/{pat}" for pat in RUN_PATTERNS),
+                 *(f"trial_*.tmp/{pat}" for pat in RUN_PATTERNS))
 _KEYS = {"train_config", "method", "n_trials", "seed", "metric", "output", "parameters"}
 _PARAM_KEYS = {"values", "low", "high", "log", "int"}
 
@@ -121,6 +127,8 @@ def load_sweep(path: str | Path) -> SweepSpec:
         raise ConfigError(f"{p}: seed={data.get('seed')!r}: must be an integer >= 0")
     if data.get("metric", "worst_rms_ratio") not in METRICS:
         raise ConfigError(f"{p}: metric={data.get('metric')!r}: must be one of {list(METRICS)}")
+    if data.get("output") is not None:
+        check_relative_path(data["output"], f"{p}: output")
     params = data["parameters"]
     if not isinstance(params, dict) or not params:
         raise ConfigError(f"{p}: parameters: a non-empty mapping of dotted config keys")
@@ -214,7 +222,9 @@ def score_run(run: str | Path, metric: str) -> dict[str, float]:
     refs = _final_refs(run)
     if not refs:
         raise ConfigError(f"{run}: no validation rows (eval_refs.csv) to score")
-    summary = json.loads((run / "summary.json").read_text())
+    summary = read_json(run / "summary.json", "trial summary")
+    if not isinstance(summary, dict):
+        raise ConfigError(f"{run / 'summary.json'}: not a training summary (a JSON object)")
     fin = summary.get("final_validation") or {}
     out = {
         "worst_rms_ratio": max(r["rms"] / r["d1_rms"] for r in refs.values()),
@@ -241,40 +251,67 @@ def _append_line(path: Path, row: dict[str, Any]) -> None:
         os.fsync(fh.fileno())
 
 
-def _read_lines(path: Path) -> dict[int, dict[str, Any]]:
+def _read_lines(path: Path, n_trials: int) -> dict[int, dict[str, Any]]:
+    """The trials logged in ``trials.jsonl``: which trials finished (their scores are recomputed).
+
+    A line that is not a JSON object with an integer ``trial`` in range (cut by a crash,
+    edited, binary garbage) is skipped, and its trial is scored from its folder again.
+    """
     rows: dict[int, dict[str, Any]] = {}
     if path.is_file():
-        for line in path.read_text().splitlines():
+        text = path.read_bytes().decode("utf-8", errors="replace")
+        for line in text.splitlines():
             try:
                 r = json.loads(line)
             except json.JSONDecodeError:
                 continue  # a line cut by a crash: its trial is re-scored from its folder
-            rows[int(r["trial"])] = r
+            k = r.get("trial") if isinstance(r, dict) else None
+            if isinstance(k, int) and not isinstance(k, bool) and 0 <= k < n_trials:
+                rows[k] = r
     return rows
 
 
 def run_sweep(spec: SweepSpec, output: str | Path | None = None, engine: str = "local",
               address: str | None = None, cpus_per_task: float = 1.0, progress: bool = True,
-              total_timesteps: int | None = None) -> list[dict[str, Any]]:
-    """Run (or resume) the sweep; return the finished trials' rows, best first."""
+              total_timesteps: int | None = None, overwrite: bool = False) -> list[dict[str, Any]]:
+    """Run (or resume) the sweep; return the finished trials' rows, best first.
+
+    The folder follows :func:`pneumatic_env.outdir.prepare_output_dir`: new or empty, or
+    holding this same sweep (resumed), or ``overwrite`` (removes only the sweep's files).
+    """
     out = Path(output or spec.output)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--output {str(out)!r}: exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
     trials = trial_params(spec)
     record = _spec_record(spec, trials, total_timesteps)
     saved = out / "sweep.yaml"
-    if saved.is_file():
-        old = yaml.safe_load(saved.read_text())
+    same = False
+    if saved.is_file() and not overwrite:
+        try:
+            old = yaml.safe_load(saved.read_text(encoding="utf-8"))
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"{saved}: unreadable ({exc}); cannot tell which sweep this folder holds: choose "
+                              "another --output, or pass --overwrite to start it again") from exc
         if old != yaml.safe_load(yaml.safe_dump(record, sort_keys=False)):
             raise ConfigError(f"{out}: holds another sweep (its sweep.yaml differs from {spec.path} with these "
                               "options); resume with the same file and options, or choose another --output")
-    else:
-        saved.write_text(yaml.safe_dump(record, sort_keys=False))
+        same = True
+    out = prepare_output_dir(out, overwrite, SWEEP_OUTPUTS, resume=same)
+    if not same:
+        write_text(saved, yaml.safe_dump(record, sort_keys=False))
     base = _base_mapping(spec)
     jobs = [(k, trial_config(spec, k, t, base, total_timesteps), out / f"trial_{k}") for k, t in enumerate(trials)]
     log = out / "trials.jsonl"
-    logged = _read_lines(log)
+    logged = _read_lines(log, len(trials))
+    for k, _, folder in jobs:  # a logged score is never trusted: recomputed from the trial's folder
+        if k in logged:
+            if not (folder / "summary.json").is_file():
+                del logged[k]  # logged, but its folder is gone or unfinished: trained again
+                continue
+            fresh = {"trial": k, "params": trials[k], "metric": spec.metric, **score_run(folder, spec.metric),
+                     "folder": str(folder)}
+            if any(logged[k].get(f) != fresh[f] for f in ("params", "metric", "score")):
+                print(f"note: {log}: trial {k}'s line differs from its folder's figures (edited?); "
+                      "using the figures recomputed from the folder")
+            logged[k] = fresh
 
     def land(k: int, folder: Path, summary: dict[str, Any]) -> None:
         row = {"trial": k, "params": trials[k], "metric": spec.metric, **score_run(folder, spec.metric),
@@ -300,11 +337,9 @@ def _write_results(out: Path, spec: SweepSpec, trials: Sequence[dict[str, Any]],
     order = sorted(rows.values(), key=lambda r: (r["score"], r["trial"]))
     pkeys = list(spec.parameters)
     figs = ["score", *METRICS, "timesteps", "wall_time_s"]
-    with (out / "results.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["rank", "trial", *pkeys, *figs])
-        for i, r in enumerate(order):
-            w.writerow([i + 1, r["trial"], *(json.dumps(r["params"][k]) for k in pkeys), *(r[f] for f in figs)])
+    write_csv(out / "results.csv", ([i + 1, r["trial"], *(json.dumps(r["params"][k]) for k in pkeys),
+                                     *(r[f] for f in figs)] for i, r in enumerate(order)),
+              ["rank", "trial", *pkeys, *figs])
     head = ["rank", "trial", *pkeys, f"score ({spec.metric})", *(m for m in METRICS if m != spec.metric)]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for i, r in enumerate(order):
@@ -313,7 +348,7 @@ def _write_results(out: Path, spec: SweepSpec, trials: Sequence[dict[str, Any]],
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", f"{len(rows)} of {len(trials)} trials finished; score = {spec.metric}: {METRICS[spec.metric]}; "
               "lower is better. Errors in N, from each trial's final validation."]
-    (out / "results.md").write_text("\n".join(lines) + "\n")
+    write_text(out / "results.md", "\n".join(lines) + "\n")
 
 
 # ---- CLI --------------------------------------------------------------------------------
@@ -323,6 +358,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--output", "-o", default=None, help="sweep folder (default: output of the file, "
                                                              "else runs/sweep_<name>)")
     parser.add_argument("--total-timesteps", type=int, default=None, help="override every trial's total_timesteps")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="start again in a folder holding a sweep or other files: removes only the sweep's "
+                             "files (sweep.yaml, trials.jsonl, results.*, the trials' run files)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_engine_arguments(parser, "trial")
 
@@ -338,7 +376,7 @@ def main(args: argparse.Namespace) -> int:
     spec = load_sweep(args.config)
     engine = check_engine(args.engine, args.address)
     rows = run_sweep(spec, args.output, engine, args.address, args.cpus_per_task, not args.no_progress,
-                     args.total_timesteps)
+                     args.total_timesteps, overwrite=getattr(args, "overwrite", False))
     out = Path(args.output or spec.output)
     print((out / "results.md").read_text())
     best = rows[0] if rows else None

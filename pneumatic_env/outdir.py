@@ -61,20 +61,21 @@ LOCK_NAME = ".pneumatic-force.lock"
 _OURS = re.compile(r"^(\.pneumatic-force\.lock|\.write-test-.*|\..+\.tmp)$")
 #: resolved folder -> the open lock file (kept open: the flock lives as long as the fd)
 _HELD: dict[str, int] = {}
-#: a name: starts with a letter or digit; letters, digits, ``_ - . +``; no ``..``
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]{0,119}$")
 
 
 # ---- names and paths chosen by a file ------------------------------------------------------
 def check_name(name: Any, what: str = "name") -> str:
     """Return ``name`` if it is a plain name (a folder name, never a path); else ConfigError.
 
-    Allowed: 1-120 characters, letters, digits, ``_ - . +``, starting with a letter or digit,
-    without ``..``.  So ``runs/<name>`` always stays inside ``runs/``.
+    Refused: an empty name, more than 120 characters, a path separator (slash or backslash), a
+    drive colon, ``..``, a leading ``.`` and control characters.  So ``runs/<name>`` always
+    stays a folder inside ``runs/``.
     """
-    if not isinstance(name, str) or not _NAME.match(name) or ".." in name:
-        raise ConfigError(f"{what}={name!r}: must be a plain name (letters, digits, '_', '-', '.', '+'; no '/', "
-                          "'\\' or '..'): it names a folder under runs/; give a path with --output instead")
+    bad = (not isinstance(name, str) or not name.strip() or len(name) > 120 or ".." in name
+           or name.startswith(".") or any(c in name for c in "/\\:") or any(ord(c) < 32 for c in name))
+    if bad:
+        raise ConfigError(f"{what}={name!r}: must be a plain name (no '/', '\\', ':' or '..', not starting with "
+                          "'.'): it names a folder under runs/; to write elsewhere pass --output")
     return name
 
 

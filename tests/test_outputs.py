@@ -9,6 +9,12 @@ import pytest
 from baselines.benchmark import prepare
 from pneumatic_env.cli import build_parser
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import LOCK_NAME
+
+
+def _content(p: Path) -> list[str]:
+    """The folder's entries without the output lock (a hidden file of the shared rule)."""
+    return sorted(q.name for q in p.iterdir() if q.name != LOCK_NAME)
 
 
 def _args(*argv: str):
@@ -27,10 +33,12 @@ def test_a_non_empty_output_folder_is_refused_before_any_compute(tmp_path: Path)
 def test_overwrite_replaces_only_the_benchmarks_files(tmp_path: Path) -> None:
     out = tmp_path / "res"
     (out / "figures").mkdir(parents=True)
-    for name in ("results.json", "results.csv", "report.md", "figures/old.png", "notes.txt"):
+    for name in ("results.json", "results.csv", "report.md", "figures/fig5_sine_90N_1Hz.png", "notes.txt",
+                 "figures/my_photo.png"):
         (out / name).write_text("old")
     plan = prepare(_args("--out", str(out), "--overwrite"))
-    assert plan.out == out and sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+    assert plan.out == out and _content(out) == ["figures", "notes.txt"]
+    assert _content(out / "figures") == ["my_photo.png"]  # a user's file inside figures/ stays
 
 
 def test_an_unwritable_output_is_refused_before_any_compute(tmp_path: Path) -> None:
