@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 from stable_baselines3 import PPO, SAC
 
 from agents.history import check_history
@@ -34,6 +33,7 @@ from pneumatic_env.outdir import check_name, check_relative_path
 from pneumatic_env.references import Reference
 from pneumatic_env.resources import config_dir
 from pneumatic_env.seeds import VALIDATION_NOISE_SEED0, VALIDATION_PLANT_SEED
+from pneumatic_env.textfile import BoundedLoader, read_yaml
 
 __all__ = [
     "EnvSection", "NormalizeSection", "RewardSection", "PolicySection", "ValidationSection",
@@ -43,8 +43,8 @@ __all__ = [
 
 
 # ---- YAML with YAML 1.2 floats ("3e-4", "5.0e4" are numbers, not strings) ------------------
-class _Loader(yaml.SafeLoader):
-    pass
+class _Loader(BoundedLoader):
+    """The bounded safe loader (:class:`pneumatic_env.textfile.BoundedLoader`) with YAML 1.2 floats."""
 
 
 _Loader.add_implicit_resolver(
@@ -60,10 +60,7 @@ _Loader.add_implicit_resolver(
 
 def load_yaml(path: Path) -> Any:
     """Read a training or sweep YAML file with YAML 1.2 floats; a ConfigError if it is not YAML."""
-    try:
-        return yaml.load(path.read_text(), Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    return read_yaml(path, "config", _Loader)
 
 
 # ---- the config ---------------------------------------------------------------------------

@@ -72,7 +72,7 @@ from pneumatic_env.engines import (
 )
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.outdir import prepare_output_dir, save_figure, write_csv, write_json, write_text
-from pneumatic_env.textfile import read_json, read_text
+from pneumatic_env.textfile import read_json, read_yaml
 
 __all__ = [
     "parse_seeds",
@@ -179,8 +179,8 @@ def _check_same_config(dest: Path, cfg: Any) -> None:
     saved = dest / "train_config.yaml"
     if saved.is_file():
         try:
-            old = yaml.safe_load(read_text(saved, "train_config.yaml"))
-        except yaml.YAMLError as exc:
+            old = read_yaml(saved, "train_config.yaml")
+        except ConfigError as exc:
             old = exc
         if not isinstance(old, dict):
             raise ConfigError(f"{saved}: unreadable or not a training config; cannot tell which config made this "

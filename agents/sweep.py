@@ -60,7 +60,7 @@ from agents.seeds import _final_refs, run_trainings
 from pneumatic_env.engines import add_engine_arguments, check_engine
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.outdir import check_relative_path, prepare_output_dir, write_csv, write_text
-from pneumatic_env.textfile import read_json
+from pneumatic_env.textfile import read_json, read_yaml
 
 __all__ = ["METRICS", "SweepSpec", "load_sweep", "trial_params", "trial_config", "score_run", "run_sweep",
            "add_arguments", "main"]
@@ -286,8 +286,8 @@ def run_sweep(spec: SweepSpec, output: str | Path | None = None, engine: str = "
     same = False
     if saved.is_file() and not overwrite:
         try:
-            old = yaml.safe_load(saved.read_text(encoding="utf-8"))
-        except (yaml.YAMLError, UnicodeDecodeError) as exc:
+            old = read_yaml(saved, "sweep.yaml")
+        except ConfigError as exc:
             raise ConfigError(f"{saved}: unreadable ({exc}); cannot tell which sweep this folder holds: choose "
                               "another --output, or pass --overwrite to start it again") from exc
         if old != yaml.safe_load(yaml.safe_dump(record, sort_keys=False)):

@@ -30,11 +30,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from pneumatic_env.config import EnvConfig, load_config, preset_path
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
+from pneumatic_env.textfile import read_yaml
 
 from .design1 import Design1
 from .design2 import Design2
@@ -133,10 +132,7 @@ def nominal_model(preset: str | Path | EnvConfig) -> NominalModel:
         return nominal_from_config(preset)
     path = preset_path(preset)
     cfg = load_config(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:  # load_config has read it already; kept for safety
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    data = read_yaml(path, "preset")  # load_config has read it already (bounded, UTF-8)
     block = data.get("nominal") if isinstance(data, dict) else None
     if block is None:
         return nominal_from_config(cfg, None, f"{path.name}: its plant with Table 2's alpha_n, beta_n "

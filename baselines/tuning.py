@@ -50,13 +50,22 @@ import yaml
 
 from pneumatic_env.config import load_config, preset_path
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import prepare_output_file
 from pneumatic_env.seeds import TUNE_SEED, seed_role
 
 from .benchmark.run import run_classical
 from .benchmark.suite import draw_plants, noise_seeds, resolve_scenarios
 from .design1 import PAPER_K, Design1
 from .nominal import nominal_model
-from .tuned import TUNED_DIR, TUNED_FORMAT, load_tuned, tuned_design1, tuned_path, write_tuned
+from .tuned import (
+    TUNED_DIR,
+    TUNED_FORMAT,
+    load_tuned,
+    preset_fingerprint,
+    tuned_design1,
+    tuned_path,
+    write_tuned,
+)
 
 __all__ = ["TUNED_DIR", "WORST_TOLERANCE", "Candidate", "tuned_path", "load_tuned", "tuned_design1", "write_tuned",
            "STAGE1_K1", "STAGE1_K2", "STAGE1_KAPPA", "stage1_grid", "stage2_grid", "score", "select", "tune",
@@ -188,6 +197,7 @@ def tune(preset: str, n_plants: int, seed: int, scenarios: str = "all", progress
     return {
         "format": TUNED_FORMAT,
         "preset": path.stem,
+        "preset_sha256": preset_fingerprint(path),
         "command": ["pneumatic-force", "tune", "--preset", str(preset), "--plants", str(n_plants), "--seed",
                     str(seed), "--scenarios", scenarios] + (["--adaptive"] if adaptive else []),
         "adaptive": bool(adaptive),
@@ -230,8 +240,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"plant and noise seed (default {TUNE_SEED}, the tuning stream)")
     parser.add_argument("--scenarios", default="all", help="benchmark scenario groups or ids (default all)")
     parser.add_argument("--output", "-o", default=None,
-                        help="output YAML (default configs/tuned/design1_<preset>.yaml, with --adaptive "
-                             "configs/tuned/design1_adaptive_<preset>.yaml)")
+                        help="output YAML (default: for a shipped preset configs/tuned/design1_<preset>.yaml, for "
+                             "a preset file of yours <its folder>/tuned/design1_<stem>.yaml; design1_adaptive_... "
+                             "with --adaptive)")
     parser.add_argument("--adaptive", action="store_true",
                         help="tune design1_adaptive (Design 1 with the online beta estimate) instead")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -247,8 +258,9 @@ def main(args: argparse.Namespace) -> int:
     preset_path(args.preset)
     adaptive = bool(getattr(args, "adaptive", False))
     out = Path(args.output) if args.output else tuned_path(args.preset, adaptive)
-    if out.exists() and out.is_dir():
-        raise ConfigError(f"--output {out}: is a directory")
+    if not args.output and out.parent != TUNED_DIR:
+        out.parent.mkdir(parents=True, exist_ok=True)  # <your preset's folder>/tuned/, beside the preset
+    prepare_output_file(out)  # a folder, a missing or read-only place: refused before the search
     data = tune(args.preset, args.plants, args.seed, args.scenarios, progress=not args.no_progress,
                 log=lambda m: print(m, file=sys.stderr), adaptive=adaptive)
     write_tuned(data, out)

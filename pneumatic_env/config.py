@@ -22,13 +22,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from .exceptions import ConfigError
 from .params import LOAD_MODES, PlantParams
 from .references import N_COMP_MAX, REF_KINDS
 from .resources import config_dir
 from .stability import check_stability
+from .textfile import read_yaml
 
 __all__ = [
     "EnvConfig", "ReferenceSpec", "load_config", "config_from_dict", "CONFIG_DIR", "preset_path",
@@ -336,10 +336,7 @@ def preset_path(name_or_path: str | Path, directory: Path = CONFIG_DIR, what: st
 
 def read_block(path: Path, block: str = "default") -> Any:
     """The top-level ``block`` of the YAML file ``path`` (safe_load; errors name the file)."""
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    data = read_yaml(path, "preset")  # UTF-8, bounded (depth, alias bombs, huge integers): errors name the file
     if not isinstance(data, dict) or block not in data:
         raise ConfigError(f"{path}: needs a top-level {block!r} block")
     # a section dedented to the top level would be silently ignored: refuse it

@@ -79,10 +79,9 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import io
 import math
-import os
 import sys
-import tempfile
 import time
 import warnings
 from dataclasses import dataclass
@@ -94,8 +93,10 @@ from numba import njit
 from . import kernel as K
 from .env import make_config
 from .exceptions import ConfigError
+from .outdir import atomic_write, prepare_output_file
 from .params import PlantParams
 from .stability import check_log
+from .textfile import read_text
 
 __all__ = [
     "OUTPUT_COLUMNS",
@@ -137,6 +138,9 @@ _N_SIM = _N_OUT - 4  # columns computed in the jitted loop (after the 4 input ec
 _CHUNK = 65536  # rows per jitted block (bounds the noise buffer)
 
 
+#: the longest replay [s] (rig time): bounds the compute and the noise draws before any allocation
+MAX_REPLAY_S = 3600.0
+
 class ReplayInputError(ConfigError):
     """The command CSV cannot be replayed (the message names the line and column).
 
@@ -176,13 +180,13 @@ class CommandLog:
 
 
 def _rows(path: Path) -> tuple[list[str], list[tuple[int, list[str]]]]:
-    try:
-        fh = path.open(newline="")
-    except FileNotFoundError:
-        raise ReplayInputError(f"{path}: no such file") from None
-    except OSError as exc:
-        raise ReplayInputError(f"{path}: cannot read: {exc}") from exc
-    with fh:
+    if not path.exists():
+        raise ReplayInputError(f"{path}: no such file")
+    try:  # UTF-8 text only: a gzipped, UTF-16 or binary file is named, not a traceback
+        text = read_text(path, "command CSV")
+    except ConfigError as exc:
+        raise ReplayInputError(str(exc)) from exc
+    with io.StringIO(text, newline="") as fh:
         header: list[str] | None = None
         body: list[tuple[int, list[str]]] = []
         for lineno, row in enumerate(csv.reader(fh), start=1):
@@ -254,6 +258,13 @@ def read_commands(path: str | Path, plant: PlantParams, strict: bool = False) ->
             f"{path}, line {lines[i]}: {TIME_COLUMN}={float(t[i])!r} s is {off[i]:.3f} control periods off "
             f"the grid t_0 + k * {dt} s (tolerance {GRID_TOLERANCE}); resample the log to the "
             f"control period or set plant.control_period to the log's sampling interval")
+    if periods[-1] > MAX_REPLAY_S / dt:
+        i = int(np.argmax(np.diff(periods))) + 1
+        raise ReplayInputError(
+            f"{path}: the log spans {float(t[-1] - t[0]):.6g} s ({int(periods[-1])} control periods of {dt} s); "
+            f"a replay is limited to {MAX_REPLAY_S:g} s (one hour of rig time: about a minute of compute per "
+            f"10^7 periods and, with --noise, 24 bytes of noise draws per period); the longest gap ends at line "
+            f"{lines[i]} ({float(t[i] - t[i - 1]):.6g} s): split the log or fix its time column")
     same = np.flatnonzero(np.diff(periods) < 1)
     if same.size:
         i = int(same[0]) + 1
@@ -386,20 +397,9 @@ def write_states(path: str | Path, table: np.ndarray, columns: tuple[str, ...] =
     if table.shape[1] != len(columns):
         raise ValueError(f"table has {table.shape[1]} columns, {len(columns)} names given")
     fmt = ["%d" if c == "command_clipped" else "%.12g" for c in columns]
-    fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            # + 0.0 turns -0.0 into 0.0 (a flow of "-0" puzzles readers)
-            np.savetxt(fh, table + 0.0, fmt=fmt, delimiter=",", header=",".join(columns), comments="")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    with atomic_write(path, "w", newline="") as fh:
+        # + 0.0 turns -0.0 into 0.0 (a flow of "-0" puzzles readers)
+        np.savetxt(fh, table + 0.0, fmt=fmt, delimiter=",", header=",".join(columns), comments="")
 
 
 # ---------------------------------------------------------------------------------------
@@ -459,6 +459,7 @@ def main(args: argparse.Namespace) -> int:
     inp, outp = Path(args.input), Path(args.output)
     if inp.resolve() == outp.resolve():
         raise ConfigError(f"--output {outp} is the input file: refusing to overwrite the log")
+    prepare_output_file(outp)  # a folder, a missing folder, a read-only file: refused before the replay
     cfg = make_config(args.config)
     plant = cfg.plant.replace(**parse_overrides(args.set)) if args.set else cfg.plant
     if cfg.randomize:

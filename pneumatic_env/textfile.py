@@ -11,12 +11,16 @@ from __future__ import annotations
 
 import codecs
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from .exceptions import ConfigError
 
-__all__ = ["read_text", "read_json", "sniff_encoding"]
+__all__ = ["read_text", "read_json", "read_yaml", "sniff_encoding", "BoundedLoader", "MAX_YAML_DEPTH",
+           "MAX_YAML_NODES"]
 
 
 def sniff_encoding(data: bytes) -> str | None:
@@ -67,3 +71,81 @@ def read_json(path: str | Path, what: str = "file") -> Any:
         return json.loads(text)
     except (json.JSONDecodeError, RecursionError) as exc:
         raise ConfigError(f"{what} {str(path)!r}: not valid JSON ({exc})") from exc
+
+
+# ---- YAML, bounded -------------------------------------------------------------------------
+#: deepest nesting of a YAML document (the presets and configs need 4)
+MAX_YAML_DEPTH = 50
+#: most nodes of a document with its aliases expanded (a shipped preset has about 200)
+MAX_YAML_NODES = 100_000
+
+
+class BoundedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with bounds: depth, expanded size (alias bombs), float-sized integers.
+
+    A document nested deeper than :data:`MAX_YAML_DEPTH`, one whose aliases expand to more
+    than :data:`MAX_YAML_NODES` nodes ("billion laughs"), or an integer beyond the largest
+    float (every number here is a physical value, read as a float somewhere) raises
+    :class:`~pneumatic_env.exceptions.ConfigError` naming the line, before anything walks it.
+    """
+
+    _depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:  # noqa: D102
+        self._depth += 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                mark = self.peek_event().start_mark
+                raise ConfigError(f"line {mark.line + 1}: YAML nested deeper than {MAX_YAML_DEPTH} levels")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def get_single_node(self) -> Any:  # noqa: D102
+        node = super().get_single_node()
+        if node is not None:
+            sizes: dict[int, int] = {}
+
+            def size(n: Any) -> int:
+                if id(n) in sizes:
+                    return sizes[id(n)]
+                sizes[id(n)] = 1  # a cycle (recursive alias) counts once here
+                if isinstance(n, yaml.MappingNode):
+                    s = 1 + sum(size(k) + size(v) for k, v in n.value)
+                elif isinstance(n, yaml.SequenceNode):
+                    s = 1 + sum(size(v) for v in n.value)
+                else:
+                    s = 1
+                sizes[id(n)] = min(s, 10 * MAX_YAML_NODES)
+                return sizes[id(n)]
+
+            if size(node) > MAX_YAML_NODES:
+                raise ConfigError(f"YAML expands to more than {MAX_YAML_NODES} nodes through its aliases "
+                                  "(an alias bomb?); write the values out")
+        return node
+
+    def construct_yaml_int(self, node: Any) -> Any:  # noqa: D102
+        try:
+            value = super().construct_yaml_int(node)
+        except ValueError as exc:  # more digits than Python converts
+            raise ConfigError(f"line {node.start_mark.line + 1}: integer {node.value[:20]}... is too long") from exc
+        if abs(value) > sys.float_info.max:
+            raise ConfigError(f"line {node.start_mark.line + 1}: integer {node.value[:20]}... is too large for a "
+                              f"float (max {sys.float_info.max:.3e})")
+        return value
+
+
+BoundedLoader.add_constructor("tag:yaml.org,2002:int", BoundedLoader.construct_yaml_int)
+
+
+def read_yaml(path: str | Path, what: str = "file", loader: type[yaml.SafeLoader] = BoundedLoader) -> Any:
+    """The YAML content of ``path`` (UTF-8, bounded: :class:`BoundedLoader`); ConfigError naming the file."""
+    text = read_text(path, what)
+    try:
+        return yaml.load(text, Loader=loader)  # noqa: S506 (a SafeLoader subclass)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from exc
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    except RecursionError as exc:
+        raise ConfigError(f"{path}: YAML nested too deep") from exc

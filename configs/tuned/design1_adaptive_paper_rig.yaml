@@ -2,6 +2,7 @@
 # (procedure: baselines/tuning.py, docs/benchmark.md). Read by the benchmark's design1_adaptive.
 format: pneumatic-force design1_tuned gains
 preset: paper_rig
+preset_sha256: c8448acd4926520a007b1adb2d4d7b28f40dfae291a3aaa2aa7d088bfb38540a
 command:
 - pneumatic-force
 - tune

@@ -2,6 +2,7 @@
 # (procedure: baselines/tuning.py, docs/benchmark.md). Read by the benchmark's design1_adaptive.
 format: pneumatic-force design1_tuned gains
 preset: wide_full
+preset_sha256: 20040f20fe0560953e081c599e507a3aacc81ad0cf4cc2c0a2d72de198454107
 command:
 - pneumatic-force
 - tune

@@ -2,6 +2,7 @@
 # (procedure: baselines/tuning.py, docs/benchmark.md). Read by the benchmark's design1_adaptive.
 format: pneumatic-force design1_tuned gains
 preset: wide_geometry
+preset_sha256: cd80c4d68c993748760081f9ced26da678bdc1fbafbeadeac8f61a01504c1e75
 command:
 - pneumatic-force
 - tune

@@ -2,6 +2,7 @@
 # (procedure: baselines/tuning.py, docs/benchmark.md). Read by the benchmark's design1_tuned.
 format: pneumatic-force design1_tuned gains
 preset: second_rig
+preset_sha256: ce117149fda22738ef343c1acfec4c93d81ce1f95c7f3a810f14573ed0a23816
 command:
 - pneumatic-force
 - tune
