@@ -226,7 +226,7 @@ def open_loop_response(plant: PlantParams, freqs: np.ndarray, amplitude: float =
     ``amplitude`` [N] is the force amplitude the linearized model predicts (it sets each
     frequency's spool amplitude); ``force`` [N] and ``x0`` [m] the operating point.
     """
-    freqs = _check_freqs(freqs, plant)
+    freqs = _check_freqs(freqs, plant, segments, closed=False)
     _check_amplitude(amplitude)
     op = operating_point(plant, x0=x0, force=force)
     pl = plant_at(plant, op, blocked)
@@ -259,7 +259,7 @@ def closed_loop_response(plant: PlantParams, loop: str, freqs: np.ndarray, ampli
     """Reference -> measured force of ``loop`` (``design1``, ``design2``, ``policy``) at
     ``freqs`` [Hz], a sine of ``amplitude`` [N] about ``force`` [N] (module docstring).
     """
-    freqs = _check_freqs(freqs, plant)
+    freqs = _check_freqs(freqs, plant, segments)
     _check_amplitude(amplitude)
     nominal = plant if nominal is None else nominal
     op = operating_point(plant, x0=x0, force=force)
@@ -301,11 +301,38 @@ def closed_loop_response(plant: PlantParams, loop: str, freqs: np.ndarray, ampli
                         np.full(len(freqs), float(amplitude)), np.array([r[3] for r in res]), lin, meta)
 
 
-def _check_freqs(freqs: Any, plant: PlantParams) -> np.ndarray:
+#: lowest frequency measured [Hz]: below it the force loops answer with their static gain (their
+#: slowest closed-loop pole is above 1 Hz) and one period costs 1 / f of simulated time per segment
+F_MIN_HZ = 0.05
+#: most frequencies of one measurement
+MAX_FREQS = 1000
+#: most segments (the averages' count; 4 gives a coherence, 64 is far past any use)
+MAX_SEGMENTS = 64
+#: the largest log a measurement may allocate [bytes] (simulated periods x frequencies x columns x 8)
+MAX_LOG_BYTES = 2 * 1024**3
+
+
+def _check_freqs(freqs: Any, plant: PlantParams, segments: int = 4, closed: bool = True) -> np.ndarray:
+    """The frequencies as an array, checked against the bounds above before anything is allocated."""
     f = np.asarray(freqs, dtype=float)
     nyq = 0.5 / plant.control_period
     if f.ndim != 1 or f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0) or np.any(f >= nyq):
         raise ConfigError(f"frequencies must be a non-empty list of finite values in (0, {nyq:g}) Hz")
+    if f.size > MAX_FREQS:
+        raise ConfigError(f"{f.size} frequencies: at most {MAX_FREQS} in one measurement")
+    if np.min(f) < F_MIN_HZ:
+        raise ConfigError(f"frequency {np.min(f):g} Hz: the lowest measured is {F_MIN_HZ:g} Hz (below it the force "
+                          f"loops answer with their static gain, and the run would simulate {(2 + segments) / np.min(f):.3g} "
+                          "s per frequency)")
+    if not (isinstance(segments, int) and 2 <= segments <= MAX_SEGMENTS):
+        raise ConfigError(f"segments={segments!r}: an integer in [2, {MAX_SEGMENTS}]")
+    n = _durations(f, 2.0, segments, plant.control_period)[1]
+    cols = CL.N_LOG if closed else 3
+    need = float(n) * f.size * cols * 8
+    if need > MAX_LOG_BYTES:
+        raise ConfigError(f"{f.size} frequencies from {np.min(f):g} Hz with {segments} segments need {n} control "
+                          f"periods each, a log of {need / 1024**3:.1f} GiB (limit {MAX_LOG_BYTES / 1024**3:g} GiB): "
+                          "raise the lowest frequency, or use fewer frequencies or segments")
     return f
 
 
@@ -406,11 +433,11 @@ def main(args: argparse.Namespace) -> int:
     bad = [lp for lp in loops if lp not in LOOPS]
     if bad or not loops:
         raise ConfigError(f"--loop {args.loop!r}: each must be one of {LOOPS}")
-    if not (isinstance(args.points, int) and args.points >= 1):
-        raise ConfigError(f"--points={args.points}: an integer >= 1")
+    if not (isinstance(args.points, int) and 1 <= args.points <= MAX_FREQS):
+        raise ConfigError(f"--points={args.points}: an integer in [1, {MAX_FREQS}]")
     if args.segments < 2:
         raise ConfigError(f"--segments={args.segments}: at least 2 (coherence needs them)")
-    if not (0 < args.fmin <= args.fmax):
+    if not (math.isfinite(args.fmax) and 0 < args.fmin <= args.fmax):
         raise ConfigError(f"--fmin={args.fmin}, --fmax={args.fmax}: need 0 < fmin <= fmax")
     plant = load_config(args.preset).plant
     if args.freqs is not None:
@@ -425,7 +452,7 @@ def main(args: argparse.Namespace) -> int:
         if args.policy is None:
             raise ConfigError("--loop policy needs --policy PATH")
         policy = load_policy_arg(args.policy)
-    _check_freqs(freqs, plant)
+    _check_freqs(freqs, plant, args.segments, closed=loops != ["open"])
     # the shared output rule (pneumatic_env.outdir): checked, created and locked before any compute
     out = prepare_output_dir(args.output, getattr(args, "overwrite", False), FREQRESP_OUTPUTS,
                              auto_fresh=str(args.output) == "freqresp")

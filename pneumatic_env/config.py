@@ -41,6 +41,21 @@ CONFIG_DIR = config_dir()
 _Range = tuple[float, float]
 
 
+#: the longest agent period [s] (frame_skip x control period): an agent acting less than once a
+#: second cannot steer a force loop whose time constants are milliseconds, and the per-step
+#: buffers (the step log, the noise draws) grow with it (10^4 periods of 100 us: about 3 MB)
+MAX_AGENT_PERIOD_S = 1.0
+
+
+def check_agent_period(frame_skip: int, control_period: float, what: str = "env.frame_skip") -> None:
+    """Refuse ``frame_skip`` control periods longer than :data:`MAX_AGENT_PERIOD_S` (before any allocation)."""
+    if frame_skip * control_period > MAX_AGENT_PERIOD_S * (1 + 1e-9):
+        raise ConfigError(f"{what}={frame_skip}: an agent period of {frame_skip * control_period:.6g} s; at most "
+                          f"{MAX_AGENT_PERIOD_S:g} s ({int(round(MAX_AGENT_PERIOD_S / control_period))} control periods "
+                          f"of {control_period:g} s): an agent acting less often cannot steer a force loop whose "
+                          "time constants are milliseconds, and every step allocates buffers per control period")
+
+
 def _range(name: str, val: Any) -> _Range:
     if isinstance(val, int | float) and not isinstance(val, bool):
         val = [val, val]
@@ -178,6 +193,7 @@ class EnvConfig:
                 raise ConfigError(f"env.{name}={v!r}: must be an integer")
         if self.frame_skip < 1:
             raise ConfigError(f"env.frame_skip={self.frame_skip}: must be >= 1")
+        check_agent_period(self.frame_skip, self.plant.control_period)
         if not 0 <= self.preview_steps <= 64:
             raise ConfigError(f"env.preview_steps={self.preview_steps}: must be in [0, 64]")
         jp = self.jump_preview

@@ -83,7 +83,15 @@ from gymnasium import spaces
 from . import closed_loop as CL
 from . import kernel as K
 from . import position_loop as PL
-from .config import CONFIG_DIR, EnvConfig, config_from_dict, load_config, preset_path, read_block
+from .config import (
+    CONFIG_DIR,
+    EnvConfig,
+    check_agent_period,
+    config_from_dict,
+    load_config,
+    preset_path,
+    read_block,
+)
 from .env import _NOISE_ROWS, _PLANT_NAMES, check_action, reset_options, sample_plant
 from .exceptions import ConfigError
 from .params import PlantParams
@@ -140,6 +148,7 @@ class PositionConfig:
         v = self.frame_skip
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise ConfigError(f"env.frame_skip={v!r}: must be an integer >= 1")
+        check_agent_period(v, self.base.plant.control_period)
         for name in ("reward_position_scale", "error_scale", "integral_scale", "velocity_scale",
                      "acceleration_scale", "pressure_scale", "force_scale", "obs_clip"):
             v = getattr(self, name)

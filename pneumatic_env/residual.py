@@ -40,12 +40,14 @@ classes (``_residual_settings``, ``_controller_arrays``).
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
 from pneumatic_env import closed_loop as CL
+from pneumatic_env.config import MAX_AGENT_PERIOD_S
 from pneumatic_env.controllers.design1 import Design1
 from pneumatic_env.controllers.design2 import Design2
 from pneumatic_env.controllers.factory import make_controller
@@ -80,7 +82,13 @@ def residual_config(config: Any, agent_period: float, residual_scale: float,
     """
     CL.residual_space_code(residual_space, residual_scale)
     cfg = make_config(config, **overrides)
+    if isinstance(agent_period, bool) or not isinstance(agent_period, int | float) or not math.isfinite(agent_period):
+        raise ConfigError(f"agent_period={agent_period!r}: must be a finite number of seconds")
     n = agent_period / cfg.plant.control_period if agent_period > 0 else 0.0
+    if agent_period > MAX_AGENT_PERIOD_S * (1 + 1e-9):
+        raise ConfigError(f"agent_period={agent_period:g} s: at most {MAX_AGENT_PERIOD_S:g} s (an agent acting less "
+                          "often cannot steer a force loop whose time constants are milliseconds, and every step "
+                          "allocates buffers per control period)")
     if not agent_period > 0 or abs(n - round(n)) > 1e-6 or round(n) < 1:
         raise ConfigError(
             f"agent_period={agent_period} s must be a positive multiple of the control period "
