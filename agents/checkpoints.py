@@ -33,9 +33,10 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -147,6 +148,13 @@ def load_vecnormalize(path: str | Path, venv: Any) -> Any:
             raise ConfigError(f"{p}: {k} holds non-finite or non-numeric values")
     if np.any(a["obs_var"] < 0) or np.any(a["ret_var"] < 0):
         raise ConfigError(f"{p}: a negative variance")
+    # statistics with which the exported policy would divide by zero or return NaN
+    for k, ok, want in (("epsilon", a["epsilon"] > 0, "> 0"), ("obs_count", a["obs_count"] > 0, "> 0"),
+                        ("ret_count", a["ret_count"] > 0, "> 0"), ("clip_obs", a["clip_obs"] > 0, "> 0"),
+                        ("clip_reward", a["clip_reward"] > 0, "> 0"),
+                        ("gamma", (a["gamma"] > 0) & (a["gamma"] <= 1), "in (0, 1]")):
+        if not np.all(ok):
+            raise ConfigError(f"{p}: {k}={a[k]!r} must be {want} (the normalisation would return NaN or inf)")
     vn = VecNormalize(venv, norm_obs=bool(a["norm_obs"]), norm_reward=bool(a["norm_reward"]),
                       clip_obs=float(a["clip_obs"]), clip_reward=float(a["clip_reward"]),
                       gamma=float(a["gamma"]), epsilon=float(a["epsilon"]))
@@ -274,10 +282,21 @@ def restore(model: Any, zip_path: str | Path, state: Mapping[str, Any]) -> None:
         if isinstance(cur, torch.Tensor) and isinstance(value, torch.Tensor) and cur.shape == value.shape:
             with torch.no_grad():
                 cur.copy_(value)
-    for name, tensors in params.items():
-        for t in (tensors.values() if isinstance(tensors, dict) else []):
-            if isinstance(t, torch.Tensor) and t.is_floating_point() and not bool(torch.isfinite(t).all()):
-                raise ConfigError(f"--resume {zp}: {name} holds non-finite numbers")
+    def tensors(obj: Any, where: str) -> Iterator[tuple[str, Any]]:  # nested: the optimizer's moments too
+        if isinstance(obj, torch.Tensor):
+            yield where, obj
+        elif isinstance(obj, Mapping):
+            for k, v in obj.items():
+                yield from tensors(v, f"{where}.{k}")
+        elif isinstance(obj, list | tuple):
+            for i, v in enumerate(obj):
+                yield from tensors(v, f"{where}[{i}]")
+        elif isinstance(obj, float) and not math.isfinite(obj):
+            yield where, torch.tensor(obj)
+
+    for name, t in tensors(params, "params"):
+        if (t.is_floating_point() or t.is_complex()) and not bool(torch.isfinite(t).all()):
+            raise ConfigError(f"--resume {zp}: {name} holds non-finite numbers (NaN or inf)")
     model.num_timesteps = int(state["num_timesteps"])
     model._n_updates = int(state.get("n_updates", 0))
     model._episode_num = int(state.get("episode_num", 0))

@@ -190,6 +190,34 @@ _RESERVED_ALGO_KWARGS = {"policy", "env", "seed", "policy_kwargs", "tensorboard_
                          "_init_setup_model"}
 
 
+#: algo_kwargs ranges (lo, hi, lo included, hi included, integer): outside them SB3 trains on NaN
+#: losses or fails deep inside (a discount above 1 makes returns diverge; a zero batch divides by zero)
+_ALGO_RANGES: dict[str, tuple[float, float, bool, bool, bool]] = {
+    "learning_rate": (0.0, 1.0, False, True, False), "gamma": (0.0, 1.0, False, True, False),
+    "gae_lambda": (0.0, 1.0, True, True, False), "clip_range": (0.0, 10.0, False, True, False),
+    "clip_range_vf": (0.0, 1e6, False, True, False), "ent_coef": (0.0, 1e3, True, True, False),
+    "vf_coef": (0.0, 1e3, True, True, False), "max_grad_norm": (0.0, 1e6, False, True, False),
+    "target_kl": (0.0, 1e3, False, True, False), "tau": (0.0, 1.0, False, True, False),
+    "n_steps": (2, 10**7, True, True, True), "batch_size": (2, 10**7, True, True, True),
+    "n_epochs": (1, 10**4, True, True, True), "buffer_size": (1, 10**8, True, True, True),
+    "learning_starts": (0, 10**9, True, True, True), "target_update_interval": (1, 10**9, True, True, True),
+    "sde_sample_freq": (-1, 10**9, True, True, True),
+}
+
+
+def _check_algo_range(key: str, val: Any) -> None:
+    if key not in _ALGO_RANGES or val is None or (key == "ent_coef" and isinstance(val, str)):
+        return  # None: SB3's "off" (target_kl, clip_range_vf); ent_coef "auto" (SAC)
+    lo, hi, lo_in, hi_in, integer = _ALGO_RANGES[key]
+    num = isinstance(val, int | float) and not isinstance(val, bool) and math.isfinite(val)
+    ok = num and (val >= lo if lo_in else val > lo) and (val <= hi if hi_in else val < hi)
+    if integer and not (isinstance(val, int) and not isinstance(val, bool)):
+        ok = False
+    if not ok:
+        raise ConfigError(f"algo_kwargs.{key}={val!r}: must be {'an integer' if integer else 'a number'} in "
+                          f"{'[' if lo_in else '('}{lo:g}, {hi:g}{']' if hi_in else ')'}")
+
+
 def _type_ok(value: Any, typ: Any) -> bool:
     if typ is bool:
         return isinstance(value, bool)
@@ -268,6 +296,7 @@ def _check_details(cfg: TrainConfig) -> None:
         if isinstance(default, int | float) and not isinstance(default, bool) and not is_num \
                 and not (key == "train_freq" and isinstance(val, list)):
             raise ConfigError(f"algo_kwargs.{key}={val!r}: must be a number")
+        _check_algo_range(key, val)
     if cfg.policy.preview_features not in ("difference", "increments"):
         raise ConfigError(f"policy.preview_features={cfg.policy.preview_features!r}: must be 'difference' "
                           "(preview minus the current reference) or 'increments' (each preview sample minus "

@@ -96,6 +96,9 @@ class DistillSettings:
             raise ConfigError(f"distill noise={self.noise!r}: must be in [0, 1] (std of a)")
         if not (math.isfinite(self.learning_rate) and self.learning_rate > 0):
             raise ConfigError(f"distill learning_rate={self.learning_rate!r}: must be > 0")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"distill --seed={self.seed!r}: must be an integer >= 0 (plants seed + i are drawn "
+                              "from numpy's SeedSequence, which takes no negative seed)")
         if self.teacher not in TEACHERS:
             raise ConfigError(f"distill teacher={self.teacher!r}: must be one of {list(TEACHERS)}")
 

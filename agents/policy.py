@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,6 +57,7 @@ from agents.checkpoints import atomic_write
 from agents.history import History, check_history
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
+from pneumatic_env.outdir import check_name
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv
 from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv
@@ -232,9 +234,16 @@ class LoadedPolicy:
             width = w.shape[0]
         if width != 1:
             raise PolicyLoadError(f"the last layer has {width} outputs; the residual action has 1")
-        for arr in (self.feature_matrix, self.obs_mean, self.obs_var, *(a for lb in self.layers for a in lb)):
-            if not np.all(np.isfinite(arr)):
-                raise PolicyLoadError("the policy holds non-finite numbers")
+        extra = [a for a in (self.log_std, *(self.log_std_head or ())) if a is not None]
+        for arr in (self.feature_matrix, self.obs_mean, self.obs_var, *(a for lb in self.layers for a in lb), *extra):
+            if np.iscomplexobj(arr) or not np.all(np.isfinite(arr)):
+                raise PolicyLoadError("the policy holds non-finite or complex numbers (weights, statistics or log_std)")
+        for name in ("clip_obs", "epsilon"):  # the normalisation divides by sqrt(var + epsilon), then clips
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise PolicyLoadError(f"{name}={v!r}: must be a finite number > 0 (else the policy returns NaN or 0)")
+        if np.any(self.obs_var < 0):
+            raise PolicyLoadError("a negative observation variance (the policy would return NaN)")
         self.n_obs = n
         self._scale = 1.0 / np.sqrt(self.obs_var + self.epsilon)
         self._act = _ACTIVATIONS[self.activation]
@@ -443,9 +452,13 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         raise PolicyLoadError(f"{jpath}: format_version {version!r} is not supported (this code reads <= {FORMAT_VERSION})")
     try:
         with np.load(npath, allow_pickle=False) as z:
-            arrs = {k: np.asarray(z[k], dtype=np.float64) for k in z.files}
+            raw = {k: z[k] for k in z.files}
     except Exception as exc:  # zipfile.BadZipFile, ValueError, OSError, EOFError ...
         raise PolicyLoadError(f"{npath}: cannot read the weights: {exc}") from exc
+    odd = sorted(k for k, a in raw.items() if a.dtype.kind not in "fiu")  # complex would lose its imaginary part
+    if odd:
+        raise PolicyLoadError(f"{npath}: arrays {odd} are not real numbers ({', '.join(str(raw[k].dtype) for k in odd)})")
+    arrs = {k: np.asarray(a, dtype=np.float64) for k, a in raw.items()}
     try:
         n_layers = int(meta["n_layers"])
         layers = [(arrs[f"w{i}"], arrs[f"b{i}"]) for i in range(n_layers)]
@@ -468,6 +481,12 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         if isinstance(exc, PolicyLoadError):
             raise
         raise PolicyLoadError(f"{path}: malformed policy: {exc}") from exc
+    cfg = pol.env_kwargs.get("config")
+    if isinstance(cfg, str):  # a file's content picks a preset: a shipped name only, never a path
+        try:
+            check_name(cfg, "env_kwargs.config")
+        except ConfigError as exc:
+            raise PolicyLoadError(f"{jpath}: {exc} (a policy names a shipped preset or carries its config block)") from exc
     _check_env_fit(pol, path)
     return pol
 

@@ -435,6 +435,8 @@ def main(args: argparse.Namespace) -> int:
         raise ConfigError(f"--loop {args.loop!r}: each must be one of {LOOPS}")
     if not (isinstance(args.points, int) and 1 <= args.points <= MAX_FREQS):
         raise ConfigError(f"--points={args.points}: an integer in [1, {MAX_FREQS}]")
+    if args.seed < 0:
+        raise ConfigError(f"--seed={args.seed}: must be an integer >= 0 (numpy's generators take no negative seed)")
     if args.segments < 2:
         raise ConfigError(f"--segments={args.segments}: at least 2 (coherence needs them)")
     if not (math.isfinite(args.fmax) and 0 < args.fmin <= args.fmax):

@@ -209,6 +209,8 @@ def _linear_step(name: str, ctrl: Any, plant: PlantParams, offset: float, amplit
 
 def main(args: argparse.Namespace) -> int:
     """Run the steps, print the metrics, write the figure, CSV and JSON."""
+    if args.seed < 0:
+        raise ConfigError(f"--seed={args.seed}: must be an integer >= 0 (numpy's generators take no negative seed)")
     specs: list[Any] = [s.strip() for s in str(args.controller).split(",") if s.strip()]
     bad = [s for s in specs if s not in ("design1", "design2")]
     if bad:

@@ -73,6 +73,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
 from . import closed_loop as CL
 from . import kernel as K
@@ -320,6 +321,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._noise_rng: np.random.Generator = np.random.default_rng(0)
         self._has_reset = False
         self._diverged = False
+        self._has_reset = False  # step() before the first reset() is refused (no plant drawn yet)
         self._last_obs = self._obs.copy()  # the last observation returned (what a diverged step returns)
 
     # ------------------------------------------------------------------------------------
@@ -357,6 +359,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._pn[self._follow] = self._p[self._follow]  # env.nominal_follows: the model takes the plant's
         self._r[:] = self.reference.to_array()
         self._diverged = False
+        self._has_reset = True
         if noise_seed is not None:
             self._noise_rng = np.random.default_rng(int(noise_seed))
         else:
@@ -396,6 +399,8 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
     # ------------------------------------------------------------------------------------
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold ``action`` for ``frame_skip`` control periods of 100 us."""
+        if not self._has_reset:
+            raise ResetNeeded(f"{type(self).__name__}: call reset() before step() (no plant or reference drawn yet)")
         a, clipped = check_action(action)
         if self._cfg[CL.G_K0] + self._cfg[CL.G_N] > self._noise_rows:
             self._refill_noise()

@@ -79,6 +79,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
 from . import closed_loop as CL
 from . import kernel as K
@@ -332,6 +333,7 @@ class PneumaticPositionEnv(gym.Env):
         if self._tracelog is not None:
             self._tracelog = []
         PL.fill_obs(self._s, self._p, self._cfg, 0.0, self._obs)
+        self._has_reset = True
         info = self._info(False)
         info["plant"] = self.plant.to_dict()
         info["reference"] = dataclasses.asdict(self.reference)
@@ -346,6 +348,8 @@ class PneumaticPositionEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold ``action`` for ``frame_skip`` control periods of 100 us."""
+        if not getattr(self, "_has_reset", False):
+            raise ResetNeeded(f"{type(self).__name__}: call reset() before step() (no plant or reference drawn yet)")
         a, clipped = check_action(action)
         if self._cfg[PL.Q_K0] + self._cfg[PL.Q_N] > self._noise_rows:
             self._refill_noise()
