@@ -384,7 +384,7 @@ def prepare_run_folder(out: str | Path, resume: str | Path | None = None, resume
                 raise ConfigError("--overwrite with --resume into the checkpoint's own run folder would delete "
                                   "the checkpoint; resume into a new folder instead")
             outdir.prepare_output_dir(p, resume=True)  # the lock first: not while another run writes
-            removed = outdir.remove_outputs(p, RUN_PATTERNS)
+            removed = outdir.set_aside_outputs(p, RUN_PATTERNS)
             echo(f"--overwrite: removed the previous run's files from {p} ({', '.join(removed[:8])}"
                  f"{', ...' if len(removed) > 8 else ''})")
     # the shared rule: writable, locked against a second command into the same folder, and a

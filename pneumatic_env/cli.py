@@ -75,17 +75,23 @@ def _chosen(argv: list[str]) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``pneumatic-force``."""
     from .exceptions import PneumaticForceError
-    from .outdir import release_output_dirs
+    from .outdir import commit_outputs, release_output_dirs, rollback_outputs
     from .threads import omp_passive_default
 
     omp_passive_default()  # before any subcommand loads torch or numba's OpenMP layer
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser(_chosen(argv)).parse_args(argv)
     try:
-        return int(args._main(args) or 0)
+        rc = int(args._main(args) or 0)
+        commit_outputs()  # --overwrite's previous files are deleted once the command has ended
+        return rc
     except PneumaticForceError as exc:
+        rollback_outputs()  # --overwrite's previous files come back (those not written again)
         print(f"pneumatic-force {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BaseException:
+        rollback_outputs()
+        raise
     finally:
         release_output_dirs()
 

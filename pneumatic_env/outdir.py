@@ -8,8 +8,9 @@ Every command that writes a folder (``benchmark``, ``benchmark --task position``
 * the folder must be a folder and writable (a temporary file is written and removed), checked
   before any compute, so a typo costs nothing;
 * a folder that already holds files is refused, unless the user asked to replace them
-  (``--overwrite``: removes only the files the command itself writes, given as glob patterns,
-  e.g. ``figures/fig*.png``; a user's ``notes.txt`` or ``figures/photo.jpg`` stay), the
+  (``--overwrite``: replaces only the files the command itself writes, given as glob patterns,
+  e.g. ``figures/fig*.png``; a user's ``notes.txt`` or ``figures/photo.jpg`` stay; the old
+  files are moved aside and deleted when the command ends, put back if it fails), the
   command may pick a fresh folder (``auto_fresh``: ``<folder>_2``, ``<folder>_3``, ...; a
   command's default folder, so running a documented command twice keeps both results), or
   the caller has recognised its own resumable job there (``resume``);
@@ -39,6 +40,7 @@ import errno
 import json
 import os
 import re
+import shutil
 import tempfile
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path, PurePosixPath, PureWindowsPath
@@ -53,12 +55,17 @@ except ImportError:  # pragma: no cover (Windows)
 
 __all__ = ["LOCK_NAME", "prepare_output_dir", "prepare_output_file", "release_output_dirs", "atomic_write",
            "write_text", "write_json", "write_csv", "save_figure", "check_name", "check_relative_path",
-           "output_error", "remove_outputs"]
+           "output_error", "set_aside_outputs",
+           "commit_outputs", "rollback_outputs", "PREVIOUS"]
 
 #: the lock file inside a locked output folder (never counted as content)
 LOCK_NAME = ".pneumatic-force.lock"
+#: where ``--overwrite`` moves the command's previous files until it has finished
+PREVIOUS = ".pneumatic-force-previous"
+#: resolved folder -> folder, with files set aside by ``--overwrite``
+_ASIDE: dict[str, Path] = {}
 #: our own transient files: the lock, write tests, temporary files of an atomic write
-_OURS = re.compile(r"^(\.pneumatic-force\.lock|\.write-test-.*|\..+\.tmp)$")
+_OURS = re.compile(r"^(\.pneumatic-force\.lock|\.pneumatic-force-previous|\.write-test-.*|\..+\.tmp)$")
 #: resolved folder -> the open lock file (kept open: the flock lives as long as the fd)
 _HELD: dict[str, int] = {}
 
@@ -205,25 +212,61 @@ def _content(p: Path) -> list[str]:
     return sorted(q.name for q in p.iterdir() if not _OURS.match(q.name))
 
 
-def remove_outputs(p: Path, outputs: Iterable[str]) -> list[str]:
-    """Remove the files matching ``outputs`` (globs relative to ``p``), then emptied folders."""
-    removed: list[str] = []
+def set_aside_outputs(p: Path, outputs: Iterable[str]) -> list[str]:
+    """``--overwrite``: move the files matching ``outputs`` (globs relative to ``p``) aside.
+
+    They go to ``p/.pneumatic-force-previous/`` (a rename: no disk space needed); emptied
+    folders are removed.  :func:`commit_outputs` deletes them when the command has ended,
+    :func:`rollback_outputs` puts back those not written again when it failed (a full disk),
+    so an interrupted ``--overwrite`` loses nothing.  Returns the files moved.
+    """
+    aside = p / PREVIOUS
+    if aside.exists():  # left by a command that could not finish its clean-up: superseded now
+        shutil.rmtree(aside, ignore_errors=True)
+    moved: list[str] = []
     parents: set[Path] = set()
     for pat in outputs:
         for q in sorted(p.glob(pat)):
-            if q.is_file() or q.is_symlink():
-                q.unlink()
-                removed.append(str(q.relative_to(p)))
-                parents.update(a for a in q.parents if a != p and p in a.parents)
-            elif q.is_dir() and not any(q.iterdir()):
-                parents.add(q)
+            rel = q.relative_to(p)
+            if PREVIOUS in rel.parts or not (q.is_file() or q.is_symlink()):
+                if q.is_dir() and not any(q.iterdir()):
+                    parents.add(q)
+                continue
+            dst = aside / rel
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(q, dst)
+            moved.append(str(rel))
+            parents.update(a for a in q.parents if a != p and p in a.parents)
     for q in sorted(p.glob("**/.*.tmp")):  # temporaries of a killed write
         with contextlib.suppress(OSError):
             q.unlink()
     for d in sorted(parents, key=lambda a: -len(a.parts)):
         with contextlib.suppress(OSError):
             d.rmdir()  # only if empty: a user's file keeps its folder
-    return removed
+    if moved:
+        _ASIDE[str(p.resolve())] = p
+    return moved
+
+
+def commit_outputs() -> None:
+    """Delete the files :func:`set_aside_outputs` moved aside (the command succeeded)."""
+    while _ASIDE:
+        _, p = _ASIDE.popitem()
+        shutil.rmtree(p / PREVIOUS, ignore_errors=True)
+
+
+def rollback_outputs() -> None:
+    """Put back the set-aside files that were not written again (the command failed)."""
+    while _ASIDE:
+        _, p = _ASIDE.popitem()
+        aside = p / PREVIOUS
+        for f in sorted(q for q in aside.rglob("*") if q.is_file() or q.is_symlink()):
+            target = p / f.relative_to(aside)
+            if not target.exists():
+                with contextlib.suppress(OSError):
+                    target.parent.mkdir(parents=True, exist_ok=True)
+                    os.replace(f, target)
+        shutil.rmtree(aside, ignore_errors=True)
 
 
 def _writable(p: Path, option: str) -> None:
@@ -267,7 +310,7 @@ def prepare_output_dir(path: str | Path, overwrite: bool = False, outputs: Itera
                 ok = not entries or resume or overwrite
         if ok:
             if overwrite and entries and not resume:
-                removed = remove_outputs(p, outputs)
+                removed = set_aside_outputs(p, outputs)
                 if removed:
                     (echo or print)(f"{option} {p} --overwrite: removed this command's previous files "
                                     f"({', '.join(removed[:6])}{', ...' if len(removed) > 6 else ''})")

@@ -9,12 +9,12 @@ import pytest
 from evaluation.benchmark import prepare
 from pneumatic_env.cli import build_parser
 from pneumatic_env.exceptions import ConfigError
-from pneumatic_env.outdir import LOCK_NAME
+from pneumatic_env.outdir import LOCK_NAME, PREVIOUS
 
 
 def _content(p: Path) -> list[str]:
     """The folder's entries without the output lock (a hidden file of the shared rule)."""
-    return sorted(q.name for q in p.iterdir() if q.name != LOCK_NAME)
+    return sorted(q.name for q in p.iterdir() if q.name not in (LOCK_NAME, PREVIOUS))
 
 
 def _args(*argv: str):
