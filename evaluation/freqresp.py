@@ -310,9 +310,13 @@ MAX_FREQS = 1000
 MAX_SEGMENTS = 64
 #: the largest log a measurement may allocate [bytes] (simulated periods x frequencies x columns x 8)
 MAX_LOG_BYTES = 2 * 1024**3
+#: the most simulated time of one command [s] (all loops and frequencies): the default run
+#: simulates 90 s per loop; 2000 s take a few minutes on one core
+MAX_SIMULATED_S = 2000.0
 
 
-def _check_freqs(freqs: Any, plant: PlantParams, segments: int = 4, closed: bool = True) -> np.ndarray:
+def _check_freqs(freqs: Any, plant: PlantParams, segments: int = 4, closed: bool = True,
+                 n_loops: int = 1) -> np.ndarray:
     """The frequencies as an array, checked against the bounds above before anything is allocated."""
     f = np.asarray(freqs, dtype=float)
     nyq = 0.5 / plant.control_period
@@ -327,6 +331,11 @@ def _check_freqs(freqs: Any, plant: PlantParams, segments: int = 4, closed: bool
     if not (isinstance(segments, int) and 2 <= segments <= MAX_SEGMENTS):
         raise ConfigError(f"segments={segments!r}: an integer in [2, {MAX_SEGMENTS}]")
     n = _durations(f, 2.0, segments, plant.control_period)[1]
+    sim_s = n * plant.control_period * f.size * n_loops
+    if sim_s > MAX_SIMULATED_S:
+        raise ConfigError(f"{f.size} frequencies from {np.min(f):g} Hz with {segments} segments and {n_loops} loop(s) "
+                          f"would take {sim_s:.0f} simulated seconds (limit {MAX_SIMULATED_S:g} s, a few minutes of "
+                          "compute): raise the lowest frequency, or use fewer frequencies, segments or loops")
     cols = CL.N_LOG if closed else 3
     need = float(n) * f.size * cols * 8
     if need > MAX_LOG_BYTES:
@@ -454,7 +463,7 @@ def main(args: argparse.Namespace) -> int:
         if args.policy is None:
             raise ConfigError("--loop policy needs --policy PATH")
         policy = load_policy_arg(args.policy)
-    _check_freqs(freqs, plant, args.segments, closed=loops != ["open"])
+    _check_freqs(freqs, plant, args.segments, closed=loops != ["open"], n_loops=len(loops))
     # the shared output rule (pneumatic_env.outdir): checked, created and locked before any compute
     out = prepare_output_dir(args.output, getattr(args, "overwrite", False), FREQRESP_OUTPUTS,
                              auto_fresh=str(args.output) == "freqresp")

@@ -35,9 +35,12 @@ def sniff_encoding(data: bytes) -> str | None:
         return "a zip archive"
     head = data[:4096]
     if head.count(b"\x00") > 0:
-        # UTF-16 without a byte-order mark: every other byte NUL for ASCII text
-        if len(head) >= 4 and (head[1::2].count(0) > 0.4 * len(head[1::2]) or head[0::2].count(0) > 0.4 * len(head[0::2])):
-            return "UTF-16 (no byte-order mark)"
+        # UTF-16 without a byte-order mark: every other byte NUL, the others printable ASCII
+        printable = set(range(32, 127)) | {9, 10, 13}
+        for zeros, chars in ((head[1::2], head[0::2]), (head[0::2], head[1::2])):
+            if len(head) >= 4 and zeros.count(0) > 0.9 * len(zeros) and \
+                    sum(c in printable for c in chars) > 0.9 * len(chars):
+                return "UTF-16 (no byte-order mark)"
         return "binary"
     return None
 
