@@ -337,8 +337,8 @@ def prepare_output_file(path: str | Path, option: str = "--output") -> Path:
     if p.is_dir():
         raise ConfigError(f"{option} {str(p)!r}: is a folder; give a file name")
     if not parent.is_dir():
-        raise ConfigError(f"{option} {str(p)!r}: its folder {str(parent)!r} does not exist "
-                          f"{'(it is a file)' if parent.exists() else ''}".rstrip())
+        raise ConfigError(f"{option} {str(p)!r}: its folder {str(parent)!r} "
+                          f"{'is a file, not a folder' if parent.exists() else 'does not exist'}")
     if p.exists() and not os.access(p, os.W_OK):
         raise ConfigError(f"{option} {str(p)!r}: the file is not writable (read-only or immutable); nothing was "
                           "computed")

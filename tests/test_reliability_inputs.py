@@ -121,7 +121,7 @@ def test_single_file_outputs_are_checked_before_compute(tmp_path: Path, capsys: 
     log.write_text(CSV)
     (tmp_path / "dir").mkdir()
     (tmp_path / "a_file").write_text("")
-    for out, msg in ((tmp_path / "dir", "is a folder"), (tmp_path / "a_file" / "x.csv", "does not exist"),
+    for out, msg in ((tmp_path / "dir", "is a folder"), (tmp_path / "a_file" / "x.csv", "is a file, not a folder"),
                      (tmp_path / "missing" / "x.csv", "does not exist")):
         assert cli.main(["simulate", "--input", str(log), "--output", str(out)]) == 2
         assert msg in capsys.readouterr().err
