@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 from pathlib import Path
 from typing import Any
 
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import write_json
 
 __all__ = ["position_env_kwargs", "position_config_block", "train_position_residual", "main"]
 
@@ -103,7 +103,7 @@ def train_position_residual(total_timesteps: int, output: str | Path, seed: int 
             "total_timesteps": total_timesteps, "seed": seed, "n_envs": n_envs}
     pol = export_sb3(model, venv, kw, meta)
     folder = save_policy(pol, out / "policy")
-    (out / "summary.json").write_text(json.dumps(meta, indent=1) + "\n")
+    write_json(out / "summary.json", meta, indent=1, default=None)
     return folder
 
 

@@ -105,6 +105,7 @@ from agents.sb3_vec import make_sb3_vec_env
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import save_figure
 from pneumatic_env.references import Reference
 from pneumatic_env.residual import ResidualForceVectorEnv
 
@@ -408,5 +409,5 @@ def plot_training_curve(run_dir: str | Path, png: str | Path) -> Path:
     for a in axes:
         a.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(png, dpi=90)
+    save_figure(fig, png, dpi=90)
     return Path(png)

@@ -25,15 +25,14 @@ Example::
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
-from pathlib import Path
 from typing import Any
 
 from baselines.linear_control import margins_report
 from pneumatic_env.config import load_config
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import prepare_output_dir, write_json
 
 __all__ = ["add_arguments", "main", "OBJECTIVES", "build_region"]
 
@@ -54,8 +53,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "-o", "--output", "--out", dest="out", default="synthesis", metavar="DIR",
         help="directory for dregion_design1.png, dregion_design2.png and synthesis.json "
-             "(created if missing; default: ./synthesis; --out is the old spelling)",
+             "(created if missing; default: ./synthesis, or a fresh ./synthesis_2 ... when it holds results; "
+             "--out is the old spelling)",
     )
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace this command's files in a non-empty --output (other files are kept)")
     parser.add_argument(
         "--objective", default="feasibility", choices=OBJECTIVES,
         help="feasibility: a gain deep inside the LMI set (largest common slack); "
@@ -100,11 +102,12 @@ def main(args: argparse.Namespace) -> int:
     """Run the synthesis, print the report, write the figures and ``synthesis.json``."""
     from baselines.lmi import run_synthesize  # cvxpy (heavy): kept off pneumatic-force --help
 
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {str(out)!r} exists and is not a directory")
     plant = load_config(args.config).plant
     region = build_region(args.lambda_min, args.lambda_max, args.min_damping)
+    # the shared output rule (pneumatic_env.outdir): checked, created and locked before any compute
+    out = prepare_output_dir(args.out, getattr(args, "overwrite", False),
+                             ("dregion_design1.png", "dregion_design2.png", "synthesis.json"),
+                             auto_fresh=str(args.out) == "synthesis")
     print(f"nominal plant from config {args.config!r}")
     report = run_synthesize(plant, os.fspath(out), region, args.objective)
     report["config"] = str(args.config)
@@ -114,7 +117,7 @@ def main(args: argparse.Namespace) -> int:
         print(f"  {name}: gain margin {m['gain_margin_db']:.1f} dB at {m['phase_crossover_hz']:.1f} Hz, "
               f"phase margin {m['phase_margin_deg']:.1f} deg at {m['gain_crossover_hz']:.1f} Hz")
     path = out / "synthesis.json"
-    path.write_text(json.dumps(report, indent=2) + "\n")
+    write_json(path, report, default=None)
     for fig in report.get("figures", []):
         print(f"wrote {fig}")
     print(f"wrote {path}")

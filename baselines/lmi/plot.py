@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike
 
 from baselines.lmi.region import DRegion, _check_range, _grid, closed_loop_poles
 from baselines.lmi.synthesis import LmiResult
+from pneumatic_env.outdir import save_figure
 
 __all__ = ["plot_dregion"]
 
@@ -103,5 +104,5 @@ def plot_dregion(
              ha="center", fontsize=8)
     fig.tight_layout(rect=(0.0, 0.03, 1.0, 0.97))
     out = os.fspath(path)
-    fig.savefig(out, format="png")
+    save_figure(fig, out)  # atomic (pneumatic_env.outdir)
     return out
