@@ -76,7 +76,14 @@ from gymnasium import spaces
 
 from . import closed_loop as CL
 from . import kernel as K
-from .config import EnvConfig, ReferenceSpec, _reference_spec, config_from_dict, follow_indices, load_config
+from .config import (
+    EnvConfig,
+    ReferenceSpec,
+    _reference_spec,
+    config_from_dict,
+    follow_indices,
+    load_config,
+)
 from .constraints import Constraints, make_constraints
 from .exceptions import ActionError, ConfigError, DivergenceError
 from .params import PlantParams
@@ -86,7 +93,7 @@ from .signals import NamedSignals
 INFO_KEYS = CL.INFO_KEYS  # re-exported: the info layout is defined with its builder, closed_loop.fill_info
 
 __all__ = [
-    "PneumaticForceEnv", "make_config", "sample_plant", "sample_reference", "check_action",
+    "PneumaticForceEnv", "make_config", "sample_plant", "draw_plants", "sample_reference", "check_action",
     "resolve_reference", "reset_options", "ResetOptions", "INFO_KEYS",
 ]
 
@@ -132,6 +139,24 @@ def sample_plant(cfg: EnvConfig, rng: np.random.Generator, pinned: dict[str, Any
     if plant.initial_position > plant.stroke:
         plant = plant.replace(initial_position=plant.stroke / 2)
     return plant
+
+
+def draw_plants(config: str | EnvConfig | dict, n: int, seed: int) -> list[PlantParams]:
+    """``n`` plants drawn in order from the ``randomize`` block of ``config`` (the one plant set).
+
+    ``config``: a preset name, a YAML path, a config block or an :class:`EnvConfig`.  The
+    generator is ``numpy.random.default_rng(seed)`` and plant i is its i-th
+    :func:`sample_plant` draw, so the first k plants do not depend on ``n`` (the seeds'
+    roles: :mod:`pneumatic_env.seeds`).  Without a ``randomize`` block every plant is the
+    config's plant.  The plants must share one control period (a batch steps them together).
+    """
+    cfg = make_config(config)
+    rng = np.random.default_rng(seed)
+    plants = [sample_plant(cfg, rng) for _ in range(n)]
+    dts = {p.control_period for p in plants}
+    if len(dts) > 1:
+        raise ConfigError(f"the plants must share one control period, got {sorted(dts)} s")
+    return plants
 
 
 def sample_reference(spec: ReferenceSpec, rng: np.random.Generator) -> Reference:
@@ -264,6 +289,9 @@ def reset_options(options: dict[str, Any] | None, *, num_envs: int | None = None
     for ns in seeds:
         if ns is not None and (isinstance(ns, bool) or not isinstance(ns, int | np.integer)):
             raise ConfigError(f"reset options['noise_seed']={ns!r}: must be an int{each}")
+        if ns is not None and not 0 <= int(ns) < 2**63:
+            raise ConfigError(f"reset options['noise_seed']={ns!r}: must be an int in [0, 2**63){each} "
+                              "(numpy's generators take no negative seed)")
     return out
 
 
@@ -323,7 +351,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         ``options`` keys: any PlantParams field (pins it), ``"plant"`` (a PlantParams,
         replaces the draw), ``"reference"`` (a Reference or a dict of Reference fields),
         ``"noise_seed"`` (an int: sensor noise from ``numpy.random.default_rng(noise_seed)``,
-        the same stream as :func:`baselines.rollout.simulate` with that seed, so a policy
+        the same stream as :func:`pneumatic_env.rollout.simulate` with that seed, so a policy
         and the classical controllers can be compared on identical noise).
         """
         opts = reset_options(options)
@@ -369,7 +397,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._last_obs = self._obs.copy()
         return self._last_obs.copy(), info
 
-    # ---- hooks of the residual env (agents.residual) -----------------------------------
+    # ---- hooks of the residual env (pneumatic_env.residual) -----------------------------------
     def _residual_settings(self) -> dict[str, Any]:
         """Keyword arguments of :func:`closed_loop.loop_config` for the residual (none here)."""
         return {}
