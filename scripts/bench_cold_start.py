@@ -17,7 +17,7 @@ compiled and saved (``NUMBA_DEBUG_CACHE``'s "data saved" lines).  The table give
 ``--repeats`` and the spread; "compile" = cold minus warm.  The load average is printed: on a
 loaded machine quote the CPU figures.  Run:
 
-    PYTHONPATH=. python benchmarks/bench_cold_start.py --repeats 3
+    PYTHONPATH=. python scripts/bench_cold_start.py --repeats 3
 """
 
 from __future__ import annotations
@@ -35,7 +35,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("pneumatic_env", "baselines", "agents")
+sys.path.insert(0, str(ROOT))
+from pneumatic_env.numba_cache import PACKAGES  # noqa: E402  (the project's packages, one list)
+
 DATA = ("configs", "policies")
 COMMAND = ["benchmark", "--no-progress"]
 
