@@ -22,13 +22,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from .exceptions import ConfigError
 from .params import LOAD_MODES, PlantParams
 from .references import N_COMP_MAX, REF_KINDS
 from .resources import config_dir
 from .stability import check_stability
+from .textfile import read_yaml
 
 __all__ = [
     "EnvConfig", "ReferenceSpec", "load_config", "config_from_dict", "CONFIG_DIR", "preset_path",
@@ -39,6 +39,21 @@ __all__ = [
 CONFIG_DIR = config_dir()
 
 _Range = tuple[float, float]
+
+
+#: the longest agent period [s] (frame_skip x control period): an agent acting less than once a
+#: second cannot steer a force loop whose time constants are milliseconds, and the per-step
+#: buffers (the step log, the noise draws) grow with it (10^4 periods of 100 us: about 3 MB)
+MAX_AGENT_PERIOD_S = 1.0
+
+
+def check_agent_period(frame_skip: int, control_period: float, what: str = "env.frame_skip") -> None:
+    """Refuse ``frame_skip`` control periods longer than :data:`MAX_AGENT_PERIOD_S` (before any allocation)."""
+    if frame_skip * control_period > MAX_AGENT_PERIOD_S * (1 + 1e-9):
+        raise ConfigError(f"{what}={frame_skip}: an agent period of {frame_skip * control_period:.6g} s; at most "
+                          f"{MAX_AGENT_PERIOD_S:g} s ({int(round(MAX_AGENT_PERIOD_S / control_period))} control periods "
+                          f"of {control_period:g} s): an agent acting less often cannot steer a force loop whose "
+                          "time constants are milliseconds, and every step allocates buffers per control period")
 
 
 def _range(name: str, val: Any) -> _Range:
@@ -178,6 +193,7 @@ class EnvConfig:
                 raise ConfigError(f"env.{name}={v!r}: must be an integer")
         if self.frame_skip < 1:
             raise ConfigError(f"env.frame_skip={self.frame_skip}: must be >= 1")
+        check_agent_period(self.frame_skip, self.plant.control_period)
         if not 0 <= self.preview_steps <= 64:
             raise ConfigError(f"env.preview_steps={self.preview_steps}: must be in [0, 64]")
         jp = self.jump_preview
@@ -336,10 +352,7 @@ def preset_path(name_or_path: str | Path, directory: Path = CONFIG_DIR, what: st
 
 def read_block(path: Path, block: str = "default") -> Any:
     """The top-level ``block`` of the YAML file ``path`` (safe_load; errors name the file)."""
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    data = read_yaml(path, "preset")  # UTF-8, bounded (depth, alias bombs, huge integers): errors name the file
     if not isinstance(data, dict) or block not in data:
         raise ConfigError(f"{path}: needs a top-level {block!r} block")
     # a section dedented to the top level would be silently ignored: refuse it
