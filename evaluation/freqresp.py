@@ -301,18 +301,10 @@ def closed_loop_response(plant: PlantParams, loop: str, freqs: np.ndarray, ampli
                         np.full(len(freqs), float(amplitude)), np.array([r[3] for r in res]), lin, meta)
 
 
-#: lowest frequency measured [Hz]: below it the force loops answer with their static gain (their
-#: slowest closed-loop pole is above 1 Hz) and one period costs 1 / f of simulated time per segment
-F_MIN_HZ = 0.05
-#: most frequencies of one measurement
-MAX_FREQS = 1000
-#: most segments (the averages' count; 4 gives a coherence, 64 is far past any use)
-MAX_SEGMENTS = 64
-#: the largest log a measurement may allocate [bytes] (simulated periods x frequencies x columns x 8)
-MAX_LOG_BYTES = 2 * 1024**3
-#: the most simulated time of one command [s] (all loops and frequencies): the default run
-#: simulates 90 s per loop; 2000 s take a few minutes on one core
-MAX_SIMULATED_S = 2000.0
+#: bounds of one measurement, checked before any allocation: the lowest frequency [Hz] (below it the
+#: force loops answer with their static gain: their slowest closed-loop pole is above 1 Hz), the
+#: frequencies, segments, the log [bytes] and the simulated time of all loops [s] (default run: 90 s a loop)
+F_MIN_HZ, MAX_FREQS, MAX_SEGMENTS, MAX_LOG_BYTES, MAX_SIMULATED_S = 0.05, 1000, 64, 2 * 1024**3, 2000.0
 
 
 def _check_freqs(freqs: Any, plant: PlantParams, segments: int = 4, closed: bool = True,
@@ -331,17 +323,12 @@ def _check_freqs(freqs: Any, plant: PlantParams, segments: int = 4, closed: bool
     if not (isinstance(segments, int) and 2 <= segments <= MAX_SEGMENTS):
         raise ConfigError(f"segments={segments!r}: an integer in [2, {MAX_SEGMENTS}]")
     n = _durations(f, 2.0, segments, plant.control_period)[1]
-    sim_s = n * plant.control_period * f.size * n_loops
-    if sim_s > MAX_SIMULATED_S:
-        raise ConfigError(f"{f.size} frequencies from {np.min(f):g} Hz with {segments} segments and {n_loops} loop(s) "
-                          f"would take {sim_s:.0f} simulated seconds (limit {MAX_SIMULATED_S:g} s, a few minutes of "
-                          "compute): raise the lowest frequency, or use fewer frequencies, segments or loops")
-    cols = CL.N_LOG if closed else 3
-    need = float(n) * f.size * cols * 8
-    if need > MAX_LOG_BYTES:
-        raise ConfigError(f"{f.size} frequencies from {np.min(f):g} Hz with {segments} segments need {n} control "
-                          f"periods each, a log of {need / 1024**3:.1f} GiB (limit {MAX_LOG_BYTES / 1024**3:g} GiB): "
-                          "raise the lowest frequency, or use fewer frequencies or segments")
+    sim_s, need = n * plant.control_period * f.size * n_loops, float(n) * f.size * (CL.N_LOG if closed else 3) * 8
+    if sim_s > MAX_SIMULATED_S or need > MAX_LOG_BYTES:
+        raise ConfigError(f"{f.size} frequencies from {np.min(f):g} Hz, {segments} segments, {n_loops} loop(s): "
+                          f"{sim_s:.0f} simulated seconds and a {need / 2**30:.1f} GiB log (limits {MAX_SIMULATED_S:g} s, "
+                          f"a few minutes of compute, and {MAX_LOG_BYTES / 2**30:g} GiB): raise the lowest frequency, "
+                          "or use fewer frequencies, segments or loops")
     return f
 
 

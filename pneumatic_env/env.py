@@ -340,9 +340,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._infobuf = np.empty(CL.N_INFO)
         self._trace: deque[tuple[float, ...]] = deque(maxlen=2000)
         self._noise_rng: np.random.Generator = np.random.default_rng(0)
-        self._has_reset = False
-        self._diverged = False
-        self._has_reset = False  # step() before the first reset() is refused (no plant drawn yet)
+        self._diverged = self._has_reset = False  # step() before the first reset() is refused
         self._last_obs = self._obs.copy()  # the last observation returned (what a diverged step returns)
 
     # ------------------------------------------------------------------------------------
@@ -380,7 +378,6 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._pn[self._follow] = self._p[self._follow]  # env.nominal_follows: the model takes the plant's
         self._r[:] = self.reference.to_array()
         self._diverged = False
-        self._has_reset = True
         if noise_seed is not None:
             self._noise_rng = np.random.default_rng(int(noise_seed))
         else:

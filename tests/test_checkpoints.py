@@ -234,3 +234,19 @@ def test_fine_tuning_on_another_plant_preset_may_resume(run: Path, tmp_path: Pat
     summary = train(ft, tmp_path / "ft", resume=run / "checkpoints" / "rl_model_256_steps.zip",
                     progress_bar=False, verbose=0)
     assert summary["timesteps"] == 384 and summary["resumed_from"].endswith("rl_model_256_steps.zip")
+
+
+def test_resume_refuses_nan_optimizer_moments(run: Path, tmp_path: Path) -> None:
+    """The optimizer's Adam moments are checked too (a NaN there gives NaN weights at the first update)."""
+    import torch
+    from stable_baselines3.common.save_util import load_from_zip_file, save_to_zip_file
+
+    r = _copy(run, tmp_path / "r")
+    zp = r / "checkpoints" / "rl_model_256_steps.zip"
+    data, params, variables = load_from_zip_file(str(zp), load_data=True)
+    state = params["policy.optimizer"]["state"]
+    first = next(iter(state.values()))
+    first["exp_avg_sq"] = torch.full_like(first["exp_avg_sq"], float("nan"))
+    save_to_zip_file(str(zp), data=data, params=params, pytorch_variables=variables)
+    with pytest.raises(ConfigError, match=r"optimizer.*non-finite"):
+        train(_cfg(), tmp_path / "new", resume=zp, progress_bar=False, verbose=0)

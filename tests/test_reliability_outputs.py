@@ -113,6 +113,8 @@ def _mine(tmp_path: Path) -> Path:
     ["distill", "--no-progress", "--rounds", "0", "--episodes", "1", "--n-envs", "2", "--steps", "10"],
     ["sweep", "--no-progress", "--config", str(ROOT / "configs" / "sweep" / "tiny.yaml")],
     ["train", "--no-progress", "--config", str(TINY), "--seeds", "0"],
+    ["train", "--no-progress", "--config", str(TINY)],
+    ["synthesize"],
 ])
 def test_every_command_refuses_a_non_empty_folder_before_computing(argv: list[str], tmp_path: Path,
                                                                    capsys: pytest.CaptureFixture[str]) -> None:
