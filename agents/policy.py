@@ -38,6 +38,9 @@ MLP fitted to a privileged teacher's gain-space action (DAgger).
 
 :func:`agents.export.export_sb3` writes this format from a stable-baselines3 PPO or SAC model (and its
 ``VecNormalize``); :func:`load_policy` reads it back and checks it.
+
+size: about 510 lines, not split: the file format, the loader's checks of a file that may come
+from someone else (one trust boundary, read in one place) and the numpy forward pass they guard.
 """
 
 from __future__ import annotations
@@ -239,12 +242,10 @@ class LoadedPolicy:
         for arr in (self.feature_matrix, self.obs_mean, self.obs_var, *(a for lb in self.layers for a in lb), *extra):
             if np.iscomplexobj(arr) or not np.all(np.isfinite(arr)):
                 raise PolicyLoadError("the policy holds non-finite or complex numbers (weights, statistics or log_std)")
-        for name in ("clip_obs", "epsilon"):  # the normalisation divides by sqrt(var + epsilon), then clips
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise PolicyLoadError(f"{name}={v!r}: must be a finite number > 0 (else the policy returns NaN or 0)")
-        if np.any(self.obs_var < 0):
-            raise PolicyLoadError("a negative observation variance (the policy would return NaN)")
+        c, e = self.clip_obs, self.epsilon  # the normalisation divides by sqrt(var + epsilon), then clips
+        if not (math.isfinite(c) and c > 0 and math.isfinite(e) and e >= 0 and np.all(self.obs_var + e > 0)):
+            raise PolicyLoadError(f"clip_obs={c!r} (> 0), epsilon={e!r} (>= 0, obs_var + epsilon > 0): the policy "
+                                  "would return NaN or a constant")
         self.n_obs = n
         self._scale = 1.0 / np.sqrt(self.obs_var + self.epsilon)
         self._act = _ACTIVATIONS[self.activation]
@@ -490,14 +491,17 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         if isinstance(exc, PolicyLoadError):
             raise
         raise PolicyLoadError(f"{path}: malformed policy: {exc}") from exc
-    cfg = pol.env_kwargs.get("config")
-    if isinstance(cfg, str):  # a file's content picks a preset: a shipped name only, never a path
-        try:
-            check_name(cfg, "env_kwargs.config")
-        except ConfigError as exc:
-            raise PolicyLoadError(f"{jpath}: {exc} (a policy names a shipped preset or carries its config block)") from exc
+    if isinstance(pol.env_kwargs.get("config"), str):  # a file picks a preset: a shipped name, never a path
+        _named(pol.env_kwargs["config"], jpath)
     _check_env_fit(pol, path)
     return pol
+
+
+def _named(name: str, jpath: Path) -> None:
+    try:
+        check_name(name, "env_kwargs.config")
+    except ConfigError as exc:
+        raise PolicyLoadError(f"{jpath}: {exc} (a policy names a shipped preset or carries its config block)") from exc
 
 
 def _check_env_fit(pol: LoadedPolicy, path: str | Path) -> None:
