@@ -157,6 +157,9 @@ INFO_DOC: dict[str, tuple[str, str, str]] = {
     "watchdog_trips": ("-", "stale-command watchdog trips", "hardware"),
     "fault": ("str", "'' or the reason of a latched fault / termination", "hardware"),
     "valve_volts": ("V", "last valve set point (5 V centred)", "hardware"),
+    "fallbacks": ("-", "agent steps in the episode run on the base controller alone (the residual fell back)",
+                  "hardware"),
+    "fallback": ("str", "'' or why this step's residual fell back to the base controller", "hardware"),
     "constraint_violated": ("bool", "a configured constraint was violated at the last sample", "with constraints"),
     "constraint_violations": ("tuple", "names of the violated constraints (pressure_max, pressure_min, "
                               "stop_margin, force_error_max)", "with constraints"),

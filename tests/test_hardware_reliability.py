@@ -27,7 +27,7 @@ from test_hardware import (
     fake_nidaqmx,
 )
 
-from pneumatic_env.exceptions import ConfigError, HardwareError, SafetyFault
+from pneumatic_env.exceptions import ActionError, ConfigError, HardwareError, SafetyFault
 from pneumatic_env.hardware.config import make_hardware_config
 from pneumatic_env.hardware.env import PneumaticForceHardwareEnv
 
@@ -345,3 +345,71 @@ def test_the_strict_dry_run_ends_on_overruns_as_the_rig_would(monkeypatch: pytes
     _overrunning(monkeypatch)
     assert _cli_run("--strict-timing", "--seconds", "0.4") == 1
     assert "loop overruns (> max_overruns = 200)" in capsys.readouterr().out
+
+
+# ---- a residual that falls back to its base controller on the rig -------------------------------
+def _residual_rig() -> PneumaticForceHardwareEnv:
+    return PneumaticForceHardwareEnv("emulated", base="design1", residual_scale=0.2,
+                                     emulator={"mode": "lockstep"},
+                                     safety={"watchdog_timeout": 1.0, "max_overruns": 10**6})
+
+
+def _hog(seconds: float) -> None:
+    """A CPU hog inside the inference: busy for ``seconds`` of wall time."""
+    t_end = time.perf_counter() + seconds
+    while time.perf_counter() < t_end:
+        pass
+
+
+@pytest.mark.parametrize(("policy", "kind"), [
+    (lambda obs: np.array([np.nan]), "non-finite"),
+    (lambda obs: np.array([np.inf]), "non-finite"),
+    (lambda obs: None, "flagged"),
+    (lambda obs: (np.array([0.9]), "out of distribution"), "flagged"),
+    (lambda obs: (_hog(0.004), np.array([0.9]))[1], "late"),      # 4 ms of CPU for a 1 ms period
+    (lambda obs: (time.sleep(0.004), np.array([0.9]))[1], "late"),  # an injected delay
+])
+def test_a_bad_residual_falls_back_to_the_base_controller(policy: object, kind: str) -> None:
+    from pneumatic_env.hardware.fallback import RigPolicy
+
+    env = _residual_rig()
+    try:
+        runner = RigPolicy(policy, env)
+        obs, _ = env.reset(seed=0, options={"reference": {"kind": "sine", "amplitude": 90.0, "frequency": 1.0}})
+        with pytest.warns(RuntimeWarning, match=f"fell back to the base controller \\({kind}"):
+            for _ in range(3):
+                obs, _, term, _, info = runner.step(obs)
+        assert not term and info["fault"] == ""
+        assert info["fallbacks"] == 3 and info["fallback"].startswith(kind + ":")
+        assert info["u_residual"] == 0.0 and info["u_applied"] == info["u_base"] != 0.0  # base, not neutral
+        assert info["valve_volts"] != NEUTRAL
+        env.reset(seed=0)
+        assert env.unwrapped.loop.info(False)["fallbacks"] == 0  # counted per episode
+    finally:
+        env.close()
+
+
+def test_a_good_residual_does_not_fall_back() -> None:
+    from pneumatic_env.hardware.fallback import RigPolicy
+
+    env = _residual_rig()
+    try:
+        runner = RigPolicy(lambda obs: np.array([0.5]), env, deadline=10.0)
+        obs, _ = env.reset(seed=0)
+        for _ in range(3):
+            obs, _, _, _, info = runner.step(obs)
+        assert info["fallbacks"] == 0 and info["fallback"] == "" and info["u_residual"] != 0.0
+    finally:
+        env.close()
+
+
+def test_without_a_base_controller_a_fallback_is_neutral_and_an_error() -> None:
+    env, drv = fake_env()
+    try:
+        env.reset(seed=0)
+        env.step(A)
+        with pytest.raises(ActionError, match="no base controller to fall back to"):
+            env.step(None)
+        assert drv.writes[-1] == NEUTRAL
+    finally:
+        env.close()

@@ -79,6 +79,7 @@ from ..signals import NamedSignals
 from . import make_driver
 from .config import HardwareConfig, make_hardware_config
 from .driver import RigDriver
+from .fallback import Fallback
 from .loop import HARDWARE_INFO_EXTRAS, HardwareLoop, check_action
 
 __all__ = ["PneumaticForceHardwareEnv", "HARDWARE_INFO_KEYS"]
@@ -122,6 +123,7 @@ class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
         self._inv_n, self._rw, self._pen = CL.reward_weights(cfg)
         self._trace: deque[tuple[float, ...]] = deque(maxlen=2000)
         self._needs_reset = True
+        self._fallback_kinds = set()
         try:
             self.loop.open()
         except BaseException:
@@ -140,6 +142,7 @@ class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
             noise_seed = int(self.np_random.integers(2**31))
         self.loop.reset(self.reference.to_array(), int(noise_seed))
         self._prev_action = 0.0
+        self._fallback_kinds: set[str] = set()
         self._needs_reset = False
         CL.fill_obs(self.loop.s, self.loop.p, self.loop.r, self._cfg, 0.0, self._obs)
         self._trace.clear()
@@ -149,15 +152,56 @@ class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
         return self._obs.copy(), info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Hold ``action`` for ``frame_skip`` control periods of the rig."""
+        """Hold ``action`` for ``frame_skip`` control periods of the rig.
+
+        ``None`` or a :class:`~pneumatic_env.hardware.fallback.Fallback` (its reason): this step
+        runs on the base controller alone (:meth:`fall_back`).
+        """
         if self._needs_reset:
             self.loop.latch.raise_if_tripped("step()")
             raise gym.error.ResetNeeded("call reset() before step() (and after rearm() or termination)")
+        if isinstance(action, Fallback):  # pneumatic_env.hardware.fallback: a step on the base controller
+            return self.fall_back(str(action))
+        if action is None:  # the policy runtime has no action it trusts (e.g. an out-of-distribution gate)
+            return self.fall_back("flagged: the policy gave no action")
         try:
             a, clipped = check_action(action)
         except ActionError:
             self.loop.neutral()
             raise
+        self.loop.fallback = ""
+        return self._run(a, clipped)
+
+    def fall_back(self, reason: str) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Run this agent step on the base controller alone (zero residual), counted and said.
+
+        The hook for a residual policy that cannot be trusted this step: its output was
+        non-finite, it arrived after its period, or its runtime flagged the observation (out of
+        distribution); ``step(None)`` does the same.  The base controller keeps the loop closed
+        (the valve is *not* sent to neutral). ``info["fallback"]`` is ``reason``,
+        ``info["fallbacks"]`` counts the episode's fallbacks; the first of each kind in an
+        episode is also a ``RuntimeWarning``. Without a base controller there is nothing to
+        fall back to: :class:`ActionError` after writing neutral.
+        """
+        if self.loop.controller is None:
+            self.loop.neutral()
+            raise ActionError(f"residual fallback ({reason}): this env has no base controller to fall back "
+                              "to (base=None); valve driven to neutral")
+        if self._needs_reset:
+            self.loop.latch.raise_if_tripped("step()")
+            raise gym.error.ResetNeeded("call reset() before step() (and after rearm() or termination)")
+        kind = reason.split(":", 1)[0]
+        if kind not in self._fallback_kinds:
+            self._fallback_kinds.add(kind)
+            import warnings
+
+            warnings.warn(f"PneumaticForceHardware-v0: the residual fell back to the base controller ({reason}); "
+                          "info['fallbacks'] counts them", RuntimeWarning, stacklevel=2)
+        self.loop.fallbacks += 1
+        self.loop.fallback = str(reason)
+        return self._run(0.0, False)
+
+    def _run(self, a: float, clipped: bool) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         sse, terminated = self.loop.run(a, self.config.frame_skip)
         da = a - self._prev_action
         reward = CL.step_reward(sse, self._inv_n, self._rw, self._pen, da)

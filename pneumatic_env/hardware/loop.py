@@ -54,7 +54,7 @@ __all__ = ["HardwareLoop", "check_action", "ingest_sample", "HARDWARE_INFO_EXTRA
 
 #: ``info`` keys the hardware env adds to :data:`pneumatic_env.env.INFO_KEYS`.
 HARDWARE_INFO_EXTRAS: tuple[str, ...] = (
-    "period_achieved", "jitter", "overruns", "watchdog_trips", "fault", "valve_volts",
+    "period_achieved", "jitter", "overruns", "watchdog_trips", "fault", "valve_volts", "fallbacks", "fallback",
 )
 _TWO_PI = 2.0 * math.pi
 
@@ -143,6 +143,8 @@ class HardwareLoop:
         self.valve_volts = self.valve.v_neutral
         self.overruns = 0
         self.watchdog_trips = 0
+        self.fallbacks = 0  # agent steps of the episode whose residual fell back to the base controller
+        self.fallback = ""  # why this step's did ('' if it did not)
         self.period_achieved = math.nan
         self.jitter = math.nan
         self.terminated_reason = ""
@@ -280,6 +282,8 @@ class HardwareLoop:
             self._ingest(sample, True)
             self.s[K.S_UCMD] = self.valve.spool(self.valve_volts)
             self.overruns = 0
+            self.fallbacks = 0
+            self.fallback = ""
             self.period_achieved = math.nan
             self.jitter = math.nan
             self.terminated_reason = ""
@@ -386,7 +390,8 @@ class HardwareLoop:
         # valve order: the simulation's "the command when valve_order is 0" does not apply
         info["spool"] = self.s[K.S_SP]
         info.update(period_achieved=self.period_achieved, jitter=self.jitter, overruns=self.overruns,
-                    watchdog_trips=self.watchdog_trips, fault=self.fault, valve_volts=self.valve_volts)
+                    watchdog_trips=self.watchdog_trips, fault=self.fault, valve_volts=self.valve_volts,
+                    fallbacks=self.fallbacks, fallback=self.fallback)
         return info
 
 
