@@ -63,7 +63,9 @@ from scipy import stats
 from tqdm.auto import tqdm
 
 from pneumatic_env.engines import (
+    TASK_RETRIES,
     check_engine,
+    gather,
     pack_folder,
     ray_session,
     unpack_folder,
@@ -220,34 +222,29 @@ def run_trainings(jobs: Sequence[tuple[Any, Any, Path]], engine: str = "local", 
         raise ConfigError(f"engine {engine!r}: must be local or ray")
     if not todo:
         return out
-    with ray_session(address) as ray:
-        remote = ray.remote(_train_task).options(num_cpus=cpus_per_task, max_retries=0)
+    with ray_session(address, cpus_per_task=cpus_per_task) as ray:
+        # a killed worker is re-run TASK_RETRIES times (a training is deterministic from its seed)
+        remote = ray.remote(_train_task).options(num_cpus=cpus_per_task, max_retries=TASK_RETRIES)
         refs = {remote.remote(cfg, cpus_per_task): (key, cfg, dest) for key, cfg, dest in todo}
         bar = tqdm(total=sum(int(c.total_timesteps) for _, c, _ in todo), unit="step", unit_scale=True,
                    desc=f"ray: {len(todo)} trainings", disable=not progress, leave=False)
-        pending = list(refs)
-        try:
-            with bar:
-                while pending:
-                    done, pending = ray.wait(pending, num_returns=1)
-                    for ref in done:
-                        key, cfg, dest = refs[ref]
-                        got = ray.get(ref)
-                        tmp = dest.with_name(dest.name + ".tmp")
-                        if tmp.exists():
-                            shutil.rmtree(tmp)
-                        unpack_folder(got["folder"], tmp)
-                        summary = dict(got["summary"])
-                        summary.update(output_dir=str(dest), worker={"host": got["host"], "pid": got["pid"]},
-                                       task_wall_s=got["task_wall_s"])
-                        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
-                        tmp.rename(dest)
-                        landed(key, dest, summary)
-                        bar.update(int(cfg.total_timesteps))
-        except BaseException:
-            for ref in pending:
-                ray.cancel(ref, force=True)
-            raise
+
+        def land_task(ref: Any, got: dict[str, Any]) -> None:  # each finished training lands at once
+            key, cfg, dest = refs[ref]
+            tmp = dest.with_name(dest.name + ".tmp")
+            if tmp.exists():
+                shutil.rmtree(tmp)
+            unpack_folder(got["folder"], tmp)
+            summary = dict(got["summary"])
+            summary.update(output_dir=str(dest), worker={"host": got["host"], "pid": got["pid"]},
+                           task_wall_s=got["task_wall_s"])
+            (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+            tmp.rename(dest)
+            landed(key, dest, summary)
+            bar.update(int(cfg.total_timesteps))
+
+        with bar:
+            gather(ray, {ref: f"training {key} -> {dest}" for ref, (key, _, dest) in refs.items()}, land_task)
     return out
 
 

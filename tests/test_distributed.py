@@ -260,3 +260,64 @@ def test_policy_travels_as_bytes_not_as_a_path(tmp_path: Path) -> None:
     with pytest.raises(PolicyLoadError, match="missing"):
         D.policy_bytes(tmp_path / "nothing")
 
+
+
+@pytest.mark.parametrize("linked", ["policy.npz", "policy.json"])
+def test_a_policy_folder_with_a_symlinked_file_travels_as_locally(tmp_path: Path, linked: str) -> None:
+    """A symlinked file is shipped as its content (the link's target is a path of this machine)."""
+    import shutil
+
+    import numpy as np
+
+    from agents.policy import load_policy
+    from evaluation.benchmark import distributed as D
+    from pneumatic_env.engines import pack_folder, unpack_folder
+
+    store, src = tmp_path / "store", tmp_path / "pol"
+    shutil.copytree(ROOT / "policies" / "residual_ppo", store)
+    src.mkdir()
+    for name in ("policy.json", "policy.npz"):
+        if name == linked:
+            (src / name).symlink_to(store / name)
+        else:
+            shutil.copy2(store / name, src / name)
+    local = load_policy(src)
+    obs = np.random.default_rng(1).standard_normal((3, local.n_obs))
+    data = D.policy_bytes(src)
+    D._WORKER_POLICIES.clear()
+    assert np.array_equal(D._policy_from_bytes(data).predict(obs), local.predict(obs))
+    out = unpack_folder(pack_folder(src), tmp_path / "unpacked")  # run folders travel the same way
+    assert not (out / linked).is_symlink() and np.array_equal(load_policy(out).predict(obs), local.predict(obs))
+    (src / "dangling").symlink_to(tmp_path / "gone")
+    with pytest.raises(ConfigError, match="broken symbolic link"):
+        pack_folder(src)
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "inf", "1e9", "x"])
+def test_cpus_per_task_must_be_a_sensible_number(value: str, capsys: pytest.CaptureFixture[str]) -> None:
+    import argparse
+
+    from pneumatic_env.engines import add_engine_arguments
+
+    p = argparse.ArgumentParser()
+    add_engine_arguments(p, "seed")
+    with pytest.raises(SystemExit):
+        p.parse_args(["--cpus-per-task", value])
+    assert "--cpus-per-task" in capsys.readouterr().err
+
+
+def test_an_unreachable_address_fails_within_the_bound() -> None:
+    import socket
+    import time
+
+    from pneumatic_env.engines import EngineError, probe_address
+
+    with socket.socket() as s:  # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    t0 = time.perf_counter()
+    with pytest.raises(EngineError, match=f"127.0.0.1:{port}' is unreachable"):
+        probe_address(f"127.0.0.1:{port}", timeout=2.0)
+    assert time.perf_counter() - t0 < 10.0
+    with pytest.raises(EngineError, match="expected auto, HOST:PORT"):
+        probe_address("nonsense")

@@ -153,3 +153,45 @@ def test_sweep_on_ray_scores_like_the_local_engine(ray_cluster: object, tmp_path
     assert len(lines) == 2
     again = run_sweep(spec, tmp_path / "ray", engine="ray", progress=False, total_timesteps=128)
     assert again == on_ray and (tmp_path / "ray" / "trials.jsonl").read_text().splitlines() == lines
+
+
+# ---- failures: a lost worker, a task too big for the cluster -------------------------------------
+def test_a_killed_worker_is_named_and_the_finished_seeds_are_kept(ray_cluster: object, tmp_path: Path,
+                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    """Seed 1's worker dies at every attempt (retried once): a clear error naming it; seed 0 lands."""
+    import agents.seeds as S
+    from agents.train import load_train_config
+    from pneumatic_env.engines import EngineError
+
+    def fake_train_task(cfg: object, num_cpus: float) -> dict:  # nested: shipped to the worker by value
+        import io
+        import os
+        import socket
+        import tarfile
+
+        if cfg.seed == 1:  # type: ignore[attr-defined]
+            os._exit(1)  # the worker process dies (as under the OOM killer or a kill -9)
+        buf = io.BytesIO()
+        with tarfile.open(fileobj=buf, mode="w") as tar:
+            ti = tarfile.TarInfo("eval.csv")
+            ti.size = 2
+            tar.addfile(ti, io.BytesIO(b"ok"))
+        return {"summary": {"seed": cfg.seed}, "folder": buf.getvalue(),  # type: ignore[attr-defined]
+                "host": socket.gethostname(), "pid": os.getpid(), "task_wall_s": 0.0}
+
+    monkeypatch.setattr(S, "_train_task", fake_train_task)
+    cfg = load_train_config(TINY)
+    jobs = [(s, dataclasses.replace(cfg, seed=s), tmp_path / f"seed_{s}") for s in (0, 1)]
+    with pytest.raises(EngineError, match=r"1 of 2 task\(s\) lost.*training 1 -> .*seed_1 \(WorkerCrashedError"):
+        S.run_trainings(jobs, engine="ray", progress=False)
+    assert json.loads((tmp_path / "seed_0" / "summary.json").read_text())["seed"] == 0  # kept
+    assert not (tmp_path / "seed_1" / "summary.json").exists()
+
+
+def test_cpus_per_task_larger_than_any_node_is_refused_before_any_task(ray_cluster: object, tmp_path: Path) -> None:
+    from pneumatic_env.engines import EngineError
+
+    plan = _plan(tmp_path)
+    plants = B.draw_plants(plan.config, plan.n_plants, plan.seed)
+    with pytest.raises(EngineError, match=r"--cpus-per-task 64: the largest node of the Ray cluster has 2 CPU"):
+        run_suite_ray(plan, plants, B.noise_seeds(plan.seed, plan.n_plants), [], cpus_per_task=64.0)

@@ -52,7 +52,7 @@ from evaluation.benchmark.run import (
 )
 from evaluation.benchmark.suite import POLICY_ID
 from pneumatic_env.controllers.nominal import policy_on_nominal
-from pneumatic_env.engines import ray_session, unpack_folder, worker_threads
+from pneumatic_env.engines import TASK_RETRIES, gather, ray_session, unpack_folder, worker_threads
 from pneumatic_env.exceptions import PolicyLoadError
 
 __all__ = ["plant_chunks", "policy_bytes", "run_suite_ray", "default_chunk_plants"]
@@ -77,7 +77,7 @@ def policy_bytes(path: str | Path) -> bytes:
     jpath, npath = (p / "policy.json", p / "policy.npz") if p.is_dir() else (p.with_suffix(".json"),
                                                                              p.with_suffix(".npz"))
     buf = io.BytesIO()
-    with tarfile.open(fileobj=buf, mode="w") as tar:
+    with tarfile.open(fileobj=buf, mode="w", dereference=True) as tar:  # a symlinked file: its content
         for f in (jpath, npath):
             if not f.is_file():
                 raise PolicyLoadError(f"--policy {str(path)!r}: missing {f.name}")
@@ -133,20 +133,15 @@ def _policy_task(data: bytes, nominal: Any, jobs: list[tuple[int, int]], scenari
 
 
 # ---- driver side ---------------------------------------------------------------------------
-def _gather(ray: Any, refs: list[Any], bar: Any, sizes: dict[Any, int]) -> dict[Any, Any]:
-    """Wait for every task, advancing ``bar`` by each task's rollouts as it finishes."""
+def _gather(ray: Any, refs: list[Any], bar: Any, sizes: dict[Any, int], labels: dict[Any, str]) -> dict[Any, Any]:
+    """Wait for every task (:func:`pneumatic_env.engines.gather`), advancing ``bar`` as each finishes."""
     out: dict[Any, Any] = {}
-    pending = list(refs)
-    try:
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            for ref in done:
-                out[ref] = ray.get(ref)
-                bar.update(sizes[ref])
-    except BaseException:
-        for ref in pending:  # Ctrl-C or a failed task: stop the rest, lose nothing computed here
-            ray.cancel(ref, force=True)
-        raise
+
+    def done(ref: Any, value: Any) -> None:
+        out[ref] = value
+        bar.update(sizes[ref])
+
+    gather(ray, {r: labels[r] for r in refs}, done)
     return out
 
 
@@ -162,12 +157,12 @@ def run_suite_ray(plan: Any, plants: Sequence[Any], seeds: Sequence[int], traced
     scen = list(plan.scenarios)
     ns, npl = len(scen), len(plants)
     info: dict[str, Any] = {"name": "ray", "address": address, "cpus_per_task": cpus_per_task}
-    with ray_session(address) as ray:
+    with ray_session(address, cpus_per_task=cpus_per_task) as ray:
         cluster_cpus = float(ray.cluster_resources().get("CPU", 1.0))
         chunk = chunk_plants or default_chunk_plants(npl, cluster_cpus, cpus_per_task)
         info.update({"cluster_cpus": cluster_cpus, "chunk_plants": chunk})
-        remote_c = ray.remote(_classical_task).options(num_cpus=cpus_per_task, max_retries=0)
-        remote_p = ray.remote(_policy_task).options(num_cpus=cpus_per_task, max_retries=0)
+        remote_c = ray.remote(_classical_task).options(num_cpus=cpus_per_task, max_retries=TASK_RETRIES)
+        remote_p = ray.remote(_policy_task).options(num_cpus=cpus_per_task, max_retries=TASK_RETRIES)
         refs, sizes, kinds = [], {}, {}
         nominal = plan.nominal  # pneumatic_env.controllers.nominal.NominalModel of the preset (set by benchmark.run)
         if ids:
@@ -191,7 +186,8 @@ def run_suite_ray(plan: Any, plants: Sequence[Any], seeds: Sequence[int], traced
                 kinds[ref] = ("policy", j0, j0 + len(part))
         bar = progress_bar(sum(sizes.values()), f"ray: {len(refs)} tasks", plan.progress, "rollout")
         with bar:
-            got = _gather(ray, refs, bar, sizes)
+            labels = {r: f"{kinds[r][0]} rows {kinds[r][1]}..{kinds[r][2] - 1}" for r in refs}
+            got = _gather(ray, refs, bar, sizes, labels)
     info["tasks"] = len(refs)
     info["workers"] = sorted({(g["diag"]["host"], g["diag"]["pid"]) for g in got.values()})
     info["diagnostics"] = [got[r]["diag"] | {"kind": kinds[r][0], "range": list(kinds[r][1:])} for r in refs]
