@@ -336,3 +336,25 @@ def test_docs_have_no_leftovers() -> None:
         for bad in ("MODEL" + ".md", ".." + "/shared", "/wo" + "rk/", "/ro" + "ot/", "until the lead",
                     "the issue"):
             assert bad not in text, f"{f.name}: {bad!r}"
+
+
+# ---- figures ------------------------------------------------------------------------------
+def test_every_controller_of_a_figure_gets_its_own_colour() -> None:
+    """design1_tuned used to fall on matplotlib's cycle, whose first colour is Design 1's."""
+    from evaluation.benchmark.figures import controller_colors
+
+    ids = ["design1", "design1_tuned", "design1_adaptive", "design1_preview", "design2", "policy", "none"]
+    cols = controller_colors(ids)
+    assert len(set(cols.values())) == len(ids)
+    assert cols["design1"] == "C0" and cols["policy"] == "C2"  # the fixed ones stay where they were
+
+
+def test_the_valve_panel_mean_keeps_the_length_and_the_average() -> None:
+    from evaluation.benchmark.figures import _moving_mean
+
+    t = np.arange(1000) * 1e-4
+    log = np.column_stack([t, np.zeros_like(t)])
+    x = np.sin(2 * np.pi * t) + np.where(np.arange(1000) % 2, 0.5, -0.5)  # a sine under a +-0.5 chatter
+    m = _moving_mean(x, 5e-3, log)
+    assert m.shape == x.shape
+    assert np.max(np.abs(m[50:-50] - np.sin(2 * np.pi * t[50:-50]))) < 0.02  # the chatter averaged out

@@ -41,11 +41,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"comma list from {', '.join(CONTROLLER_IDS)} ('none' = valve centred, a "
                              "sanity row; design1_tuned = Design 1 with the preset's tuned gains, "
                              "configs/tuned/; design1_adaptive = design1_tuned with its beta_n corrected online, "
-                             "docs/controllers.md); default design1,design2, with --policy also design1_tuned "
-                             "if the preset has tuned gains")
+                             "docs/controllers.md); default design1,design2; with --policy also design1_tuned and "
+                             "design1_adaptive when the preset has their tuned gains (configs/tuned/)")
     parser.add_argument("--policy", default=None, metavar="PATH",
                         help="a saved learned policy folder (agents.policy.load_policy) or the name of "
-                             "a shipped one (residual_ppo), row id 'policy'")
+                             "a shipped one (residual_anticipate, the one shipped as the best), row id 'policy'")
     parser.add_argument("--scenarios", default="paper",
                         help=f"comma list of groups ({', '.join(SCENARIO_GROUPS)}) or scenario ids "
                              "(e.g. sine_90N_2Hz, triangle_90N_1Hz); default paper")

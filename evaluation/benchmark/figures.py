@@ -21,7 +21,35 @@ from pneumatic_env.plotting import VOLTS_PER_METRE
 __all__ = ["write_figures"]
 
 _COLORS = {"design1": "C0", "design2": "C3", "policy": "C2", "none": "C7"}
+_SPARE = ("C1", "C4", "C5", "C6", "C8", "C9", "tab:olive", "tab:cyan", "k")
+
+
+def controller_colors(controllers: list[str]) -> dict[str, str]:
+    """One distinct colour per controller: the fixed ones of ``_COLORS``, then the spare ones in order.
+
+    (matplotlib's own colour cycle would start again at C0, Design 1's colour, for the first
+    controller without a fixed one, e.g. design1_tuned.)
+    """
+    out = {c: _COLORS[c] for c in controllers if c in _COLORS}
+    spare = [col for col in _SPARE if col not in out.values()]
+    for c in controllers:
+        if c not in out:
+            out[c] = spare.pop(0) if spare else "0.4"
+    return out
 _PLOT_STEP = 4  # plot traces at 400 us (the logs are at 100 us)
+_VALVE_MEAN_S = 5e-3  # [s] moving mean of the valve command in panel (c)
+
+
+def _moving_mean(x: np.ndarray, seconds: float, log: np.ndarray) -> np.ndarray:
+    """Centred moving mean of ``x`` over ``seconds`` (the log's sample time from its column 0)."""
+    dt = float(log[1, 0] - log[0, 0]) if len(log) > 1 else seconds
+    n = max(1, int(round(seconds / dt)))
+    if n == 1 or len(x) < n:
+        return x
+    c = np.cumsum(np.concatenate(([0.0], x)))
+    m = (c[n:] - c[:-n]) / n  # len(x) - n + 1 means, then padded at both ends with the edge values
+    lo = (n - 1) // 2
+    return np.concatenate((np.full(lo, m[0]), m, np.full(len(x) - len(m) - lo, m[-1])))
 
 
 def write_figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, Any]]) -> list[tuple[str, str]]:
@@ -37,6 +65,7 @@ def write_figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, An
     out: list[tuple[str, str]] = []
     umax = plan.config.plant.spool_max
     vpm = VOLTS_PER_METRE(umax)
+    colors = controller_colors(list(res.controllers))
 
     def save(fig: Figure, name: str, title: str) -> None:
         FigureCanvasAgg(fig)
@@ -57,31 +86,40 @@ def write_figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, An
         ax[0].plot(ref[:, 0], ref[:, 2], "k--", lw=1.0, label="reference F_d", zorder=5)
         # Design 1 drawn last and on top, a learned residual (close to it) dashed underneath,
         # so that neither hides the other
+        # the valve commands chatter with the sensor noise (+-0.5 V) and would hide each other:
+        # panel (c) shows their 5 ms moving mean, each drawn thinner than the one below it
         order = sorted(traces, key=lambda ct: ct[0] == "design1")
+        n_tr = len(order)
         for z, (c, full) in enumerate(order):
-            col = _COLORS.get(c, None)
+            col = colors[c]
             ls = "--" if c == POLICY_ID else "-"
             log = full[::_PLOT_STEP]
             t = log[:, 0]
             kw = {"color": col, "ls": ls, "zorder": 2 + z}
+            under = (n_tr - 1 - z) / max(n_tr - 1, 1)  # 1 for the bottom trace, 0 for the top one
             ax[0].plot(t, log[:, 1], lw=0.8, label=f"F ({c})", **kw)
             ax[1].plot(t, log[:, 1] - log[:, 2], lw=0.7, label=c, **kw)
-            ax[2].plot(t, 5.0 + log[:, 3] * vpm, lw=0.6, alpha=0.8, label=c, **kw)
+            u_mean = _moving_mean(full[:, 3], _VALVE_MEAN_S, full)[::_PLOT_STEP]
+            ax[2].plot(t, 5.0 + u_mean * vpm, lw=0.8 + 1.8 * under, alpha=0.6 + 0.4 * (1 - under),
+                       label=c, **{**kw, "ls": "-"})
             ax[3].plot(t, log[:, 6] * 1e3, lw=0.8, label=c, **kw)
             ax[4].plot(t, log[:, 4] / 1e3, lw=0.8, label=c, **kw)
             ax[5].plot(t, log[:, 5] / 1e3, lw=0.8, label=c, **kw)
-        labels = ("force [N]", "force error F - F_d [N]", "valve command [V]", "piston position x [mm]",
+        labels = ("force [N]", "force error F - F_d [N]", "valve command [V], 5 ms mean", "piston position x [mm]",
                   "left pressure P_l [kPa]", "right pressure P_r [kPa]")
         for a, lab, yl in zip(ax, "abcdef", labels, strict=True):
             a.set_ylabel(yl)
             a.set_title(f"({lab})", loc="left", fontsize=9)
             a.axvspan(plan.window_start, plan.duration, color="0.93", zorder=-1)
             a.grid(alpha=0.3)
-        ax[2].set_ylim(-0.2, 10.2)
+        lo_v = min(float(np.min(ln.get_ydata())) for ln in ax[2].get_lines())
+        hi_v = max(float(np.max(ln.get_ydata())) for ln in ax[2].get_lines())
+        ax[2].set_ylim(max(-0.2, lo_v - 0.5), min(10.2, hi_v + 0.5))  # zoomed on the commands, inside 0..10 V
         for a in ax[4:]:
             a.set_xlabel("time [s]")
         ax[0].legend(fontsize=7, loc="upper right")
         ax[1].legend(fontsize=7, loc="upper right")
+        ax[2].legend(fontsize=7, loc="upper right")
         title = (f"Fig. {sc.figure}: {sc.describe()} (plant 0, seed {plan.seed}; grey = metric window)")
         fig.suptitle(title, fontsize=10)
         save(fig, f"fig{sc.figure}_{sc.id}.png", title)
@@ -99,7 +137,7 @@ def write_figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, An
         for j, c in enumerate(res.controllers):
             rr = [by[(s.id, c)] for s in res.scenarios]
             pos = x - 0.3 + w * (j + 0.5)
-            col = _COLORS.get(c)
+            col = colors[c]
             if plan.n_plants > 1:  # +-1 std over the plants (kept > 0 on the log axis), worst plant
                 lo = [r[f"{stat}_mean"] - min(r[f"{stat}_std"], 0.9 * r[f"{stat}_mean"]) for r in rr]
                 hi = [r[f"{stat}_mean"] + r[f"{stat}_std"] for r in rr]
@@ -134,7 +172,7 @@ def write_figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, An
                 for c in res.controllers:
                     pts = sorted((r[key], r) for r in rows if r["controller"] == c and table in r["tables"])
                     xs = [p for p, _ in pts]
-                    col = _COLORS.get(c)
+                    col = colors[c]
                     a.plot(xs, [r[f"{stat}_mean"] for _, r in pts], "o-", color=col, label=f"{c} (sim)")
                     if plan.n_plants > 1:
                         a.plot(xs, [r[f"{stat}_worst"] for _, r in pts], ":", color=col, label=f"{c} worst")

@@ -247,7 +247,7 @@ def load_policy_arg(path: str | Path) -> Any:
     """Load the policy of ``--policy PATH`` with ``agents.policy.load_policy``; every failure is a
     PolicyLoadError naming the argument.
 
-    ``path`` is a policy folder or the name of a shipped policy (``residual_ppo``).
+    ``path`` is a policy folder or the name of a shipped policy (``residual_anticipate``).
     """
     p = resolve_policy_path(path)
     if not p.exists():
