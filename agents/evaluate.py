@@ -243,6 +243,10 @@ class SuiteResult:
                      f"no row's peak worse than Design 1: {self.peak_not_worse}.")
         return "\n".join(lines)
 
+    def __str__(self) -> str:
+        """The markdown table (:meth:`to_markdown`), so that ``print(suite_table(...))`` shows it."""
+        return self.to_markdown()
+
     def to_dict(self) -> dict[str, Any]:
         """Plain data (JSON)."""
         return {

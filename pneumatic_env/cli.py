@@ -25,6 +25,11 @@ import sys
 
 __all__ = ["main", "SUBCOMMANDS"]
 
+#: the top-level help's description (plain text: argparse prints it as it is)
+DESCRIPTION = ("pneumatic-force: force control of a pneumatic servo actuator (simulation, the paper's "
+               "benchmark, gain synthesis, learned residual policies, a rig). "
+               "'pneumatic-force COMMAND --help' lists a command's options.")
+
 #: name -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "benchmark": ("evaluation.benchmark", "run the paper benchmark (Tables 3 and 4, Figs. 5-9)"),
@@ -48,7 +53,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """
     from . import __version__
 
-    parser = argparse.ArgumentParser(prog="pneumatic-force", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="pneumatic-force", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"pneumatic-force {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for name, (modname, help_) in SUBCOMMANDS.items():
@@ -64,6 +69,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         sp = sub.add_parser(name, help=help_, description=help_)
         mod.add_arguments(sp)
         sp.set_defaults(_main=mod.main)
+        parser.set_defaults(**{f"_parser_{name}": sp})
     return parser
 
 
@@ -79,7 +85,11 @@ def main(argv: list[str] | None = None) -> int:
 
     omp_passive_default()  # before any subcommand loads torch or numba's OpenMP layer
     argv = sys.argv[1:] if argv is None else list(argv)
-    args = build_parser(_chosen(argv)).parse_args(argv)
+    parser = build_parser(_chosen(argv))
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # a mistyped option: the chosen subcommand's usage, not the top-level one
+        sp = getattr(args, f"_parser_{args.command}", parser)
+        sp.error(f"unrecognized arguments: {' '.join(extra)}")
     try:
         return int(args._main(args) or 0)
     except PneumaticForceError as exc:

@@ -358,3 +358,33 @@ def test_the_valve_panel_mean_keeps_the_length_and_the_average() -> None:
     m = _moving_mean(x, 5e-3, log)
     assert m.shape == x.shape
     assert np.max(np.abs(m[50:-50] - np.sin(2 * np.pi * t[50:-50]))) < 0.02  # the chatter averaged out
+
+
+# ---- the command line ---------------------------------------------------------------------
+def test_a_mistyped_option_prints_the_subcommands_usage(capsys: pytest.CaptureFixture[str]) -> None:
+    from pneumatic_env.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["benchmark", "--plantz", "3"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2
+    assert "usage: pneumatic-force benchmark" in err and "unrecognized arguments: --plantz 3" in err
+
+
+def test_the_top_level_help_is_plain_text(capsys: pytest.CaptureFixture[str]) -> None:
+    from pneumatic_env.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = capsys.readouterr().out
+    assert "pneumatic-force COMMAND --help" in out
+    assert not any(m in out for m in ("``", ":mod:", ":func:", ":class:"))
+
+
+def test_suite_table_results_print_as_their_table() -> None:
+    from agents.evaluate import SuiteResult, SuiteRow
+
+    row = SuiteRow(table="3", label="sine 90 N 1 Hz", d1_peak=3.0, d1_rms=1.0, pol_peak=2.5, pol_rms=0.8,
+                   pol_rms_std=0.1, d1_rms_std=0.1)
+    res = SuiteResult((row,), 2, 7, 9, 3.0, 1.0, "wide", {})
+    assert str(res) == res.to_markdown() and "| table | reference |" in str(res)
