@@ -388,3 +388,20 @@ def test_suite_table_results_print_as_their_table() -> None:
                    pol_rms_std=0.1, d1_rms_std=0.1)
     res = SuiteResult((row,), 2, 7, 9, 3.0, 1.0, "wide", {})
     assert str(res) == res.to_markdown() and "| table | reference |" in str(res)
+
+
+def test_the_paper_bands_are_not_applied_to_another_rig(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from pneumatic_env.cli import main
+
+    assert main(["benchmark", "--preset", "second_rig", "--scenarios", "sine_75N_1Hz", "--duration", "1.2",
+                 "--window-start", "0.5", "--no-figures", "--no-progress", "-o", str(tmp_path / "b")]) == 0
+    out = capsys.readouterr().out
+    assert "not applied (preset 'second_rig' is not the paper's rig" in out and "FAIL" not in out
+    assert "is not the paper's rig" in (tmp_path / "b" / "report.md").read_text()
+
+
+def test_synthesize_prints_the_d_stable_interval_readably() -> None:
+    from baselines.lmi.report import _dstable_text
+
+    assert _dstable_text(None) == "D-stable for no b in the envelope"
+    assert _dstable_text([2125858.8287977567, 38453932.42798527]) == "D-stable for b in [2.126e+06, 3.845e+07] N/(s m)"

@@ -92,6 +92,14 @@ def compare_design2(
 DESIGN2_FALLBACK: dict[str, Any] = {"beta_range": (BETA_NOMINAL, BETA_NOMINAL)}
 
 
+def _dstable_text(interval: Any) -> str:
+    """'D-stable for b in [lo, hi] N/(s m)' (4 digits), or 'D-stable for no b in the envelope'."""
+    if interval is None:
+        return "D-stable for no b in the envelope"
+    lo, hi = interval
+    return f"D-stable for b in [{lo:.4g}, {hi:.4g}] N/(s m)"
+
+
 def _fmt_poles(poles: ArrayLike) -> str:
     return ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in np.asarray(poles, complex).reshape(-1))
 
@@ -177,7 +185,7 @@ def run_synthesize(
         print(f"  {name}: K_i = {e['K'][0]:.4g}, K_p = {e['K'][1]:.4g}; poles at b_min "
               f"{_fmt_poles([complex(*q) for q in e['poles_at_b_min']])}; at b_max "
               f"{_fmt_poles([complex(*q) for q in e['poles_at_b_max']])}; margin "
-              f"{e['margin']:.4g} rad/s; D-stable for b in {e['dstable_b_interval']}")
+              f"{e['margin']:.4g} rad/s; {_dstable_text(e['dstable_b_interval'])}")
     d2_report["comparison"] = cmp
     gains2: dict[str, LmiResult | ArrayLike] = {
         "paper (K_p=11.17e-6, K_i=3.21e-6)": cmp["paper"]["K"],

@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 
 from evaluation.benchmark.pipeline import run
-from evaluation.benchmark.plan import DEFAULT_OUT, prepare
+from evaluation.benchmark.plan import DEFAULT_OUT, is_paper_rig, prepare
 from evaluation.benchmark.report import format_tables
 from evaluation.benchmark.suite import (
     CONTROLLER_IDS,
@@ -28,6 +28,7 @@ from pneumatic_env.engines import add_engine_arguments
 from pneumatic_env.exceptions import ConfigError
 
 __all__ = ["add_arguments", "main"]
+
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -88,7 +89,10 @@ def main(args: argparse.Namespace) -> int:
               f"policy's training rig's nominal model differs in: {what}")
     cal = results["calibration"]
     checks = [c for c in cal["checks"] if c["passed"] is not None]
-    if checks:
+    if checks and not is_paper_rig(plan.preset_path):
+        print(f"\nCalibration against the paper's bands: not applied (preset {plan.preset!r} is not the paper's "
+              "rig, configs/paper_rig.yaml; the bands are meant for it)")
+    elif checks:
         n_ok = sum(1 for c in checks if c["passed"])
         print(f"\nCalibration: {n_ok} of {len(checks)} checks pass (details in report.md)")
         for c in checks:

@@ -27,7 +27,7 @@ from pneumatic_env.engines import check_engine
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.outdir import prepare_output_dir
 
-__all__ = ["BenchmarkPlan", "DEFAULT_OUT", "BENCHMARK_OUTPUTS", "prepare"]
+__all__ = ["BenchmarkPlan", "DEFAULT_OUT", "BENCHMARK_OUTPUTS", "prepare", "is_paper_rig"]
 
 
 @dataclass
@@ -109,9 +109,20 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     )
 
 
+def is_paper_rig(path: Any) -> bool:
+    """Whether ``path`` is the shipped paper-rig preset (the one the calibration bands are for)."""
+    from pneumatic_env.config import CONFIG_DIR
+
+    try:
+        return Path(path).resolve() == (CONFIG_DIR / "paper_rig.yaml").resolve()
+    except (OSError, TypeError):
+        return False
+
+
 def _default_controllers(args: argparse.Namespace) -> str:
     """``design1,design2``; with ``--policy`` also ``design1_tuned`` and ``design1_adaptive`` when
-    the preset has their tuned gains (a policy is compared with the best classical controllers)."""
+    the preset has their tuned gains (a policy is compared with the best classical controllers).
+    """
     if getattr(args, "policy", None):
         try:
             path = preset_path(args.preset)

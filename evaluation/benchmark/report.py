@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 from evaluation.benchmark.checks import D1_FACTOR, D2_BAND, Check
-from evaluation.benchmark.plan import BenchmarkPlan
+from evaluation.benchmark.plan import BenchmarkPlan, is_paper_rig
 from evaluation.verdict import format_verdict
 
 __all__ = ["format_tables", "report_markdown"]
@@ -129,6 +129,11 @@ def report_markdown(plan: BenchmarkPlan, results: dict[str, Any], checks: list[C
         "",
     ]
     evaluated = [c for c in checks if c.passed is not None]
+    if evaluated and not is_paper_rig(plan.preset_path):
+        lines.append(f"Preset `{plan.preset}` is not the paper's rig: the verdicts below compare it with bands meant "
+                     "for `paper_rig` and say how far this rig is from the paper's, not whether the model is "
+                     "calibrated.")
+        lines.append("")
     if not evaluated:
         lines.append("No calibration check applies to this run (needs design1/design2 on Table 3/4 rows).")
     else:
