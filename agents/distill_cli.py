@@ -44,8 +44,15 @@ def main(args: argparse.Namespace) -> int:
     settings = DistillSettings(rounds=args.rounds, episodes=args.episodes, n_envs=args.n_envs, epochs=args.epochs,
                                noise=args.noise, seed=args.seed, steps=args.steps, teacher=args.teacher)
     summary = distill(args.config, args.out, settings, progress=not args.no_progress)
-    print(json.dumps({k: summary[k] for k in ("output", "wall_time_s", "agent_steps", "agent_steps_per_s")}))
-    for r in summary["rounds"]:
-        print(f"round {r['round']} ({r['driver']}): {r['samples']} samples, fit rms(a) {r['fit_rms_a']:.3f}, "
-              f"behaviour rms error {r['behaviour_rms_error_N']:.2f} N")
+    print(format_summary(summary))
     return 0
+
+
+def format_summary(summary: dict) -> str:
+    """The rounds in order, then the totals (the last lines are the outcome)."""
+    lines = [f"round {r['round']} ({r['driver']}): {r['samples']} samples, fit rms(a) {r['fit_rms_a']:.3f}, "
+             f"behaviour rms error {r['behaviour_rms_error_N']:.2f} N" for r in summary["rounds"]]
+    lines.append(f"policy written to {summary['output']}: {summary['agent_steps']} agent steps in "
+                 f"{summary['wall_time_s']:.1f} s ({summary['agent_steps_per_s']:.0f} per s)")
+    lines.append(json.dumps({k: summary[k] for k in ("output", "wall_time_s", "agent_steps", "agent_steps_per_s")}))
+    return "\n".join(lines)

@@ -208,15 +208,19 @@ def run_trainings(jobs: Sequence[tuple[Any, Any, Path]], engine: str = "local", 
             on_done(key, dest, summary)
 
     if engine == "local":
-        for key, cfg, dest in todo:
-            from agents.train import train
+        from agents.train import train
 
-            tmp = dest.with_name(dest.name + ".tmp")
-            summary = train(cfg, tmp, progress_bar=None if progress else False, verbose=1)
-            summary["output_dir"] = str(dest)
-            (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
-            tmp.rename(dest)
-            landed(key, dest, summary)
+        # one bar over the jobs (trainings done), and each training's own step bar under it
+        with tqdm(total=len(todo), unit="training", desc=f"local: {len(todo)} trainings", disable=not progress,
+                  leave=False, position=0) as bar:
+            for key, cfg, dest in todo:
+                tmp = dest.with_name(dest.name + ".tmp")
+                summary = train(cfg, tmp, progress_bar=bool(progress), verbose=1)
+                summary["output_dir"] = str(dest)
+                (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+                tmp.rename(dest)
+                landed(key, dest, summary)
+                bar.update(1)
         return out
     if engine != "ray":
         raise ConfigError(f"engine {engine!r}: must be local or ray")

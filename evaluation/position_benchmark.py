@@ -65,6 +65,7 @@ from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv, load_position_config
 from pneumatic_env.position_refs import R_B, R_C, R_D, R_N, PositionReference
 from pneumatic_env.stability import check_log
+from pneumatic_env.terminal import fit_width
 
 __all__ = ["PositionScenario", "POSITION_SCENARIOS", "POSITION_GROUPS", "scenario_metrics", "run_position",
            "main", "DEFAULT_CONTROLLERS", "METRICS"]
@@ -504,6 +505,6 @@ def main(args: argparse.Namespace) -> int:
     report = ["# Position benchmark report", "", f"Command: `{cmd}`", "", table_md, "", "## Figures", ""]
     report += [f"![{f}]({f})" for f in figures]
     (out / "report.md").write_text("\n".join(report) + "\n")
-    print(format_position_tables(rows, cols, n_plants))
+    print(fit_width(format_position_tables(rows, cols, n_plants)))  # 100 columns
     print(f"\nWrote {out / 'results.json'}, results.csv, report.md" + (f" and {len(figures)} figures" if figures else ""))
     return 0

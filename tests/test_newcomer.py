@@ -405,3 +405,51 @@ def test_synthesize_prints_the_d_stable_interval_readably() -> None:
 
     assert _dstable_text(None) == "D-stable for no b in the envelope"
     assert _dstable_text([2125858.8287977567, 38453932.42798527]) == "D-stable for b in [2.126e+06, 3.845e+07] N/(s m)"
+
+
+def test_distill_prints_its_rounds_before_its_summary() -> None:
+    from agents.distill_cli import format_summary
+
+    summary = {"output": "runs/x", "wall_time_s": 12.5, "agent_steps": 480, "agent_steps_per_s": 38.4,
+               "rounds": [{"round": k, "driver": "teacher" if k == 0 else "student", "samples": 100,
+                           "fit_rms_a": 0.1, "behaviour_rms_error_N": 2.0} for k in range(2)]}
+    lines = format_summary(summary).splitlines()
+    assert lines[0].startswith("round 0 (teacher)") and lines[1].startswith("round 1 (student)")
+    assert lines[2].startswith("policy written to runs/x") and json.loads(lines[-1])["agent_steps"] == 480
+
+
+def test_a_local_sweep_or_seed_run_shows_progress(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """Each local training gets its step bar (whatever its config's logging says) under a jobs bar."""
+    import agents.seeds as S
+    import agents.train as T
+    from agents.config import load_train_config
+
+    seen = []
+
+    def fake_train(cfg: object, out: Path, progress_bar: object = None, verbose: int = 1) -> dict:
+        seen.append(progress_bar)
+        Path(out).mkdir(parents=True)
+        return {"timesteps": 1}
+
+    monkeypatch.setattr(T, "train", fake_train)
+    cfg = load_train_config("tiny")
+    S.run_trainings([(k, cfg, tmp_path / f"t{k}") for k in (0, 1)], engine="local", progress=True)
+    assert seen == [True, True]
+    assert "local: 2 trainings" in capsys.readouterr().err
+
+
+def test_wide_tables_are_split_to_100_columns_without_losing_a_cell() -> None:
+    from pneumatic_env.terminal import fit_width
+
+    header = "scenario" + "".join(f"  {'column_' + str(k):>14s}" for k in range(12))
+    rows = [f"{'row' + str(r):>8s}" + "".join(f"  {r * 100 + k:14d}" for k in range(12)) for r in range(3)]
+    text = "Title of the table\n" + "\n".join([header, *rows]) + "\n\n" + "word " * 60
+    out = fit_width(text)
+    assert max(len(ln) for ln in out.splitlines()) <= 100
+    assert out.startswith("Title of the table\n")
+    for r in range(3):  # every cell still there, each group led by the row's name
+        for k in range(12):
+            assert str(r * 100 + k) in out
+        assert out.count(f"row{r}") >= 2
+    assert fit_width("short\n  a  b  c") == "short\n  a  b  c"  # narrow text untouched

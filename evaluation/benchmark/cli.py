@@ -26,6 +26,7 @@ from evaluation.position_benchmark import main as position_main
 from evaluation.verdict import format_verdict
 from pneumatic_env.engines import add_engine_arguments
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.terminal import fit_width
 
 __all__ = ["add_arguments", "main"]
 
@@ -78,7 +79,7 @@ def main(args: argparse.Namespace) -> int:
         return position_main(args)
     plan = prepare(args)
     results = run(plan)
-    print(format_tables(results))
+    print(fit_width(format_tables(results)))  # tables split to 100 columns
     print(f"\nNominal model of the controllers: {plan.nominal.summary()}")
     print(f"Plants: {results['seed_role']}")
     pinfo = results["controllers"].get(POLICY_ID)
@@ -99,7 +100,7 @@ def main(args: argparse.Namespace) -> int:
             if not c["passed"]:
                 print(f"  FAIL {c['name']}: {c['detail']}")
     if results.get("verdict") is not None:
-        print("\n" + format_verdict(results["verdict"]))
+        print("\n" + fit_width(format_verdict(results["verdict"])))
     print(f"\nWrote {plan.out / 'results.json'}, results.csv, report.md"
           + (f" and {len(results['figures'])} figures" if results["figures"] else ""))
     return 0

@@ -151,6 +151,12 @@ def finish_stats(acc: np.ndarray, shape: tuple[int, int, int]) -> tuple[np.ndarr
     return peak, rms, sat
 
 
+def bar_label(ids: Sequence[str], width: int = 40) -> str:
+    """``design1+design2``, or ``N controllers`` when the joined ids would not fit ``width`` characters."""
+    joined = "+".join(ids)
+    return joined if len(joined) <= width else f"{len(ids)} controllers"
+
+
 def progress_bar(total: float, desc: str, enabled: bool, unit: str, scale: float | None = None) -> Any:
     """A tqdm bar; with ``scale``, integer counts shown as ``count * scale`` (e.g. periods -> s)."""
     kw: dict[str, Any] = {}
@@ -223,7 +229,7 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
     rngs = [np.random.default_rng(int(sd)) for sd in seeds]
     nz0 = np.stack([g.standard_normal((1, 3))[0] for g in rngs])
     reset_rows(S, P, R, nz0, PIDX, CS)
-    bar = progress_bar(n, f"{'+'.join(ids)}: {rows} rollouts in parallel", progress, "s simulated", dt)
+    bar = progress_bar(n, f"{bar_label(ids)}: {rows} rollouts in parallel", progress, "s simulated", dt)
     k0 = 0
     with bar:
         if progress:  # compile on a copy of one period first, so the bar's ETA excludes the JIT
