@@ -453,3 +453,19 @@ def test_wide_tables_are_split_to_100_columns_without_losing_a_cell() -> None:
             assert str(r * 100 + k) in out
         assert out.count(f"row{r}") >= 2
     assert fit_width("short\n  a  b  c") == "short\n  a  b  c"  # narrow text untouched
+
+
+def test_no_documented_command_writes_into_the_tracked_tree() -> None:
+    """A reader running the docs' commands must not rewrite docs/figures, configs or policies."""
+    sys.path.insert(0, str(ROOT / ".ci"))
+    try:
+        import docs_commands as DC
+    finally:
+        sys.path.pop(0)
+    bad = []
+    for page in DC.pages(ROOT):
+        for line, cmd in DC.extract(page, ROOT):
+            m = re.search(r"(?:--output|--out|-o)[ =](\S+)", cmd)
+            if m and m.group(1).startswith(("docs/", "configs/", "policies/", "pneumatic_env/")):
+                bad.append(f"{page.name}:{line}: {cmd}")
+    assert not bad, bad
