@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 from stable_baselines3 import PPO, SAC
 
 from agents.history import check_history
@@ -30,9 +29,11 @@ from agents.policy import config_block, make_residual_env
 from pneumatic_env.config import load_config
 from pneumatic_env.env import make_config
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import check_name, check_relative_path
 from pneumatic_env.references import Reference
 from pneumatic_env.resources import config_dir
 from pneumatic_env.seeds import VALIDATION_NOISE_SEED0, VALIDATION_PLANT_SEED
+from pneumatic_env.textfile import BoundedLoader, read_yaml
 
 __all__ = [
     "EnvSection", "NormalizeSection", "RewardSection", "PolicySection", "ValidationSection",
@@ -42,8 +43,8 @@ __all__ = [
 
 
 # ---- YAML with YAML 1.2 floats ("3e-4", "5.0e4" are numbers, not strings) ------------------
-class _Loader(yaml.SafeLoader):
-    pass
+class _Loader(BoundedLoader):
+    """The bounded safe loader (:class:`pneumatic_env.textfile.BoundedLoader`) with YAML 1.2 floats."""
 
 
 _Loader.add_implicit_resolver(
@@ -59,10 +60,7 @@ _Loader.add_implicit_resolver(
 
 def load_yaml(path: Path) -> Any:
     """Read a training or sweep YAML file with YAML 1.2 floats; a ConfigError if it is not YAML."""
-    try:
-        return yaml.load(path.read_text(), Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    return read_yaml(path, "config", _Loader)
 
 
 # ---- the config ---------------------------------------------------------------------------
@@ -192,6 +190,34 @@ _RESERVED_ALGO_KWARGS = {"policy", "env", "seed", "policy_kwargs", "tensorboard_
                          "_init_setup_model"}
 
 
+#: algo_kwargs ranges (lo, hi, lo included, hi included, integer): outside them SB3 trains on NaN
+#: losses or fails deep inside (a discount above 1 makes returns diverge; a zero batch divides by zero)
+_ALGO_RANGES: dict[str, tuple[float, float, bool, bool, bool]] = {
+    "learning_rate": (0.0, 1.0, False, True, False), "gamma": (0.0, 1.0, False, True, False),
+    "gae_lambda": (0.0, 1.0, True, True, False), "clip_range": (0.0, 10.0, False, True, False),
+    "clip_range_vf": (0.0, 1e6, False, True, False), "ent_coef": (0.0, 1e3, True, True, False),
+    "vf_coef": (0.0, 1e3, True, True, False), "max_grad_norm": (0.0, 1e6, False, True, False),
+    "target_kl": (0.0, 1e3, False, True, False), "tau": (0.0, 1.0, False, True, False),
+    "n_steps": (2, 10**7, True, True, True), "batch_size": (2, 10**7, True, True, True),
+    "n_epochs": (1, 10**4, True, True, True), "buffer_size": (1, 10**8, True, True, True),
+    "learning_starts": (0, 10**9, True, True, True), "target_update_interval": (1, 10**9, True, True, True),
+    "sde_sample_freq": (-1, 10**9, True, True, True),
+}
+
+
+def _check_algo_range(key: str, val: Any) -> None:
+    if key not in _ALGO_RANGES or val is None or (key == "ent_coef" and isinstance(val, str)):
+        return  # None: SB3's "off" (target_kl, clip_range_vf); ent_coef "auto" (SAC)
+    lo, hi, lo_in, hi_in, integer = _ALGO_RANGES[key]
+    num = isinstance(val, int | float) and not isinstance(val, bool) and math.isfinite(val)
+    ok = num and (val >= lo if lo_in else val > lo) and (val <= hi if hi_in else val < hi)
+    if integer and not (isinstance(val, int) and not isinstance(val, bool)):
+        ok = False
+    if not ok:
+        raise ConfigError(f"algo_kwargs.{key}={val!r}: must be {'an integer' if integer else 'a number'} in "
+                          f"{'[' if lo_in else '('}{lo:g}, {hi:g}{']' if hi_in else ')'}")
+
+
 def _type_ok(value: Any, typ: Any) -> bool:
     if typ is bool:
         return isinstance(value, bool)
@@ -239,6 +265,9 @@ def config_from_mapping(data: Any, name: str = "residual") -> TrainConfig:
     for sec, cls in _SECTIONS.items():
         if sec in top:
             kw[sec] = cls(**_check_fields(cls, top[sec], sec))
+    check_name(kw["name"], "name")  # runs/<name>: a name, never a path out of runs/
+    if kw.get("output_dir") is not None:
+        check_relative_path(kw["output_dir"], "output_dir")
     cfg = TrainConfig(**kw)
     _check_details(cfg)
     return cfg
@@ -267,6 +296,7 @@ def _check_details(cfg: TrainConfig) -> None:
         if isinstance(default, int | float) and not isinstance(default, bool) and not is_num \
                 and not (key == "train_freq" and isinstance(val, list)):
             raise ConfigError(f"algo_kwargs.{key}={val!r}: must be a number")
+        _check_algo_range(key, val)
     if cfg.policy.preview_features not in ("difference", "increments"):
         raise ConfigError(f"policy.preview_features={cfg.policy.preview_features!r}: must be 'difference' "
                           "(preview minus the current reference) or 'increments' (each preview sample minus "

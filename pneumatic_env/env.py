@@ -73,6 +73,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
 from . import closed_loop as CL
 from . import kernel as K
@@ -93,7 +94,7 @@ from .signals import NamedSignals
 INFO_KEYS = CL.INFO_KEYS  # re-exported: the info layout is defined with its builder, closed_loop.fill_info
 
 __all__ = [
-    "PneumaticForceEnv", "make_config", "sample_plant", "sample_reference", "check_action",
+    "PneumaticForceEnv", "make_config", "sample_plant", "draw_plants", "sample_reference", "check_action",
     "resolve_reference", "reset_options", "ResetOptions", "INFO_KEYS",
 ]
 
@@ -139,6 +140,24 @@ def sample_plant(cfg: EnvConfig, rng: np.random.Generator, pinned: dict[str, Any
     if plant.initial_position > plant.stroke:
         plant = plant.replace(initial_position=plant.stroke / 2)
     return plant
+
+
+def draw_plants(config: str | EnvConfig | dict, n: int, seed: int) -> list[PlantParams]:
+    """``n`` plants drawn in order from the ``randomize`` block of ``config`` (the one plant set).
+
+    ``config``: a preset name, a YAML path, a config block or an :class:`EnvConfig`.  The
+    generator is ``numpy.random.default_rng(seed)`` and plant i is its i-th
+    :func:`sample_plant` draw, so the first k plants do not depend on ``n`` (the seeds'
+    roles: :mod:`pneumatic_env.seeds`).  Without a ``randomize`` block every plant is the
+    config's plant.  The plants must share one control period (a batch steps them together).
+    """
+    cfg = make_config(config)
+    rng = np.random.default_rng(seed)
+    plants = [sample_plant(cfg, rng) for _ in range(n)]
+    dts = {p.control_period for p in plants}
+    if len(dts) > 1:
+        raise ConfigError(f"the plants must share one control period, got {sorted(dts)} s")
+    return plants
 
 
 def sample_reference(spec: ReferenceSpec, rng: np.random.Generator) -> Reference:
@@ -323,6 +342,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._noise_rng: np.random.Generator = np.random.default_rng(0)
         self._has_reset = False
         self._diverged = False
+        self._has_reset = False  # step() before the first reset() is refused (no plant drawn yet)
         self._last_obs = self._obs.copy()  # the last observation returned (what a diverged step returns)
 
     # ------------------------------------------------------------------------------------
@@ -360,6 +380,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._pn[self._follow] = self._p[self._follow]  # env.nominal_follows: the model takes the plant's
         self._r[:] = self.reference.to_array()
         self._diverged = False
+        self._has_reset = True
         if noise_seed is not None:
             self._noise_rng = np.random.default_rng(int(noise_seed))
         else:
@@ -399,6 +420,8 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
     # ------------------------------------------------------------------------------------
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold ``action`` for ``frame_skip`` control periods of 100 us."""
+        if not self._has_reset:
+            raise ResetNeeded(f"{type(self).__name__}: call reset() before step() (no plant or reference drawn yet)")
         a, clipped = check_action(action)
         if self._cfg[CL.G_K0] + self._cfg[CL.G_N] > self._noise_rows:
             self._refill_noise()

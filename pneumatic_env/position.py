@@ -83,11 +83,20 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
 from . import closed_loop as CL
 from . import kernel as K
 from . import position_loop as PL
-from .config import CONFIG_DIR, EnvConfig, config_from_dict, load_config, preset_path, read_block
+from .config import (
+    CONFIG_DIR,
+    EnvConfig,
+    check_agent_period,
+    config_from_dict,
+    load_config,
+    preset_path,
+    read_block,
+)
 from .env import _NOISE_ROWS, _PLANT_NAMES, check_action, reset_options, sample_plant
 from .exceptions import ConfigError, DivergenceError
 from .params import PlantParams
@@ -145,6 +154,7 @@ class PositionConfig:
         v = self.frame_skip
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise ConfigError(f"env.frame_skip={v!r}: must be an integer >= 1")
+        check_agent_period(v, self.base.plant.control_period)
         for name in ("reward_position_scale", "error_scale", "integral_scale", "velocity_scale",
                      "acceleration_scale", "pressure_scale", "force_scale", "obs_clip"):
             v = getattr(self, name)
@@ -377,6 +387,7 @@ class PneumaticPositionEnv(gym.Env):
         if self._tracelog is not None:
             self._tracelog = []
         PL.fill_obs(self._s, self._p, self._cfg, 0.0, self._obs)
+        self._has_reset = True
         self._last_obs = self._obs.copy()
         info = self._info(False)
         info["plant"] = self.plant.to_dict()
@@ -392,6 +403,8 @@ class PneumaticPositionEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold ``action`` for ``frame_skip`` control periods of 100 us."""
+        if not getattr(self, "_has_reset", False):
+            raise ResetNeeded(f"{type(self).__name__}: call reset() before step() (no plant or reference drawn yet)")
         a, clipped = check_action(action)
         if self._diverged:
             raise DivergenceError(f"the simulation diverged at t = {self._s[K.S_T]:.6g} s; call reset()")

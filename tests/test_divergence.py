@@ -253,8 +253,12 @@ def test_a_refused_position_vector_reset_changes_no_sub_env() -> None:
 
 
 def test_position_simulation_and_benchmark_raise_on_divergence(monkeypatch: pytest.MonkeyPatch) -> None:
-    from pneumatic_env.controllers.cascade import make_position_controller, simulate_position, simulate_position_batch
     from evaluation.position_benchmark import resolve_position_scenarios, run_position
+    from pneumatic_env.controllers.cascade import (
+        make_position_controller,
+        simulate_position,
+        simulate_position_batch,
+    )
     from pneumatic_env.position_refs import PositionReference
 
     bad = _unvalidated(mass=0.005, initial_position=0.25)

@@ -382,11 +382,11 @@ def test_the_top_level_help_is_plain_text(capsys: pytest.CaptureFixture[str]) ->
 
 
 def test_suite_table_results_print_as_their_table() -> None:
-    from agents.evaluate import SuiteResult, SuiteRow
+    from evaluation.policy_table import SuiteTable, SuiteTableRow
 
-    row = SuiteRow(table="3", label="sine 90 N 1 Hz", d1_peak=3.0, d1_rms=1.0, pol_peak=2.5, pol_rms=0.8,
-                   pol_rms_std=0.1, d1_rms_std=0.1)
-    res = SuiteResult((row,), 2, 7, 9, 3.0, 1.0, "wide", {})
+    row = SuiteTableRow(table="3", label="sine 90 N 1 Hz", d1_peak=3.0, d1_rms=1.0, pol_peak=2.5, pol_rms=0.8,
+                        pol_rms_std=0.1, d1_rms_std=0.1)
+    res = SuiteTable((row,), 2, 7, 9, 3.0, 1.0, "wide", {})
     assert str(res) == res.to_markdown() and "| table | reference |" in str(res)
 
 

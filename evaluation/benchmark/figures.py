@@ -16,6 +16,7 @@ import numpy as np
 from evaluation.benchmark.plan import BenchmarkPlan
 from evaluation.benchmark.run import SuiteResult
 from evaluation.benchmark.suite import POLICY_ID
+from pneumatic_env.outdir import save_figure
 from pneumatic_env.plotting import VOLTS_PER_METRE
 
 __all__ = ["write_figures"]
@@ -69,7 +70,7 @@ def write_figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, An
 
     def save(fig: Figure, name: str, title: str) -> None:
         FigureCanvasAgg(fig)
-        fig.savefig(figdir / name, dpi=100)
+        save_figure(fig, figdir / name, dpi=100)
         out.append((title, f"figures/{name}"))
 
     for sc in res.scenarios:

@@ -20,9 +20,11 @@ from evaluation.benchmark.plan import BenchmarkPlan
 from evaluation.benchmark.report import report_markdown
 from evaluation.benchmark.run import SuiteResult, make_controllers, run_classical, run_policy
 from evaluation.benchmark.schema import build_rows, results_dict, write_results
-from evaluation.benchmark.suite import POLICY_ID, draw_plants, noise_seeds
+from evaluation.benchmark.suite import POLICY_ID, noise_seeds
 from evaluation.verdict import Rules, policy_verdict
 from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal
+from pneumatic_env.env import draw_plants
+from pneumatic_env.outdir import write_text
 
 __all__ = ["run"]
 
@@ -66,5 +68,5 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
     figures = write_figures(plan, res, rows) if plan.figures else []
     results = results_dict(plan, plants, seeds, ctrls, rows, checks, figures, verdict, engine)
     write_results(plan.out, results)
-    (plan.out / "report.md").write_text(report_markdown(plan, results, checks, figures))
+    write_text(plan.out / "report.md", report_markdown(plan, results, checks, figures))
     return results

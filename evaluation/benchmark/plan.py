@@ -59,7 +59,8 @@ class BenchmarkPlan:
 #: the default output folder; when it already holds results a fresh ``out/benchmark_N`` is used
 DEFAULT_OUT = "out/benchmark"
 #: what the benchmark writes into its folder (``--overwrite`` replaces these, nothing else)
-BENCHMARK_OUTPUTS = ("results.json", "results.csv", "report.md", "figures")
+#: (glob patterns: a user's own file inside figures/ stays)
+BENCHMARK_OUTPUTS = ("results.json", "results.csv", "report.md", "figures/fig*_*.png", "figures/tables_3_4.png")
 
 
 def _positive_int(name: str, v: Any, lo: int = 1) -> int:
