@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 
 from evaluation.benchmark.pipeline import run
-from evaluation.benchmark.plan import DEFAULT_OUT, prepare
+from evaluation.benchmark.plan import DEFAULT_OUT, is_paper_rig, prepare
 from evaluation.benchmark.report import format_tables
 from evaluation.benchmark.suite import (
     CONTROLLER_IDS,
@@ -26,8 +26,10 @@ from evaluation.position_benchmark import main as position_main
 from evaluation.verdict import format_verdict
 from pneumatic_env.engines import add_engine_arguments
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.terminal import fit_width
 
 __all__ = ["add_arguments", "main"]
+
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,11 +43,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"comma list from {', '.join(CONTROLLER_IDS)} ('none' = valve centred, a "
                              "sanity row; design1_tuned = Design 1 with the preset's tuned gains, "
                              "configs/tuned/; design1_adaptive = design1_tuned with its beta_n corrected online, "
-                             "docs/controllers.md); default design1,design2, with --policy also design1_tuned "
-                             "if the preset has tuned gains")
+                             "docs/controllers.md); default design1,design2; with --policy also design1_tuned and "
+                             "design1_adaptive when the preset has their tuned gains (configs/tuned/)")
     parser.add_argument("--policy", default=None, metavar="PATH",
                         help="a saved learned policy folder (agents.policy.load_policy) or the name of "
-                             "a shipped one (residual_ppo), row id 'policy'")
+                             "a shipped one (residual_anticipate, the one shipped as the best), row id 'policy'")
     parser.add_argument("--scenarios", default="paper",
                         help=f"comma list of groups ({', '.join(SCENARIO_GROUPS)}) or scenario ids "
                              "(e.g. sine_90N_2Hz, triangle_90N_1Hz); default paper")
@@ -77,7 +79,7 @@ def main(args: argparse.Namespace) -> int:
         return position_main(args)
     plan = prepare(args)
     results = run(plan)
-    print(format_tables(results))
+    print(fit_width(format_tables(results)))  # tables split to 100 columns
     print(f"\nNominal model of the controllers: {plan.nominal.summary()}")
     print(f"Plants: {results['seed_role']}")
     pinfo = results["controllers"].get(POLICY_ID)
@@ -88,14 +90,17 @@ def main(args: argparse.Namespace) -> int:
               f"policy's training rig's nominal model differs in: {what}")
     cal = results["calibration"]
     checks = [c for c in cal["checks"] if c["passed"] is not None]
-    if checks:
+    if checks and not is_paper_rig(plan.preset_path):
+        print(f"\nCalibration against the paper's bands: not applied (preset {plan.preset!r} is not the paper's "
+              "rig, configs/paper_rig.yaml; the bands are meant for it)")
+    elif checks:
         n_ok = sum(1 for c in checks if c["passed"])
         print(f"\nCalibration: {n_ok} of {len(checks)} checks pass (details in report.md)")
         for c in checks:
             if not c["passed"]:
                 print(f"  FAIL {c['name']}: {c['detail']}")
     if results.get("verdict") is not None:
-        print("\n" + format_verdict(results["verdict"]))
+        print("\n" + fit_width(format_verdict(results["verdict"])))
     print(f"\nWrote {plan.out / 'results.json'}, results.csv, report.md"
           + (f" and {len(results['figures'])} figures" if results["figures"] else ""))
     return 0

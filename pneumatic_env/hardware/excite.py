@@ -248,7 +248,8 @@ class InProcessRig(BaseDriver):
 
 class _Excitation:
     """The command rule of one segment: spool command [m] from the time in the segment and the
-    measured position and velocity (position loop + added excitation)."""
+    measured position and velocity (position loop + added excitation).
+    """
 
     def __init__(self, seg: Segment, x0: float, umax: float, period: float, lo: float, hi: float,
                  kff: float) -> None:

@@ -89,7 +89,8 @@ _UNITS = {"valve_null_offset": "m"}
 class FitSpec:
     """What is fitted (``fit``: names from :data:`STAGE1`, :data:`STAGE2`, :data:`NOISE`) and
     what is fixed (``fixed``: PlantParams overrides applied before the fit, e.g. a measured
-    mass).  Everything else comes from the rig's preset (geometry and supply: the datasheet)."""
+    mass).  Everything else comes from the rig's preset (geometry and supply: the datasheet).
+    """
 
     fit: tuple[str, ...] = DEFAULT_FIT
     fixed: dict[str, Any] = field(default_factory=dict)
@@ -565,7 +566,8 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
 
 def _fit_grid(plant: PlantParams, period: float) -> PlantParams:
     """The plant on the logs' period with RK4 steps of about ``FIT_STEP`` (finer if the stability
-    check asks for it): the replays' integration grid."""
+    check asks for it): the replays' integration grid.
+    """
     sub = max(1, math.ceil(period / FIT_STEP - 1e-9))
     for _ in range(8):
         try:
