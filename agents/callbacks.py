@@ -16,6 +16,14 @@ in ``best_policy/`` by one of two rules (``selection``):
   plants, worst = the worst plant): the benchmark verdict's per-row acceptance rules as one number,
   <= 1 when every row passes them; ties (within 1e-9) go to the lower mean rms.  Logged as
   ``eval/worst_row``.
+
+**Step 0: the zero residual.**  A new run first validates the *zero residual* (the policy
+with its output layer zeroed, which is the base controller bit for bit) as a candidate of
+its own, and, when the model's own step-0 policy is not zero (``train --init-from``, or
+``policy.zero_init: false``), that policy too.  So ``best_policy/`` is never worse than the
+base by the selection rule: if no later checkpoint beats it, ``best_policy/`` *is* the zero
+residual (its ``validation.zero_residual`` is true) and :meth:`ValidationCallback.kept`
+says so.  The columns ``d1_*`` are the base controller alone (``env.base`` with its gains).
 """
 
 from __future__ import annotations
@@ -31,7 +39,9 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from agents.evaluate import design1_logs, metrics_from_logs, policy_logs
-from agents.policy import save_policy
+from tqdm.auto import tqdm
+
+from agents.policy import LoadedPolicy, save_policy
 from pneumatic_env.env import make_config
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
@@ -39,7 +49,7 @@ from pneumatic_env.references import Reference
 __all__ = ["ValidationCallback", "EVAL_COLUMNS"]
 
 EVAL_COLUMNS = ("timesteps", "wall_time_s", "rms", "peak", "d1_rms", "d1_peak", "rms_ratio", "peak_ok",
-                "worst_row")
+                "worst_row", "zero_residual")
 
 
 class ValidationCallback(BaseCallback):
@@ -76,6 +86,12 @@ class ValidationCallback(BaseCallback):
         self._t0 = time.time()
         self.d1: tuple[float, float] | None = None
         self.history: list[dict[str, float]] = []
+        self.best_row: dict[str, Any] | None = None  # the validation of best_policy/
+
+    def _on_training_start(self) -> None:
+        # after _init_callback (which SB3 runs in init_callback, before the logger is bound)
+        if self.model.num_timesteps == 0 and self.best_row is None:
+            self._validate_step0()
 
     def _init_callback(self) -> None:
         self.out_dir.mkdir(parents=True, exist_ok=True)
@@ -97,14 +113,54 @@ class ValidationCallback(BaseCallback):
             self.best_rms = float(val.get("rms", np.inf))
             self.best_ok = bool(val.get("peak_ok", False))
             self.best_score = float(val.get("worst_row", np.inf))
+            self.best_row = dict(val) if val else None
 
-    def evaluate(self) -> dict[str, float]:
-        """Run the validation now; return and log the metrics."""
+    def _validate_step0(self) -> None:
+        """Validate the zero residual (the base) and, if it differs, the model's step-0 policy."""
         pol = self.export(self.model)
-        m = metrics_from_logs(policy_logs(pol, self.plants, self.references, self.seeds, self.duration),
-                              self.t_start)
+        zero = pol.zeroed()
+        self.evaluate(zero, source="zero residual (the base)")
+        if not pol.is_zero():
+            self.evaluate(pol, source="the initial policy")
+
+    def _metrics(self, pol: Any, progress: bool) -> np.ndarray:
+        """(rows, 2) (peak, rms) of ``pol``: one policy_logs call per reference group (a bar if asked)."""
+        g = np.array(self.groups)
+        out = np.zeros((len(self.plants), 2))
+        with tqdm(total=len(self.plants), desc="validation: rollouts", unit="rollout", disable=not progress,
+                  dynamic_ncols=True, leave=False) as bar:
+            for label in dict.fromkeys(self.groups):
+                idx = np.flatnonzero(g == label)
+                logs = policy_logs(pol, [self.plants[i] for i in idx], [self.references[i] for i in idx],
+                                   [self.seeds[i] for i in idx], self.duration)
+                out[idx] = metrics_from_logs(logs, self.t_start)
+                bar.update(len(idx))
+        return out
+
+    def final(self, progress: bool = False) -> dict[str, float]:
+        """The validation of the model as it ends: the last one if it ran at this step, else a new
+        one (with a progress bar if ``progress``), so the last validation is never run or stored twice."""
+        if self.history and int(self.history[-1]["timesteps"]) == int(self.model.num_timesteps) \
+                and self.history[-1].get("source") == "model":
+            return self.history[-1]
+        return self.evaluate(progress=progress)
+
+    def kept(self) -> dict[str, Any] | None:
+        """What ``best_policy/`` holds: its validation (``zero_residual`` true when it is the base)."""
+        return self.best_row
+
+    def evaluate(self, policy: LoadedPolicy | None = None, source: str = "model",
+                 progress: bool = False) -> dict[str, Any]:
+        """Run the validation now on the model (or on ``policy``); return and log the metrics.
+
+        ``source``: what is validated (``"model"``, or the step-0 candidates' names); a
+        ``policy`` other than the model's is a candidate for ``best_policy/`` as any other.
+        """
+        pol = self.export(self.model) if policy is None else policy
+        m = self._metrics(pol, progress)
         assert self.d1 is not None
-        row = {"timesteps": float(self.num_timesteps), "wall_time_s": time.time() - self._t0,
+        row: dict[str, Any] = {"timesteps": float(self.num_timesteps if policy is None else self.model.num_timesteps),
+                               "wall_time_s": time.time() - self._t0,
                "rms": float(m[:, 1].mean()), "peak": float(m[:, 0].mean()),
                "d1_rms": self.d1[1], "d1_peak": self.d1[0]}
         row["rms_ratio"] = row["rms"] / row["d1_rms"]
@@ -123,11 +179,13 @@ class ValidationCallback(BaseCallback):
         row["peak_ok"] = float(ok)
         row["worst_row"] = float(max(scores))
         worst_label = list(dict.fromkeys(self.groups))[int(np.argmax(scores))]
+        row["zero_residual"] = float(pol.is_zero())
         self.history.append(row)
         for k in ("rms", "peak", "d1_rms", "d1_peak", "rms_ratio", "peak_ok", "worst_row"):
             self.logger.record(f"eval/{k}", row[k])
         with (self.out_dir / "eval.csv").open("a", newline="") as f:
             csv.writer(f).writerow([row[c] for c in EVAL_COLUMNS])
+        row["source"] = source  # in the history and summary only: eval.csv stays numeric
         refs_path = self.out_dir / "eval_refs.csv"
         new = not refs_path.exists()
         with refs_path.open("a", newline="") as f:
@@ -135,7 +193,7 @@ class ValidationCallback(BaseCallback):
             if new:
                 w.writerow(("timesteps", "reference", "peak", "d1_peak", "rms", "d1_rms"))
             for label, pk, d1pk, rms, d1rms in per_ref:
-                w.writerow((int(self.num_timesteps), label, pk, d1pk, rms, d1rms))
+                w.writerow((int(row["timesteps"]), label, pk, d1pk, rms, d1rms))
         if self.selection == "worst_row":
             sc = row["worst_row"]
             better = sc < self.best_score - 1e-9 or (abs(sc - self.best_score) <= 1e-9 and row["rms"] < self.best_rms)
@@ -144,16 +202,19 @@ class ValidationCallback(BaseCallback):
                      (not ok and not self.best_ok and row["rms"] < self.best_rms)
         if better:
             self.best_rms, self.best_ok, self.best_score = row["rms"], ok, row["worst_row"]
-            pol.meta["validation"] = {"timesteps": int(self.num_timesteps), "rms": row["rms"], "peak": row["peak"],
+            pol.meta["validation"] = {"timesteps": int(row["timesteps"]), "rms": row["rms"], "peak": row["peak"],
                                       "d1_rms": row["d1_rms"], "d1_peak": row["d1_peak"], "peak_ok": ok,
                                       "worst_row": row["worst_row"], "worst_reference": worst_label,
                                       "selection": self.selection,
                                       "per_reference": [dict(zip(("reference", "peak", "d1_peak", "rms", "d1_rms"), r,
-                                                                 strict=True)) for r in per_ref]}
+                                                                 strict=True)) for r in per_ref],
+                                      "source": source, "zero_residual": pol.is_zero()}
             save_policy(pol, self.out_dir / "best_policy")
+            self.best_row = dict(pol.meta["validation"])
         if self.verbose:
-            print(f"[validation] {self.num_timesteps} steps: rms {row['rms']:.3f} N (Design 1 {row['d1_rms']:.3f}), "
-                  f"peak {row['peak']:.2f} N (Design 1 {row['d1_peak']:.2f}), worst-row score "
+            what = "" if source == "model" else f" ({source})"
+            print(f"[validation] {int(row['timesteps'])} steps{what}: rms {row['rms']:.3f} N (base {row['d1_rms']:.3f}), "
+                  f"peak {row['peak']:.2f} N (base {row['d1_peak']:.2f}), worst-row score "
                   f"{row['worst_row']:.3f} ({worst_label})", flush=True)
         return row
 

@@ -364,6 +364,21 @@ class LoadedPolicy:
         """Forget the observation history: the next :meth:`predict` starts a new episode."""
         self._history = None
 
+    def zeroed(self) -> LoadedPolicy:
+        """The zero residual of this policy: its output layer zeroed, everything else kept.
+
+        Its action is exactly 0 for every observation, so its env is the base controller bit
+        for bit: the candidate every training validates first (agents.callbacks).
+        """
+        w, b = self.layers[-1]
+        layers = [*self.layers[:-1], (np.zeros_like(w), np.zeros_like(b))]
+        return dataclasses.replace(self, layers=layers, meta=dict(self.meta))
+
+    def is_zero(self) -> bool:
+        """True when the mean action is 0 for every observation (a zeroed output layer)."""
+        w, b = self.layers[-1]
+        return not np.any(w) and not np.any(b)
+
 
 # ------------------------------------------------------------------------------------------
 def _paths(path: str | Path) -> tuple[Path, Path]:

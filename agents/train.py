@@ -322,14 +322,18 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
                                 export, out, verbose=verbose, groups=labels, selection=v.selection)
     ck_cb = ckpt.make_checkpoint_callback(max(cfg.checkpoint.every_steps // cfg.n_envs, 1), out / "checkpoints",
                                           cfg.to_dict(), replay=cfg.algo == "sac")
-    remaining = cfg.total_timesteps - (model.num_timesteps if resume is not None else 0)
+    start = model.num_timesteps if resume is not None else 0
+    remaining = cfg.total_timesteps - start
+    note = rounding_note(cfg, remaining)
+    if note and verbose:
+        print(note, flush=True)
     t0 = time.time()
     show_bar = cfg.logging.progress_bar if progress_bar is None else progress_bar
     if remaining > 0:
         model.learn(total_timesteps=remaining, callback=CallbackList([ck_cb, val_cb]),
                     progress_bar=show_bar, reset_num_timesteps=resume is None)
     wall = time.time() - t0
-    final = val_cb.evaluate() if val_cb.d1 is not None else {}
+    final = val_cb.final(progress=bool(show_bar) and verbose > 0) if val_cb.d1 is not None else {}
     ckpt.save_checkpoint(model, out / "model.zip", cfg.to_dict())
     pol = export(model)
     pol.meta["validation"] = {k: final.get(k) for k in ("rms", "peak", "d1_rms", "d1_peak")}
@@ -343,17 +347,62 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
         "wall_time_s": wall + float(prev.get("wall_time_s", 0.0) if resume is not None else 0.0),
         "steps_per_s": (remaining / wall) if wall > 0 and remaining > 0 else float("nan"),
         "final_validation": final, "best_validation_rms": float(val_cb.best_rms),
+        "kept": val_cb.kept(), "rounding": note or None,
         "output_dir": str(out), "resumed_from": str(resume) if resume else None,
     }
     with ckpt.atomic_write(out / "summary.json", "w") as f:
         f.write(json.dumps(summary, indent=2, default=float) + "\n")
     model.logger.close()  # flush and close progress.csv / TensorBoard before plotting from them
+    if verbose:
+        print(kept_line(val_cb.kept(), out / "best_policy"), flush=True)
     try:
         plot_training_curve(out, out / "training_curve.png")
     except Exception as exc:  # a plot must not lose a finished training
         print(f"training curve not plotted: {exc}")
     venv.close()
     return summary
+
+
+def rollout_steps(cfg: TrainConfig) -> int:
+    """Agent steps the algorithm collects between two checks of ``total_timesteps``.
+
+    PPO: one rollout, ``n_envs x n_steps``; SAC: ``n_envs x train_freq`` (in steps).  Training
+    stops at the first whole multiple at or above the requested count.
+    """
+    if cfg.algo == "ppo":
+        return cfg.n_envs * int(cfg.algo_kwargs.get("n_steps", 2048))
+    freq = cfg.algo_kwargs.get("train_freq", 1)
+    if isinstance(freq, list | tuple):
+        freq = freq[0] if len(freq) == 2 and str(freq[1]).startswith("step") else 1
+    return cfg.n_envs * max(int(freq), 1)
+
+
+def rounding_note(cfg: TrainConfig, remaining: int) -> str:
+    """A one-line notice when ``remaining`` agent steps round up to whole rollouts ("" if not)."""
+    if remaining <= 0:
+        return ""
+    chunk = rollout_steps(cfg)
+    done = -(-remaining // chunk) * chunk
+    if done == remaining:
+        return ""
+    how = (f"one rollout = n_envs {cfg.n_envs} x n_steps {int(cfg.algo_kwargs.get('n_steps', 2048))}"
+           if cfg.algo == "ppo" else f"n_envs {cfg.n_envs} x train_freq")
+    return (f"note: {remaining} agent steps requested; training runs whole rollouts ({how} = {chunk} steps), "
+            f"so it runs {done} (set total_timesteps to a multiple of {chunk} to avoid this)")
+
+
+def kept_line(kept: dict[str, Any] | None, where: Path) -> str:
+    """The closing line of a run: what ``best_policy/`` holds, against the base controller."""
+    if not kept:
+        return f"kept policy: none validated ({where} not written)"
+    rms, base = float(kept["rms"]), float(kept["d1_rms"])
+    change = f"{100 * (rms / base - 1):+.1f} %" if base > 0 else "n/a"
+    head = (f"kept policy ({where}): the zero residual, i.e. the base controller itself: no checkpoint "
+            "beat it on the validation set") if kept.get("zero_residual") else \
+        f"kept policy ({where}): step {int(kept['timesteps'])} ({kept.get('source', 'model')})"
+    return (f"{head}; validation rms {rms:.3f} N vs base {base:.3f} N ({change}), peak "
+            f"{float(kept['peak']):.2f} N vs {float(kept['d1_peak']):.2f} N, worst-row score "
+            f"{float(kept['worst_row']):.3f} (selection: {kept.get('selection', 'mean')})")
 
 
 def _read_csv_columns(path: Path) -> dict[str, list[float]]:
@@ -371,7 +420,7 @@ def _read_csv_columns(path: Path) -> dict[str, list[float]]:
 
 
 def plot_training_curve(run_dir: str | Path, png: str | Path) -> Path:
-    """Plot validation rms/peak error vs steps (Design 1 dashed) and the episode reward."""
+    """Plot validation rms/peak error vs steps (the base, the zero residual, dashed) and the episode reward."""
     run = Path(run_dir)
     ev = _read_csv_columns(run / "eval.csv")
     ep_s = None
@@ -384,7 +433,7 @@ def plot_training_curve(run_dir: str | Path, png: str | Path) -> Path:
     axes = fig.subplots(1, 3)
     ax = axes[0]
     ax.plot(ev["timesteps"], ev["rms"], "o-", label="Design 1 + residual")
-    ax.axhline(ev["d1_rms"][0], ls="--", c="k", label="Design 1")
+    ax.axhline(ev["d1_rms"][0], ls="--", c="k", label="base (zero residual)")
     ax.set(xlabel="agent steps", ylabel="validation rms error [N]", title="rms force error")
     ax.legend()
     ax = axes[1]

@@ -174,7 +174,8 @@ def test_tiny_training_end_to_end(tiny_run: Path) -> None:
     summary = json.loads((tiny_run / "summary.json").read_text())
     assert summary["timesteps"] == 256
     refs = (tiny_run / "eval_refs.csv").read_text().splitlines()
-    assert refs[0] == "timesteps,reference,peak,d1_peak,rms,d1_rms" and refs[1].startswith("128,sine 90 N 1 Hz,")
+    assert refs[0] == "timesteps,reference,peak,d1_peak,rms,d1_rms" and refs[1].startswith("0,sine 90 N 1 Hz,")  # step 0: the zero residual
+    assert refs[2].startswith("128,sine 90 N 1 Hz,")
     best = json.loads((tiny_run / "best_policy" / "policy.json").read_text())["validation"]
     assert isinstance(best["peak_ok"], bool) and best["per_reference"][0]["reference"] == "sine 90 N 1 Hz"
     pol = load_policy(tiny_run / "policy")
