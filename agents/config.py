@@ -37,7 +37,7 @@ from pneumatic_env.seeds import VALIDATION_NOISE_SEED0, VALIDATION_PLANT_SEED
 __all__ = [
     "EnvSection", "NormalizeSection", "RewardSection", "PolicySection", "ValidationSection",
     "CheckpointSection", "LoggingSection", "TrainConfig", "config_from_mapping", "load_train_config",
-    "load_yaml", "env_config", "env_kwargs_of",
+    "load_yaml", "env_config", "env_kwargs_of", "base_gains_of", "base_record",
 ]
 
 
@@ -72,7 +72,8 @@ class EnvSection:
 
     config: str = "wide"
     base: str = "design1"
-    base_gains: dict[str, Any] = field(default_factory=dict)
+    base_gains: dict[str, Any] | str = field(default_factory=dict)  # or "tuned" / "tuned_adaptive"
+    base_follows_preset: bool = False
     residual_space: str = "spool"
     residual_scale: float = 1.0
     agent_period: float = 1e-3
@@ -316,15 +317,49 @@ def env_config(cfg: TrainConfig) -> Any:
     return make_config(load_config(cfg.env.config), **cfg.env.overrides)
 
 
+def base_gains_of(cfg: TrainConfig) -> tuple[dict[str, Any], str | None]:
+    """The base controller's gains of a config and the tuned-gains file they came from.
+
+    ``env.base_gains``: a mapping of Design1/Design2 fields (file None), or ``"tuned"`` /
+    ``"tuned_adaptive"``: the training preset's ``configs/tuned/design1[_adaptive]_<preset>.yaml``
+    (``pneumatic-force tune --preset P [--adaptive]``), ``adaptive: true`` for the second.
+    """
+    g = cfg.env.base_gains
+    if isinstance(g, dict):
+        return dict(g), None
+    if g not in ("tuned", "tuned_adaptive") or cfg.env.base != "design1":
+        raise ConfigError(f"env.base_gains={g!r}: must be a mapping of Design1/Design2 gain fields, or 'tuned' / "
+                          "'tuned_adaptive' (the training preset's tuned Design 1 gains, base design1)")
+    from baselines.tuned import load_tuned, tuned_path
+
+    adaptive = g == "tuned_adaptive"
+    data = load_tuned(cfg.env.config, adaptive)
+    out = {k: (list(v) if isinstance(v, tuple) else v) for k, v in data["gains"].items()}
+    if adaptive:
+        out["adaptive"] = True
+    return out, tuned_path(cfg.env.config, adaptive).name
+
+
+def base_record(cfg: TrainConfig) -> dict[str, Any]:
+    """What a policy file records of its base (``meta["base"]``): the controller, its gains, the
+    tuned-gains file and the preset they came from, and whether it follows the preset it runs
+    on (``env.base_follows_preset``: the benchmark then gives it that preset's tuned gains)."""
+    gains, file = base_gains_of(cfg)
+    kind = cfg.env.base
+    controller = kind if kind != "design1" or not gains else (
+        "design1_adaptive" if gains.get("adaptive") else "design1_tuned")
+    return {"controller": controller, "gains": gains, "tuned_file": f"configs/tuned/{file}" if file else None,
+            "preset": str(cfg.env.config), "follows_preset": bool(cfg.env.base_follows_preset)}
+
+
 def env_kwargs_of(cfg: TrainConfig) -> dict[str, Any]:
     """Return the :class:`~agents.residual.ResidualForceEnv` keyword arguments of a config.
 
     The env config is fully resolved into a block, so the saved policy is self-contained.
     """
     env_cfg = env_config(cfg)
-    if not isinstance(cfg.env.base_gains, dict):
-        raise ConfigError("env.base_gains: must be a mapping of Design1/Design2 gain fields")
-    base: Any = {"kind": cfg.env.base, **cfg.env.base_gains} if cfg.env.base_gains else cfg.env.base
+    gains, _ = base_gains_of(cfg)
+    base: Any = {"kind": cfg.env.base, **gains} if gains else cfg.env.base
     kw = {"config": config_block(env_cfg), "base": base, "residual_scale": cfg.env.residual_scale,
           "agent_period": cfg.env.agent_period, "preview_steps": env_cfg.preview_steps,
           "preview_dt": env_cfg.preview_dt}

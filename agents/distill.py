@@ -55,7 +55,7 @@ import torch
 from numba import njit
 from tqdm.auto import tqdm
 
-from agents.config import env_kwargs_of, load_train_config
+from agents.config import base_record, env_kwargs_of, load_train_config
 from agents.history import History
 from agents.policy import OBS_PREVIEW0, OBS_REF, LoadedPolicy, feature_map, save_policy
 from agents.residual import ResidualForceVectorEnv
@@ -398,7 +398,7 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     name = Path(str(config))
     meta = {"algo": "distill", "trained_by": "agents.distill (DAgger from the beta teacher)",
             "train_config": name.name if name.is_absolute() else str(config),  # no machine path in the file
-            "distill": s.__dict__, "rounds": rounds}
+            "distill": s.__dict__, "rounds": rounds, "base": base_record(cfg)}
     pol = _export(student, fmap, kw, frames, stride, cfg.policy.activation, meta)
     save_policy(pol, out)
     summary = {"output": str(out), "wall_time_s": wall, "agent_steps": total,

@@ -53,6 +53,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.checkpoints import atomic_write
+from agents.gate import Gate
 from agents.history import History, check_history
 from agents.residual import ResidualForceEnv, ResidualForceVectorEnv
 from pneumatic_env import closed_loop as CL
@@ -204,6 +205,7 @@ class LoadedPolicy:
     meta: dict[str, Any] = field(default_factory=dict)
     history_frames: int = 1
     history_stride: int = 1
+    gate: Gate | None = None
 
     def __post_init__(self) -> None:
         if self.activation not in _ACTIVATIONS:
@@ -234,7 +236,10 @@ class LoadedPolicy:
         for arr in (self.feature_matrix, self.obs_mean, self.obs_var, *(a for lb in self.layers for a in lb)):
             if not np.all(np.isfinite(arr)):
                 raise PolicyLoadError("the policy holds non-finite numbers")
+        if self.gate is not None:
+            self.gate.check_width(self.obs_mean.shape[0])
         self.n_obs = n
+        self.last_info: dict[str, np.ndarray] = {}
         self._scale = 1.0 / np.sqrt(self.obs_var + self.epsilon)
         self._act = _ACTIVATIONS[self.activation]
         self._history: Any = None
@@ -266,10 +271,20 @@ class LoadedPolicy:
                 out = h.reset(x, m)
         return out
 
-    def _mean_and_latent(self, obs: np.ndarray, episode_start: np.ndarray | None = None
-                         ) -> tuple[np.ndarray, np.ndarray]:
-        x = self._stack(obs @ self.feature_matrix.T, episode_start)
-        x = np.clip((x - self.obs_mean) * self._scale, -self.clip_obs, self.clip_obs)
+    def normalised(self, obs: np.ndarray, episode_start: np.ndarray | None = None) -> np.ndarray:
+        """The network's input before the clip, (B, width): stacked features, normalised.
+
+        One agent step of a stateful policy (it pushes the history), like :meth:`predict`;
+        pass the result to ``predict(obs, z=...)`` to act on the same step.
+        """
+        x = self._stack(np.asarray(obs, dtype=np.float64) @ self.feature_matrix.T, episode_start)
+        return (x - self.obs_mean) * self._scale
+
+    def _mean_and_latent(self, obs: np.ndarray, episode_start: np.ndarray | None = None,
+                         z: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        if z is None:
+            z = self.normalised(obs, episode_start)
+        x = np.clip(z, -self.clip_obs, self.clip_obs)
         for w, b in self.layers[:-1]:
             x = self._act(x @ w.T + b)
         w, b = self.layers[-1]
@@ -277,13 +292,20 @@ class LoadedPolicy:
 
     def predict(self, obs: np.ndarray, deterministic: bool = True,
                 rng: np.random.Generator | None = None,
-                episode_start: np.ndarray | None = None) -> np.ndarray:
+                episode_start: np.ndarray | None = None, z: np.ndarray | None = None,
+                return_info: bool = False) -> Any:
         """Residual actions in [-1, 1], shape (B, 1), for raw observations (B, n_obs) or (n_obs,).
 
         ``deterministic=False`` samples the Gaussian exploration noise from ``rng``
         (default: a fresh ``numpy.random.default_rng()``).  With a history (:attr:`stateful`)
         every call is one agent step; ``episode_start`` (B,) bools restart the history of
-        the rows whose episode begins with this observation.
+        the rows whose episode begins with this observation.  ``z``: the step's
+        :meth:`normalised` input, when already computed (the history is then not pushed again).
+
+        With a :attr:`gate` (:mod:`agents.gate`) the action is exactly 0 out of distribution
+        and in the dead zone.  The flags of the call, ``{"ood": (B,), "gated": (B,)}`` bools
+        (all False without a gate), are in :attr:`last_info`; ``return_info=True`` returns
+        ``(action, flags)``.
         """
         arr = np.asarray(obs, dtype=np.float64)
         single = arr.ndim == 1
@@ -291,7 +313,9 @@ class LoadedPolicy:
             arr = arr[None, :]
         if arr.ndim != 2 or arr.shape[1] != self.n_obs:
             raise PolicyLoadError(f"observation shape {np.shape(obs)}: the policy expects (B, {self.n_obs})")
-        mu, latent = self._mean_and_latent(arr, episode_start)
+        if z is None:
+            z = self.normalised(arr, episode_start)
+        mu, latent = self._mean_and_latent(arr, z=z)
         if not deterministic:
             rng = rng or np.random.default_rng()
             if self.squash == "tanh" and self.log_std_head is not None:
@@ -303,7 +327,14 @@ class LoadedPolicy:
                 log_std = np.full(mu.shape, -np.inf)
             mu = mu + np.exp(log_std) * rng.standard_normal(mu.shape)
         out = np.tanh(mu) if self.squash == "tanh" else np.clip(mu, -1.0, 1.0)
-        return out[0] if single else out
+        if self.gate is not None:
+            out, info = self.gate.apply(out, z)
+        else:
+            info = {"ood": np.zeros(out.shape[0], dtype=bool), "gated": np.zeros(out.shape[0], dtype=bool)}
+        self.last_info = info
+        if single:
+            out, info = out[0], {k: v[0] for k, v in info.items()}
+        return (out, info) if return_info else out
 
     def make_env(self, max_episode_steps: int | None = None, nominal: Any = None) -> gym.Env:
         """Build a residual env matching the training one (raw observations).
@@ -402,12 +433,17 @@ def save_policy(policy: LoadedPolicy, path: str | Path) -> Path:
         arrays["log_std"] = np.asarray(policy.log_std)
     if policy.log_std_head is not None:
         arrays["log_std_w"], arrays["log_std_b"] = policy.log_std_head
+    if policy.gate is not None and policy.gate.low is not None:
+        arrays["gate_low"], arrays["gate_high"] = policy.gate.low, policy.gate.high
 
     with atomic_write(folder / "policy.npz") as f:  # a kill mid-save keeps the previous policy
         np.savez_compressed(f, **{k: np.asarray(v, dtype=np.float32) for k, v in arrays.items()})
     meta = dict(policy.meta)
     if policy.history_frames > 1:
         meta["history"] = {"frames": policy.history_frames, "stride": policy.history_stride}
+    meta.pop("gate", None)
+    if policy.gate is not None:
+        meta["gate"] = policy.gate.to_meta()
     meta.update({
         "format": FORMAT, "format_version": FORMAT_VERSION, "env_kwargs": policy.env_kwargs,
         "n_layers": len(policy.layers), "activation": policy.activation, "squash": policy.squash,
@@ -473,8 +509,9 @@ def load_policy(path: str | Path) -> LoadedPolicy:
             clip_obs=float(meta["clip_obs"]), epsilon=float(meta["epsilon"]), layers=layers,
             activation=str(meta["activation"]), squash=str(meta["squash"]),
             log_std=arrs.get("log_std"), log_std_head=head,
-            meta={k: v for k, v in meta.items() if k not in ("env_kwargs",)},
+            meta={k: v for k, v in meta.items() if k not in ("env_kwargs", "gate")},
             history_frames=hist.get("frames", 1), history_stride=hist.get("stride", 1),
+            gate=Gate.from_meta(meta["gate"], arrs) if meta.get("gate") is not None else None,
         )
     except KeyError as exc:
         raise PolicyLoadError(f"{path}: incomplete policy, missing {exc}") from exc

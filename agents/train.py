@@ -94,6 +94,7 @@ from agents.config import (  # noqa: F401  (re-exported: the schema's home is ag
     RewardSection,
     TrainConfig,
     ValidationSection,
+    base_record,
     config_from_mapping,
     env_kwargs_of,
     load_train_config,
@@ -300,7 +301,7 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
                             clip_obs=cfg.normalize.clip_obs, clip_reward=cfg.normalize.clip_reward, gamma=gamma)
         model = _build_model(cfg, venv, None)
     model.set_logger(configure(str(out), _logger_formats(cfg.logging.formats)))
-    meta = {"name": cfg.name, "algo": cfg.algo, "train_config": cfg.to_dict()}
+    meta = {"name": cfg.name, "algo": cfg.algo, "train_config": cfg.to_dict(), "base": base_record(cfg)}
 
     def export(m: Any) -> Any:
         return export_sb3(m, m.get_vec_normalize_env(), env_kwargs, meta,

@@ -40,7 +40,7 @@ from .design1 import Design1
 from .design2 import Design2
 
 __all__ = ["TABLE2_ALPHA_N", "TABLE2_BETA_N", "COMPENSATOR_FIELDS", "NominalModel", "nominal_model", "nominal_from_config",
-           "base_on_nominal", "policy_on_nominal", "split_spec"]
+           "base_on_nominal", "policy_on_nominal", "policy_base_follows_preset", "preset_base", "split_spec"]
 
 #: Table 2's nominal alpha_n and beta_n [-] (the Design1 defaults).
 TABLE2_ALPHA_N = 1.1999
@@ -195,15 +195,66 @@ def base_on_nominal(base: Any, nominal: NominalModel) -> Design1 | Design2:
     raise ConfigError(f"base controller {base!r}: must be 'design1', 'design2', a mapping or an instance")
 
 
-def policy_on_nominal(policy: Any, nominal: NominalModel) -> Any:
+def policy_base_follows_preset(policy: Any) -> bool:
+    """True when the policy file asks for the preset's own tuned base gains (``base.follows_preset``).
+
+    A policy's ``meta["base"]`` records the base it was trained on (controller, gains, the
+    tuned-gains file and preset they came from); ``follows_preset: true`` means it was trained
+    across draws whose base gains are the tuned ones of the draw's preset, so on another preset
+    it runs on that preset's tuned ``design1_adaptive`` (or ``design1_tuned``) gains.
+    """
+    rec = (getattr(policy, "meta", None) or {}).get("base")
+    return isinstance(rec, Mapping) and bool(rec.get("follows_preset", False))
+
+
+def base_controller_id(base: Any) -> str:
+    """The benchmark id of a policy's stored base: ``design1_adaptive`` (Design 1 with gains and
+    ``adaptive``), ``design1_tuned`` (Design 1 with other gains), else its kind (design1, design2)."""
+    if isinstance(base, Mapping):
+        kind = base.get("kind", "design1")
+        if kind == "design1" and set(base) - {"kind"}:
+            return "design1_adaptive" if base.get("adaptive") else "design1_tuned"
+        return str(kind)
+    if isinstance(base, Design1):
+        return "design1_adaptive" if base.adaptive else "design1_tuned"
+    return "design2" if isinstance(base, Design2) else str(base)
+
+
+def preset_base(policy: Any, preset: str | Path, nominal: NominalModel) -> tuple[Design1 | Design2, str | None]:
+    """The base controller of ``policy`` on ``preset`` and the tuned-gains file it came from.
+
+    With ``base.follows_preset`` (:func:`policy_base_follows_preset`) and a tuned-gains file of
+    the preset for the recorded controller kind: that file's gains on ``nominal``; otherwise
+    the policy's own gains on ``nominal`` (:func:`base_on_nominal`) and None.
+    """
+    from .tuned import tuned_design1, tuned_path  # the tuned files read the nominal model: no cycle at import
+
+    base = policy.env_kwargs.get("base", "design1")
+    rec = (getattr(policy, "meta", None) or {}).get("base") or {}
+    controller = rec.get("controller") or base_controller_id(base)
+    if policy_base_follows_preset(policy) and controller in ("design1_adaptive", "design1_tuned"):
+        adaptive = controller == "design1_adaptive"
+        path = tuned_path(preset, adaptive)
+        if path.exists():
+            return tuned_design1(preset, nominal, adaptive=adaptive), path.name
+    return base_on_nominal(base, nominal), None
+
+
+def policy_on_nominal(policy: Any, nominal: NominalModel, preset: str | Path | None = None) -> Any:
     """A copy of a loaded policy whose residual env's base controller uses ``nominal``.
 
     The policy's weights, observation layout and env settings are untouched; only
     ``env_kwargs["base"]`` becomes :func:`base_on_nominal` of the policy's own base (and a
     training preset's ``env.nominal_follows`` is dropped: the model is ``nominal``).
+    ``preset``: the preset the policy runs on; a policy whose file says its base follows the
+    preset (:func:`policy_base_follows_preset`) then gets that preset's tuned gains
+    (:func:`preset_base`).
     """
     kw = dict(policy.env_kwargs)
-    kw["base"] = base_on_nominal(kw.get("base", "design1"), nominal)
+    if preset is not None:
+        kw["base"] = preset_base(policy, preset, nominal)[0]
+    else:
+        kw["base"] = base_on_nominal(kw.get("base", "design1"), nominal)
     block = kw.get("config")
     if isinstance(block, Mapping) and isinstance(block.get("env"), Mapping) and block["env"].get("nominal_follows"):
         # a policy trained with the model following each draw (env.nominal_follows) runs on

@@ -47,6 +47,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--policy", default=None, metavar="PATH",
                         help="a saved learned policy folder (agents.policy.load_policy) or the name of "
                              "a shipped one (residual_ppo), row id 'policy'")
+    parser.add_argument("--policy-base", default="file", choices=("file", "preset", "trained"),
+                        help="the policy's base controller gains: as its policy file says (default; "
+                             "base.follows_preset), the preset's own tuned design1_adaptive gains (preset), or the "
+                             "gains it was trained with (trained); always on the preset's nominal model")
     parser.add_argument("--scenarios", default="paper",
                         help=f"comma list of groups ({', '.join(SCENARIO_GROUPS)}) or scenario ids "
                              "(e.g. sine_90N_2Hz, triangle_90N_1Hz); default paper")
@@ -85,8 +89,12 @@ def main(args: argparse.Namespace) -> int:
     if pinfo:
         diff = pinfo["base_controller"]["training_nominal_differs"]
         what = (", ".join(diff) if isinstance(diff, dict) and diff else "nothing") if isinstance(diff, dict) else diff
-        print(f"The policy's base {pinfo['base_controller']['class']} runs on that model (its own gains); the "
-              f"policy's training rig's nominal model differs in: {what}")
+        bc = pinfo["base_controller"]
+        trained = bc.get("trained_on") or {}
+        print(f"The policy's base {bc['class']} runs on that model with gains from {bc.get('gains_from')}; it was "
+              f"trained on {trained.get('controller', 'its stored base')} with gains {trained.get('gains')} "
+              f"(preset {trained.get('preset', 'not recorded')}); the policy's training rig's nominal model differs "
+              f"in: {what}")
     cal = results["calibration"]
     checks = [c for c in cal["checks"] if c["passed"] is not None]
     if checks:

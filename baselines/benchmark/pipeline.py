@@ -47,8 +47,9 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
         res = run_classical(ctrls, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
                             traced, plan.progress, cfg.nominal_follows)
     if plan.policy is not None and plan.engine != "ray":
-        # the policy's base controller keeps its gains but runs on the preset's nominal model
-        pres = run_policy(policy_on_nominal(plan.policy, plan.nominal), plan.scenarios, plants, seeds,
+        # the policy's base controller runs on the preset's nominal model, with its own gains or,
+        # when its file says its base follows the preset, the preset's tuned ones
+        pres = run_policy(policy_on_nominal(plan.policy, plan.nominal, plan.preset_path), plan.scenarios, plants, seeds,
                           plan.duration, plan.window_start,
                           traced, plan.progress, follow=cfg.nominal_follows)
         res = pres if res is None else res.merge(pres)

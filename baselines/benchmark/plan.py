@@ -22,7 +22,7 @@ from pneumatic_env.engines import check_engine
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.outdir import prepare_output_dir
 
-from ..nominal import nominal_model
+from ..nominal import base_controller_id, nominal_model, policy_base_follows_preset
 from ..scenarios import Scenario
 from ..tuned import tuned_design1, tuned_path
 from .run import load_policy_arg, window_steps
@@ -86,6 +86,11 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     cfg = load_config(path)
     window_steps(duration, t_start, cfg.plant.control_period)
     policy = load_policy_arg(args.policy) if args.policy else None
+    choice = getattr(args, "policy_base", "file")
+    if policy is not None and choice != "file":  # --policy-base preset | trained: overrides the file's choice
+        base = policy.env_kwargs.get("base", "design1")
+        rec = dict(policy.meta.get("base") or {"controller": base_controller_id(base), "gains": base})
+        policy.meta["base"] = {**rec, "follows_preset": choice == "preset"}
     nominal = nominal_model(path)
     for cid in ("design1_tuned", "design1_adaptive"):
         if cid in ids:  # a missing or broken gains file fails here, before any work
@@ -96,6 +101,9 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
         raise ConfigError(f"--engine ray: preset {args.preset!r} has env.nominal_follows "
                           f"{list(cfg.nominal_follows)} (the controllers' model follows each plant); "
                           "run it with the local engine")
+    if getattr(args, "engine", "local") == "ray" and policy is not None and policy_base_follows_preset(policy):
+        raise ConfigError(f"--engine ray: the policy's base follows the preset (its file's base.follows_preset), "
+                          "which the Ray tasks do not apply yet; run it with the local engine")
     engine, address, cpus, chunk = _engine_args(args)
     # checked (writable, not holding another run's files) before any compute
     out = prepare_output_dir(args.out, getattr(args, "overwrite", False), BENCHMARK_OUTPUTS,

@@ -28,7 +28,7 @@ from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.seeds import seed_role
 
-from ..nominal import base_on_nominal, nominal_from_config
+from ..nominal import nominal_from_config, preset_base
 from ..tuned import load_tuned, tuned_path
 from .checks import BANDS, Check
 from .plan import BenchmarkPlan
@@ -185,11 +185,17 @@ def _policy_base_info(policy: Any, plan: BenchmarkPlan) -> dict[str, Any]:
     """What the policy's base controller ran on: the preset's nominal model, and how the policy's
     training rig's nominal model differs from it (never used here).
     """
-    base = base_on_nominal(policy.env_kwargs.get("base", "design1"), plan.nominal)
+    base, tuned_file = preset_base(policy, plan.preset_path, plan.nominal)
     info: dict[str, Any] = {
         "class": type(base).__name__,
         "params": {f.name: _jsonable(getattr(base, f.name)) for f in dataclasses.fields(base) if f.name != "nominal"},
         "nominal": plan.nominal.to_json(),
+        # what it runs on here: the preset's tuned gains (file named) or the policy's own
+        "gains_from": f"configs/tuned/{tuned_file}" if tuned_file else "the policy file (its training base's gains)",
+        # what the policy file says it was trained on (controller, gains, tuned file, preset)
+        "trained_on": _jsonable((getattr(policy, "meta", None) or {}).get("base")
+                                or {"gains": _jsonable(policy.env_kwargs.get("base", "design1")),
+                                    "note": "not recorded by this policy file"}),
     }
     try:
         block = policy.env_kwargs.get("config")

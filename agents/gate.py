@@ -1,0 +1,188 @@
+"""The residual's gate: exactly zero where the policy has nothing to add, or has never been.
+
+A residual policy's network never outputs an exact 0: on a smooth reference, where its
+teacher (or the reward) says there is nothing to add, it keeps a small bias, and the base loop
+turns that bias into force error; on a plant or rig outside its training draws its inputs
+leave the region it was fitted on and its output is anything.  The gate, part of the policy
+file and applied by :meth:`agents.policy.LoadedPolicy.predict` (so the benchmark, the envs,
+the vector env and the hardware loop all get it), makes the residual exactly 0 in both cases:
+
+1. **Out of distribution** (``ood``): the normalised feature vector ``z = (x - obs_mean) /
+   sqrt(obs_var + eps)`` (before the clip) outside the box ``[low - m (high - low), high + m
+   (high - low)]`` in any entry, where ``low``, ``high`` are the smallest and largest ``z``
+   seen on the training draws and ``m`` the ``margin``: the action is 0 and ``ood`` is True.
+   The hardware loop can fall back to its base controller on that flag.
+2. **Dead zone** (``gated``): below ``dead_zone`` a0 the action is exactly 0; above, it is
+   shrunk continuously, ``a' = sign(a) (|a| - a0) / (1 - a0)``, so a full push (|a| = 1) is
+   kept whole.  a0 is fixed from the training distribution: the ``quantile`` of the
+   policy's own |a| over the training samples where the teacher's action is exactly 0
+   (:func:`calibrate`; ``agents.distill`` does it from its own data).
+
+Why a dead zone and a box rather than a learned gate: both are fixed by the training data with
+no new model to train and no new failure mode; the dead zone removes exactly the bias the
+teacher never asked for (its threshold is a measured quantile, not a tuning knob), and the box
+is the plainest statement of "outside what was seen", cheap enough for the 1 ms hardware loop
+(two comparisons per feature).  A learned gate would be one more network whose own errors on
+unseen rigs are unknown -- the very problem it is meant to solve.
+
+:class:`Gate` is numpy only (no torch): the hardware PC runs it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from pneumatic_env.exceptions import PolicyLoadError
+
+__all__ = ["Gate", "calibrate", "gate_from_samples", "DEFAULT_QUANTILE", "DEFAULT_MARGIN"]
+
+#: the share of the teacher-zero training samples whose policy output the dead zone removes
+DEFAULT_QUANTILE = 0.999
+#: how far beyond the training range (as a fraction of it) a feature may go before ``ood``
+DEFAULT_MARGIN = 0.25
+
+
+@dataclass
+class Gate:
+    """The gate of a policy (module docstring).
+
+    ``dead_zone`` a0 in [0, 1) [-]; ``low``, ``high``: the training box of the normalised
+    stacked features (None: no box); ``margin`` [-]: the box's slack as a fraction of its
+    width; ``info``: how it was calibrated (free-form, stored in policy.json).
+    """
+
+    dead_zone: float = 0.0
+    low: np.ndarray | None = None
+    high: np.ndarray | None = None
+    margin: float = DEFAULT_MARGIN
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        a0 = self.dead_zone
+        if not (isinstance(a0, int | float) and math.isfinite(a0) and 0.0 <= a0 < 1.0):
+            raise PolicyLoadError(f"gate dead_zone={a0!r}: must be in [0, 1)")
+        if not (isinstance(self.margin, int | float) and math.isfinite(self.margin) and self.margin >= 0):
+            raise PolicyLoadError(f"gate margin={self.margin!r}: must be a number >= 0")
+        if (self.low is None) != (self.high is None):
+            raise PolicyLoadError("gate: low and high bounds come together")
+        if self.low is not None:
+            self.low = np.asarray(self.low, dtype=np.float64)
+            self.high = np.asarray(self.high, dtype=np.float64)
+            if self.low.ndim != 1 or self.low.shape != self.high.shape:
+                raise PolicyLoadError(f"gate bounds of shapes {self.low.shape} and {self.high.shape}")
+            if not (np.all(np.isfinite(self.low)) and np.all(np.isfinite(self.high)) and np.all(self.low <= self.high)):
+                raise PolicyLoadError("gate bounds must be finite with low <= high")
+            width = self.high - self.low
+            self._lo = self.low - self.margin * width
+            self._hi = self.high + self.margin * width
+
+    def check_width(self, width: int) -> None:
+        """Refuse bounds that do not fit a policy's input width."""
+        if self.low is not None and self.low.shape != (width,):
+            raise PolicyLoadError(f"gate bounds of length {self.low.shape[0]}, the policy's input has {width}")
+
+    def out_of_distribution(self, z: np.ndarray) -> np.ndarray:
+        """(B,) bools: the rows of normalised features ``z`` (B, width) outside the box."""
+        if self.low is None:
+            return np.zeros(z.shape[0], dtype=bool)
+        return np.any((z < self._lo) | (z > self._hi), axis=1)
+
+    def apply(self, a: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Gate actions ``a`` (B, 1) for features ``z`` (B, width); return them and the flags.
+
+        Flags (each (B,) bools): ``ood`` (outside the box: action 0), ``gated`` (the dead zone
+        made it 0, or ``ood``).
+        """
+        ood = self.out_of_distribution(z)
+        mag = np.abs(a)
+        a0 = self.dead_zone
+        out = np.sign(a) * np.maximum(mag - a0, 0.0) / (1.0 - a0) if a0 > 0 else a.copy()
+        out[ood] = 0.0
+        gated = ood | (mag[:, 0] <= a0) if a0 > 0 else ood.copy()
+        return out, {"ood": ood, "gated": gated}
+
+    def to_meta(self) -> dict[str, Any]:
+        """The JSON part (the bounds go to policy.npz as ``gate_low`` / ``gate_high``)."""
+        return {"dead_zone": float(self.dead_zone), "margin": float(self.margin), "box": self.low is not None,
+                **({"calibration": self.info} if self.info else {})}
+
+    @classmethod
+    def from_meta(cls, meta: Any, arrays: dict[str, np.ndarray]) -> Gate:
+        """Read a gate back from policy.json's ``gate`` block and policy.npz's arrays."""
+        if not isinstance(meta, dict):
+            raise PolicyLoadError("'gate' must be a mapping {dead_zone, margin, box}")
+        box = bool(meta.get("box", False))
+        if box and not ("gate_low" in arrays and "gate_high" in arrays):
+            raise PolicyLoadError("gate: box bounds announced but gate_low / gate_high missing from policy.npz")
+        try:
+            return cls(dead_zone=float(meta.get("dead_zone", 0.0)), margin=float(meta.get("margin", DEFAULT_MARGIN)),
+                       low=arrays["gate_low"] if box else None, high=arrays["gate_high"] if box else None,
+                       info=dict(meta.get("calibration") or {}))
+        except (TypeError, ValueError) as exc:
+            raise PolicyLoadError(f"gate: {exc}") from exc
+
+
+def gate_from_samples(z: np.ndarray, a: np.ndarray, teacher: np.ndarray | None, quantile: float = DEFAULT_QUANTILE,
+                      margin: float = DEFAULT_MARGIN, info: dict[str, Any] | None = None) -> Gate:
+    """The gate of training samples: normalised features ``z`` (N, width), the policy's own
+    actions ``a`` (N,) and the teacher's (N,) (None: no dead zone, the box only)."""
+    z = np.asarray(z, dtype=np.float64)
+    a = np.abs(np.asarray(a, dtype=np.float64).reshape(-1))
+    a0, n_zero = 0.0, 0
+    if teacher is not None:
+        quiet = np.asarray(teacher).reshape(-1) == 0.0
+        n_zero = int(quiet.sum())
+        if n_zero:
+            a0 = float(min(np.quantile(a[quiet], quantile), 0.95))
+    meta = {"samples": int(len(a)), "teacher_zero_samples": n_zero, "quantile": quantile, **(info or {})}
+    return Gate(dead_zone=a0, low=z.min(axis=0), high=z.max(axis=0), margin=margin, info=meta)
+
+
+def calibrate(policy: Any, n_envs: int = 32, episodes: int = 2, seed: int = 500, teacher: str | None = "anticipate",
+              quantile: float = DEFAULT_QUANTILE, margin: float = DEFAULT_MARGIN, steps: int | None = None,
+              progress: bool = False) -> Gate:
+    """Calibrate the gate of a loaded policy on its own training draws.
+
+    ``n_envs`` plants of the policy's training env (its ``env_kwargs``: preset block, base,
+    residual), training seeds ``seed + i`` (below ``pneumatic_env.seeds.TRAINING_SEED_LIMIT``),
+    ``episodes`` episodes of ``steps`` agent steps (default: 3 s) driven by the policy itself
+    (ungated), each step labelled by ``teacher`` (``agents.distill.teacher_action``; None: no
+    dead zone).  Returns the :class:`Gate` (assign it to ``policy.gate`` and save).
+    """
+    from agents.distill import teacher_action  # torch: only for calibration
+    from agents.residual import ResidualForceVectorEnv
+    from pneumatic_env.seeds import TRAINING_SEED_LIMIT
+
+    if seed < 0 or seed + n_envs > TRAINING_SEED_LIMIT:
+        raise PolicyLoadError(f"gate calibration seeds {seed}..{seed + n_envs - 1}: must lie in [0, {TRAINING_SEED_LIMIT})")
+    kw = dict(policy.env_kwargs)
+    venv = ResidualForceVectorEnv(num_envs=n_envs, max_episode_steps=None, **kw)
+    n = int(steps if steps is not None else round(3.0 / policy.agent_period))
+    saved, policy.gate = policy.gate, None
+    zs, acts, labels = [], [], []
+    try:
+        from tqdm.auto import tqdm
+
+        with tqdm(total=episodes * n * n_envs, desc="gate calibration", unit="step", disable=not progress) as bar:
+            for ep in range(episodes):
+                obs, _ = venv.reset(seed=[seed + i for i in range(n_envs)] if ep == 0 else None)
+                policy.reset()
+                for _ in range(n):
+                    z = policy.normalised(obs.astype(np.float64))
+                    a = policy.predict(obs.astype(np.float64), z=z)
+                    if teacher is not None:
+                        labels.append(teacher_action(venv, teacher).astype(np.float32))
+                    zs.append(z.astype(np.float32))
+                    acts.append(a[:, 0].astype(np.float32))
+                    obs, *_ = venv.step(a.astype(np.float32))
+                    bar.update(n_envs)
+    finally:
+        policy.gate = saved
+        venv.close()
+    info = {"n_envs": n_envs, "episodes": episodes, "seed": seed, "teacher": teacher, "steps": n}
+    return gate_from_samples(np.concatenate(zs), np.concatenate(acts),
+                             np.concatenate(labels) if teacher is not None else None, quantile, margin, info)

@@ -1,0 +1,101 @@
+"""Does the gate keep a residual policy within 0.5 % of its base on smooth references, on rigs
+it was never trained on?  Prints, per rig and per row group, the policy's mean rms change
+against its own base (the zero residual, same plant, same noise) with and without the gate.
+
+    python benchmarks/gate_check.py --policy residual_anticipate [--rigs paper_rig,second_rig,...]
+
+Rigs: the presets ``paper_rig`` and ``second_rig`` and variants made here of them (not training
+draws of any policy): ``big_bore`` (paper_rig with a 40 mm bore, 0.3 m stroke, 4 bar gauge
+supply), ``slow_valve`` (second_rig with a 40 Hz valve), ``small_dead`` (paper_rig with a third
+of its dead volumes and a 150 Hz valve).  Every row of the benchmark's ``all`` suite runs on
+each rig's plant (one plant, the benchmark's noise seed), the base on the rig's nominal model
+(as ``pneumatic-force benchmark --policy`` runs it).  Smooth rows: references without a jump
+(sine, triangle, chirp, random multi-sine), every load case included.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from baselines.benchmark.run import load_policy_arg, run_policy
+from baselines.benchmark.suite import draw_plants, noise_seeds, resolve_scenarios
+from baselines.nominal import nominal_model, policy_on_nominal
+from pneumatic_env.config import load_config, preset_path
+
+JUMPS = ("tooth", "square", "step")
+VARIANTS = {
+    "big_bore": ("paper_rig", {"area_left": 1.257e-3, "area_right": 1.257e-3, "stroke": 0.3,
+                               "supply_pressure": 501e3, "initial_position": 0.15, "spring_position": 0.15,
+                               "motion_center": 0.15}),
+    "slow_valve": ("second_rig", {"valve_frequency": 40.0}),
+    "small_dead": ("paper_rig", {"dead_volume_left": 5e-6, "dead_volume_right": 5e-6, "valve_frequency": 150.0}),
+}
+
+
+def rig_path(name: str, tmp: Path) -> Path:
+    """The preset file of a rig: a shipped preset, or a variant written into ``tmp``."""
+    if name not in VARIANTS:
+        return preset_path(name)
+    base, change = VARIANTS[name]
+    data = yaml.safe_load(preset_path(base).read_text())
+    data["default"]["plant"].update(change)
+    nominal = data.setdefault("nominal", {}) or {}
+    for k in ("area_left", "area_right", "stroke", "supply_pressure", "valve_frequency"):
+        if k in change:  # the datasheet follows the rig; beta, dead volumes stay the engineer's estimate
+            nominal[k] = change[k]
+    data["nominal"] = nominal
+    out = tmp / f"{name}.yaml"
+    out.write_text(yaml.safe_dump(data))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--policy", default="residual_anticipate")
+    ap.add_argument("--rigs", default="paper_rig,second_rig,big_bore,slow_valve,small_dead")
+    ap.add_argument("--seed", type=int, default=0, help="noise seed of the rig's plant (the benchmark's default 0)")
+    args = ap.parse_args()
+    pol = load_policy_arg(args.policy)
+    variants = {"gated": pol, "ungated": dataclasses.replace(pol, gate=None), "base": pol.zeroed()}
+    scen = resolve_scenarios("all")
+    smooth = np.array([s.kind not in JUMPS for s in scen])
+    with tempfile.TemporaryDirectory() as tmp:
+        for rig in args.rigs.split(","):
+            path = rig_path(rig, Path(tmp))
+            cfg, nom = load_config(path), nominal_model(path)
+            plants = draw_plants(cfg, 1, args.seed)
+            seeds = noise_seeds(args.seed, 1)
+            rms, peak, ood = {}, {}, {}
+            for name, p in variants.items():
+                q = policy_on_nominal(p, nom)
+                count = [0, 0]
+                if q.gate is not None:
+                    real = q.predict
+
+                    def counting(obs, *a, _real=real, _count=count, **k):
+                        out = _real(obs, *a, **k)
+                        _count[0] += int(np.sum(q.last_info["ood"]))
+                        _count[1] += int(obs.shape[0])
+                        return out
+                    q.predict = counting
+                res = run_policy(q, scen, plants, seeds, follow=cfg.nominal_follows)
+                rms[name], peak[name] = res.rms[0, :, 0], res.peak[0, :, 0]
+                ood[name] = count[0] / max(count[1], 1)
+            print(f"\n## {rig} ({path.name}); ood share of agent steps (gated): {ood['gated']:.3f}")
+            for label, sel in (("smooth rows", smooth), ("jump rows", ~smooth)):
+                for name in ("ungated", "gated"):
+                    ch = rms[name][sel] / rms["base"][sel] - 1
+                    print(f"{label:12s} {name:8s}: mean rms {rms[name][sel].mean():.3f} N vs base "
+                          f"{rms['base'][sel].mean():.3f} N ({100 * (rms[name][sel].mean() / rms['base'][sel].mean() - 1):+.2f} %); "
+                          f"worst row {100 * ch.max():+.2f} % ({scen[np.flatnonzero(sel)[np.argmax(ch)]].id}); "
+                          f"rows > +0.5 %: {int(np.sum(ch > 0.005))}/{int(sel.sum())}")
+
+
+if __name__ == "__main__":
+    main()

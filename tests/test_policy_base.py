@@ -1,0 +1,58 @@
+"""A policy's base follows the preset: the policy file records the base it was trained on, and
+a policy whose file says so runs on the preset's own tuned gains (the benchmark reports both)."""
+
+from __future__ import annotations
+
+import dataclasses
+from types import SimpleNamespace
+
+import pytest
+import yaml
+
+from agents.config import base_gains_of, base_record, env_kwargs_of, load_train_config
+from agents.policy import load_policy
+from baselines.benchmark.schema import _policy_base_info
+from baselines.nominal import nominal_model, policy_on_nominal, preset_base
+from baselines.tuned import tuned_path
+from pneumatic_env.config import preset_path
+from pneumatic_env.exceptions import ConfigError
+
+
+def _tuned_gains(preset: str) -> dict:
+    return yaml.safe_load(tuned_path(preset, True).read_text())["gains"]
+
+
+def test_tuned_base_gains_come_from_the_training_presets_file() -> None:
+    cfg = load_train_config("residual_anticipate")
+    cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, base_gains="tuned_adaptive", base_follows_preset=True))
+    gains, file = base_gains_of(cfg)
+    assert file == "design1_adaptive_wide_geometry.yaml"
+    assert gains["K"] == _tuned_gains("wide_geometry")["K"] and gains["adaptive"] is True
+    rec = base_record(cfg)
+    assert rec["controller"] == "design1_adaptive" and rec["tuned_file"].endswith(file)
+    assert rec["preset"] == "wide_geometry" and rec["follows_preset"] is True
+    assert env_kwargs_of(cfg)["base"]["K"] == gains["K"]
+    with pytest.raises(ConfigError, match="base_gains"):
+        base_gains_of(dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, base_gains="best")))
+
+
+def test_a_policy_whose_base_follows_the_preset_runs_on_its_tuned_gains() -> None:
+    pol = load_policy("policies/residual_anticipate")
+    nom = nominal_model("second_rig")
+    own, _ = preset_base(pol, preset_path("second_rig"), nom)
+    assert list(own.K) == pol.env_kwargs["base"]["K"]  # the shipped file: its training gains
+    pol.meta["base"] = {"controller": "design1_adaptive", "gains": pol.env_kwargs["base"], "follows_preset": True}
+    follow, file = preset_base(pol, preset_path("second_rig"), nom)
+    want = _tuned_gains("second_rig")
+    assert file == "design1_adaptive_second_rig.yaml" and list(follow.K) == list(want["K"])
+    assert follow.kappa_rel == want["kappa_rel"] and follow.adaptive
+    assert list(follow.K) != list(own.K)  # the test can tell the two apart
+    run = policy_on_nominal(pol, nom, preset_path("second_rig"))
+    assert list(run.env_kwargs["base"].K) == list(want["K"])
+    # the benchmark's results name both: what it runs on here and what it was trained on
+    info = _policy_base_info(pol, SimpleNamespace(preset_path=preset_path("second_rig"), nominal=nom))
+    assert info["gains_from"] == "configs/tuned/design1_adaptive_second_rig.yaml"
+    assert info["trained_on"]["follows_preset"] is True
+    # a preset without a tuned file keeps the policy's gains, and says so
+    base, file = preset_base(pol, preset_path("wide"), nominal_model("wide"))
+    assert file is None and list(base.K) == list(own.K)
