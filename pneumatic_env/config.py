@@ -65,6 +65,9 @@ class ReferenceSpec:
 
     ``chirp_f1`` [Hz] and ``chirp_duration`` [s] shape the chirp; ``step_time`` [s] the step;
     ``random_components`` and ``random_f_max`` [Hz] the smooth random signal.
+    ``square_frequency`` [Hz]: the square waves' own frequency range (jumps 1 / (2 f) apart,
+    e.g. up to 16.7 Hz for jumps 30 ms apart), so that jump spacing is drawn apart from the
+    smooth references' frequencies; None (the default): ``frequency``.
     """
 
     kinds: tuple[str, ...] = ("sine",)
@@ -77,6 +80,7 @@ class ReferenceSpec:
     step_time: float = 0.1
     random_components: int = 6
     random_f_max: float = 3.0
+    square_frequency: _Range | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.random_phase, bool):
@@ -92,6 +96,8 @@ class ReferenceSpec:
         for k in self.kinds:
             if k not in REF_KINDS:
                 raise ConfigError(f"reference.kinds: {k!r} unknown, must be in {sorted(REF_KINDS)}")
+        if self.square_frequency is not None and self.square_frequency[0] <= 0:
+            raise ConfigError("reference.square_frequency [Hz] must be > 0")
         if self.amplitude[0] < 0 or self.frequency[0] < 0:
             raise ConfigError("reference amplitude [N] and frequency [Hz] must be >= 0")
         if not 1 <= self.random_components <= N_COMP_MAX:
@@ -273,8 +279,8 @@ def _reference_spec(d: dict[str, Any]) -> ReferenceSpec:
     if "kinds" in kw:
         k = kw["kinds"]
         kw["kinds"] = (k,) if isinstance(k, str) else tuple(k)
-    for name in ("amplitude", "frequency", "offset"):
-        if name in kw:
+    for name in ("amplitude", "frequency", "offset", "square_frequency"):
+        if kw.get(name) is not None:
             kw[name] = _range(f"reference.{name}", kw[name])
     try:
         return ReferenceSpec(**kw)

@@ -141,7 +141,8 @@ def sample_reference(spec: ReferenceSpec, rng: np.random.Generator) -> Reference
     def u(r: tuple[float, float]) -> float:
         return float(rng.uniform(r[0], r[1])) if r[1] > r[0] else r[0]
 
-    amp, freq, off = u(spec.amplitude), u(spec.frequency), u(spec.offset)
+    frange = spec.square_frequency if kind == "square" and spec.square_frequency is not None else spec.frequency
+    amp, freq, off = u(spec.amplitude), u(frange), u(spec.offset)
     phase = float(rng.uniform(-math.pi, math.pi)) if spec.random_phase else 0.0
     if kind == "random":
         return random_reference(rng, amp, spec.random_f_max, spec.random_components, off)
