@@ -93,7 +93,9 @@ class NormalizeSection:
 
 @dataclass(frozen=True)
 class RewardSection:
-    """Training reward: ``env`` (the env's own) or ``abs`` (-|e|/scale - penalty * da^2)."""
+    """Training reward: ``env`` (the env's own), ``abs`` (-|e|/scale - penalty * da^2) or
+    ``vs_base`` ((|e_base| - |e|)/scale - penalty * da^2, e_base the base's own error on the same
+    plant and noise, from a shadow rollout of the base)."""
 
     kind: str = "env"
     scale: float = 10.0
@@ -166,6 +168,7 @@ class TrainConfig:
     device: str = "cpu"
     lr_schedule: str = "constant"
     output_dir: str | None = None
+    init_from: str | None = None  # a policy folder or shipped name: PPO starts from it (agents.finetune)
     env: EnvSection = field(default_factory=EnvSection)
     normalize: NormalizeSection = field(default_factory=NormalizeSection)
     reward: RewardSection = field(default_factory=RewardSection)
@@ -184,7 +187,7 @@ _SECTIONS = {"env": EnvSection, "normalize": NormalizeSection, "reward": RewardS
              "validation": ValidationSection, "checkpoint": CheckpointSection, "logging": LoggingSection}
 _CHOICES = {"lr_schedule": ("constant", "linear"), "algo": ("ppo", "sac"), "vec_env": ("dummy", "subproc", "native"), "env.base": ("design1", "design2"),
             "env.residual_space": ("spool", "v", "gain"), "validation.selection": ("mean", "worst_row"),
-            "policy.activation": ("tanh", "relu", "elu"), "reward.kind": ("env", "abs")}
+            "policy.activation": ("tanh", "relu", "elu"), "reward.kind": ("env", "abs", "vs_base")}
 _POSITIVE = {"total_timesteps", "n_envs", "torch_threads", "env.residual_scale", "env.agent_period",
              "env.max_episode_steps", "normalize.clip_obs", "normalize.clip_reward",
              "validation.every_steps", "validation.n_plants", "validation.duration",

@@ -101,6 +101,7 @@ from agents.config import (  # noqa: F401  (re-exported: the schema's home is ag
 )
 from agents.evaluate import draw_plants
 from agents.export import export_sb3
+from agents.finetune import check_init_policy, freeze_obs_stats, init_model, load_init_policy
 from agents.history import History
 from agents.policy import feature_map, make_residual_env, save_policy
 from agents.residual import ResidualForceVectorEnv
@@ -127,22 +128,32 @@ class _NoInfo(gym.Wrapper):
         return obs, r, term, trunc, {}
 
 
-def _make_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
-    """Build the training VecEnv: raw residual envs (``vec_env``), then the training wrapper."""
+def _raw_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any], monitor: bool = True) -> Any:
+    """The raw residual envs of ``vec_env`` (``monitor``: SB3's episode statistics)."""
     def factory() -> Any:
-        return Monitor(_NoInfo(make_residual_env(env_kwargs, cfg.env.max_episode_steps)))
+        env = _NoInfo(make_residual_env(env_kwargs, cfg.env.max_episode_steps))
+        return Monitor(env) if monitor else env
 
     if cfg.vec_env == "native":
-        raw = make_sb3_vec_env(ResidualForceVectorEnv, num_envs=cfg.n_envs, monitor=True, step_info=False,
-                               max_episode_steps=cfg.env.max_episode_steps, **env_kwargs)
-    elif cfg.vec_env == "subproc":
-        raw = SubprocVecEnv([factory] * cfg.n_envs, start_method="fork")
-    else:
-        raw = DummyVecEnv([factory] * cfg.n_envs)
+        return make_sb3_vec_env(ResidualForceVectorEnv, num_envs=cfg.n_envs, monitor=monitor, step_info=False,
+                                max_episode_steps=cfg.env.max_episode_steps, **env_kwargs)
+    if cfg.vec_env == "subproc":
+        return SubprocVecEnv([factory] * cfg.n_envs, start_method="fork")
+    return DummyVecEnv([factory] * cfg.n_envs)
+
+
+def _make_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
+    """Build the training VecEnv: raw residual envs (``vec_env``), then the training wrapper.
+
+    ``reward.kind: vs_base`` adds a second set of the same envs, the base's shadow (zero
+    residual, same seeds: the same plants, references and sensor noise).
+    """
+    raw = _raw_vec_env(cfg, env_kwargs)
+    shadow = _raw_vec_env(cfg, env_kwargs, monitor=False) if cfg.reward.kind == "vs_base" else None
     probe = make_residual_env(env_kwargs).unwrapped.config
     return _TrainingWrapper(raw, int(env_kwargs.get("preview_steps", 0)), cfg.reward, float(probe.force_scale),
                             (cfg.policy.history_frames, cfg.policy.history_stride), CL.extra_entries(probe),
-                            cfg.policy.preview_features == "increments")
+                            cfg.policy.preview_features == "increments", shadow)
 
 
 class _TrainingWrapper(VecEnvWrapper):
@@ -157,10 +168,16 @@ class _TrainingWrapper(VecEnvWrapper):
     observation history of :mod:`agents.history`, stacked after the feature map (a
     finished sub-env's ``terminal_observation`` is stacked on its old history, its new
     episode starts a fresh one), exactly as :class:`agents.policy.LoadedPolicy` does.
+    ``"vs_base"``: ``(|e_base| - |e|) / reward.scale - action_rate_penalty * (a - a_prev)^2``
+    with e_base the error of ``shadow``, the same envs (same seeds, so the same plants,
+    references and noise) stepped with a zero residual: the base controller alone.  The
+    reward is then what the residual gains over its base, step by step.
     """
 
     def __init__(self, venv: Any, preview_steps: int, reward: RewardSection, force_scale: float,
-                 history: tuple[int, int] = (1, 1), extra: int = 0, increments: bool = False) -> None:
+                 history: tuple[int, int] = (1, 1), extra: int = 0, increments: bool = False,
+                 shadow: Any = None) -> None:
+        self.shadow = shadow
         n = int(venv.observation_space.shape[0])
         # extra: entries after the preview (1: the online beta estimate, env.beta_estimate);
         # increments: the policy's preview_features (agents.policy.feature_map)
@@ -174,22 +191,44 @@ class _TrainingWrapper(VecEnvWrapper):
         self._prev_a = np.zeros(venv.num_envs)
         self._actions = np.zeros(venv.num_envs)
 
+    def seed(self, seed: int | None = None) -> Any:
+        if self.shadow is not None:
+            self.shadow.seed(seed)
+        return self.venv.seed(seed)
+
+    def close(self) -> None:
+        if self.shadow is not None:
+            self.shadow.close()
+        self.venv.close()
+
     def reset(self) -> Any:
         obs = self.venv.reset()
+        if self.shadow is not None:
+            self.shadow.reset()
         self._prev_a = obs[:, 9].astype(np.float64)
         return self.history.reset(obs @ self.matrix.T).astype(np.float32)
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs), -1.0, 1.0)
         self.venv.step_async(actions)
+        if self.shadow is not None:
+            self.shadow.step_async(np.zeros_like(np.asarray(actions)))
+
+    def _abs_error(self, obs: np.ndarray, done: np.ndarray, infos: Any) -> np.ndarray:
+        """|e| [N] at the end of the step (a finished episode's from its terminal observation)."""
+        e = np.abs(obs[:, 3].astype(np.float64)) * self.force_scale
+        for i, info in enumerate(infos):
+            if done[i] and "terminal_observation" in info:
+                e[i] = abs(float(info["terminal_observation"][3])) * self.force_scale
+        return e
 
     def step_wait(self) -> Any:
         obs, rew, done, infos = self.venv.step_wait()
-        if self.reward_cfg.kind == "abs":
-            e = np.abs(obs[:, 3].astype(np.float64)) * self.force_scale
-            for i, info in enumerate(infos):
-                if done[i] and "terminal_observation" in info:
-                    e[i] = abs(float(info["terminal_observation"][3])) * self.force_scale
+        if self.reward_cfg.kind in ("abs", "vs_base"):
+            e = self._abs_error(obs, done, infos)
+            if self.shadow is not None:
+                b_obs, _, b_done, b_infos = self.shadow.step_wait()
+                e = e - self._abs_error(b_obs, b_done, b_infos)
             da = self._actions - self._prev_a
             rew = (-e / self.reward_cfg.scale - self.reward_cfg.action_rate_penalty * da * da).astype(np.float32)
         self._prev_a = np.where(done, 0.0, self._actions)
@@ -289,24 +328,37 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
     env_kwargs = env_kwargs_of(cfg)
     with ckpt.atomic_write(out / "train_config.yaml", "w") as f:
         f.write(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+    start_pol = load_init_policy(cfg.init_from) if cfg.init_from else None
     venv = _make_vec_env(cfg, env_kwargs)
+    if start_pol is not None:
+        check_init_policy(start_pol, cfg, env_kwargs, int(venv.venv.observation_space.shape[0]))
     gamma = float(cfg.algo_kwargs.get("gamma", 0.99))
     if resume is not None and state is not None:
         if state.get("normalized", True):
             venv = ckpt.load_vecnormalize(ckpt.vecnormalize_path(resume), venv)
         model = _build_model(cfg, venv, None)
         ckpt.restore(model, resume, state)
+        if start_pol is not None:
+            freeze_obs_stats(venv)
     else:
         venv = VecNormalize(venv, norm_obs=cfg.normalize.obs, norm_reward=cfg.normalize.reward,
                             clip_obs=cfg.normalize.clip_obs, clip_reward=cfg.normalize.clip_reward, gamma=gamma)
         model = _build_model(cfg, venv, None)
+        if start_pol is not None:
+            init_model(model, venv, start_pol, cfg)
     model.set_logger(configure(str(out), _logger_formats(cfg.logging.formats)))
     meta = {"name": cfg.name, "algo": cfg.algo, "train_config": cfg.to_dict(), "base": base_record(cfg)}
+    if start_pol is not None:
+        meta["init_from"] = {"policy": cfg.init_from, "algo": start_pol.meta.get("algo"),
+                             "validation": start_pol.meta.get("validation")}
 
     def export(m: Any) -> Any:
-        return export_sb3(m, m.get_vec_normalize_env(), env_kwargs, meta,
-                          (cfg.policy.history_frames, cfg.policy.history_stride),
-                          increments=cfg.policy.preview_features == "increments")
+        pol = export_sb3(m, m.get_vec_normalize_env(), env_kwargs, meta,
+                         (cfg.policy.history_frames, cfg.policy.history_stride),
+                         increments=cfg.policy.preview_features == "increments")
+        if start_pol is not None and start_pol.gate is not None:
+            pol.gate = start_pol.gate  # the starting policy's gate: its box holds (frozen statistics)
+        return pol
 
     v = cfg.validation
     val_plants = draw_plants(env_kwargs["config"], v.n_plants, v.plant_seed)

@@ -33,6 +33,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "without it a folder holding a run is refused")
     parser.add_argument("--total-timesteps", type=int, default=None, help="override total_timesteps")
     parser.add_argument("--seed", type=int, default=None, help="override seed")
+    parser.add_argument("--init-from", default=None, metavar="POLICY",
+                        help="start PPO from a saved policy (a folder or a shipped name, e.g. residual_anticipate): "
+                             "its actor weights and observation statistics (agents.finetune); overrides init_from")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--seeds", default=None, metavar="S0,S1,...",
                         help="train once per seed into <output>/seed_<S>/ and aggregate them (agents.seeds)")
@@ -52,6 +55,8 @@ def main(args: argparse.Namespace) -> int:
         changes["total_timesteps"] = args.total_timesteps
     if args.seed is not None:
         changes["seed"] = args.seed
+    if getattr(args, "init_from", None) is not None:
+        changes["init_from"] = args.init_from
     if changes:
         cfg = dataclasses.replace(cfg, **changes)
     if getattr(args, "seeds", None) is not None or getattr(args, "engine", "local") != "local" \
