@@ -56,6 +56,7 @@ from numba import njit
 from tqdm.auto import tqdm
 
 from agents.config import base_record, env_kwargs_of, load_train_config
+from agents.gate import DEFAULT_QUANTILE, gate_from_samples
 from agents.history import History
 from agents.policy import OBS_PREVIEW0, OBS_REF, LoadedPolicy, feature_map, save_policy
 from agents.residual import ResidualForceVectorEnv
@@ -84,6 +85,7 @@ class DistillSettings:
     seed: int = 0
     steps: int | None = None  # agent steps per episode; None: the config's env.max_episode_steps
     teacher: str = "beta"  # gain space: "beta" (a* from beta(t)), "exact" (beta h); v space: "anticipate"
+    gate_quantile: float | None = DEFAULT_QUANTILE  # the gate's dead zone (agents.gate); None: no gate
 
     def __post_init__(self) -> None:
         for name in ("rounds", "episodes", "n_envs", "epochs", "batch_size", "keep_every"):
@@ -96,6 +98,9 @@ class DistillSettings:
             raise ConfigError(f"distill noise={self.noise!r}: must be in [0, 1] (std of a)")
         if not (math.isfinite(self.learning_rate) and self.learning_rate > 0):
             raise ConfigError(f"distill learning_rate={self.learning_rate!r}: must be > 0")
+        if self.gate_quantile is not None and not (isinstance(self.gate_quantile, int | float)
+                                                   and 0.0 < self.gate_quantile <= 1.0):
+            raise ConfigError(f"distill gate_quantile={self.gate_quantile!r}: must be in (0, 1] or None")
         if self.teacher not in TEACHERS:
             raise ConfigError(f"distill teacher={self.teacher!r}: must be one of {list(TEACHERS)}")
 
@@ -400,6 +405,11 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
             "train_config": name.name if name.is_absolute() else str(config),  # no machine path in the file
             "distill": s.__dict__, "rounds": rounds, "base": base_record(cfg)}
     pol = _export(student, fmap, kw, frames, stride, cfg.policy.activation, meta)
+    if s.gate_quantile is not None:  # the gate from the aggregate data (agents.gate)
+        X, Y = np.concatenate(xs), np.concatenate(ys)
+        z = (X.astype(np.float64) - student.mean) / np.sqrt(student.var + student.eps)
+        pol.gate = gate_from_samples(z, student.predict(X), Y, s.gate_quantile,
+                                     info={"source": "the distillation's aggregate data", "teacher": s.teacher})
     save_policy(pol, out)
     summary = {"output": str(out), "wall_time_s": wall, "agent_steps": total,
                "agent_steps_per_s": total / wall, "rounds": rounds, "settings": s.__dict__}

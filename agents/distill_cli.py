@@ -34,6 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "whole flow gain beta h (dead volumes and the model's state included).  v space: "
                              "anticipate, push toward a jump of the reference seen in the preview so that the "
                              "error is split around it")
+    parser.add_argument("--gate-quantile", type=float, default=None,
+                        help="the gate's dead zone: this quantile of the student's |a| where the teacher's a is 0 "
+                             "(agents.gate; default 0.99); the box of the training features is always stored")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -42,7 +45,8 @@ def main(args: argparse.Namespace) -> int:
     from agents.distill import DistillSettings, distill
 
     settings = DistillSettings(rounds=args.rounds, episodes=args.episodes, n_envs=args.n_envs, epochs=args.epochs,
-                               noise=args.noise, seed=args.seed, steps=args.steps, teacher=args.teacher)
+                               noise=args.noise, seed=args.seed, steps=args.steps, teacher=args.teacher,
+                               **({} if args.gate_quantile is None else {"gate_quantile": args.gate_quantile}))
     summary = distill(args.config, args.out, settings, progress=not args.no_progress)
     print(json.dumps({k: summary[k] for k in ("output", "wall_time_s", "agent_steps", "agent_steps_per_s")}))
     for r in summary["rounds"]:
