@@ -37,10 +37,9 @@ from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
-
-from agents.evaluate import design1_logs, metrics_from_logs, policy_logs
 from tqdm.auto import tqdm
 
+from agents.evaluate import design1_logs, metrics_from_logs, policy_logs
 from agents.policy import LoadedPolicy, save_policy
 from pneumatic_env.env import make_config
 from pneumatic_env.params import PlantParams
@@ -139,7 +138,8 @@ class ValidationCallback(BaseCallback):
 
     def final(self, progress: bool = False) -> dict[str, float]:
         """The validation of the model as it ends: the last one if it ran at this step, else a new
-        one (with a progress bar if ``progress``), so the last validation is never run or stored twice."""
+        one (with a progress bar if ``progress``), so the last validation is never run or stored twice.
+        """
         if self.history and int(self.history[-1]["timesteps"]) == int(self.model.num_timesteps) \
                 and self.history[-1].get("source") == "model":
             return self.history[-1]

@@ -95,7 +95,8 @@ class NormalizeSection:
 class RewardSection:
     """Training reward: ``env`` (the env's own), ``abs`` (-|e|/scale - penalty * da^2) or
     ``vs_base`` ((|e_base| - |e|)/scale - penalty * da^2, e_base the base's own error on the same
-    plant and noise, from a shadow rollout of the base)."""
+    plant and noise, from a shadow rollout of the base).
+    """
 
     kind: str = "env"
     scale: float = 10.0
@@ -333,7 +334,7 @@ def base_gains_of(cfg: TrainConfig) -> tuple[dict[str, Any], str | None]:
     if g not in ("tuned", "tuned_adaptive") or cfg.env.base != "design1":
         raise ConfigError(f"env.base_gains={g!r}: must be a mapping of Design1/Design2 gain fields, or 'tuned' / "
                           "'tuned_adaptive' (the training preset's tuned Design 1 gains, base design1)")
-    from baselines.tuned import load_tuned, tuned_path
+    from pneumatic_env.controllers.tuned import load_tuned, tuned_path
 
     adaptive = g == "tuned_adaptive"
     data = load_tuned(cfg.env.config, adaptive)
@@ -346,7 +347,8 @@ def base_gains_of(cfg: TrainConfig) -> tuple[dict[str, Any], str | None]:
 def base_record(cfg: TrainConfig) -> dict[str, Any]:
     """What a policy file records of its base (``meta["base"]``): the controller, its gains, the
     tuned-gains file and the preset they came from, and whether it follows the preset it runs
-    on (``env.base_follows_preset``: the benchmark then gives it that preset's tuned gains)."""
+    on (``env.base_follows_preset``: the benchmark then gives it that preset's tuned gains).
+    """
     gains, file = base_gains_of(cfg)
     kind = cfg.env.base
     controller = kind if kind != "design1" or not gains else (
@@ -356,7 +358,7 @@ def base_record(cfg: TrainConfig) -> dict[str, Any]:
 
 
 def env_kwargs_of(cfg: TrainConfig) -> dict[str, Any]:
-    """Return the :class:`~agents.residual.ResidualForceEnv` keyword arguments of a config.
+    """Return the :class:`~pneumatic_env.residual.ResidualForceEnv` keyword arguments of a config.
 
     The env config is fully resolved into a block, so the saved policy is self-contained.
     """

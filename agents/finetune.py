@@ -43,9 +43,8 @@ __all__ = ["load_init_policy", "check_init_policy", "init_model", "freeze_obs_st
 
 def load_init_policy(path: str) -> LoadedPolicy:
     """Load ``--init-from`` (a policy folder or a shipped policy's name); errors name it."""
-    from pneumatic_env.resources import resolve_policy_path
-
     from agents.policy import load_policy
+    from pneumatic_env.resources import resolve_policy_path
 
     try:
         return load_policy(resolve_policy_path(path))

@@ -129,7 +129,8 @@ class Gate:
 def gate_from_samples(z: np.ndarray, a: np.ndarray, teacher: np.ndarray | None, quantile: float = DEFAULT_QUANTILE,
                       margin: float = DEFAULT_MARGIN, info: dict[str, Any] | None = None) -> Gate:
     """The gate of training samples: normalised features ``z`` (N, width), the policy's own
-    actions ``a`` (N,) and the teacher's (N,) (None: no dead zone, the box only)."""
+    actions ``a`` (N,) and the teacher's (N,) (None: no dead zone, the box only).
+    """
     z = np.asarray(z, dtype=np.float64)
     a = np.abs(np.asarray(a, dtype=np.float64).reshape(-1))
     a0, n_zero = 0.0, 0
@@ -154,7 +155,7 @@ def calibrate(policy: Any, n_envs: int = 32, episodes: int = 2, seed: int = 500,
     dead zone).  Returns the :class:`Gate` (assign it to ``policy.gate`` and save).
     """
     from agents.distill import teacher_action  # torch: only for calibration
-    from agents.residual import ResidualForceVectorEnv
+    from pneumatic_env.residual import ResidualForceVectorEnv
     from pneumatic_env.seeds import TRAINING_SEED_LIMIT
 
     if seed < 0 or seed + n_envs > TRAINING_SEED_LIMIT:

@@ -1,5 +1,6 @@
 """``train --init-from``: PPO starts from a saved policy (its weights and statistics), with a reward
-measured against the base's own error, and keeps at least the starting policy's score."""
+measured against the base's own error, and keeps at least the starting policy's score.
+"""
 
 from __future__ import annotations
 

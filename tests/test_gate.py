@@ -1,5 +1,6 @@
 """The residual's gate (agents.gate): exactly zero in the dead zone and out of distribution,
-stored in the policy file, flagged in the runtime's info, kept by every consumer."""
+stored in the policy file, flagged in the runtime's info, kept by every consumer.
+"""
 
 from __future__ import annotations
 

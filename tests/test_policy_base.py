@@ -1,5 +1,6 @@
 """A policy's base follows the preset: the policy file records the base it was trained on, and
-a policy whose file says so runs on the preset's own tuned gains (the benchmark reports both)."""
+a policy whose file says so runs on the preset's own tuned gains (the benchmark reports both).
+"""
 
 from __future__ import annotations
 
@@ -11,10 +12,10 @@ import yaml
 
 from agents.config import base_gains_of, base_record, env_kwargs_of, load_train_config
 from agents.policy import load_policy
-from baselines.benchmark.schema import _policy_base_info
-from baselines.nominal import nominal_model, policy_on_nominal, preset_base
-from baselines.tuned import tuned_path
+from evaluation.benchmark.schema import _policy_base_info
 from pneumatic_env.config import preset_path
+from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal, preset_base
+from pneumatic_env.controllers.tuned import tuned_path
 from pneumatic_env.exceptions import ConfigError
 
 

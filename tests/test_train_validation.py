@@ -1,6 +1,7 @@
 """The training CLI's guarantees: the zero residual validated at step 0 (so the kept policy is
 never worse than the base), the kept policy's score against the base printed, the rounding of
-``total_timesteps`` to whole rollouts said, and the last validation run and stored once."""
+``total_timesteps`` to whole rollouts said, and the last validation run and stored once.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 
 from agents.policy import load_policy
-from agents.train import kept_line, load_train_config, rounding_note, rollout_steps, train
+from agents.train import kept_line, load_train_config, rollout_steps, rounding_note, train
 
 TINY = Path(__file__).resolve().parent.parent / "configs" / "train" / "tiny.yaml"
 
