@@ -21,38 +21,14 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from evaluation.benchmark.run import load_policy_arg, run_policy
 from evaluation.benchmark.suite import draw_plants, noise_seeds, resolve_scenarios
-from pneumatic_env.config import load_config, preset_path
+from evaluation.rig_variants import rig_path
+from pneumatic_env.config import load_config
 from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal
 
 JUMPS = ("tooth", "square", "step")
-VARIANTS = {
-    "big_bore": ("paper_rig", {"area_left": 1.257e-3, "area_right": 1.257e-3, "stroke": 0.3,
-                               "supply_pressure": 501e3, "initial_position": 0.15, "spring_position": 0.15,
-                               "motion_center": 0.15}),
-    "slow_valve": ("second_rig", {"valve_frequency": 40.0}),
-    "small_dead": ("paper_rig", {"dead_volume_left": 5e-6, "dead_volume_right": 5e-6, "valve_frequency": 150.0}),
-}
-
-
-def rig_path(name: str, tmp: Path) -> Path:
-    """The preset file of a rig: a shipped preset, or a variant written into ``tmp``."""
-    if name not in VARIANTS:
-        return preset_path(name)
-    base, change = VARIANTS[name]
-    data = yaml.safe_load(preset_path(base).read_text())
-    data["default"]["plant"].update(change)
-    nominal = data.setdefault("nominal", {}) or {}
-    for k in ("area_left", "area_right", "stroke", "supply_pressure", "valve_frequency"):
-        if k in change:  # the datasheet follows the rig; beta, dead volumes stay the engineer's estimate
-            nominal[k] = change[k]
-    data["nominal"] = nominal
-    out = tmp / f"{name}.yaml"
-    out.write_text(yaml.safe_dump(data))
-    return out
 
 
 def main() -> None:

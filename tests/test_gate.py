@@ -96,3 +96,31 @@ def test_bad_gates_are_refused(meta, arrays, match) -> None:
 def test_gate_bounds_must_fit_the_policy() -> None:
     with pytest.raises(PolicyLoadError, match="gate bounds"):
         _policy(gate=Gate(low=np.zeros(3), high=np.ones(3)))
+
+
+def test_the_shipped_gate_keeps_a_smooth_reference_on_an_unseen_rig_at_its_base() -> None:
+    """second_rig with a 40 Hz valve (outside every training draw), a 90 N 4 Hz sine: the
+    ungated network costs rms against its base, the gated one is within 0.5 %; a jump still
+    gets its push.
+    """
+    import tempfile
+
+    from agents.policy import load_policy
+    from evaluation.benchmark.run import run_policy
+    from evaluation.benchmark.suite import draw_plants, noise_seeds, resolve_scenarios
+    from evaluation.rig_variants import rig_path
+    from pneumatic_env.config import load_config
+    from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = rig_path("slow_valve", Path(tmp))
+        cfg, nom = load_config(path), nominal_model(path)
+    pol = load_policy("policies/residual_anticipate")
+    assert pol.gate is not None and 0 < pol.gate.dead_zone < 0.1
+    scen = resolve_scenarios("sine_90N_4Hz,tooth_90N_1Hz")
+    plants, seeds = draw_plants(cfg, 1, 0), noise_seeds(0, 1)
+    rms = {name: run_policy(policy_on_nominal(p, nom), scen, plants, seeds).rms[0, :, 0]
+           for name, p in (("gated", pol), ("ungated", dataclasses.replace(pol, gate=None)), ("base", pol.zeroed()))}
+    assert rms["ungated"][0] > 1.005 * rms["base"][0]  # the bias the gate removes (the test can fail)
+    assert rms["gated"][0] <= 1.005 * rms["base"][0]
+    assert rms["gated"][1] < 0.8 * rms["base"][1]  # the tooth's drop: the push is kept
