@@ -4,8 +4,9 @@
 environment steps it exports the current policy to the numpy format of
 :mod:`agents.policy` (so what it measures is exactly what gets shipped), runs it on a fixed
 validation set of (plant, reference, noise seed) rows at the 100 us resolution, and reports
-the paper metrics, the mean peak and rms force errors [N], beside Design 1 alone on the same
-rows.  It logs them (``eval/rms``, ``eval/peak``, ``eval/d1_rms``, ``eval/d1_peak``) to the
+the paper metrics, the mean peak and rms force errors [N], beside its base alone on the same
+rows (the zero residual through the policy's own env: the base controller exactly as the policy
+runs on it, its model following each draw where the preset says so).  It logs them (``eval/rms``, ``eval/peak``, ``eval/d1_rms``, ``eval/d1_peak``) to the
 SB3 logger (TensorBoard, CSV), appends them to ``eval.csv`` and keeps the best policy so far
 in ``best_policy/`` by one of two rules (``selection``):
 
@@ -39,9 +40,8 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm.auto import tqdm
 
-from agents.evaluate import design1_logs, metrics_from_logs, policy_logs
+from agents.evaluate import metrics_from_logs, policy_logs
 from agents.policy import LoadedPolicy, save_policy
-from pneumatic_env.env import make_config
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 
@@ -94,9 +94,10 @@ class ValidationCallback(BaseCallback):
 
     def _init_callback(self) -> None:
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        cfg = make_config(self.env_kwargs["config"])
-        m = metrics_from_logs(design1_logs(self.plants, self.references, self.seeds, self.duration,
-                                           self.env_kwargs.get("base", "design1"), cfg.plant), self.t_start)
+        # the base's rows: the zero residual through the policy's own env, so exactly the base
+        # as the policy runs on it (a preset whose model follows each draw included)
+        self._zero = self.export(self.model).zeroed()
+        m = self._metrics(self._zero, False)
         self.d1 = (float(m[:, 0].mean()), float(m[:, 1].mean()))
         self._d1_rows = m
         # the model's count (the callback's own is only set at the first step): right on resume
@@ -117,8 +118,7 @@ class ValidationCallback(BaseCallback):
     def _validate_step0(self) -> None:
         """Validate the zero residual (the base) and, if it differs, the model's step-0 policy."""
         pol = self.export(self.model)
-        zero = pol.zeroed()
-        self.evaluate(zero, source="zero residual (the base)")
+        self.evaluate(self._zero, source="zero residual (the base)", metrics=self._d1_rows)
         if not pol.is_zero():
             self.evaluate(pol, source="the initial policy")
 
@@ -150,14 +150,15 @@ class ValidationCallback(BaseCallback):
         return self.best_row
 
     def evaluate(self, policy: LoadedPolicy | None = None, source: str = "model",
-                 progress: bool = False) -> dict[str, Any]:
+                 progress: bool = False, metrics: np.ndarray | None = None) -> dict[str, Any]:
         """Run the validation now on the model (or on ``policy``); return and log the metrics.
 
         ``source``: what is validated (``"model"``, or the step-0 candidates' names); a
         ``policy`` other than the model's is a candidate for ``best_policy/`` as any other.
+        ``metrics``: its (rows, 2) figures when already computed.
         """
         pol = self.export(self.model) if policy is None else policy
-        m = self._metrics(pol, progress)
+        m = self._metrics(pol, progress) if metrics is None else metrics
         assert self.d1 is not None
         row: dict[str, Any] = {"timesteps": float(self.num_timesteps if policy is None else self.model.num_timesteps),
                                "wall_time_s": time.time() - self._t0,

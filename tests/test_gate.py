@@ -121,6 +121,7 @@ def test_the_shipped_gate_keeps_a_smooth_reference_on_an_unseen_rig_at_its_base(
     plants, seeds = draw_plants(cfg, 1, 0), noise_seeds(0, 1)
     rms = {name: run_policy(policy_on_nominal(p, nom), scen, plants, seeds).rms[0, :, 0]
            for name, p in (("gated", pol), ("ungated", dataclasses.replace(pol, gate=None)), ("base", pol.zeroed()))}
-    assert rms["ungated"][0] > 1.005 * rms["base"][0]  # the bias the gate removes (the test can fail)
-    assert rms["gated"][0] <= 1.005 * rms["base"][0]
-    assert rms["gated"][1] < 0.8 * rms["base"][1]  # the tooth's drop: the push is kept
+    s, t = [s.id for s in scen].index("sine_90N_4Hz"), [s.id for s in scen].index("tooth_90N_1Hz")
+    assert rms["ungated"][s] > 1.005 * rms["base"][s]  # the bias the gate removes (the test can fail)
+    assert rms["gated"][s] <= 1.005 * rms["base"][s]
+    assert rms["gated"][t] < 0.8 * rms["base"][t]  # the tooth's drop: the push is kept
