@@ -86,6 +86,7 @@ class ValidationCallback(BaseCallback):
         self.d1: tuple[float, float] | None = None
         self.history: list[dict[str, float]] = []
         self.best_row: dict[str, Any] | None = None  # the validation of best_policy/
+        self.progress = False  # a progress bar for the validations outside the training loop (step 0, final)
 
     def _on_training_start(self) -> None:
         # after _init_callback (which SB3 runs in init_callback, before the logger is bound)
@@ -97,7 +98,7 @@ class ValidationCallback(BaseCallback):
         # the base's rows: the zero residual through the policy's own env, so exactly the base
         # as the policy runs on it (a preset whose model follows each draw included)
         self._zero = self.export(self.model).zeroed()
-        m = self._metrics(self._zero, False)
+        m = self._metrics(self._zero, self.progress)
         self.d1 = (float(m[:, 0].mean()), float(m[:, 1].mean()))
         self._d1_rows = m
         # the model's count (the callback's own is only set at the first step): right on resume
@@ -120,7 +121,7 @@ class ValidationCallback(BaseCallback):
         pol = self.export(self.model)
         self.evaluate(self._zero, source="zero residual (the base)", metrics=self._d1_rows)
         if not pol.is_zero():
-            self.evaluate(pol, source="the initial policy")
+            self.evaluate(pol, source="the initial policy", progress=self.progress)
 
     def _metrics(self, pol: Any, progress: bool) -> np.ndarray:
         """(rows, 2) (peak, rms) of ``pol``: one policy_logs call per reference group (a bar if asked)."""

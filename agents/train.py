@@ -382,6 +382,7 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
         print(note, flush=True)
     t0 = time.time()
     show_bar = cfg.logging.progress_bar if progress_bar is None else progress_bar
+    val_cb.progress = bool(show_bar) and verbose > 0
     if remaining > 0:
         model.learn(total_timesteps=remaining, callback=CallbackList([ck_cb, val_cb]),
                     progress_bar=show_bar, reset_num_timesteps=resume is None)
