@@ -99,14 +99,15 @@ from agents.config import (  # noqa: F401  (re-exported: the schema's home is ag
     env_kwargs_of,
     load_train_config,
 )
-from agents.evaluate import draw_plants
 from agents.export import export_sb3
 from agents.finetune import check_init_policy, freeze_obs_stats, init_model, load_init_policy
 from agents.history import History
 from agents.policy import feature_map, make_residual_env, save_policy
 from agents.sb3_vec import make_sb3_vec_env
 from pneumatic_env import closed_loop as CL
+from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import save_figure
 from pneumatic_env.references import Reference
 from pneumatic_env.residual import ResidualForceVectorEnv
 
@@ -511,5 +512,5 @@ def plot_training_curve(run_dir: str | Path, png: str | Path) -> Path:
     for a in axes:
         a.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(png, dpi=90)
+    save_figure(fig, png, dpi=90)
     return Path(png)
