@@ -23,10 +23,11 @@ from pathlib import Path
 import numpy as np
 
 from evaluation.benchmark.run import load_policy_arg, run_policy
-from evaluation.benchmark.suite import draw_plants, noise_seeds, resolve_scenarios
+from evaluation.benchmark.suite import noise_seeds, resolve_scenarios
 from evaluation.rig_variants import rig_path
 from pneumatic_env.config import load_config
 from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal
+from pneumatic_env.env import draw_plants
 
 JUMPS = ("tooth", "square", "step")
 

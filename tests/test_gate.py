@@ -107,10 +107,11 @@ def test_the_shipped_gate_keeps_a_smooth_reference_on_an_unseen_rig_at_its_base(
 
     from agents.policy import load_policy
     from evaluation.benchmark.run import run_policy
-    from evaluation.benchmark.suite import draw_plants, noise_seeds, resolve_scenarios
+    from evaluation.benchmark.suite import noise_seeds, resolve_scenarios
     from evaluation.rig_variants import rig_path
     from pneumatic_env.config import load_config
     from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal
+    from pneumatic_env.env import draw_plants
 
     with tempfile.TemporaryDirectory() as tmp:
         path = rig_path("slow_valve", Path(tmp))

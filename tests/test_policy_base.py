@@ -57,3 +57,27 @@ def test_a_policy_whose_base_follows_the_preset_runs_on_its_tuned_gains() -> Non
     # a preset without a tuned file keeps the policy's gains, and says so
     base, file = preset_base(pol, preset_path("wide"), nominal_model("wide"))
     assert file is None and list(base.K) == list(own.K)
+
+
+def test_benchmark_policy_base_flag(tmp_path) -> None:
+    """``benchmark --policy-base preset`` makes the shipped policy follow the preset (the file says
+    it does not); ``trained`` keeps its training gains; the default keeps the file's choice.
+    """
+    import argparse
+
+    from evaluation.benchmark.cli import add_arguments
+    from evaluation.benchmark.plan import prepare
+
+    def plan(*extra: str):
+        p = argparse.ArgumentParser()
+        add_arguments(p)
+        out = tmp_path / f"o{len(list(tmp_path.iterdir()))}"
+        return prepare(p.parse_args(["--preset", "second_rig", "--policy", "residual_anticipate", "--controllers",
+                                     "design1", "-o", str(out), *extra]))
+
+    assert plan().policy.meta["base"]["follows_preset"] is False
+    follow = plan("--policy-base", "preset")
+    assert follow.policy.meta["base"]["follows_preset"] is True
+    base, file = preset_base(follow.policy, follow.preset_path, follow.nominal)
+    assert file == "design1_adaptive_second_rig.yaml"
+    assert plan("--policy-base", "trained").policy.meta["base"]["follows_preset"] is False
