@@ -32,6 +32,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from agents.evaluate import design1_logs, metrics_from_logs, policy_logs
 from agents.policy import save_policy
+from pneumatic_env.controllers.nominal import nominal_model
 from pneumatic_env.env import make_config
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
@@ -81,7 +82,8 @@ class ValidationCallback(BaseCallback):
         self.out_dir.mkdir(parents=True, exist_ok=True)
         cfg = make_config(self.env_kwargs["config"])
         m = metrics_from_logs(design1_logs(self.plants, self.references, self.seeds, self.duration,
-                                           self.env_kwargs.get("base", "design1"), cfg.plant), self.t_start)
+                                           self.env_kwargs.get("base", "design1"), nominal_model(cfg)),
+                              self.t_start)
         self.d1 = (float(m[:, 0].mean()), float(m[:, 1].mean()))
         self._d1_rows = m
         # the model's count (the callback's own is only set at the first step): right on resume

@@ -17,15 +17,13 @@ from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import numpy as np
-from numba import njit, prange
 
-from agents.policy import make_residual_env
 from pneumatic_env import closed_loop as CL
-from pneumatic_env.config import follow_indices
 from pneumatic_env.controllers.factory import make_controller
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
+from pneumatic_env.residual import residual_rows
 from pneumatic_env.rollout import force_metrics, simulate_batch
 
 __all__ = [
@@ -49,8 +47,9 @@ def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequ
 
     ``policy`` is a :class:`~agents.policy.LoadedPolicy`; row i is (plants[i], references[i],
     seeds[i]), run for ``duration`` [s].
-    One residual env per row, stepped in lockstep so that the policy runs once per agent
-    period on the whole batch.  ``seeds[i]`` is the sensor-noise seed (identical noise to
+    The residual env's rows without an env (:func:`pneumatic_env.residual.residual_rows`),
+    stepped in lockstep by the one batch loop so that the policy runs once per agent period on
+    the whole batch (the logs equal env.step + trace_log bit for bit).  ``seeds[i]`` is the sensor-noise seed (identical noise to
     ``pneumatic_env.rollout.simulate_batch(..., seeds=seeds)``).  ``nominal``: the base
     controller's model (default: the policy's training preset's plant); give the preset's own
     nominal plant when the rows come from another rig.  A policy with an observation history
@@ -63,56 +62,30 @@ def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequ
     m = len(plants)
     if not (len(references) == len(seeds) == m) or m == 0:
         raise ConfigError("policy_logs: plants, references and seeds must be non-empty and of one length")
-    envs = [make_residual_env(policy.env_kwargs, nominal=nominal) for _ in range(m)]
+    kw = dict(policy.env_kwargs)
+    if kw.pop("task", "force") != "force":
+        raise ConfigError("policy_logs: a force-task policy is needed (env_kwargs task 'force')")
+    for key in ("constraints", "render_mode"):  # env-level only: the rows run the loop itself
+        kw.pop(key, None)
+    # the residual env's rows, built and reset as the env does, without an env
+    rows = residual_rows(plants, references, seeds, nominal=nominal, follow=tuple(follow), **kw)
     if hasattr(policy, "reset"):
         policy.reset()
-    period = float(policy.env_kwargs.get("agent_period", 1e-3))
+    period = float(kw.get("agent_period", 1e-3))
     n_steps = int(round(duration / period))
     if n_steps < 1 or abs(n_steps * period - duration) > 1e-9:
         raise ConfigError(f"duration={duration} s must be a positive multiple of the agent period {period} s")
-    for env, pl, rf, sd in zip(envs, plants, references, seeds, strict=True):
-        env.reset(options={"noise_seed": int(sd), "plant": pl, "reference": rf})
-    # The envs' own arrays, stacked, stepped by one jitted call per agent step (the same
-    # closed_loop.step_row as env.step, so the logs equal env.step + trace_log bit for bit).
-    u = [env.unwrapped for env in envs]
-    S, P, R, PN, C, CS, CFG = (np.stack([getattr(e, k) for e in u]) for k in
-                               ("_s", "_p", "_r", "_pn", "_c", "_cs", "_cfg"))
-    if follow:
-        fi = follow_indices(tuple(follow))
-        PN[:, fi] = P[:, fi]
-    NOISE = np.stack([e._noise for e in u])
-    OBS = np.stack([e._obs for e in u])
-    n = int(CFG[0, CL.G_N])
-    if np.any(CFG[:, CL.G_N] != n):
-        raise ConfigError("policy_logs: every row must have the same frame_skip")
+    n = rows.frame_skip
     LOG = np.zeros((m, n_steps * n, CL.N_LOG))
     A = np.zeros(m)
     for k in range(n_steps):
-        act = np.asarray(policy.predict(OBS, deterministic=deterministic) if rule is None else rule(S, P, R, PN),
-                         dtype=np.float32).reshape(m)
+        act = np.asarray(policy.predict(rows.OBS, deterministic=deterministic) if rule is None else
+                         rule(rows.S, rows.P, rows.R, rows.PN), dtype=np.float32).reshape(m)
         A[:] = np.clip(act.astype(np.float64), -1.0, 1.0)
         if not np.all(np.isfinite(A)):
             raise ConfigError("policy_logs: the policy returned a non-finite action")
-        for i in np.flatnonzero(CFG[:, CL.G_K0] + n > NOISE.shape[1]):  # as PneumaticForceEnv._refill_noise
-            k0 = int(CFG[i, CL.G_K0])
-            left = NOISE.shape[1] - k0
-            NOISE[i, :left] = NOISE[i, k0:]
-            NOISE[i, left:] = u[i]._noise_rng.standard_normal((NOISE.shape[1] - left, 3))
-            CFG[i, CL.G_K0] = 0
-        _step_logged(S, P, R, NOISE, A, PN, C, CS, CFG, OBS, LOG, k * n)
-    for env in envs:
-        env.close()
+        rows.step(A, LOG, k * n)
     return LOG
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def _step_logged(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
-                 PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
-                 LOG: np.ndarray, j0: int) -> None:
-    """One agent step of every row, its control periods logged into LOG[i, j0:j0 + n]."""
-    n = int(CFG[0, CL.G_N])
-    for i in prange(S.shape[0]):
-        CL.step_row(S[i], P[i], R[i], NOISE[i], A[i], PN[i], C[i], CS[i], CFG[i], OBS[i], LOG[i, j0:j0 + n])
 
 
 def design1_logs(plants: Sequence[PlantParams], references: Sequence[Reference], seeds: Sequence[int],

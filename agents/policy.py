@@ -130,14 +130,17 @@ def config_block(cfg: Any) -> dict[str, Any]:
     :func:`pneumatic_env.config.config_from_dict` reads back to an equal config.
     """
     env = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)
-           if f.name not in ("plant", "randomize", "reference")}
+           if f.name not in ("plant", "randomize", "reference", "nominal")}
     ref = dataclasses.asdict(cfg.reference)
-    return {
+    out = {
         "plant": cfg.plant.to_dict(),
         "randomize": {k: list(v) for k, v in cfg.randomize.items()},
         "reference": {k: list(v) if isinstance(v, tuple) else v for k, v in ref.items()},
         "env": env,
     }
+    if cfg.nominal:  # the controllers' model (a preset's nominal block), only when there is one
+        out["nominal"] = dict(cfg.nominal)
+    return out
 
 
 class FeatureObservation(gym.ObservationWrapper):

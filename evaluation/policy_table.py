@@ -23,6 +23,7 @@ import numpy as np
 
 from agents.evaluate import design1_logs, metrics_from_logs, policy_logs
 from evaluation.scenarios import PAPER_SUITE
+from pneumatic_env.controllers.nominal import nominal_model
 from pneumatic_env.env import draw_plants, make_config
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.references import Reference
@@ -141,8 +142,9 @@ def suite_table(policy: Any, n_plants: int = 20, config: Any = "wide",
             R.append(ref)
             S.append(noise_seed0 + i)
     base = policy.env_kwargs.get("base", "design1")
-    m_d1 = metrics_from_logs(design1_logs(P, R, S, duration, base, cfg.plant), t_start)
-    m_pol = metrics_from_logs(policy_logs(policy, P, R, S, duration, nominal=cfg.plant), t_start)
+    nominal = nominal_model(cfg)  # the preset's model (its nominal block too), for both rows
+    m_d1 = metrics_from_logs(design1_logs(P, R, S, duration, base, nominal), t_start)
+    m_pol = metrics_from_logs(policy_logs(policy, P, R, S, duration, nominal=nominal), t_start)
     shape = (len(suite), n_plants, 2)
     m_d1, m_pol = m_d1.reshape(shape), m_pol.reshape(shape)
     rows = tuple(

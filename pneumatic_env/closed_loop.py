@@ -349,11 +349,15 @@ def clip_obs(obs: np.ndarray, n: int, clip: float) -> None:
 @njit(cache=True, parallel=True, error_model="numpy")
 def step_batch(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
                PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
-               SSE: np.ndarray) -> None:
-    """:func:`step_row` over the rows of a batch, in parallel over cores."""
-    nolog = np.empty((0, N_LOG))
+               SSE: np.ndarray, LOG: np.ndarray, j0: int) -> None:
+    """:func:`step_row` over the rows of a batch, in parallel over cores (the one batch loop).
+
+    Row i's control periods are logged into ``LOG[i, j0:j0 + n]`` (``n = CFG[i, G_N]``); a
+    ``LOG`` with no columns of time (shape (N, 0, N_LOG)) logs nothing.
+    """
     for i in prange(S.shape[0]):
-        SSE[i] = step_row(S[i], P[i], R[i], NOISE[i], A[i], PN[i], C[i], CS[i], CFG[i], OBS[i], nolog)
+        n = int(CFG[i, G_N])
+        SSE[i] = step_row(S[i], P[i], R[i], NOISE[i], A[i], PN[i], C[i], CS[i], CFG[i], OBS[i], LOG[i, j0:j0 + n])
 
 
 @njit(cache=True, error_model="numpy")

@@ -140,7 +140,10 @@ class EnvConfig:
     the next jump of the reference within that horizon, J / force_scale and its time to go /
     jump_preview (0 and 1 without a jump ahead; :func:`pneumatic_env.references.next_jump`);
     0 (the default) adds nothing.  ``jump_min`` [N]: the smallest jump it shows (2 N, the
-    default: any change faster than 20 kN/s).
+    default: any change faster than 20 kN/s).  ``nominal``: the preset's ``nominal:`` block,
+    the PlantParams fields in which the controllers' model differs from ``plant`` (beyond
+    Table 2's alpha_n, beta_n; :mod:`pneumatic_env.controllers.nominal`), validated here; empty
+    (the default) means the model is ``plant`` with Table 2's alpha_n, beta_n.
     """
 
     plant: PlantParams = field(default_factory=PlantParams)
@@ -163,9 +166,11 @@ class EnvConfig:
     rate_limits: bool = False
     jump_preview: float = 0.0
     jump_min: float = 2.0
+    nominal: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self._check_follows()
+        self._check_nominal()
         for name in ("beta_estimate", "rate_limits"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"env.{name}={getattr(self, name)!r}: must be true or false")
@@ -211,6 +216,21 @@ class EnvConfig:
         if len(set(names)) != len(names):
             raise ConfigError(f"env.nominal_follows={list(names)!r}: a name is repeated")
         object.__setattr__(self, "nominal_follows", tuple(names))
+
+    def _check_nominal(self) -> None:
+        block = self.nominal
+        if block is None:
+            block = {}
+        if not isinstance(block, dict):
+            raise ConfigError(f"nominal: {block!r} must be a mapping of PlantParams field: value (SI units)")
+        bad = sorted(set(block) - {f.name for f in dataclasses.fields(PlantParams)})
+        if bad:
+            raise ConfigError(f"nominal: unknown plant parameter(s) {bad}")
+        try:
+            self.plant.replace(**block)
+        except ConfigError as exc:
+            raise ConfigError(f"nominal: not a valid model of the plant: {exc}") from exc
+        object.__setattr__(self, "nominal", dict(block))
 
     def _check_randomize(self) -> None:
         names = {f.name for f in dataclasses.fields(PlantParams)}
@@ -285,14 +305,14 @@ def _reference_spec(d: dict[str, Any]) -> ReferenceSpec:
 def config_from_dict(d: dict[str, Any] | None) -> EnvConfig:
     """Build an :class:`EnvConfig` from a ``default:``-style block (plant/randomize/reference/env)."""
     d = dict(d or {})
-    unknown = set(d) - {"plant", "randomize", "reference", "env"}
+    unknown = set(d) - {"plant", "randomize", "reference", "env", "nominal"}
     if unknown:
         plant_keys = sorted(unknown & {f.name for f in dataclasses.fields(PlantParams)})
         env_keys = sorted(unknown & ({f.name for f in dataclasses.fields(EnvConfig)} - {"plant", "randomize", "reference"}))
         hint = (f" ({plant_keys} are plant parameters: indent them under 'plant:')" if plant_keys else "") + \
                (f" ({env_keys} are env settings: indent them under 'env:')" if env_keys else "")
         raise ConfigError(f"config: unknown section(s) {sorted(unknown)}; allowed plant, randomize, reference, "
-                          f"env{hint}")
+                          f"env, nominal{hint}")
     plant_d = d.get("plant") or {}
     if not isinstance(plant_d, dict):
         raise ConfigError("plant: must be a mapping of parameter: value")
@@ -309,7 +329,7 @@ def config_from_dict(d: dict[str, Any] | None) -> EnvConfig:
     env_d = d.get("env") or {}
     if not isinstance(env_d, dict):
         raise ConfigError("env: must be a mapping")
-    allowed = {f.name for f in dataclasses.fields(EnvConfig)} - {"plant", "randomize", "reference"}
+    allowed = {f.name for f in dataclasses.fields(EnvConfig)} - {"plant", "randomize", "reference", "nominal"}
     bad = set(env_d) - allowed
     if bad:
         raise ConfigError(f"env: unknown key(s) {sorted(bad)}; allowed {sorted(allowed)}")
@@ -317,7 +337,7 @@ def config_from_dict(d: dict[str, Any] | None) -> EnvConfig:
     if not isinstance(rand, dict):
         raise ConfigError("randomize: must be a mapping of parameter: [low, high]")
     ref = _reference_spec(d.get("reference") or {})
-    return EnvConfig(plant=plant, randomize=rand, reference=ref, **env_d)
+    return EnvConfig(plant=plant, randomize=rand, reference=ref, nominal=d.get("nominal") or {}, **env_d)
 
 
 def preset_path(name_or_path: str | Path, directory: Path = CONFIG_DIR, what: str = "config") -> Path:
@@ -334,8 +354,11 @@ def preset_path(name_or_path: str | Path, directory: Path = CONFIG_DIR, what: st
     raise ConfigError(f"{what} {str(name_or_path)!r}: no such file or preset (presets: {avail})")
 
 
-def read_block(path: Path, block: str = "default") -> Any:
-    """The top-level ``block`` of the YAML file ``path`` (safe_load; errors name the file)."""
+def read_block(path: Path, block: str = "default", with_nominal: bool = False) -> Any:
+    """The top-level ``block`` of the YAML file ``path`` (safe_load; errors name the file).
+
+    ``with_nominal``: return (block, the file's top-level ``nominal:`` block or None).
+    """
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
@@ -347,7 +370,7 @@ def read_block(path: Path, block: str = "default") -> Any:
     if misplaced:
         raise ConfigError(f"{path}: {misplaced} at the top level of the file, outside every block: indent "
                           f"under {block!r} (mis-indented YAML); top-level keys are blocks such as 'default:'")
-    return data[block]
+    return (data[block], data.get("nominal")) if with_nominal else data[block]
 
 
 _SECTION_NAMES = {"plant", "randomize", "reference", "env", "ni", "calibration", "safety", "emulator", "driver",
@@ -355,9 +378,17 @@ _SECTION_NAMES = {"plant", "randomize", "reference", "env", "ni", "calibration",
 
 
 def load_config(name_or_path: str | Path = "paper_rig", block: str = "default") -> EnvConfig:
-    """Load block ``block`` of a YAML preset (by name in ``configs/`` or by path)."""
+    """Load block ``block`` of a YAML preset (by name in ``configs/`` or by path).
+
+    The file's top-level ``nominal:`` block (the controllers' model, beside ``default:``)
+    becomes :attr:`EnvConfig.nominal`.
+    """
     path = preset_path(name_or_path)
-    data = read_block(path, block)
+    data, nominal = read_block(path, block, with_nominal=True)
+    if nominal is not None:
+        if isinstance(data, dict) and "nominal" in data:
+            raise ConfigError(f"{path}: a nominal block both at the top level and inside {block!r}: keep one")
+        data = {**(data or {}), "nominal": nominal}
     try:
         return config_from_dict(data)
     except ConfigError as exc:

@@ -88,6 +88,7 @@ from .constraints import Constraints, make_constraints
 from .exceptions import ActionError, ConfigError, DivergenceError
 from .params import PlantParams
 from .references import Reference, random_reference
+from .rows import noise_rows, refill_noise, reset_arrays
 from .signals import NamedSignals
 
 INFO_KEYS = CL.INFO_KEYS  # re-exported: the info layout is defined with its builder, closed_loop.fill_info
@@ -97,7 +98,6 @@ __all__ = [
     "resolve_reference", "reset_options", "ResetOptions", "INFO_KEYS",
 ]
 
-_NOISE_ROWS = 4096
 _PLANT_NAMES = {f.name for f in dataclasses.fields(PlantParams)}
 _ENV_NAMES = {f.name for f in dataclasses.fields(EnvConfig)} - {"plant", "randomize", "reference"}
 
@@ -321,7 +321,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._p = self.plant.to_array()
         self.reference = Reference()
         self._r = self.reference.to_array()
-        self._noise_rows = max(_NOISE_ROWS, 4 * cfg.frame_skip)
+        self._noise_rows = noise_rows(cfg.frame_skip)
         self._noise = np.zeros((self._noise_rows, 3))
         self._cfg = CL.loop_config(cfg, self._base_kind, **self._residual_settings())
         self._pn, self._c = self._controller_arrays()
@@ -371,19 +371,16 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
                 self._np_random.bit_generator.state = state
             raise
         self.plant, self.reference = new_plant, new_ref
-        self.plant.fill_array(self._p)
-        self._pn[self._follow] = self._p[self._follow]  # env.nominal_follows: the model takes the plant's
-        self._r[:] = self.reference.to_array()
         self._diverged = False
         if noise_seed is not None:
             self._noise_rng = np.random.default_rng(int(noise_seed))
         else:
             self._noise_rng = self.np_random
-        self._noise[:] = self._noise_rng.standard_normal((self._noise_rows, 3))
-        CL.reset_row(self._s, self._p, self._r, self._noise[0], self._cs)
-        self._cfg[CL.G_K0] = 1
+        # the row's arrays, reset as any row is (pneumatic_env.rows; env.nominal_follows: the
+        # model takes those fields from the plant)
+        reset_arrays(self.plant, self.reference, self._noise_rng, self._s, self._p, self._r, self._pn,
+                     self._follow, self._noise, self._cs, self._cfg, self._obs)
         self._prev_action = 0.0
-        CL.fill_obs(self._s, self._p, self._r, self._cfg, 0.0, self._obs)
         self._trace.clear()
         if self._tracelog is not None:
             self._tracelog = []
@@ -404,12 +401,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         return self._p.copy(), np.zeros(CL.N_CTRL)
 
     def _refill_noise(self) -> None:
-        # keep one continuous stream: move the unread rows to the front, draw the rest
-        k0 = int(self._cfg[CL.G_K0])
-        left = self._noise_rows - k0
-        self._noise[:left] = self._noise[k0:]
-        self._noise[left:] = self._noise_rng.standard_normal((self._noise_rows - left, 3))
-        self._cfg[CL.G_K0] = 0
+        refill_noise(self._noise, self._cfg, self._noise_rng)  # one continuous stream
 
     # ------------------------------------------------------------------------------------
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:

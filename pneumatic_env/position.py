@@ -84,10 +84,12 @@ from . import closed_loop as CL
 from . import kernel as K
 from . import position_loop as PL
 from .config import CONFIG_DIR, EnvConfig, config_from_dict, load_config, preset_path, read_block
-from .env import _NOISE_ROWS, _PLANT_NAMES, check_action, reset_options, sample_plant
+from .controllers.nominal import nominal_model
+from .env import _PLANT_NAMES, check_action, reset_options, sample_plant
 from .exceptions import ConfigError
 from .params import PlantParams
 from .position_refs import PositionReference, PositionTaskSpec, sample_position_reference
+from .rows import noise_rows
 
 __all__ = ["PneumaticPositionEnv", "PositionConfig", "load_position_config", "make_position_config",
            "POSITION_INFO_KEYS"]
@@ -219,7 +221,7 @@ def make_position_config(config: str | PositionConfig | dict | None = None, **ov
     return dataclasses.replace(cfg, base=base, **env_kw)
 
 
-def _make_base(base: Any, nominal: PlantParams) -> Any:
+def _make_base(base: Any, nominal: Any) -> Any:
     if base is None:
         return None
     from pneumatic_env.controllers.cascade import Cascade, PidSpool, make_position_controller
@@ -249,7 +251,7 @@ class PneumaticPositionEnv(gym.Env):
         if residual_spool > 2.0:
             raise ConfigError(f"residual_spool={residual_spool}: must be in [0, 2] (fraction of u_max)")
         self.render_mode = None
-        self.base_controller = _make_base(base, cfg.plant)
+        self.base_controller = _make_base(base, nominal_model(cfg.base))  # the preset's model
         self.residual_force = float(residual_force)
         self.residual_spool = float(residual_spool)
         kind = 0 if self.base_controller is None else int(self.base_controller.kind)
@@ -262,7 +264,7 @@ class PneumaticPositionEnv(gym.Env):
                                            stroke=self.plant.stroke)
         self._r = self.reference.to_array()
         self._s = np.zeros(PL.N_PROW)
-        self._noise_rows = max(_NOISE_ROWS, 4 * cfg.frame_skip)
+        self._noise_rows = noise_rows(cfg.frame_skip)
         self._noise = np.zeros((self._noise_rows, 3))
         self._cfg = PL.loop_config(cfg, kind, self.residual_force, self.residual_spool)
         if self.base_controller is not None:

@@ -40,6 +40,8 @@ classes (``_residual_settings``, ``_controller_arrays``).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -49,21 +51,28 @@ from pneumatic_env import closed_loop as CL
 from pneumatic_env.controllers.design1 import Design1
 from pneumatic_env.controllers.design2 import Design2
 from pneumatic_env.controllers.factory import make_controller
+from pneumatic_env.controllers.nominal import nominal_model, split_spec
 from pneumatic_env.env import PneumaticForceEnv, make_config
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.params import PlantParams
+from pneumatic_env.references import Reference
+from pneumatic_env.rows import RowBatch
 from pneumatic_env.vector import PneumaticForceVectorEnv
 
 __all__ = ["ResidualForceEnv", "ResidualForceVectorEnv", "make_base_controller", "residual_config",
-           "residual_setup"]
+           "residual_setup", "residual_rows"]
 
 
 def make_base_controller(base: Any, nominal: Any = None) -> Design1 | Design2:
     """The residual env's base controller: ``"design1"``/``"design2"`` (paper gains), an
-    instance, or a mapping of gains, on ``nominal`` (a PlantParams: the controller's model).
+    instance, or a mapping of gains, on ``nominal`` (a NominalModel or a PlantParams: the
+    controller's model).
 
-    The alias of :func:`pneumatic_env.controllers.factory.make_controller` (its rules for the model); a
-    base that is no Design 1 or Design 2 (``"none"``) is refused.
+    :func:`pneumatic_env.controllers.factory.make_controller` (its rules for the model); a
+    mapping holds gains only, and a base that is no Design 1 or Design 2 (``"none"``) is refused.
     """
+    if isinstance(base, dict):
+        split_spec(base, strict=True)  # gains only: the model is not the mapping's to give
     ctrl = make_controller(base, nominal)
     if not isinstance(ctrl, Design1 | Design2):
         raise ConfigError(f"base controller {base!r}: must be 'design1', 'design2', a mapping of gains or an instance")
@@ -93,12 +102,16 @@ def residual_setup(env: Any, config: Any, base: Any, residual_scale: float, agen
                    residual_space: str, nominal: Any, overrides: dict[str, Any]) -> Any:
     """Set the residual attributes of ``env`` (single or vector); return its EnvConfig.
 
-    ``env.base_controller`` (on ``nominal``, by default the config's plant, *not* a randomized
-    draw), ``_base_kind``, ``residual_scale``, ``residual_space``, ``agent_period`` and the
-    space code; called before the base class's ``__init__``, which reads them through the hooks.
+    ``env.base_controller`` (on ``nominal``, by default the config's nominal model: its plant,
+    *not* a randomized draw, with Table 2's alpha_n, beta_n and its ``nominal:`` block;
+    a Design1/Design2 instance keeps its own model), ``_base_kind``, ``residual_scale``,
+    ``residual_space``, ``agent_period`` and the space code; called before the base class's
+    ``__init__``, which reads them through the hooks.
     """
     cfg = residual_config(config, agent_period, residual_scale, residual_space, **overrides)
-    env.base_controller = make_base_controller(base, cfg.plant if nominal is None else nominal)
+    if nominal is None and not isinstance(base, Design1 | Design2):
+        nominal = nominal_model(cfg)
+    env.base_controller = make_base_controller(base, nominal)
     env._base_kind = int(env.base_controller.kind)
     if (cfg.base_obs == "model_rate" or cfg.beta_estimate or cfg.rate_limits) and env._base_kind != 1:
         raise ConfigError("env.base_obs='model_rate', env.beta_estimate and env.rate_limits need the Design 1 "
@@ -109,6 +122,25 @@ def residual_setup(env: Any, config: Any, base: Any, residual_scale: float, agen
     env.residual_space = residual_space
     env.agent_period = float(agent_period)
     return cfg
+
+
+def residual_rows(plants: Sequence[PlantParams], references: Sequence[Reference], noise_seeds: Sequence[int], *,
+                  config: Any = None, base: Any = "design1", residual_scale: float = 0.2,
+                  agent_period: float = 1e-3, residual_space: str = "spool", nominal: Any = None,
+                  follow: Sequence[str] = (), **overrides: Any) -> RowBatch:
+    """The residual env's rows for (plants[i], references[i], noise_seeds[i]), without an env.
+
+    The arguments are :class:`ResidualForceEnv`'s (a policy's ``env_kwargs``); the rows equal
+    that env reset with ``options={"plant": ..., "reference": ..., "noise_seed": ...}``
+    bit for bit (one setup, :func:`residual_setup`; one reset, :func:`pneumatic_env.rows.reset_arrays`).
+    ``follow``: more plant fields the base controller's model takes from each row's plant.
+    """
+    holder = SimpleNamespace()
+    cfg = residual_setup(holder, config, base, residual_scale, agent_period, residual_space, nominal, overrides)
+    cfg_row = CL.loop_config(cfg, holder._base_kind, residual_scale=holder.residual_scale,
+                             residual_space=holder._space)
+    return RowBatch.build(cfg, cfg_row, holder.base_controller.arrays(), CL.obs_size(cfg, True), plants,
+                          references, noise_seeds, follow)
 
 
 class _ResidualHooks:
@@ -130,12 +162,12 @@ class ResidualForceEnv(_ResidualHooks, PneumaticForceEnv):
 
     Arguments: ``config`` and plant/env overrides as for PneumaticForce-v0; ``base``
     ("design1", "design2", a Design1/Design2 instance or a mapping of gains; its ``nominal``
-    plant is the controller's model, by default the config's plant, *not* the randomized
-    draw); ``residual_scale`` the residual authority (spool space: fraction of u_max [-]; v
+    plant is the controller's model, by default the config's nominal model: its plant, *not*
+    the randomized draw, with its ``nominal:`` block); ``residual_scale`` the residual authority (spool space: fraction of u_max [-]; v
     space: [N/s]); ``residual_space`` ``"spool"`` or ``"v"`` (module docstring);
     ``agent_period`` [s] (a multiple of the 100 us control period); ``nominal`` (a
-    PlantParams, optional): the base controller's model instead of the config's plant (a
-    policy run on another rig's preset uses that rig's nominal model).
+    NominalModel or a PlantParams, optional): the base controller's model instead of the
+    config's (a policy run on another rig's preset uses that rig's nominal model).
     """
 
     def __init__(self, config: Any = None, render_mode: str | None = None,

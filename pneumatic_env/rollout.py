@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
 
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.config import EnvConfig
@@ -76,18 +75,6 @@ def simulate(plant: PlantParams, reference: Reference, controller: object, durat
     return ClosedLoopRun(log, plant, reference)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def _batch(P: np.ndarray, R: np.ndarray, NZ: np.ndarray, PN: np.ndarray, C: np.ndarray,
-           CFG: np.ndarray, LOG: np.ndarray) -> None:
-    for i in prange(P.shape[0]):
-        s = np.zeros(CL.N_ROW)
-        cs = np.zeros(CL.N_CSTATE)
-        obs = np.zeros(16, dtype=np.float32)
-        CL.reset_row(s, P[i], R[i], NZ[i, 0], cs)
-        CFG[i, CL.G_K0] = 1
-        CL.step_row(s, P[i], R[i], NZ[i], 0.0, PN[i], C[i], cs, CFG[i], obs, LOG[i])
-
-
 def simulate_batch(plants: list[PlantParams], references: list[Reference], controllers: list[object],
                    duration: float = 3.0, seeds: list[int] | None = None, noise: bool = True
                    ) -> np.ndarray:
@@ -104,7 +91,12 @@ def simulate_batch(plants: list[PlantParams], references: list[Reference], contr
     rows = [_setup(pl, rf, ct, n, sd, noise) for pl, rf, ct, sd in zip(plants, references, controllers, seeds, strict=True)]
     P, R, PN, C, NZ, CFG = (np.stack([row[i] for row in rows]) for i in range(6))
     LOG = np.zeros((m, n, CL.N_LOG))
-    _batch(P, R, NZ, PN, C, CFG, LOG)
+    S, CS = np.zeros((m, CL.N_ROW)), np.zeros((m, CL.N_CSTATE))
+    for i in range(m):
+        CL.reset_row(S[i], P[i], R[i], NZ[i, 0], CS[i])
+    CFG[:, CL.G_K0] = 1
+    # the whole run is one "agent step" of n control periods, zero action: the one batch loop
+    CL.step_batch(S, P, R, NZ, np.zeros(m), PN, C, CS, CFG, np.zeros((m, 16), dtype=np.float32), np.zeros(m), LOG, 0)
     for i in range(m):
         check_log(LOG[i], plants[i], f"simulate_batch row {i}")
     return LOG

@@ -81,7 +81,6 @@ from . import kernel as K
 from .config import EnvConfig, follow_indices
 from .constraints import apply_batch, make_constraints
 from .env import (
-    _NOISE_ROWS,
     INFO_KEYS,
     divergence_reward,
     make_config,
@@ -93,6 +92,7 @@ from .env import (
 from .exceptions import ActionError, ConfigError
 from .params import N_PARAMS, PlantParams
 from .references import N_REF, Reference
+from .rows import noise_rows
 from .signals import NamedSignals
 from .vector_kernels import batched_dict, prepare_actions, reset_rows, step_parallel, step_serial
 
@@ -194,7 +194,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         self._r = np.tile(Reference().to_array(), (n, 1))
         assert self._p.shape[1] == N_PARAMS and self._r.shape[1] == N_REF
         # same block size as the single env, so the random streams stay aligned across resets
-        self._noise_rows = max(_NOISE_ROWS, 4 * cfg.frame_skip)
+        self._noise_rows = noise_rows(cfg.frame_skip)
         self._noise = np.zeros((n, self._noise_rows, 3))
         self._cfg = np.tile(CL.loop_config(cfg, self._base_kind, **self._residual_settings()), (n, 1))
         pn, c = self._controller_arrays()

@@ -159,12 +159,13 @@ def _step_batch_runner(n: int, chunk: int) -> Callable[[], int]:
     v.reset(seed=0)
     acts = np.random.default_rng(0).uniform(-1, 1, (chunk, n))
     sse = np.zeros(n)
-    CL.step_batch(v._s, v._p, v._r, v._noise, acts[0], v._pn, v._c, v._cs, v._cfg, v._obs, sse)
+    nolog = np.zeros((n, 0, CL.N_LOG))
+    CL.step_batch(v._s, v._p, v._r, v._noise, acts[0], v._pn, v._c, v._cs, v._cfg, v._obs, sse, nolog, 0)
 
     def run() -> int:
         v._cfg[:, CL.G_K0] = 1.0  # stay inside the noise block (timing only)
         for k in range(chunk):
-            CL.step_batch(v._s, v._p, v._r, v._noise, acts[k], v._pn, v._c, v._cs, v._cfg, v._obs, sse)
+            CL.step_batch(v._s, v._p, v._r, v._noise, acts[k], v._pn, v._c, v._cs, v._cfg, v._obs, sse, nolog, 0)
         return chunk * n
 
     return run

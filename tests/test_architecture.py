@@ -51,7 +51,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("plant", ("pneumatic_env.params", "pneumatic_env.stability", "pneumatic_env.kernel",
                "pneumatic_env.laws", "pneumatic_env.references", "pneumatic_env.position_refs",
                "pneumatic_env.linearization")),
-    ("loop", ("pneumatic_env.config", "pneumatic_env.closed_loop", "pneumatic_env.constraints",
+    ("loop", ("pneumatic_env.config", "pneumatic_env.closed_loop", "pneumatic_env.constraints", "pneumatic_env.rows",
               "pneumatic_env.vector_kernels", "pneumatic_env.position_loop")),
     ("controllers", ("pneumatic_env.controllers", "pneumatic_env.controllers.*", "pneumatic_env.rollout")),
     ("envs", ("pneumatic_env", "pneumatic_env.registration", "pneumatic_env.env", "pneumatic_env.vector",

@@ -7,6 +7,7 @@ Runs are short (0.3 s, window from 0.1 s); the full-length figures are in docs/b
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -25,7 +26,6 @@ from pneumatic_env.controllers import tuned as TD
 from pneumatic_env.controllers.design1 import Design1
 from pneumatic_env.controllers.nominal import (
     base_on_nominal,
-    nominal_from_config,
     nominal_model,
     policy_on_nominal,
 )
@@ -191,9 +191,9 @@ def test_bad_nominal_blocks_are_refused(tmp_path: Path) -> None:
     """Unknown field or impossible value in a nominal block: ConfigError naming it."""
     cfg = load_config("paper_rig")
     with pytest.raises(ConfigError, match="nominal: unknown plant parameter"):
-        nominal_from_config(cfg, {"bore": 0.032})
+        dataclasses.replace(cfg, nominal={"bore": 0.032})
     with pytest.raises(ConfigError, match="beta"):
-        nominal_from_config(cfg, {"beta": -1.0})
+        dataclasses.replace(cfg, nominal={"beta": -1.0})
     p = tmp_path / "rig.yaml"
     p.write_text("default: {plant: {}}\nnominal: {area_lft: 1.0e-3}\n")
     with pytest.raises(ConfigError, match="area_lft"):

@@ -36,6 +36,7 @@ from scipy.linalg import expm
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import position_loop as PL
 from pneumatic_env.controllers.design1 import Design1
+from pneumatic_env.controllers.nominal import NominalModel
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position_refs import PositionReference
@@ -264,14 +265,21 @@ class PositionControllerState:
         return float(CL.design1_law(p_left, p_right, x, v, fd, dfd, self.pn, self.c, self.cs, self.dt))
 
 
-def make_position_controller(cid: str, nominal: PlantParams) -> Cascade | PidSpool:
-    """A baseline by id (:data:`POSITION_CONTROLLER_IDS`) with ``nominal`` as its plant model."""
+def make_position_controller(cid: str, nominal: PlantParams | NominalModel) -> Cascade | PidSpool:
+    """A baseline by id (:data:`POSITION_CONTROLLER_IDS`) on the plant model ``nominal``.
+
+    A :class:`~pneumatic_env.controllers.nominal.NominalModel` (a preset's, with its
+    ``nominal:`` block) gives the inner Design 1 its alpha_n, beta_n; a PlantParams is taken
+    with Design 1's defaults (Table 2's).
+    """
+    plant = nominal.plant if isinstance(nominal, NominalModel) else nominal
     if cid == "pid":
-        return PidSpool(nominal=nominal)
+        return PidSpool(nominal=plant)
+    inner = nominal.design1() if isinstance(nominal, NominalModel) else Design1(nominal=plant)
     if cid == "cascade":
-        return Cascade(inner=Design1(nominal=nominal), friction_compensation=False)
+        return Cascade(inner=inner, friction_compensation=False)
     if cid == "cascade_fc":
-        return Cascade(inner=Design1(nominal=nominal), friction_compensation=True)
+        return Cascade(inner=inner, friction_compensation=True)
     raise ConfigError(f"position controller {cid!r}: must be one of {list(POSITION_CONTROLLER_IDS)}")
 
 

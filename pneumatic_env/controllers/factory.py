@@ -128,18 +128,20 @@ def make_controllers(ids: Sequence[str], nominal: NominalModel | PlantParams,
     return {i: make_controller(i, model, preset=preset) for i in ids}
 
 
-def controller_state(spec: Any, plant: PlantParams, source: str = "the hardware config's plant"
-                     ) -> ControllerState | None:
+def controller_state(spec: Any, plant: PlantParams, source: str = "the hardware config's plant",
+                     nominal: Mapping[str, Any] | None = None) -> ControllerState | None:
     """The stateful face (:class:`~pneumatic_env.controllers.design1.ControllerState`) of ``spec`` on a rig's ``plant``.
 
     ``spec`` ``None`` gives ``None`` (no base controller).  Whatever the spec, its nominal
-    model is ``plant`` with Table 2's alpha_n, beta_n, never the one an instance or a
+    model is ``plant`` with Table 2's alpha_n, beta_n and the config's ``nominal`` block
+    (:attr:`pneumatic_env.config.EnvConfig.nominal`), never the one an instance or a
     policy's training rig carried (gains kept, model swapped); its integrator runs on
     ``plant.control_period``.  What the hardware loop runs.
     """
     if spec is None:
         return None
-    design = make_controller(spec, as_nominal_model(plant, source))
+    model = nominal_from_config(EnvConfig(plant=plant, nominal=dict(nominal or {})), source)
+    design = make_controller(spec, model)
     if isinstance(design, ZeroController):
         raise ConfigError("base controller 'none': pass base=None for no base controller")
     return design.controller()

@@ -11,11 +11,16 @@ what its engineer believes in an optional top-level ``nominal:`` block of its YA
       beta: 0.80                  # -> Design 1's beta_n
       dead_volume_left: 2.5e-5
 
+The block is part of the loaded config (:attr:`pneumatic_env.config.EnvConfig.nominal`,
+validated by :func:`pneumatic_env.config.load_config`), so every place that builds a base
+controller from a config (the envs, the residual and vector envs, training and its
+validation, the benchmark, the hardware loop, the position env) sees the same model.
+
 Rule (:func:`nominal_model`): the nominal plant is the preset's ``default.plant`` with
 ``alpha`` and ``beta`` set to Table 2's nominal values (alpha_n = 1.1999, beta_n = 0.7023; the
 plant block's alpha and beta are the *true* plant's), then the ``nominal:`` block's fields.
-Without a block this is exactly what the benchmark always did (e.g. ``paper_rig``: true beta
-1.15, nominal 0.7023).
+Without a block this is the plant with Table 2's alpha_n, beta_n (e.g. ``paper_rig``: true
+beta 1.15, nominal 0.7023).
 
 :func:`base_on_nominal` is the one place that builds a learned policy's base controller for a
 preset: the policy keeps its base controller's *gains*, the nominal model is always the
@@ -29,8 +34,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import yaml
 
 from pneumatic_env.config import EnvConfig, load_config, preset_path
 from pneumatic_env.controllers.design1 import Design1
@@ -108,17 +111,15 @@ class NominalModel:
         return out
 
 
-def nominal_from_config(cfg: EnvConfig, block: Mapping[str, Any] | None = None,
-                        source: str = "the preset's plant with Table 2's alpha_n, beta_n") -> NominalModel:
-    """The nominal model of ``cfg`` with an optional ``nominal:`` block (see the module rule)."""
-    kw: dict[str, Any] = {"alpha": TABLE2_ALPHA_N, "beta": TABLE2_BETA_N}
-    if block:
-        if not isinstance(block, Mapping):
-            raise ConfigError("nominal: must be a mapping of PlantParams field: value")
-        bad = sorted(set(block) - _NAMES)
-        if bad:
-            raise ConfigError(f"nominal: unknown plant parameter(s) {bad}")
-        kw.update(block)
+def nominal_from_config(cfg: EnvConfig, source: str | None = None) -> NominalModel:
+    """The nominal model of ``cfg``: its plant, Table 2's alpha_n, beta_n, then ``cfg.nominal``.
+
+    ``source``: the sentence reports show (default: what the config says).
+    """
+    kw: dict[str, Any] = {"alpha": TABLE2_ALPHA_N, "beta": TABLE2_BETA_N, **cfg.nominal}
+    if source is None:
+        source = ("the config's nominal block" if cfg.nominal else
+                  "the preset's plant with Table 2's alpha_n, beta_n")
     try:
         plant = cfg.plant.replace(**kw)
     except ConfigError as exc:
@@ -127,23 +128,13 @@ def nominal_from_config(cfg: EnvConfig, block: Mapping[str, Any] | None = None,
 
 
 def nominal_model(preset: str | Path | EnvConfig) -> NominalModel:
-    """The nominal model of a preset (name or YAML path; an EnvConfig has no block)."""
+    """The nominal model of a preset (name or YAML path) or of a loaded config."""
     if isinstance(preset, EnvConfig):
         return nominal_from_config(preset)
     path = preset_path(preset)
     cfg = load_config(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:  # load_config has read it already; kept for safety
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
-    block = data.get("nominal") if isinstance(data, dict) else None
-    if block is None:
-        return nominal_from_config(cfg, None, f"{path.name}: its plant with Table 2's alpha_n, beta_n "
-                                              "(no nominal block)")
-    try:
-        return nominal_from_config(cfg, block, f"{path.name}: its nominal block")
-    except ConfigError as exc:
-        raise ConfigError(f"{path}: {exc}") from exc
+    return nominal_from_config(cfg, f"{path.name}: its nominal block" if cfg.nominal else
+                               f"{path.name}: its plant with Table 2's alpha_n, beta_n (no nominal block)")
 
 
 def split_spec(base: Mapping[str, Any], strict: bool) -> tuple[str, dict[str, Any]]:

@@ -20,7 +20,7 @@ import sys
 
 import numpy as np
 
-from pneumatic_env.controllers.factory import make_controller
+from pneumatic_env.controllers.factory import controller_state
 from pneumatic_env.references import Reference
 
 from ..exceptions import ConfigError
@@ -78,7 +78,7 @@ def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
     freq = args.frequency if args.frequency is not None else spec.frequency[0]
     ref = Reference(kind="sine", amplitude=amp, frequency=freq, offset=args.offset)
     plant = env.plant  # type: ignore[attr-defined]
-    ctrl = make_controller(args.controller, plant).controller()
+    ctrl = controller_state(args.controller, plant, nominal=cfg.nominal)  # the config's model
     _, info = env.reset(seed=0, options={"reference": ref})  # type: ignore[attr-defined]
     ctrl.reset()
     n = int(round(seconds / (env.hw.control_period * cfg.frame_skip)))  # type: ignore[attr-defined]

@@ -92,12 +92,13 @@ def ingest_sample(s: np.ndarray, p: np.ndarray, r: np.ndarray, plm: float, prm: 
         s[CL.X_IERR] += (fm - fd) * dt
 
 
-def make_base_controller(base: Any, plant: Any) -> Any:
+def make_base_controller(base: Any, plant: Any, nominal: Any = None) -> Any:
     """The base controller's :class:`pneumatic_env.controllers.design1.ControllerState` on the rig's ``plant``
     (``None`` for ``base=None``): :func:`pneumatic_env.controllers.factory.controller_state`, the factory's
-    rig face (gains kept, the hardware config's plant as the model, Table 2's alpha_n, beta_n).
+    rig face (gains kept, the hardware config's plant as the model, Table 2's alpha_n, beta_n,
+    then the config's ``nominal`` block).
     """
-    return controller_state(base, plant)
+    return controller_state(base, plant, nominal=nominal)
 
 
 class HardwareLoop:
@@ -127,7 +128,7 @@ class HardwareLoop:
                                      self.plant.area_left, self.plant.area_right)
         self.latch = FaultLatch()
         self.watchdog = Watchdog(hw.safety.watchdog_timeout, self._on_watchdog)
-        self.controller = make_base_controller(base, self.plant)
+        self.controller = make_base_controller(base, self.plant, hw.env.nominal)
         self._kind = 0 if self.controller is None else int(self.controller.kind)
         self.rate_limits = False  # also write laws.rate_limits every period (set by an env with env.rate_limits)
         self._space = CL.residual_space_code(residual_space, residual_scale, self._kind or 1)
