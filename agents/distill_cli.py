@@ -15,10 +15,11 @@ __all__ = ["add_arguments", "main"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``pneumatic-force distill``."""
-    parser.add_argument("--config", default="residual_gain",
+    parser.add_argument("--config", default="residual_anticipate",
                         help="training config (name in configs/train/ or a YAML path) on design1, with "
                              "env.residual_space 'gain' (teachers beta, exact) or 'v' (teacher anticipate); its "
-                             "policy block gives the network and the history (default residual_gain)")
+                             "policy block gives the network and the history (default residual_anticipate, the "
+                             "shipped policy's recipe)")
     parser.add_argument("-o", "--output", "--out", dest="out", default="runs/residual_distill",
                         help="output folder of the policy (must be new or empty; default runs/residual_distill)")
     parser.add_argument("--rounds", type=int, default=4, help="DAgger rounds after the teacher's (default 4)")
@@ -27,13 +28,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--epochs", type=int, default=6, help="fit epochs per round (default 6)")
     parser.add_argument("--steps", type=int, default=None,
                         help="agent steps per episode (default: the config's env.max_episode_steps)")
-    parser.add_argument("--noise", type=float, default=0.1, help="std of the exploration noise on a [-] (default 0.1)")
+    parser.add_argument("--noise", type=float, default=0.03,
+                        help="std of the exploration noise on a [-] (default 0.03, the shipped recipe's)")
     parser.add_argument("--seed", type=int, default=0, help="first training plant seed (plants seed + i; default 0)")
-    parser.add_argument("--teacher", choices=["beta", "exact", "anticipate"], default="beta",
-                        help="gain space: beta, the correction of beta(t) only (default); exact, of the plant's "
+    parser.add_argument("--teacher", choices=["beta", "exact", "anticipate"], default="anticipate",
+                        help="gain space: beta, the correction of beta(t) only; exact, of the plant's "
                              "whole flow gain beta h (dead volumes and the model's state included).  v space: "
                              "anticipate, push toward a jump of the reference seen in the preview so that the "
-                             "error is split around it")
+                             "error is split around it (default: the shipped recipe's)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

@@ -112,7 +112,8 @@ def feature_map(n_obs: int, preview_steps: int, extra: int = 0, increments: bool
 
 def estimate_entries(env_kwargs: Mapping[str, Any]) -> int:
     """Entries a policy's env (``env_kwargs``) appends after the preview: 1 for the online
-    beta estimate, 2 for the rate limits (``pneumatic_env.closed_loop.extra_entries``)."""
+    beta estimate, 2 for the rate limits (``pneumatic_env.closed_loop.extra_entries``).
+    """
     block = env_kwargs.get("config")
     env = (block.get("env") if isinstance(block, Mapping) else None) or {}
 

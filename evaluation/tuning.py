@@ -15,7 +15,7 @@ by tuning its gains on the same plant distribution, not only with the paper's. T
 3. **Candidates**: stage 1 is a grid of K_1 = 177.8 x {1, 2, 4, 8, 16} 1/s^2,
    K_2 = 74.9 x {1, 2, 3} 1/s and kappa_rel in {0.5, 1.5} (30 candidates, the paper's gains
    among them as the grid's lower corner; P from eq. 18 for each K, h_min = 1e3 N/(s m) as
-   Design 1's default). Gains below the paper's are not searched (issue 10 found raising
+   Design 1's default). Gains below the paper's are not searched (the policy acceptance work found raising
    them is what helps; a limitation, kept to bound the cost on two shared cores); stage 2
    refines around the stage-1 winner: K_1 x {0.7, 1, 1.4} times K_2 x {0.8, 1, 1.25} at its
    kappa_rel, and kappa_rel x {0.5, 2} at its K (10 new candidates).

@@ -1,4 +1,4 @@
-"""The verdict on a learned policy: issue 10's acceptance rules, computed from benchmark rows.
+"""The verdict on a learned policy: the acceptance rules, computed from benchmark rows.
 
 :func:`policy_verdict` is a pure function of the benchmark's rows (``results.json["rows"]``:
 one dict per scenario x controller with ``rms_mean``, ``peak_mean``, ``peak_worst`` [N]). It

@@ -157,7 +157,8 @@ def loop_config(cfg: EnvConfig, kind: int = 0, *, residual_scale: float = 0.0, r
 
 def obs_size(cfg: EnvConfig, base_obs: bool) -> int:
     """Length of the observation of an env with ``cfg``: 10 signals, the base slot of a
-    residual env (``base_obs``), the preview samples, then :func:`extra_entries`."""
+    residual env (``base_obs``), the preview samples, then :func:`extra_entries`.
+    """
     return 10 + (1 if base_obs else 0) + cfg.preview_steps + extra_entries(cfg)
 
 

@@ -53,7 +53,8 @@ from pneumatic_env.rollout import simulate_batch  # noqa: E402
 def model_rule(S: np.ndarray, PN: np.ndarray, R: np.ndarray, horizon: float, period: float, out: np.ndarray,
                jmin: float) -> None:
     """The teacher's rule on what a rig knows: the corrected model's full-stroke rates
-    (``laws.rate_limits``, ``X_RUP``/``X_RDN``) for R and the model valve's lag."""
+    (``laws.rate_limits``, ``X_RUP``/``X_RDN``) for R and the model valve's lag.
+    """
     for i in range(S.shape[0]):
         jump, tj, dfd = next_jump(R[i], S[i, K.S_T], horizon, jmin)
         out[i] = 0.0
@@ -77,7 +78,8 @@ REVIEW_CASES = {
 
 def rule_logs(pol, plants, refs, seeds, nominal, mode: str, duration: float = 3.0) -> np.ndarray:
     """The policy's env driven by the action 0 (``"base"``: the base alone), the privileged
-    teacher (``"teacher"``) or the hand-written rule on the model (``"rule"``); logs at 100 us."""
+    teacher (``"teacher"``) or the hand-written rule on the model (``"rule"``); logs at 100 us.
+    """
     cfg = make_residual_env(pol.env_kwargs).unwrapped.config
     horizon = float(cfg.jump_preview) or cfg.preview_steps * cfg.preview_dt
     period, jmin = float(pol.env_kwargs["agent_period"]), float(cfg.jump_min)

@@ -12,7 +12,7 @@ Prints the wall-clock medians [s] side by side: the whole command (rollouts, fig
 results.json/csv, report) and the rollouts alone, with the process CPU time (all threads)
 and the load average, since the machine's two cores are shared: on a busy machine the
 wall clock grows, the CPU time much less (CPU / cores is the idle-machine estimate).
-Targets (issue 4): default run <= 5 s after warm-up; --plants 100 well under a minute.
+Targets (the benchmark's speed targets): default run <= 5 s after warm-up; --plants 100 well under a minute.
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ change vs both, the rows worse than design1 (mean rms / mean peak) and the verdi
 rules; then the mean over the runs of the two changes with a 95 % interval (Student t, n - 1
 degrees of freedom).  Also the change vs design1_adaptive (when the runs list it) and the
 worst-row score: the largest over the rows of max(rms ratio, mean-peak ratio, worst-peak
-ratio / 1.1) against design1, <= 1 when every row passes issue 10's rules; on the selection
+ratio / 1.1) against design1, <= 1 when every row passes the acceptance rules; on the selection
 plants (12 of wide_full, seed 31337) it is the seed-selection score of
 policies/residual_anticipate.  Quoted in policies/residual_gain/README.md.
 """
@@ -43,7 +43,8 @@ def _worse(data: dict) -> tuple[int, int]:
 
 def _worst_row(data: dict) -> float:
     """Largest over the rows of max(rms ratio, mean-peak ratio, worst-peak ratio / 1.1) against
-    design1: <= 1 when every row passes issue 10's per-row rules (the seed-selection score)."""
+    design1: <= 1 when every row passes the per-row acceptance rules (the seed-selection score).
+    """
     rows = {(r["scenario"], r["controller"]): r for r in data["rows"]}
     score = 0.0
     for s in sorted({s for s, _ in rows}):

@@ -1,6 +1,7 @@
 """The online beta / beta_n estimate (laws.beta_ratio_update), the adaptive Design 1 built on
 it (``design1_adaptive``) and the distillation's exact teacher: checked against what can be
-derived by hand."""
+derived by hand.
+"""
 
 from __future__ import annotations
 
@@ -125,7 +126,8 @@ def test_zero_residual_on_the_adaptive_base_is_the_adaptive_controller() -> None
 
 def test_exact_teacher_is_zero_on_a_plant_equal_to_its_model() -> None:
     """The exact teacher's a* = log(beta_n h_n / (beta h)) / log(scale): 0 when the plant is the
-    model (beta = beta_n, the same dead volumes, no sensor noise), whatever the state."""
+    model (beta = beta_n, the same dead volumes, no sensor noise), whatever the state.
+    """
     kw = dict(config="paper_rig", residual_space="gain", residual_scale=10.0, beta=BETA_N,
               pressure_noise=0.0, position_noise=0.0)
     venv = ResidualForceVectorEnv(num_envs=2, max_episode_steps=None, **kw)
@@ -185,7 +187,8 @@ def test_a_slow_valve_does_not_run_the_estimate_away(valve_hz: float, ref: Refer
     """Found by the independent review: a fit on the raw command read beta low whenever the
     command moved faster than the valve (start-up saturation, chatter at a stop), the higher
     gain made the command chatter more, and theta ran to its 0.1 clip (a +-u_max limit cycle).
-    The fit now sees the command through the nominal valve and pauses after saturation."""
+    The fit now sees the command through the nominal valve and pauses after saturation.
+    """
     plant = PlantParams(valve_frequency=valve_hz, beta=0.6 if valve_hz < 50 else 1.285, initial_position=0.02)
     plain = Design1(nominal=plant)
     adaptive = Design1(nominal=plant, adaptive=True)
@@ -199,7 +202,8 @@ def test_a_slow_valve_does_not_run_the_estimate_away(valve_hz: float, ref: Refer
 def test_rate_limits_are_the_full_stroke_force_rates() -> None:
     """env.rate_limits: the two entries are theta beta_n h_n(+-1) u_max -+ alpha_n g by hand from
     the measured state; on a plant equal to its model (no noise, a 1 kHz valve) the force then
-    moves at that rate when the spool is driven to full stroke."""
+    moves at that rate when the spool is driven to full stroke.
+    """
     from pneumatic_env import kernel as K
 
     kw = dict(config="paper_rig", residual_space="spool", residual_scale=2.0, beta=BETA_N, alpha=1.1999,

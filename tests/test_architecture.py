@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import ast
 import fnmatch
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -36,9 +37,9 @@ PACKAGES = ("pneumatic_env", "baselines", "agents", "evaluation")
 #: Lines above which a module must state a reason (``size:`` in its docstring).
 MAX_LINES = 500
 FRAMEWORKS = ("gymnasium", "torch", "stable_baselines3")
-#: Known exceptions, each naming its issue; an entry that no longer applies fails the test, so
-#: the list only shrinks.  (Issue 15 left none: the benchmark and the LMI synthesis are packages
-#: of small modules, evaluation.position_benchmark states its size.)
+#: Known exceptions, each naming its reason; an entry that no longer applies fails the test, so
+#: the list only shrinks.  (None today: the benchmark and the LMI synthesis are packages of
+#: small modules, evaluation.position_benchmark states its size.)
 KNOWN_CIRCLES: tuple[frozenset[str], ...] = ()
 KNOWN_OVERSIZED: tuple[str, ...] = ()
 CORE = ("pneumatic_env.kernel", "pneumatic_env.laws")
@@ -348,3 +349,20 @@ def test_checker_finds_string_imports_and_up_arrows(tmp_path: Path) -> None:
     layers = (("low", ("pkg", "pkg.low")), ("high", ("pkg.high",)))
     assert up_arrows(graph, layers) == ["pkg.low (low) -> pkg.high (high)"]
     assert layer_of("pkg.other", layers) is None
+
+
+def test_no_issue_numbers_in_code_or_docs() -> None:
+    """A reader of the project cannot look up "issue 10": code and docs name the rule instead."""
+    pattern = re.compile(r"\bissues? ?#?[0-9]+", re.IGNORECASE)
+    skip = {".git", ".venv", "venv", "out", "runs", "build", "dist", "__pycache__", ".ruff_cache", ".pytest_cache"}
+    bad = []
+    for path in sorted(ROOT.rglob("*")):
+        rel = path.relative_to(ROOT)
+        if skip & set(rel.parts) or path.suffix not in (".py", ".md", ".yaml", ".yml", ".toml", ".sh", ".txt"):
+            continue
+        if path.name == "test_architecture.py" or not path.is_file():
+            continue
+        for k, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
+            if pattern.search(line):
+                bad.append(f"{rel}:{k}: {line.strip()[:100]}")
+    assert not bad, "issue numbers cited (name the rule instead):\n" + "\n".join(bad)

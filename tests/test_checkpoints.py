@@ -1,4 +1,4 @@
-"""Checkpoints and run folders (issue 11, items 1 and 4): no code from files, atomic, never mixed.
+"""Checkpoints and run folders (reliability: code never loaded from files, atomic writes): no code from files, atomic, never mixed.
 
 Each test here fails without its guard in :mod:`agents.checkpoints` or :mod:`agents.policy`.
 """

@@ -26,7 +26,7 @@ from pneumatic_env.references import Reference
 from pneumatic_env.rollout import ZeroController, force_metrics, simulate, simulate_batch
 
 NOMINAL = PlantParams()
-#: No valve lag, no sensor noise, no quantization (the "nominal plant" of issue 3).
+#: No valve lag, no sensor noise, no quantization (the "nominal plant" of the controller tests).
 IDEAL = PlantParams(valve_order=0, pressure_noise=0.0, position_noise=0.0,
                     pressure_quantum=0.0, position_quantum=0.0)
 UMAX = NOMINAL.spool_max

@@ -111,7 +111,8 @@ def _v_env(n: int) -> ResidualForceVectorEnv:
 
 def test_anticipation_teacher_starts_the_push_at_lag_plus_half_the_jump_over_the_rate() -> None:
     """A +60 N step at t = 0.5 s: no push 30 ms before, +1 from lag + 30 N / R before (R, lag
-    from the true plant by hand), 0 on a sine and on a step beyond the 40 ms preview."""
+    from the true plant by hand), 0 on a sine and on a step beyond the 40 ms preview.
+    """
     from agents.distill import _anticipate
     from pneumatic_env import kernel as K
     from pneumatic_env.references import Reference
@@ -151,7 +152,8 @@ def test_anticipation_teacher_starts_the_push_at_lag_plus_half_the_jump_over_the
 def test_anticipation_teacher_splits_the_error_around_a_jump() -> None:
     """Driven by the teacher, design1_adaptive meets a 90 N tooth's 180 N drop half-way: the
     peak error after t = 1 s falls from about the jump (180 N) to about half of it, and the rms
-    falls too; a sine is untouched (a = 0 throughout, the same run bit for bit)."""
+    falls too; a sine is untouched (a = 0 throughout, the same run bit for bit).
+    """
     from pneumatic_env.references import Reference
 
     res = {}
@@ -184,7 +186,8 @@ def test_anticipate_teacher_needs_the_v_space(tmp_path: Path) -> None:
 
 def test_increment_features_show_a_jump_as_one_entry() -> None:
     """feature_map(increments=True): preview k minus preview k - 1; a step 3 samples ahead is
-    the single entry 3 (value J / force_scale), a ramp gives equal small entries."""
+    the single entry 3 (value J / force_scale), a ramp gives equal small entries.
+    """
     from agents.policy import OBS_PREVIEW0, OBS_REF, feature_map
 
     n_prev = 6
@@ -208,7 +211,8 @@ def test_tiny_anticipation_distillation_writes_a_v_policy_with_its_features(tmp_
     """The anticipation config (the next jump, no raw preview) and a variant with a 40 ms raw
     preview in increments: the policy keeps its feature map, and the entries whose scale is
     known (preview, the jump's size: the reference's spread; the jump's time: already in
-    [0, 1]) are not standardised by their own, mostly-zero spread."""
+    [0, 1]) are not standardised by their own, mostly-zero spread.
+    """
     import yaml
 
     from agents.policy import OBS_PREVIEW0, OBS_REF, feature_map
@@ -281,7 +285,8 @@ def test_ppo_training_with_increment_features_exports_them(tmp_path: Path) -> No
 def test_shipped_residual_anticipate_loads_runs_and_meets_a_drop_half_way() -> None:
     """Regression: the shipped jump-anticipation policy loads (v space on design1_adaptive), the
     vector env agrees with the single env, and on paper_rig's 90 N tooth it pushes before the
-    drop and cuts the peak error after t = 1 s from about 180 N to well below it."""
+    drop and cuts the peak error after t = 1 s from about 180 N to well below it.
+    """
     from agents.evaluate import metrics_from_logs, policy_logs
     from pneumatic_env.config import load_config
     from pneumatic_env.controllers.nominal import nominal_model
@@ -304,7 +309,8 @@ def test_shipped_residual_anticipate_loads_runs_and_meets_a_drop_half_way() -> N
 
 def test_jumps_below_jump_min_are_neither_shown_nor_anticipated() -> None:
     """env.jump_min = 40 N: a 20 N step is invisible to the jump observation and the teacher
-    leaves it to the base (a = 0 throughout); a 60 N step is shown and anticipated."""
+    leaves it to the base (a = 0 throughout); a 60 N step is shown and anticipated.
+    """
     from pneumatic_env.references import Reference
 
     venv = ResidualForceVectorEnv(num_envs=2, config="paper_rig", residual_space="v", residual_scale=30000.0,

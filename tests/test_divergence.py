@@ -1,4 +1,4 @@
-"""Silent divergence (issue 11, item 3): a derived stability limit, and a guard on every path.
+"""Silent divergence (reliability): a derived stability limit, and a guard on every path.
 
 Plants the limit refuses cannot be built; the runtime guard is tested with a plant that
 slipped past validation (built, then changed in place), standing for a nonlinear corner the

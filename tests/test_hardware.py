@@ -1050,7 +1050,8 @@ def test_frame_skip_reward_and_render() -> None:
 def test_model_rate_and_beta_estimate_reach_the_hardware_observation() -> None:
     """env.base_obs='model_rate' and env.beta_estimate run on the rig through the same loop rule:
     obs[10] is Design 1's model force rate, the last entry the online estimate; a Design 2
-    base is refused for them."""
+    base is refused for them.
+    """
     env, _ = fake_env(base="design1", base_obs="model_rate", beta_estimate=True)
     try:
         assert env.observation_space.shape == (12,)
@@ -1072,7 +1073,8 @@ def test_model_rate_and_beta_estimate_reach_the_hardware_observation() -> None:
 
 def test_rate_limits_and_the_next_jump_reach_the_hardware_observation() -> None:
     """env.rate_limits and env.jump_preview on the rig: the loop's laws.rate_limits slots, then
-    the next jump (none on a sine); the rate limits are refused on a Design 2 base."""
+    the next jump (none on a sine); the rate limits are refused on a Design 2 base.
+    """
     env, _ = fake_env(base="design1", beta_estimate=True, rate_limits=True, jump_preview=0.04)
     try:
         assert env.observation_names[-4:] == ("force_rate_up_max", "force_rate_down_max", "next_jump", "next_jump_time")

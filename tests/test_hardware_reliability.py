@@ -1,4 +1,4 @@
-"""Hardware reliability (issue 11, items 2, 7, 8): a safe state that does not depend on the host
+"""Hardware reliability: a safe state that does not depend on the host
 process, SIGHUP and worker-thread rigs, the config checked as a whole, rearm() that works or
 says what to do, and the tests that need a real card (``-m hardware``).
 """

@@ -1,4 +1,4 @@
-"""Half-applied resets and lenient inputs (issue 11, items 5 and 6).
+"""Half-applied resets and lenient inputs (reliability).
 
 A refused ``reset(options=...)`` leaves the env exactly as it was (plant, simulated plant,
 random streams); bool/str/complex actions, infinite penalties/preview spacings and

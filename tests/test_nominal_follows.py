@@ -1,6 +1,7 @@
 """``env.nominal_follows``: a base controller's nominal model that takes each drawn rig's
 datasheet geometry (configs/wide_geometry.yaml), in the single env, the vector env, the
-benchmark's classical and policy rows, and never silently on another preset."""
+benchmark's classical and policy rows, and never silently on another preset.
+"""
 
 from __future__ import annotations
 
@@ -129,7 +130,8 @@ def test_ray_engine_refuses_a_following_preset(tmp_path) -> None:
 
 def test_overlapping_friction_ranges_are_refused_at_load() -> None:
     """Found while building wide_geometry: ranges whose corners are valid plants but whose mixed
-    draws are not (static < Coulomb friction) failed at the first reset, not at load."""
+    draws are not (static < Coulomb friction) failed at the first reset, not at load.
+    """
     with pytest.raises(ConfigError, match="static >= coulomb"):
         config_from_dict({"randomize": {"static_friction": [45.0, 100.0], "coulomb_friction": [25.0, 70.0]}})
     with pytest.raises(ConfigError, match="static >= coulomb"):

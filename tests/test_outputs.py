@@ -1,4 +1,4 @@
-"""``benchmark --out``: checked before any compute, never overwritten by surprise (issue 11, item 4)."""
+"""``benchmark --out``: checked before any compute, never overwritten by surprise."""
 
 from __future__ import annotations
 

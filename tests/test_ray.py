@@ -26,7 +26,7 @@ ray = pytest.importorskip("ray")
 from evaluation import benchmark as B  # noqa: E402
 from evaluation.benchmark.distributed import run_suite_ray  # noqa: E402
 from pneumatic_env.controllers.nominal import policy_on_nominal  # noqa: E402
-from pneumatic_env.env import draw_plants
+from pneumatic_env.env import draw_plants  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "configs" / "train" / "tiny.yaml"

@@ -140,7 +140,8 @@ def test_triangle_and_tooth_known_values() -> None:
 
 def test_square_known_values() -> None:
     """f = 2 Hz, A = 30 N, offset 10 N: +A for the first half period, a 2 A drop at t = 0.25 s,
-    a 2 A rise at t = 0.5 s; derivative 0; the phase shifts it like a sine's."""
+    a 2 A rise at t = 0.5 s; derivative 0; the phase shifts it like a sine's.
+    """
     sq = Reference("square", 30.0, 2.0, 10.0)
     v, d = sq(np.array([0.0, 0.1, 0.25 - 1e-9, 0.25 + 1e-9, 0.4, 0.5 + 1e-9, 0.7]))
     np.testing.assert_allclose(v, [40.0, 40.0, 40.0, -20.0, -20.0, 40.0, 40.0], atol=1e-9)
@@ -289,7 +290,8 @@ def test_next_jump_finds_size_and_time_of_a_step_a_drop_and_nothing_on_a_sine() 
 
 def test_jump_preview_entries_of_the_observation() -> None:
     """env.jump_preview = 0.04 s: the last two entries are J / force_scale and t_j / 0.04 of
-    the next jump seen from the env's time, (0, 1) without one."""
+    the next jump seen from the env's time, (0, 1) without one.
+    """
     env = gym.make("PneumaticForce-v0", jump_preview=0.04)
     assert env.unwrapped.observation_names[-2:] == ("next_jump", "next_jump_time")
     obs, info = env.reset(seed=0, options={"reference": Reference("step", 60.0, offset=-30.0, t_step=0.1)})

@@ -123,7 +123,8 @@ def test_hardware_loop_uses_the_same_gain_rule() -> None:
 
 def test_model_rate_observation_is_design1s_model_of_the_applied_command() -> None:
     """env.base_obs='model_rate': obs[10] = (beta_n h u - alpha_n g) / force_rate_scale, with
-    h and g of Design 1's model at the last control period and u the applied command."""
+    h and g of Design 1's model at the last control period and u the applied command.
+    """
     env = ResidualForceEnv(config="paper_rig", residual_space="gain", residual_scale=10.0, base_obs="model_rate")
     env.reset(seed=1, options={"reference": Reference("sine", 60.0, 2.0)})
     for a in (0.0, 0.4, -0.3):
@@ -136,7 +137,8 @@ def test_model_rate_observation_is_design1s_model_of_the_applied_command() -> No
 
 def test_model_rate_is_the_force_rate_on_the_nominal_plant() -> None:
     """Physics: with beta = beta_n, alpha = alpha_n, no noise and a fast valve the model's rate
-    of the applied command is the plant's own dF/dt (central difference of the true force)."""
+    of the applied command is the plant's own dF/dt (central difference of the true force).
+    """
     env = ResidualForceEnv(config="paper_rig", residual_space="gain", residual_scale=10.0, base_obs="model_rate",
                            beta=0.7023, alpha=1.1999, pressure_noise=0.0, position_noise=0.0, valve_frequency=1000.0)
     env.reset(seed=0, options={"reference": Reference("sine", 60.0, 2.0)})

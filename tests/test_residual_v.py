@@ -362,7 +362,7 @@ def test_history_policy_on_the_vector_env_matches_policy_logs() -> None:
 
 
 def test_tuned_base_recipe_with_zero_residual_is_the_benchmarks_design1_tuned_bit_for_bit() -> None:
-    """configs/train/residual_v_tuned.yaml's base is the benchmark's design1_tuned for wide_full.
+    """history/configs/train/residual_v_tuned.yaml's base is the benchmark's design1_tuned for wide_full.
 
     A zero v-residual policy built from that recipe's env (its base_gains), run the way the
     benchmark runs a policy (base rebuilt on the preset's nominal model), gives the same logs
@@ -373,7 +373,7 @@ def test_tuned_base_recipe_with_zero_residual_is_the_benchmarks_design1_tuned_bi
     from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal
     from pneumatic_env.rollout import simulate_batch
 
-    cfg = load_train_config(ROOT / "configs" / "train" / "residual_v_tuned.yaml")
+    cfg = load_train_config(ROOT / "history" / "configs" / "train" / "residual_v_tuned.yaml")
     kw = env_kwargs_of(cfg)
     n = 11 + int(kw["preview_steps"])
     frames = cfg.policy.history_frames

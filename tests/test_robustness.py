@@ -1,4 +1,4 @@
-"""Tests of issue 10's evaluation: the robustness suite, second_rig and nominal models,
+"""Tests of the policy acceptance evaluation: the robustness suite, second_rig and nominal models,
 design1_tuned, the seeds, and the verdict (evaluation/scenarios.py, nominal.py, tuning.py,
 verdict.py, pneumatic_env/seeds.py).
 

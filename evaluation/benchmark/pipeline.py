@@ -61,7 +61,7 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
     if plan.policy is not None:
         rules = Rules() if cfg.randomize else Rules.for_rig()
         verdict = policy_verdict(rows, rules)
-        verdict["rule_set"] = ("held-out plants (randomized preset): issue 10's five rules" if cfg.randomize else
+        verdict["rule_set"] = ("held-out plants (randomized preset): the five acceptance rules" if cfg.randomize else
                                "one rig (no randomize block): no row worse than design1, reduction reported")
     plan.out.mkdir(parents=True, exist_ok=True)
     figures = write_figures(plan, res, rows) if plan.figures else []

@@ -111,7 +111,8 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
 
 def _default_controllers(args: argparse.Namespace) -> str:
     """``design1,design2``; with ``--policy`` also ``design1_tuned`` and ``design1_adaptive`` when
-    the preset has their tuned gains (a policy is compared with the best classical controllers)."""
+    the preset has their tuned gains (a policy is compared with the best classical controllers).
+    """
     if getattr(args, "policy", None):
         try:
             path = preset_path(args.preset)

@@ -148,7 +148,7 @@ def report_markdown(plan: BenchmarkPlan, results: dict[str, Any], checks: list[C
             lines.append(f"| {c.name} | {v} | {c.detail} |")
         lines.append("\n</details>")
     if results.get("verdict") is not None:
-        lines += ["", "## Verdict on the policy (issue 10's rules; evaluation/verdict.py)", "",
+        lines += ["", "## Verdict on the policy (the acceptance rules of evaluation/verdict.py)", "",
                   f"Rule set: {results['verdict']['rule_set']}. Plants: {results['seed_role']}.", "",
                   format_verdict(results["verdict"], markdown=True)]
     lines += ["", f"Nominal model of the controllers (and of the policy's base): {plan.nominal.summary()}."]

@@ -8,7 +8,7 @@ the state stayed finite over 0.3 s, and the standard deviation of the end-stop f
 contact phase against a 40-substep reference run: a large value is chatter, an integration
 that is bounded but wrong.
 
-    python scripts/stability_limit.py
+    python docs/experiments/stability_limit.py
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The inner loop's bounded force error as a bound on the position error (docs/position.md).
 
-    python scripts/position_error_bound.py
+    python docs/experiments/position_error_bound.py
 
 For the cascade's designed gains (paper rig, triple pole at omega_o = omega_f) it prints
 ||g||_1, the L1 norm of the impulse response from a force disturbance d to the position error

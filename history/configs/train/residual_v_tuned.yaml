@@ -1,4 +1,4 @@
-# Issue 10, second attempt: the shipped recipe (configs/train/residual_v.yaml) with the base on
+# The acceptance work, second attempt: the shipped recipe (configs/train/residual_v.yaml) with the base on
 # Design 1's TUNED gains for wide_full (configs/tuned/design1_wide_full.yaml: K, kappa_rel, h_min as
 # that file defines them, the benchmark's design1_tuned), a halved residual authority (the tuned base
 # already has the extra gain) and a shorter run (1.5 M agent steps, validation every 250 k).

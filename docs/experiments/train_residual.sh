@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # The exact training of the shipped residual policy (policies/residual_ppo/): the recipe
 # configs/train/residual_v.yaml with three seeds, one after the other (or give one seed).
-# Usage: scripts/train_residual.sh [RUN_PREFIX] [SEED ...]
+# Usage: docs/experiments/train_residual.sh [RUN_PREFIX] [SEED ...]
 #        (default RUN_PREFIX runs/residual_v, seeds 0 1 2; run folders RUN_PREFIX_seedN)
-# Then:  python scripts/residual_seeds.py RUN_PREFIX_seed0 RUN_PREFIX_seed1 RUN_PREFIX_seed2
+# Then:  python docs/experiments/residual_seeds.py RUN_PREFIX_seed0 RUN_PREFIX_seed1 RUN_PREFIX_seed2
 #        (held-out comparison of the seeds, see docs/residual.md)
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 PREFIX="${1:-runs/residual_v}"
 shift || true
 SEEDS=("$@")

@@ -1,6 +1,6 @@
 """Sweeps behind the cascade's two design defaults (pneumatic_env.controllers.cascade.Cascade).
 
-    nice -n 10 python scripts/position_design_sweep.py
+    nice -n 10 python docs/experiments/position_design_sweep.py
 
 Table 1, the outer-loop pole omega_o = ratio * omega_f.
 omega_f = 72.4 rad/s is Design 1's force-loop bandwidth (the fast root of s^2 + K_2 s + K_1

@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Headroom of a beta correction: Design 1 told each plant's true alpha and beta (an oracle).
 
-    python scripts/oracle_beta.py [--preset wide_full] [--seed 777] [--plants 12] [--scenarios all]
+    python docs/experiments/oracle_beta.py [--preset wide_full] [--seed 777] [--plants 12] [--scenarios all]
                                      [--gains-from PRESET]
 
 For every plant drawn from ``--preset`` (benchmark convention: plants from
@@ -15,7 +15,7 @@ and ``design1_adaptive`` when the preset has its tuned gains.  The nominal model
 preset's (its ``nominal:`` block included).  Prints the mean rms over
 all rows, the change vs design1 and design1_tuned, the count of rows worse than design1 (mean
 rms, mean peak, worst peak > 1.1x), then those rows.  Not a controller: the true beta is not
-measurable on a rig.  Quoted in docs/residual.md.
+measurable on a rig.  Quoted in docs/research/residual.md.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Compare the best policies of several training runs (seeds) on held-out plants.
 
-    python scripts/residual_seeds.py RUN_DIR [RUN_DIR ...] [--n-plants 10] [--config wide_full]
+    python docs/experiments/residual_seeds.py RUN_DIR [RUN_DIR ...] [--n-plants 10] [--config wide_full]
                                         [--plant-seed 31337] [--duration 3.0] [--json OUT.json]
 
 For each run, ``RUN_DIR/best_policy`` (the checkpoint the validation callback chose) runs the

@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Evaluate a trained residual policy on the paper suite and write its shipped folder.
 
-    python scripts/ship_residual.py RUN_DIR policies/residual_ppo [--which best|final]
+    python docs/experiments/ship_residual.py RUN_DIR policies/residual_ppo [--which best|final]
                                        [--n-plants 20] [--config wide_full]
                                        [--seeds-json SEEDS.json] [--train-command CMD]
 
@@ -10,7 +10,7 @@ Copies the exported policy (``RUN_DIR/best_policy`` = lowest *validation* rms, o
 runs :func:`evaluation.policy_table.suite_table` (Design 1 vs Design 1 + residual on ``--n-plants``
 plants drawn from ``--config`` with the held-out test seed, identical noise), prints the
 table and writes ``DEST/evaluation.json`` and ``DEST/README.md`` (command, training time on
-this machine, the table; with ``--seeds-json``, the output of ``scripts/residual_seeds.py
+this machine, the table; with ``--seeds-json``, the output of ``docs/experiments/residual_seeds.py
 --json``: the seeds' table with their mean and 95 % interval).  All figures in the README are
 the ones measured here or by those commands.
 """
@@ -40,7 +40,7 @@ def main() -> int:
     ap.add_argument("--n-plants", type=int, default=20)
     ap.add_argument("--config", default="wide_full")
     ap.add_argument("--seeds-json", type=Path, default=None)
-    ap.add_argument("--train-command", default="scripts/train_residual.sh runs/residual_v")
+    ap.add_argument("--train-command", default="docs/experiments/train_residual.sh runs/residual_v")
     args = ap.parse_args()
 
     from agents.policy import load_policy
@@ -98,7 +98,7 @@ def main() -> int:
         t95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571}.get(len(ch) - 1, 1.96)
         half = t95 * ch.std(ddof=1) / math.sqrt(len(ch)) if len(ch) > 1 else float("nan")
         tab = rows[0]["table"]
-        seeds_md = ("\n## Seeds\n\n`python scripts/residual_seeds.py "
+        seeds_md = ("\n## Seeds\n\n`python docs/experiments/residual_seeds.py "
                     + " ".join(Path(r["run"]).name for r in rows)
                     + f" --n-plants {tab['n_plants']} --config {tab['config']} --plant-seed {tab['plant_seed']}`"
                     " (run folders outside the repository): each seed's best policy on the paper suite, "
@@ -116,7 +116,7 @@ def main() -> int:
                      f"{len(ch) - 1} degrees of freedom).\n")
     readme = f"""# {cfg_name}: a residual policy on top of Design 1
 
-Made by `scripts/ship_residual.py {args.run_dir} {args.dest} --which {args.which} --n-plants {args.n_plants}`
+Made by `docs/experiments/ship_residual.py {args.run_dir} {args.dest} --which {args.which} --n-plants {args.n_plants}`
 (everything below was measured by that command or by the training run).
 
 * **Policy**: `policy.json` + `policy.npz` (numpy-only format of `agents/policy.py`; load with

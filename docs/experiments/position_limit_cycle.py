@@ -1,6 +1,6 @@
 """Where the compensated cascade's low-speed limit cycle comes from (docs/position.md).
 
-    python scripts/position_limit_cycle.py
+    python docs/experiments/position_limit_cycle.py
 
 The 10 mm, 0.1 Hz sine of the position benchmark with the compensated cascade, 6 s, window
 t >= 2 s, on the paper rig as is, with ideal sensors (no noise, no quantization), and with

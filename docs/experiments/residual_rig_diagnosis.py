@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Where a residual policy's peak error arises on a fixed rig: sensor noise or end-stop contact.
 
-    python scripts/residual_rig_diagnosis.py [--policy policies/residual_ppo] [--preset paper_rig]
+    python docs/experiments/residual_rig_diagnosis.py [--policy policies/residual_ppo] [--preset paper_rig]
                                                 [--seeds 5]
 
 For the 90 N sines at 0.5 and 1 Hz and the 90 N triangle, runs Design 1 alone and Design 1 +
