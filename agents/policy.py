@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,6 +57,7 @@ from agents.checkpoints import atomic_write
 from agents.history import History, check_history
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
+from pneumatic_env.outdir import check_name
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv
 from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv
@@ -65,6 +67,7 @@ __all__ = [
     "FORMAT_VERSION",
     "LoadedPolicy",
     "load_policy",
+    "export_fix",
     "save_policy",
     "feature_map",
     "FeatureObservation",
@@ -235,9 +238,16 @@ class LoadedPolicy:
             width = w.shape[0]
         if width != 1:
             raise PolicyLoadError(f"the last layer has {width} outputs; the residual action has 1")
-        for arr in (self.feature_matrix, self.obs_mean, self.obs_var, *(a for lb in self.layers for a in lb)):
-            if not np.all(np.isfinite(arr)):
-                raise PolicyLoadError("the policy holds non-finite numbers")
+        extra = [a for a in (self.log_std, *(self.log_std_head or ())) if a is not None]
+        for arr in (self.feature_matrix, self.obs_mean, self.obs_var, *(a for lb in self.layers for a in lb), *extra):
+            if np.iscomplexobj(arr) or not np.all(np.isfinite(arr)):
+                raise PolicyLoadError("the policy holds non-finite or complex numbers (weights, statistics or log_std)")
+        for name in ("clip_obs", "epsilon"):  # the normalisation divides by sqrt(var + epsilon), then clips
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise PolicyLoadError(f"{name}={v!r}: must be a finite number > 0 (else the policy returns NaN or 0)")
+        if np.any(self.obs_var < 0):
+            raise PolicyLoadError("a negative observation variance (the policy would return NaN)")
         self.n_obs = n
         self._scale = 1.0 / np.sqrt(self.obs_var + self.epsilon)
         self._act = _ACTIVATIONS[self.activation]
@@ -417,6 +427,13 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"{type(o).__name__} is not JSON serialisable")
 
 
+def export_fix(zip_path: str | Path) -> str:
+    """The Python line that exports the SB3 zip ``zip_path`` of a train run (see :func:`agents.export.export_saved`)."""
+    out = str(Path(zip_path).with_suffix("")) + "_policy"
+    return (f"from agents.export import export_saved; from agents.policy import save_policy; "
+            f"save_policy(export_saved({str(zip_path)!r}), {out!r})")
+
+
 def load_policy(path: str | Path) -> LoadedPolicy:
     """Read a saved policy (its folder, or its policy.json / policy.npz path).
 
@@ -429,9 +446,10 @@ def load_policy(path: str | Path) -> LoadedPolicy:
                               "and policy.npz)")
     jpath, npath = _paths(path)
     if Path(path).suffix == ".zip":
-        raise PolicyLoadError(f"{path}: a stable-baselines3 zip, not an exported policy; export it with "
-                              "save_policy(export_sb3(model, model.get_vec_normalize_env(), env_kwargs), folder) from "
-                              "agents.policy (pneumatic-force train does this into <output>/policy/)")
+        raise PolicyLoadError(f"{path}: a stable-baselines3 zip, not an exported policy (pneumatic-force train "
+                              "exports its policy into <output>/policy/). Export a saved zip of a train run "
+                              f"(with the .vecnormalize.npz and .json beside it) in Python: {export_fix(path)}  "
+                              "(docs/residual.md, 'Exporting a saved SB3 model')")
     for p in (jpath, npath):
         if not p.exists():
             raise PolicyLoadError(f"{path}: missing {p.name} (a saved policy is a folder with policy.json and policy.npz)")
@@ -446,9 +464,13 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         raise PolicyLoadError(f"{jpath}: format_version {version!r} is not supported (this code reads <= {FORMAT_VERSION})")
     try:
         with np.load(npath, allow_pickle=False) as z:
-            arrs = {k: np.asarray(z[k], dtype=np.float64) for k in z.files}
+            raw = {k: z[k] for k in z.files}
     except Exception as exc:  # zipfile.BadZipFile, ValueError, OSError, EOFError ...
         raise PolicyLoadError(f"{npath}: cannot read the weights: {exc}") from exc
+    odd = sorted(k for k, a in raw.items() if a.dtype.kind not in "fiu")  # complex would lose its imaginary part
+    if odd:
+        raise PolicyLoadError(f"{npath}: arrays {odd} are not real numbers ({', '.join(str(raw[k].dtype) for k in odd)})")
+    arrs = {k: np.asarray(a, dtype=np.float64) for k, a in raw.items()}
     try:
         n_layers = int(meta["n_layers"])
         layers = [(arrs[f"w{i}"], arrs[f"b{i}"]) for i in range(n_layers)]
@@ -471,6 +493,12 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         if isinstance(exc, PolicyLoadError):
             raise
         raise PolicyLoadError(f"{path}: malformed policy: {exc}") from exc
+    cfg = pol.env_kwargs.get("config")
+    if isinstance(cfg, str):  # a file's content picks a preset: a shipped name only, never a path
+        try:
+            check_name(cfg, "env_kwargs.config")
+        except ConfigError as exc:
+            raise PolicyLoadError(f"{jpath}: {exc} (a policy names a shipped preset or carries its config block)") from exc
     _check_env_fit(pol, path)
     return pol
 

@@ -34,8 +34,6 @@ Units: SI; gain in dB of N/m (open) or N/N (closed), phase in degrees.
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,6 +53,8 @@ from pneumatic_env.config import load_config
 from pneumatic_env.controllers.factory import make_controller
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.linearization import linear_model, operating_point
+from pneumatic_env.outdir import prepare_output_dir, save_figure, write_json
+from pneumatic_env.outdir import write_csv as write_table
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import N_REF, Reference
 from pneumatic_env.rollout import simulate_batch
@@ -226,7 +226,7 @@ def open_loop_response(plant: PlantParams, freqs: np.ndarray, amplitude: float =
     ``amplitude`` [N] is the force amplitude the linearized model predicts (it sets each
     frequency's spool amplitude); ``force`` [N] and ``x0`` [m] the operating point.
     """
-    freqs = _check_freqs(freqs, plant)
+    freqs = _check_freqs(freqs, plant, segments, closed=False)
     _check_amplitude(amplitude)
     op = operating_point(plant, x0=x0, force=force)
     pl = plant_at(plant, op, blocked)
@@ -259,7 +259,7 @@ def closed_loop_response(plant: PlantParams, loop: str, freqs: np.ndarray, ampli
     """Reference -> measured force of ``loop`` (``design1``, ``design2``, ``policy``) at
     ``freqs`` [Hz], a sine of ``amplitude`` [N] about ``force`` [N] (module docstring).
     """
-    freqs = _check_freqs(freqs, plant)
+    freqs = _check_freqs(freqs, plant, segments)
     _check_amplitude(amplitude)
     nominal = plant if nominal is None else nominal
     op = operating_point(plant, x0=x0, force=force)
@@ -301,11 +301,47 @@ def closed_loop_response(plant: PlantParams, loop: str, freqs: np.ndarray, ampli
                         np.full(len(freqs), float(amplitude)), np.array([r[3] for r in res]), lin, meta)
 
 
-def _check_freqs(freqs: Any, plant: PlantParams) -> np.ndarray:
+#: lowest frequency measured [Hz]: below it the force loops answer with their static gain (their
+#: slowest closed-loop pole is above 1 Hz) and one period costs 1 / f of simulated time per segment
+F_MIN_HZ = 0.05
+#: most frequencies of one measurement
+MAX_FREQS = 1000
+#: most segments (the averages' count; 4 gives a coherence, 64 is far past any use)
+MAX_SEGMENTS = 64
+#: the largest log a measurement may allocate [bytes] (simulated periods x frequencies x columns x 8)
+MAX_LOG_BYTES = 2 * 1024**3
+#: the most simulated time of one command [s] (all loops and frequencies): the default run
+#: simulates 90 s per loop; 2000 s take a few minutes on one core
+MAX_SIMULATED_S = 2000.0
+
+
+def _check_freqs(freqs: Any, plant: PlantParams, segments: int = 4, closed: bool = True,
+                 n_loops: int = 1) -> np.ndarray:
+    """The frequencies as an array, checked against the bounds above before anything is allocated."""
     f = np.asarray(freqs, dtype=float)
     nyq = 0.5 / plant.control_period
     if f.ndim != 1 or f.size == 0 or not np.all(np.isfinite(f)) or np.any(f <= 0) or np.any(f >= nyq):
         raise ConfigError(f"frequencies must be a non-empty list of finite values in (0, {nyq:g}) Hz")
+    if f.size > MAX_FREQS:
+        raise ConfigError(f"{f.size} frequencies: at most {MAX_FREQS} in one measurement")
+    if np.min(f) < F_MIN_HZ:
+        raise ConfigError(f"frequency {np.min(f):g} Hz: the lowest measured is {F_MIN_HZ:g} Hz (below it the force "
+                          f"loops answer with their static gain, and the run would simulate {(2 + segments) / np.min(f):.3g} "
+                          "s per frequency)")
+    if not (isinstance(segments, int) and 2 <= segments <= MAX_SEGMENTS):
+        raise ConfigError(f"segments={segments!r}: an integer in [2, {MAX_SEGMENTS}]")
+    n = _durations(f, 2.0, segments, plant.control_period)[1]
+    sim_s = n * plant.control_period * f.size * n_loops
+    if sim_s > MAX_SIMULATED_S:
+        raise ConfigError(f"{f.size} frequencies from {np.min(f):g} Hz with {segments} segments and {n_loops} loop(s) "
+                          f"would take {sim_s:.0f} simulated seconds (limit {MAX_SIMULATED_S:g} s, a few minutes of "
+                          "compute): raise the lowest frequency, or use fewer frequencies, segments or loops")
+    cols = CL.N_LOG if closed else 3
+    need = float(n) * f.size * cols * 8
+    if need > MAX_LOG_BYTES:
+        raise ConfigError(f"{f.size} frequencies from {np.min(f):g} Hz with {segments} segments need {n} control "
+                          f"periods each, a log of {need / 1024**3:.1f} GiB (limit {MAX_LOG_BYTES / 1024**3:g} GiB): "
+                          "raise the lowest frequency, or use fewer frequencies or segments")
     return f
 
 
@@ -315,6 +351,8 @@ def _check_amplitude(a: float) -> None:
 
 
 # ---- output ------------------------------------------------------------------------------
+#: what ``freqresp`` writes into its folder (``--overwrite`` removes these globs, nothing else)
+FREQRESP_OUTPUTS = ("freqresp_*.csv", "bode_open.png", "bode_closed.png", "freqresp.json")
 _CSV_COLUMNS = ("frequency_hz", "gain_db", "phase_deg", "coherence", "input_amplitude",
                 "output_amplitude_n", "linear_gain_db", "linear_phase_deg")
 
@@ -322,15 +360,10 @@ _CSV_COLUMNS = ("frequency_hz", "gain_db", "phase_deg", "coherence", "input_ampl
 def write_csv(fr: FreqResponse, path: Path) -> None:
     """One row per frequency (columns ``_CSV_COLUMNS``; linear columns empty without --linear)."""
     lg, lp = fr.linear_gain_db(), fr.linear_phase_deg()
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    with tmp.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(_CSV_COLUMNS)
-        for i, f in enumerate(fr.freq_hz):
-            w.writerow([f"{f:.6g}", f"{fr.gain_db[i]:.4f}", f"{fr.phase_deg[i]:.3f}", f"{fr.coherence[i]:.5f}",
-                        f"{fr.input_amplitude[i]:.6g}", f"{fr.output_amplitude[i]:.6g}",
-                        "" if lg is None else f"{lg[i]:.4f}", "" if lp is None else f"{lp[i]:.3f}"])
-    tmp.replace(path)
+    write_table(path, ([f"{f:.6g}", f"{fr.gain_db[i]:.4f}", f"{fr.phase_deg[i]:.3f}", f"{fr.coherence[i]:.5f}",
+                      f"{fr.input_amplitude[i]:.6g}", f"{fr.output_amplitude[i]:.6g}",
+                      "" if lg is None else f"{lg[i]:.4f}", "" if lp is None else f"{lp[i]:.3f}"]
+                     for i, f in enumerate(fr.freq_hz)), _CSV_COLUMNS)
 
 
 def plot_bode(results: list[FreqResponse], path: Path, title: str) -> None:
@@ -357,10 +390,8 @@ def plot_bode(results: list[FreqResponse], path: Path, title: str) -> None:
     ax1.legend(fontsize=8)
     ax1.set_title(title, fontsize=10)
     fig.tight_layout()
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
-    tmp.replace(path)
 
 
 # ---- CLI ---------------------------------------------------------------------------------
@@ -398,7 +429,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar (simulated seconds)")
     parser.add_argument("--output", "-o", "--out", dest="output", default="freqresp", metavar="DIR",
                         help="folder for bode_open.png, bode_closed.png, freqresp_<loop>.csv, freqresp.json "
-                             "(default: ./freqresp)")
+                             "(default: ./freqresp, or a fresh ./freqresp_2 ... when it holds results)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace this command's files in a non-empty --output (other files are kept)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -409,15 +442,14 @@ def main(args: argparse.Namespace) -> int:
     bad = [lp for lp in loops if lp not in LOOPS]
     if bad or not loops:
         raise ConfigError(f"--loop {args.loop!r}: each must be one of {LOOPS}")
-    if not (isinstance(args.points, int) and args.points >= 1):
-        raise ConfigError(f"--points={args.points}: an integer >= 1")
+    if not (isinstance(args.points, int) and 1 <= args.points <= MAX_FREQS):
+        raise ConfigError(f"--points={args.points}: an integer in [1, {MAX_FREQS}]")
+    if args.seed < 0:
+        raise ConfigError(f"--seed={args.seed}: must be an integer >= 0 (numpy's generators take no negative seed)")
     if args.segments < 2:
         raise ConfigError(f"--segments={args.segments}: at least 2 (coherence needs them)")
-    if not (0 < args.fmin <= args.fmax):
+    if not (math.isfinite(args.fmax) and 0 < args.fmin <= args.fmax):
         raise ConfigError(f"--fmin={args.fmin}, --fmax={args.fmax}: need 0 < fmin <= fmax")
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--output {str(out)!r} exists and is not a directory")
     plant = load_config(args.preset).plant
     if args.freqs is not None:
         try:
@@ -431,6 +463,10 @@ def main(args: argparse.Namespace) -> int:
         if args.policy is None:
             raise ConfigError("--loop policy needs --policy PATH")
         policy = load_policy_arg(args.policy)
+    _check_freqs(freqs, plant, args.segments, closed=loops != ["open"], n_loops=len(loops))
+    # the shared output rule (pneumatic_env.outdir): checked, created and locked before any compute
+    out = prepare_output_dir(args.output, getattr(args, "overwrite", False), FREQRESP_OUTPUTS,
+                             auto_fresh=str(args.output) == "freqresp")
     common = dict(force=args.force, x0=args.position, blocked=args.load == "blocked", noise=not args.no_noise,
                   seed=args.seed, segments=args.segments)
     results = []
@@ -448,7 +484,6 @@ def main(args: argparse.Namespace) -> int:
                 fr = closed_loop_response(plant, lp, freqs, args.amplitude, linear=lin, policy=policy, **common)
             results.append(fr)
             bar.update(sim_s)
-    out.mkdir(parents=True, exist_ok=True)
     summary: dict[str, Any] = {"preset": str(args.preset), "amplitude_n": args.amplitude,
                                "force_n": args.force, "load": args.load, "loops": {}}
     for fr in results:
@@ -473,6 +508,6 @@ def main(args: argparse.Namespace) -> int:
             plot_bode(group, png, f"{'spool -> force' if kind == 'open' else 'reference -> force'}, {title}")
             print(f"wrote {png}")
     js = out / "freqresp.json"
-    js.write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    write_json(js, summary)
     print(f"wrote {js}")
     return 0

@@ -84,3 +84,9 @@ if "gymnasium" in _sys.modules:
     _register_envs()
 elif not any(isinstance(f, _RegisterWhenGymnasiumLoads) for f in _sys.meta_path):
     _sys.meta_path.insert(0, _RegisterWhenGymnasiumLoads())
+
+# valve to neutral on SIGTERM/SIGHUP/SIGQUIT... for every open rig: installed here, from the
+# main thread, so that a rig built later in a worker thread is covered (pneumatic_env.shutdown)
+from . import shutdown as _shutdown  # noqa: E402
+
+_shutdown.install_signal_handlers()

@@ -13,6 +13,7 @@ the help stays fast:
 * ``distill``    a residual distilled from a privileged teacher (beta, exact, anticipate) (:mod:`agents.distill_cli`)
 * ``sweep``      a resumable hyperparameter sweep of a training config (:mod:`agents.sweep`)
 * ``hardware``   sensor read-out and a first safe run on a rig (:mod:`pneumatic_env.hardware.cli`)
+* ``identify``   fit a rig's plant to the logs of ``hardware excite`` (:mod:`pneumatic_env.identification.cli`)
 * ``freqresp``   Bode plot of the nonlinear plant, open or closed loop (:mod:`evaluation.freqresp`)
 * ``step``       force step response metrics per controller (:mod:`evaluation.step_response`)
 """
@@ -34,7 +35,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "train": ("agents.train_cli", "train a residual policy (stable-baselines3)"),
     "distill": ("agents.distill_cli", "distill a residual policy from a privileged teacher (DAgger)"),
     "sweep": ("agents.sweep", "hyperparameter sweep of a training config, resumable (local or Ray)"),
-    "hardware": ("pneumatic_env.hardware.cli", "sensor read-out and a first safe run on a rig (emulated or NI-DAQmx)"),
+    "hardware": ("pneumatic_env.hardware.cli", "sensor read-out, a first safe run, the identification excitation on a rig (emulated or NI-DAQmx)"),
+    "identify": ("pneumatic_env.identification.cli", "fit a rig's plant parameters to `hardware excite` logs; write a preset"),
     "freqresp": ("evaluation.freqresp", "frequency response (Bode) of the nonlinear plant, open or closed loop"),
     "step": ("evaluation.step_response", "force step response: rise time, overshoot, settling time per controller"),
 }
@@ -75,16 +77,25 @@ def _chosen(argv: list[str]) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``pneumatic-force``."""
     from .exceptions import PneumaticForceError
+    from .outdir import commit_outputs, release_output_dirs, rollback_outputs
     from .threads import omp_passive_default
 
     omp_passive_default()  # before any subcommand loads torch or numba's OpenMP layer
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser(_chosen(argv)).parse_args(argv)
     try:
-        return int(args._main(args) or 0)
+        rc = int(args._main(args) or 0)
+        commit_outputs()  # --overwrite's previous files are deleted once the command has ended
+        return rc
     except PneumaticForceError as exc:
+        rollback_outputs()  # --overwrite's previous files come back (those not written again)
         print(f"pneumatic-force {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BaseException:
+        rollback_outputs()
+        raise
+    finally:
+        release_output_dirs()
 
 
 if __name__ == "__main__":

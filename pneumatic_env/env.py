@@ -73,6 +73,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
 from . import closed_loop as CL
 from . import kernel as K
@@ -289,6 +290,9 @@ def reset_options(options: dict[str, Any] | None, *, num_envs: int | None = None
     for ns in seeds:
         if ns is not None and (isinstance(ns, bool) or not isinstance(ns, int | np.integer)):
             raise ConfigError(f"reset options['noise_seed']={ns!r}: must be an int{each}")
+        if ns is not None and not 0 <= int(ns) < 2**63:
+            raise ConfigError(f"reset options['noise_seed']={ns!r}: must be an int in [0, 2**63){each} "
+                              "(numpy's generators take no negative seed)")
     return out
 
 
@@ -338,6 +342,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._noise_rng: np.random.Generator = np.random.default_rng(0)
         self._has_reset = False
         self._diverged = False
+        self._has_reset = False  # step() before the first reset() is refused (no plant drawn yet)
         self._last_obs = self._obs.copy()  # the last observation returned (what a diverged step returns)
 
     # ------------------------------------------------------------------------------------
@@ -372,6 +377,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
             raise
         self.plant, self.reference = new_plant, new_ref
         self._diverged = False
+        self._has_reset = True
         if noise_seed is not None:
             self._noise_rng = np.random.default_rng(int(noise_seed))
         else:
@@ -406,6 +412,8 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
     # ------------------------------------------------------------------------------------
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold ``action`` for ``frame_skip`` control periods of 100 us."""
+        if not self._has_reset:
+            raise ResetNeeded(f"{type(self).__name__}: call reset() before step() (no plant or reference drawn yet)")
         a, clipped = check_action(action)
         if self._cfg[CL.G_K0] + self._cfg[CL.G_N] > self._noise_rows:
             self._refill_noise()
