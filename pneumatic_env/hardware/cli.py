@@ -28,7 +28,7 @@ import sys
 
 import numpy as np
 
-from pneumatic_env.controllers.factory import make_controller
+from pneumatic_env.controllers.factory import controller_state, make_controller
 from pneumatic_env.references import Reference
 
 from ..exceptions import ConfigError
@@ -119,7 +119,7 @@ def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
               f"{model.beta_n:.4g})")
         ctrl = make_controller(args.controller, model).controller()
     else:
-        ctrl = make_controller(args.controller, plant).controller()
+        ctrl = controller_state(args.controller, plant, nominal=cfg.nominal)  # the config's model
     _, info = env.reset(seed=0, options={"reference": ref})  # type: ignore[attr-defined]
     ctrl.reset()
     n = int(round(seconds / (env.hw.control_period * cfg.frame_skip)))  # type: ignore[attr-defined]
