@@ -73,6 +73,7 @@ def main(args: argparse.Namespace) -> int:
     from ..outdir import prepare_output_dir
 
     t0 = time.perf_counter()
+    c0 = time.process_time()
     plant, reference, env, source = rig_preset(args.preset)
     spec_d: dict[str, Any] = {}
     if args.spec is not None:
@@ -95,6 +96,7 @@ def main(args: argparse.Namespace) -> int:
     res = identify_logs(logs, plant, spec, n_boot=args.bootstrap, max_nfev=args.max_nfev,
                         progress=not args.no_progress)
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0  # every thread of this process (numba's workers included)
     command = "pneumatic-force identify " + " ".join(shlex.quote(a) for a in sys.argv[2:]) \
         if len(sys.argv) > 1 and sys.argv[1] == "identify" else "pneumatic-force identify --logs " + str(args.logs)
     record = {
@@ -115,6 +117,7 @@ def main(args: argparse.Namespace) -> int:
         "stages": res.stages,
         "noise": {k: v for k, v in res.traces["noise"].items()},
         "wall_s": wall,
+        "cpu_s": cpu,
     }
     preset = preset_block(res, plant, reference, env, spec, str(args.logs))
     write_outputs(out, res, record, preset, figures=not args.no_figures)
@@ -126,7 +129,8 @@ def main(args: argparse.Namespace) -> int:
         print(f"{n:20s} {p.value:12.5g}   {lo:.5g} .. {hi:.5g}{'' if p.determined else '   NOT DETERMINED'}")
     v = res.validation["summary"]
     print(f"held-out pressure residual / sensor noise: {v['heldout_pressure_ratio']:.3f}")
-    print(f"identify: wrote {', '.join(n for n in OUTPUTS if (out / n).exists())} to {out} in {wall:.1f} s")
+    print(f"identify: wrote {', '.join(n for n in OUTPUTS if (out / n).exists())} to {out} in {wall:.1f} s "
+          f"({cpu:.1f} s of CPU)")
     return 0
 
 
