@@ -86,7 +86,7 @@ def hardware_for(rig: dict[str, float], truth: dict[str, float], seed: int) -> o
     fmax = 0.9 * min(geo.area_left, geo.area_right) * (geo.supply_pressure - geo.exhaust_pressure)
     return hardware_config_from_dict({
         "driver": "emulated", "control_period": 1e-3, "plant": dict(rig),
-        "safety": {"force_max": max(200.0, fmax)},
+        "safety": {"force_max": max(200.0, fmax), "pressure_max": max(650e3, geo.supply_pressure + 50e3)},
         "emulator": {"mode": "lockstep", "seed": seed, "plant": dict(truth)},
     })
 
@@ -119,6 +119,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seconds", type=float, default=None, help="shorten the recipe to about this long [s]")
     ap.add_argument("--no-prediction", action="store_true", help="skip the Design 1 benchmark rows")
     ap.add_argument("--bootstrap", type=int, default=200)
+    ap.add_argument("--first", type=int, default=0,
+                    help="start at truth FIRST (the earlier truths are drawn, not run: the same truths)")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     rig_names = list(RIGS)
@@ -136,6 +138,8 @@ def main(argv: list[str] | None = None) -> int:
     for k in range(args.truths):
         rig_name = order[k]
         truth = draw_truth(rng, rig_name)
+        if k < args.first:
+            continue
         hw = hardware_for(RIGS[rig_name], truth, seed=args.seed * 1000 + k)
         true_plant = hw.emulated_plant()
         with tempfile.TemporaryDirectory() as tmp:
