@@ -88,6 +88,8 @@ def hardware_for(rig: dict[str, float], truth: dict[str, float], seed: int) -> o
         "driver": "emulated", "control_period": 1e-3, "plant": dict(rig),
         "safety": {"force_max": max(200.0, fmax), "pressure_max": max(650e3, geo.supply_pressure + 50e3)},
         "emulator": {"mode": "lockstep", "seed": seed, "plant": dict(truth)},
+        # a position sensor of the rig's stroke over 0..10 V
+        "calibration": {"x": {"gain": geo.stroke / 10.0, "offset": 0.0, "v_min": 0.0, "v_max": 10.0}},
     })
 
 
