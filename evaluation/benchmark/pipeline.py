@@ -24,6 +24,7 @@ from evaluation.benchmark.suite import POLICY_ID, noise_seeds
 from evaluation.verdict import Rules, policy_verdict
 from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal
 from pneumatic_env.env import draw_plants
+from pneumatic_env.outdir import write_text
 
 __all__ = ["run"]
 
@@ -48,8 +49,9 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
         res = run_classical(ctrls, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
                             traced, plan.progress, cfg.nominal_follows)
     if plan.policy is not None and plan.engine != "ray":
-        # the policy's base controller keeps its gains but runs on the preset's nominal model
-        pres = run_policy(policy_on_nominal(plan.policy, plan.nominal), plan.scenarios, plants, seeds,
+        # the policy's base controller runs on the preset's nominal model, with its own gains or,
+        # when its file says its base follows the preset, the preset's tuned ones
+        pres = run_policy(policy_on_nominal(plan.policy, plan.nominal, plan.preset_path), plan.scenarios, plants, seeds,
                           plan.duration, plan.window_start,
                           traced, plan.progress, follow=cfg.nominal_follows)
         res = pres if res is None else res.merge(pres)
@@ -61,11 +63,11 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
     if plan.policy is not None:
         rules = Rules() if cfg.randomize else Rules.for_rig()
         verdict = policy_verdict(rows, rules)
-        verdict["rule_set"] = ("held-out plants (randomized preset): issue 10's five rules" if cfg.randomize else
+        verdict["rule_set"] = ("held-out plants (randomized preset): the five acceptance rules" if cfg.randomize else
                                "one rig (no randomize block): no row worse than design1, reduction reported")
     plan.out.mkdir(parents=True, exist_ok=True)
     figures = write_figures(plan, res, rows) if plan.figures else []
     results = results_dict(plan, plants, seeds, ctrls, rows, checks, figures, verdict, engine)
     write_results(plan.out, results)
-    (plan.out / "report.md").write_text(report_markdown(plan, results, checks, figures))
+    write_text(plan.out / "report.md", report_markdown(plan, results, checks, figures))
     return results

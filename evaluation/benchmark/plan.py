@@ -21,13 +21,17 @@ from evaluation.benchmark.run import load_policy_arg, window_steps
 from evaluation.benchmark.suite import resolve_controllers, resolve_scenarios
 from evaluation.scenarios import Scenario
 from pneumatic_env.config import EnvConfig, load_config, preset_path
-from pneumatic_env.controllers.nominal import nominal_model
+from pneumatic_env.controllers.nominal import (
+    base_controller_id,
+    nominal_model,
+    policy_base_follows_preset,
+)
 from pneumatic_env.controllers.tuned import tuned_design1, tuned_path
 from pneumatic_env.engines import check_engine
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.outdir import prepare_output_dir
 
-__all__ = ["BenchmarkPlan", "DEFAULT_OUT", "BENCHMARK_OUTPUTS", "prepare"]
+__all__ = ["BenchmarkPlan", "DEFAULT_OUT", "BENCHMARK_OUTPUTS", "prepare", "is_paper_rig"]
 
 
 @dataclass
@@ -59,7 +63,8 @@ class BenchmarkPlan:
 #: the default output folder; when it already holds results a fresh ``out/benchmark_N`` is used
 DEFAULT_OUT = "out/benchmark"
 #: what the benchmark writes into its folder (``--overwrite`` replaces these, nothing else)
-BENCHMARK_OUTPUTS = ("results.json", "results.csv", "report.md", "figures")
+#: (glob patterns: a user's own file inside figures/ stays)
+BENCHMARK_OUTPUTS = ("results.json", "results.csv", "report.md", "figures/fig*_*.png", "figures/tables_3_4.png")
 
 
 def _positive_int(name: str, v: Any, lo: int = 1) -> int:
@@ -85,6 +90,11 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     cfg = load_config(path)
     window_steps(duration, t_start, cfg.plant.control_period)
     policy = load_policy_arg(args.policy) if args.policy else None
+    choice = getattr(args, "policy_base", "file")
+    if policy is not None and choice != "file":  # --policy-base preset | trained: overrides the file's choice
+        base = policy.env_kwargs.get("base", "design1")
+        rec = dict(policy.meta.get("base") or {"controller": base_controller_id(base), "gains": base})
+        policy.meta["base"] = {**rec, "follows_preset": choice == "preset"}
     nominal = nominal_model(path)
     for cid in ("design1_tuned", "design1_adaptive"):
         if cid in ids:  # a missing or broken gains file fails here, before any work
@@ -95,6 +105,9 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
         raise ConfigError(f"--engine ray: preset {args.preset!r} has env.nominal_follows "
                           f"{list(cfg.nominal_follows)} (the controllers' model follows each plant); "
                           "run it with the local engine")
+    if getattr(args, "engine", "local") == "ray" and policy is not None and policy_base_follows_preset(policy):
+        raise ConfigError("--engine ray: the policy's base follows the preset (its file's base.follows_preset), "
+                          "which the Ray tasks do not apply yet; run it with the local engine")
     engine, address, cpus, chunk = _engine_args(args)
     # checked (writable, not holding another run's files) before any compute
     out = prepare_output_dir(args.out, getattr(args, "overwrite", False), BENCHMARK_OUTPUTS,
@@ -109,9 +122,20 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     )
 
 
+def is_paper_rig(path: Any) -> bool:
+    """Whether ``path`` is the shipped paper-rig preset (the one the calibration bands are for)."""
+    from pneumatic_env.config import CONFIG_DIR
+
+    try:
+        return Path(path).resolve() == (CONFIG_DIR / "paper_rig.yaml").resolve()
+    except (OSError, TypeError):
+        return False
+
+
 def _default_controllers(args: argparse.Namespace) -> str:
     """``design1,design2``; with ``--policy`` also ``design1_tuned`` and ``design1_adaptive`` when
-    the preset has their tuned gains (a policy is compared with the best classical controllers)."""
+    the preset has their tuned gains (a policy is compared with the best classical controllers).
+    """
     if getattr(args, "policy", None):
         try:
             path = preset_path(args.preset)
