@@ -31,6 +31,7 @@ from pneumatic_env.env import make_config
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.outdir import check_name, check_relative_path
 from pneumatic_env.references import Reference
+from pneumatic_env.residual import AGENT_PERIOD
 from pneumatic_env.resources import config_dir
 from pneumatic_env.seeds import VALIDATION_NOISE_SEED0, VALIDATION_PLANT_SEED
 from pneumatic_env.textfile import BoundedLoader, read_yaml
@@ -73,7 +74,7 @@ class EnvSection:
     base_gains: dict[str, Any] = field(default_factory=dict)
     residual_space: str = "spool"
     residual_scale: float = 1.0
-    agent_period: float = 1e-3
+    agent_period: float = AGENT_PERIOD
     max_episode_steps: int = 2000
     overrides: dict[str, Any] = field(default_factory=dict)
 

@@ -23,7 +23,7 @@ from pneumatic_env.controllers.factory import make_controller
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
-from pneumatic_env.residual import residual_rows
+from pneumatic_env.residual import agent_period_of, residual_rows
 from pneumatic_env.rollout import force_metrics, simulate_batch
 
 __all__ = [
@@ -71,7 +71,7 @@ def policy_logs(policy: _Policy, plants: Sequence[PlantParams], references: Sequ
     rows = residual_rows(plants, references, seeds, nominal=nominal, follow=tuple(follow), **kw)
     if hasattr(policy, "reset"):
         policy.reset()
-    period = float(kw.get("agent_period", 1e-3))
+    period = agent_period_of(kw)
     n_steps = int(round(duration / period))
     if n_steps < 1 or abs(n_steps * period - duration) > 1e-9:
         raise ConfigError(f"duration={duration} s must be a positive multiple of the agent period {period} s")

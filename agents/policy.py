@@ -60,7 +60,7 @@ from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.outdir import check_name
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv
-from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv
+from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv, agent_period_of
 
 __all__ = [
     "FORMAT",
@@ -256,7 +256,7 @@ class LoadedPolicy:
     @property
     def agent_period(self) -> float:
         """Agent period [s] the policy was trained at."""
-        return float(self.env_kwargs.get("agent_period", 1e-3))
+        return agent_period_of(self.env_kwargs)
 
     @property
     def stateful(self) -> bool:

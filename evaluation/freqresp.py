@@ -57,6 +57,7 @@ from pneumatic_env.outdir import prepare_output_dir, save_figure, write_json
 from pneumatic_env.outdir import write_csv as write_table
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import N_REF, Reference
+from pneumatic_env.residual import agent_period_of
 from pneumatic_env.rollout import simulate_batch
 
 __all__ = [
@@ -273,7 +274,7 @@ def closed_loop_response(plant: PlantParams, loop: str, freqs: np.ndarray, ampli
         if policy is None:
             raise ConfigError("loop 'policy' needs a policy (--policy PATH)")
 
-        period = float(policy.env_kwargs.get("agent_period", 1e-3))
+        period = agent_period_of(policy.env_kwargs)
         n_agent = int(math.ceil(n * dt / period - 1e-9))
         n = int(round(n_agent * period / dt))
         plants = [pl if noise else pl.replace(pressure_noise=0.0, position_noise=0.0)] * len(freqs)

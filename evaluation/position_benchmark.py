@@ -38,7 +38,6 @@ subcommand, each a short section that nothing else uses.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import sys
@@ -60,6 +59,7 @@ from pneumatic_env.controllers.cascade import (
 )
 from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
+from pneumatic_env.jsonable import jsonable
 from pneumatic_env.outdir import prepare_output_dir, save_figure, write_csv, write_text
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv, load_position_config
@@ -407,20 +407,6 @@ def _figures(out: Path, rows: list[dict[str, Any]], traces: dict, controllers: l
     return names
 
 
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, float) and math.isinf(obj):
-        return "inf"
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return _jsonable(dataclasses.asdict(obj))
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
-
-
 def main(args: argparse.Namespace) -> int:
     """``pneumatic-force benchmark --task position``: validate, run, write, print."""
     out = Path(getattr(args, "output", None) or getattr(args, "out", None) or DEFAULT_POSITION_OUT)
@@ -476,17 +462,17 @@ def main(args: argparse.Namespace) -> int:
             info.update(kp_m_per_m=obj.kp, ki_m_per_ms=obj.ki, kd_ms_per_m=obj.kd)
         ctrl_info[c] = info
     if policy is not None:
-        ctrl_info["policy"] = {"path": str(args.policy), "meta": _jsonable(policy.meta)}
+        ctrl_info["policy"] = {"path": str(args.policy), "meta": jsonable(policy.meta, inf_as_string=True)}
     res = {
         "schema": "pneumatic-force position benchmark results", "schema_version": 1,
         "preset": str(args.preset), "preset_kind": kind, "seed": seed, "n_plants": n_plants,
         "controllers": ctrl_info,
         "scenarios": [{"id": s.id, "group": s.group, "description": s.describe(), "duration_s": s.duration,
-                       "window_start_s": s.window_start, "reference": _jsonable(s.reference)} for s in scenarios],
-        "plants": [{"index": i, "noise_seed": sd, "randomized": {k: _jsonable(getattr(p, k)) for k in cfg.randomize}}
+                       "window_start_s": s.window_start, "reference": jsonable(s.reference, inf_as_string=True)} for s in scenarios],
+        "plants": [{"index": i, "noise_seed": sd, "randomized": {k: jsonable(getattr(p, k), inf_as_string=True) for k in cfg.randomize}}
                    for i, (p, sd) in enumerate(zip(plants, seeds, strict=True))],
         "metrics_units": {m: u[0] for m, u in METRICS.items()},
-        "rows": _jsonable(rows), "figures": figures, "log_columns": list(PL.LOG_COLUMNS),
+        "rows": jsonable(rows, inf_as_string=True), "figures": figures, "log_columns": list(PL.LOG_COLUMNS),
     }
     write_text(out / "results.json", json.dumps(res, indent=1) + "\n")
     flat = [k for k in rows[0] if k != "per_plant"]

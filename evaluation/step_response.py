@@ -45,6 +45,7 @@ from pneumatic_env.linearization import linear_model, require_control
 from pneumatic_env.outdir import prepare_output_dir, save_figure, write_csv, write_json
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
+from pneumatic_env.residual import agent_period_of
 from pneumatic_env.rollout import simulate
 
 __all__ = ["StepMetrics", "StepResult", "step_metrics", "step_response", "add_arguments", "main"]
@@ -157,7 +158,7 @@ def step_response(controller: Any = "design1", plant: PlantParams | None = None,
     ref = Reference("step", float(amplitude), 1.0, offset=float(offset), t_step=float(t_step))
     run_plant = plant if noise else plant.replace(pressure_noise=0.0, position_noise=0.0)
     if name == "policy":
-        period = float(ctrl.env_kwargs.get("agent_period", 1e-3))
+        period = agent_period_of(ctrl.env_kwargs)
         dur = math.ceil(duration / period - 1e-9) * period
         log = policy_logs(ctrl, [run_plant], [ref], [seed], dur)[0]
     else:

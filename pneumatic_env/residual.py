@@ -61,8 +61,16 @@ from pneumatic_env.references import Reference
 from pneumatic_env.rows import RowBatch
 from pneumatic_env.vector import PneumaticForceVectorEnv
 
-__all__ = ["ResidualForceEnv", "ResidualForceVectorEnv", "make_base_controller", "residual_config",
-           "residual_setup", "residual_rows"]
+__all__ = ["AGENT_PERIOD", "ResidualForceEnv", "ResidualForceVectorEnv", "agent_period_of", "make_base_controller",
+           "residual_config", "residual_setup", "residual_rows"]
+
+#: The residual env's default agent period [s] (10 control periods of 100 us).
+AGENT_PERIOD = 1e-3
+
+
+def agent_period_of(env_kwargs: Any) -> float:
+    """The agent period [s] of a residual env's keyword arguments (a policy's ``env_kwargs``)."""
+    return float(env_kwargs.get("agent_period", AGENT_PERIOD))
 
 
 def make_base_controller(base: Any, nominal: Any = None) -> Design1 | Design2:
@@ -134,7 +142,7 @@ def residual_setup(env: Any, config: Any, base: Any, residual_scale: float, agen
 
 def residual_rows(plants: Sequence[PlantParams], references: Sequence[Reference], noise_seeds: Sequence[int], *,
                   config: Any = None, base: Any = "design1", residual_scale: float = 0.2,
-                  agent_period: float = 1e-3, residual_space: str = "spool", nominal: Any = None,
+                  agent_period: float = AGENT_PERIOD, residual_space: str = "spool", nominal: Any = None,
                   follow: Sequence[str] = (), **overrides: Any) -> RowBatch:
     """The residual env's rows for (plants[i], references[i], noise_seeds[i]), without an env.
 
@@ -180,7 +188,7 @@ class ResidualForceEnv(_ResidualHooks, PneumaticForceEnv):
 
     def __init__(self, config: Any = None, render_mode: str | None = None,
                  base: str | Design1 | Design2 = "design1", residual_scale: float = 0.2,
-                 agent_period: float = 1e-3, residual_space: str = "spool", nominal: Any = None,
+                 agent_period: float = AGENT_PERIOD, residual_space: str = "spool", nominal: Any = None,
                  constraints: Any = None, **overrides: Any) -> None:
         cfg = residual_setup(self, config, base, residual_scale, agent_period, residual_space, nominal, overrides)
         super().__init__(cfg, render_mode=render_mode, constraints=constraints)
@@ -197,7 +205,7 @@ class ResidualForceVectorEnv(_ResidualHooks, PneumaticForceVectorEnv):
     """
 
     def __init__(self, num_envs: int = 1, config: Any = None, *, base: Any = "design1",
-                 residual_scale: float = 0.2, agent_period: float = 1e-3,
+                 residual_scale: float = 0.2, agent_period: float = AGENT_PERIOD,
                  residual_space: str = "spool", nominal: Any = None,
                  max_episode_steps: int | None = 2000,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,

@@ -23,24 +23,14 @@ import time
 
 import numpy as np
 
+from evaluation.scenarios import PAPER_TABLE4  # the paper's Table 4, defined once
 from pneumatic_env.controllers.design1 import Design1
 from pneumatic_env.controllers.design2 import Design2
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 from pneumatic_env.rollout import force_metrics, simulate_batch
 
-__all__ = ["PAPER_TABLE4", "run", "kappa_sweep", "main"]
-
-#: Paper Table 4 (90 N sine): frequency [Hz] -> (D1 peak, D2 peak, D1 rms, D2 rms) [N].
-PAPER_TABLE4: dict[float, tuple[float, float, float, float]] = {
-    0.5: (9.54, 19.70, 4.33, 14.50),
-    1.0: (10.35, 23.85, 4.21, 18.25),
-    1.5: (9.35, 28.50, 3.46, 20.23),
-    2.0: (9.74, 32.99, 3.35, 23.07),
-    2.5: (10.42, 37.63, 4.23, 25.32),
-    3.0: (10.50, 42.47, 4.84, 28.30),
-}
-
+__all__ = ["run", "kappa_sweep", "main"]
 
 def run(freqs: list[float], amplitude: float = 90.0, n_seeds: int = 5, duration: float = 3.0,
         t_start: float = 1.0) -> dict[float, np.ndarray]:
@@ -111,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     for f in a.freqs:
         m = res[f]
         paper = PAPER_TABLE4.get(f) if a.amplitude == 90.0 else None
-        ptxt = " / ".join(f"{v:.2f}" for v in paper) if paper else "-"
+        ptxt = (" / ".join(f"{v:.2f}" for v in (paper.design1_peak, paper.design2_peak, paper.design1_rms,
+                                                 paper.design2_rms)) if paper else "-")
         print(f"| {f:g} | {_cell(m[:, 0])} | {_cell(m[:, 1])} | {_cell(m[:, 2])} | "
               f"{_cell(m[:, 3])} | {ptxt} |")
     print()

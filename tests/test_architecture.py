@@ -53,7 +53,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("support", ("pneumatic_env.exceptions", "pneumatic_env.resources", "pneumatic_env.seeds",
                  "pneumatic_env.signals", "pneumatic_env.threads", "pneumatic_env.engines",
                  "pneumatic_env.outdir", "pneumatic_env.plotting", "pneumatic_env.numba_cache",
-                 "pneumatic_env.shutdown", "pneumatic_env.textfile")),
+                 "pneumatic_env.shutdown", "pneumatic_env.textfile", "pneumatic_env.jsonable")),
     ("plant", ("pneumatic_env.params", "pneumatic_env.stability", "pneumatic_env.kernel",
                "pneumatic_env.laws", "pneumatic_env.references", "pneumatic_env.position_refs",
                "pneumatic_env.linearization")),

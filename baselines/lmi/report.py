@@ -39,6 +39,7 @@ from baselines.lmi.synthesis import (
     synthesize_gains,
 )
 from pneumatic_env.exceptions import InfeasibleRegionError
+from pneumatic_env.jsonable import jsonable
 from pneumatic_env.params import PlantParams
 
 __all__ = ["DESIGN2_FALLBACK", "compare_design2", "run_synthesize"]
@@ -191,18 +192,4 @@ def run_synthesize(
     )
     report["design2"] = d2_report
     report["figures"] = [path1, path2]
-    return cast(dict[str, Any], _jsonable(report))
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.floating | np.integer):
-        return obj.item()
-    if isinstance(obj, complex):
-        return [obj.real, obj.imag]
-    return obj
+    return cast(dict[str, Any], jsonable(report))

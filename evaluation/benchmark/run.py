@@ -41,6 +41,7 @@ from pneumatic_env.controllers.factory import make_controllers
 from pneumatic_env.exceptions import ConfigError, DivergenceError, PolicyLoadError
 from pneumatic_env.kernel import P_UMAX
 from pneumatic_env.params import PlantParams
+from pneumatic_env.residual import agent_period_of
 from pneumatic_env.resources import resolve_policy_path
 from pneumatic_env.stability import check_log, plant_summary, rows_finite
 
@@ -322,7 +323,7 @@ def run_policy(policy: Any, scenarios: Sequence[Scenario], plants: Sequence[Plan
     with bar:
         if progress:  # one short rollout first, so the bar's ETA excludes the JIT warm-up
             bar.set_postfix_str("compiling (first run only)", refresh=True)
-            period = float(getattr(policy, "env_kwargs", {}).get("agent_period", 1e-3))
+            period = agent_period_of(getattr(policy, "env_kwargs", {}))
             policy_logs(policy, [plants[0]], [scenarios[0].reference()], [int(seeds[0])], period)
             bar.set_postfix_str("")
             bar.reset(total=len(jobs) * n)

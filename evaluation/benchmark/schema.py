@@ -30,6 +30,7 @@ from pneumatic_env.config import EnvConfig, config_from_dict
 from pneumatic_env.controllers.nominal import base_on_nominal, nominal_from_config
 from pneumatic_env.controllers.tuned import load_tuned, tuned_path
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.jsonable import jsonable
 from pneumatic_env.outdir import write_csv, write_text
 from pneumatic_env.params import PlantParams
 from pneumatic_env.seeds import seed_role
@@ -149,28 +150,14 @@ def _versions() -> dict[str, str | None]:
     return out
 
 
-def _jsonable(obj: Any) -> Any:
-    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: _jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, Path):
-        return str(obj)
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
-
-
 def _controller_info(cid: str, obj: Any, plan: BenchmarkPlan) -> dict[str, Any]:
     if cid == POLICY_ID:
         # LoadedPolicy.meta: format, algorithm, provenance (its arrays stay out of the JSON)
         return {"class": type(obj).__name__, "path": str(plan.policy_path),
-                "meta": _jsonable(getattr(obj, "meta", {})), "base_controller": _policy_base_info(obj, plan)}
+                "meta": jsonable(getattr(obj, "meta", {})), "base_controller": _policy_base_info(obj, plan)}
     if cid == "none":
         return {"class": "ZeroController", "description": "sanity row: the valve stays centred (u = 0)"}
-    params = {f.name: _jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.name != "nominal"}
+    params = {f.name: jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.name != "nominal"}
     params["nominal"] = plan.nominal.to_json(plan.config.plant) if plan.nominal is not None else None
     if cid in ("design1_tuned", "design1_adaptive"):
         t = load_tuned(plan.preset_path, cid == "design1_adaptive")
@@ -187,7 +174,7 @@ def _policy_base_info(policy: Any, plan: BenchmarkPlan) -> dict[str, Any]:
     base = base_on_nominal(policy.env_kwargs.get("base", "design1"), plan.nominal)
     info: dict[str, Any] = {
         "class": type(base).__name__,
-        "params": {f.name: _jsonable(getattr(base, f.name)) for f in dataclasses.fields(base) if f.name != "nominal"},
+        "params": {f.name: jsonable(getattr(base, f.name)) for f in dataclasses.fields(base) if f.name != "nominal"},
         "nominal": plan.nominal.to_json(),
     }
     try:
@@ -223,7 +210,7 @@ def results_dict(plan: BenchmarkPlan, plants: Sequence[PlantParams], seeds: Sequ
         "command": plan.command,
         "preset": plan.preset,
         "preset_path": str(plan.preset_path),
-        "config": _jsonable(cfg),
+        "config": jsonable(cfg),
         "seed": plan.seed,
         "n_plants": plan.n_plants,
         "duration_s": plan.duration,
@@ -232,10 +219,10 @@ def results_dict(plan: BenchmarkPlan, plants: Sequence[PlantParams], seeds: Sequ
         "controllers": {c: _controller_info(c, o, plan) for c, o in ctrls.items()},
         "scenarios": [{"id": s.id, "kind": s.kind, "amplitude_N": s.amplitude, "frequency_Hz": s.frequency,
                        "tables": list(s.tables), "figure": s.figure, "suite": s.suite,
-                       "description": s.describe(), "reference": _jsonable(s.reference()),
+                       "description": s.describe(), "reference": jsonable(s.reference()),
                        "plant_overrides": s.overrides()} for s in plan.scenarios],
         "plants": [{"index": i, "noise_seed": sd,
-                    "randomized": {k: _jsonable(getattr(p, k)) for k in rand_fields}}
+                    "randomized": {k: jsonable(getattr(p, k)) for k in rand_fields}}
                    for i, (p, sd) in enumerate(zip(plants, seeds, strict=True))],
         "rows": rows,
         "calibration": {
