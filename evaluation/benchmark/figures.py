@@ -31,15 +31,12 @@ def write_figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, An
 
     matplotlib.use("Agg", force=False)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
 
     figdir = plan.out / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
     out: list[tuple[str, str]] = []
-    umax = plan.config.plant.spool_max
-    vpm = VOLTS_PER_METRE(umax)
 
-    def save(fig: Figure, name: str, title: str) -> None:
+    def save(fig: Any, name: str, title: str) -> None:
         FigureCanvasAgg(fig)
         save_figure(fig, figdir / name, dpi=100)
         out.append((title, f"figures/{name}"))
@@ -48,44 +45,61 @@ def write_figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, An
         if not sc.figure:
             continue
         traces = [(c, res.traces[(sc.id, c)]) for c in res.controllers if (sc.id, c) in res.traces]
-        if not traces:
-            continue
-        fig = Figure(figsize=(11, 9.5))
-        fig.subplots_adjust(left=0.07, right=0.98, bottom=0.06, top=0.94, wspace=0.18, hspace=0.22)
-        ax = fig.subplots(3, 2, sharex=True).ravel()
-        # every _PLOT_STEP-th sample: the picture is the same, the drawing several times faster
-        ref = traces[0][1][::_PLOT_STEP]
-        ax[0].plot(ref[:, 0], ref[:, 2], "k--", lw=1.0, label="reference F_d", zorder=5)
-        # Design 1 drawn last and on top, a learned residual (close to it) dashed underneath,
-        # so that neither hides the other
-        order = sorted(traces, key=lambda ct: ct[0] == "design1")
-        for z, (c, full) in enumerate(order):
-            col = _COLORS.get(c, None)
-            ls = "--" if c == POLICY_ID else "-"
-            log = full[::_PLOT_STEP]
-            t = log[:, 0]
-            kw = {"color": col, "ls": ls, "zorder": 2 + z}
-            ax[0].plot(t, log[:, 1], lw=0.8, label=f"F ({c})", **kw)
-            ax[1].plot(t, log[:, 1] - log[:, 2], lw=0.7, label=c, **kw)
-            ax[2].plot(t, 5.0 + log[:, 3] * vpm, lw=0.6, alpha=0.8, label=c, **kw)
-            ax[3].plot(t, log[:, 6] * 1e3, lw=0.8, label=c, **kw)
-            ax[4].plot(t, log[:, 4] / 1e3, lw=0.8, label=c, **kw)
-            ax[5].plot(t, log[:, 5] / 1e3, lw=0.8, label=c, **kw)
-        labels = ("force [N]", "force error F - F_d [N]", "valve command [V]", "piston position x [mm]",
-                  "left pressure P_l [kPa]", "right pressure P_r [kPa]")
-        for a, lab, yl in zip(ax, "abcdef", labels, strict=True):
-            a.set_ylabel(yl)
-            a.set_title(f"({lab})", loc="left", fontsize=9)
-            a.axvspan(plan.window_start, plan.duration, color="0.93", zorder=-1)
-            a.grid(alpha=0.3)
-        ax[2].set_ylim(-0.2, 10.2)
-        for a in ax[4:]:
-            a.set_xlabel("time [s]")
-        ax[0].legend(fontsize=7, loc="upper right")
-        ax[1].legend(fontsize=7, loc="upper right")
-        title = (f"Fig. {sc.figure}: {sc.describe()} (plant 0, seed {plan.seed}; grey = metric window)")
-        fig.suptitle(title, fontsize=10)
-        save(fig, f"fig{sc.figure}_{sc.id}.png", title)
+        if traces:
+            save(*_scenario_figure(plan, sc, traces))
+    save(*_error_summary_figure(plan, res, rows))
+    tables = _tables_figure(plan, res, rows)
+    if tables is not None:
+        save(*tables)
+    return out
+
+
+def _scenario_figure(plan: BenchmarkPlan, sc: Any, traces: list[tuple[str, np.ndarray]]) -> tuple[Any, str, str]:
+    """Figs. 5-8: the six panels of one scenario (plant 0); (figure, file name, title)."""
+    from matplotlib.figure import Figure
+
+    vpm = VOLTS_PER_METRE(plan.config.plant.spool_max)
+    fig = Figure(figsize=(11, 9.5))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.06, top=0.94, wspace=0.18, hspace=0.22)
+    ax = fig.subplots(3, 2, sharex=True).ravel()
+    # every _PLOT_STEP-th sample: the picture is the same, the drawing several times faster
+    ref = traces[0][1][::_PLOT_STEP]
+    ax[0].plot(ref[:, 0], ref[:, 2], "k--", lw=1.0, label="reference F_d", zorder=5)
+    # Design 1 drawn last and on top, a learned residual (close to it) dashed underneath,
+    # so that neither hides the other
+    order = sorted(traces, key=lambda ct: ct[0] == "design1")
+    for z, (c, full) in enumerate(order):
+        col = _COLORS.get(c, None)
+        ls = "--" if c == POLICY_ID else "-"
+        log = full[::_PLOT_STEP]
+        t = log[:, 0]
+        kw = {"color": col, "ls": ls, "zorder": 2 + z}
+        ax[0].plot(t, log[:, 1], lw=0.8, label=f"F ({c})", **kw)
+        ax[1].plot(t, log[:, 1] - log[:, 2], lw=0.7, label=c, **kw)
+        ax[2].plot(t, 5.0 + log[:, 3] * vpm, lw=0.6, alpha=0.8, label=c, **kw)
+        ax[3].plot(t, log[:, 6] * 1e3, lw=0.8, label=c, **kw)
+        ax[4].plot(t, log[:, 4] / 1e3, lw=0.8, label=c, **kw)
+        ax[5].plot(t, log[:, 5] / 1e3, lw=0.8, label=c, **kw)
+    labels = ("force [N]", "force error F - F_d [N]", "valve command [V]", "piston position x [mm]",
+              "left pressure P_l [kPa]", "right pressure P_r [kPa]")
+    for a, lab, yl in zip(ax, "abcdef", labels, strict=True):
+        a.set_ylabel(yl)
+        a.set_title(f"({lab})", loc="left", fontsize=9)
+        a.axvspan(plan.window_start, plan.duration, color="0.93", zorder=-1)
+        a.grid(alpha=0.3)
+    ax[2].set_ylim(-0.2, 10.2)
+    for a in ax[4:]:
+        a.set_xlabel("time [s]")
+    ax[0].legend(fontsize=7, loc="upper right")
+    ax[1].legend(fontsize=7, loc="upper right")
+    title = (f"Fig. {sc.figure}: {sc.describe()} (plant 0, seed {plan.seed}; grey = metric window)")
+    fig.suptitle(title, fontsize=10)
+    return fig, f"fig{sc.figure}_{sc.id}.png", title
+
+
+def _error_summary_figure(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, Any]]) -> tuple[Any, str, str]:
+    """Fig. 9: peak and rms errors of every row beside the paper's; (figure, file name, title)."""
+    from matplotlib.figure import Figure
 
     # Fig. 9: error summary across the references.  Markers, not bars: the axis is
     # logarithmic (errors span 1-200 N) and a bar on a log axis has no meaningful base.
@@ -120,36 +134,41 @@ def write_figures(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, An
     title = ("Fig. 9: force error for the different references (filled: simulation"
              + (" mean, line: +-1 std over plants, x: worst plant" if plan.n_plants > 1 else "") + "; open squares: paper)")
     fig.suptitle(title, fontsize=10)
-    save(fig, "fig9_error_summary.png", title)
+    return fig, "fig9_error_summary.png", title
+
+
+
+def _tables_figure(plan: BenchmarkPlan, res: SuiteResult, rows: list[dict[str, Any]]) -> tuple[Any, str, str] | None:
+    """Tables 3 and 4 as curves beside the paper's numbers; None without their rows."""
+    from matplotlib.figure import Figure
 
     # Tables 3 and 4 as curves
     have = [t for t in ("3", "4") if any(t in s.tables for s in res.scenarios)]
-    if have:
-        fig = Figure(figsize=(11, 3.6 * len(have)))
-        fig.subplots_adjust(left=0.07, right=0.98, bottom=0.1, top=0.9, wspace=0.18, hspace=0.35)
-        axs = np.atleast_2d(fig.subplots(len(have), 2))
-        for i, table in enumerate(have):
-            key = "amplitude_N" if table == "3" else "frequency_Hz"
-            for k, stat in enumerate(("peak", "rms")):
-                a = axs[i, k]
-                for c in res.controllers:
-                    pts = sorted((r[key], r) for r in rows if r["controller"] == c and table in r["tables"])
-                    xs = [p for p, _ in pts]
-                    col = _COLORS.get(c)
-                    a.plot(xs, [r[f"{stat}_mean"] for _, r in pts], "o-", color=col, label=f"{c} (sim)")
-                    if plan.n_plants > 1:
-                        a.plot(xs, [r[f"{stat}_worst"] for _, r in pts], ":", color=col, label=f"{c} worst")
-                    pv = [(p, r[f"paper_{stat}"]) for p, r in pts if r[f"paper_{stat}"] is not None]
-                    if pv:
-                        a.plot([p for p, _ in pv], [v for _, v in pv], "s--", color=col, mfc="none",
-                               label=f"{c} (paper)")
-                a.set_xlabel("amplitude [N]" if table == "3" else "frequency [Hz]")
-                a.set_ylabel(f"{stat} error [N]")
-                a.set_title(f"Table {table}: {stat} error", fontsize=9)
-                a.grid(alpha=0.3)
-        axs[0, 0].legend(fontsize=7)
-        title = "Tables 3 and 4: simulation (filled) vs the paper (open squares)"
-        fig.suptitle(title, fontsize=10)
-        save(fig, "tables_3_4.png", title)
-    return out
-
+    if not have:
+        return None
+    fig = Figure(figsize=(11, 3.6 * len(have)))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.1, top=0.9, wspace=0.18, hspace=0.35)
+    axs = np.atleast_2d(fig.subplots(len(have), 2))
+    for i, table in enumerate(have):
+        key = "amplitude_N" if table == "3" else "frequency_Hz"
+        for k, stat in enumerate(("peak", "rms")):
+            a = axs[i, k]
+            for c in res.controllers:
+                pts = sorted((r[key], r) for r in rows if r["controller"] == c and table in r["tables"])
+                xs = [p for p, _ in pts]
+                col = _COLORS.get(c)
+                a.plot(xs, [r[f"{stat}_mean"] for _, r in pts], "o-", color=col, label=f"{c} (sim)")
+                if plan.n_plants > 1:
+                    a.plot(xs, [r[f"{stat}_worst"] for _, r in pts], ":", color=col, label=f"{c} worst")
+                pv = [(p, r[f"paper_{stat}"]) for p, r in pts if r[f"paper_{stat}"] is not None]
+                if pv:
+                    a.plot([p for p, _ in pv], [v for _, v in pv], "s--", color=col, mfc="none",
+                           label=f"{c} (paper)")
+            a.set_xlabel("amplitude [N]" if table == "3" else "frequency [Hz]")
+            a.set_ylabel(f"{stat} error [N]")
+            a.set_title(f"Table {table}: {stat} error", fontsize=9)
+            a.grid(alpha=0.3)
+    axs[0, 0].legend(fontsize=7)
+    title = "Tables 3 and 4: simulation (filled) vs the paper (open squares)"
+    fig.suptitle(title, fontsize=10)
+    return fig, "tables_3_4.png", title
