@@ -167,7 +167,8 @@ def sample_reference(spec: ReferenceSpec, rng: np.random.Generator) -> Reference
     def u(r: tuple[float, float]) -> float:
         return float(rng.uniform(r[0], r[1])) if r[1] > r[0] else r[0]
 
-    amp, freq, off = u(spec.amplitude), u(spec.frequency), u(spec.offset)
+    frange = spec.square_frequency if kind == "square" and spec.square_frequency is not None else spec.frequency
+    amp, freq, off = u(spec.amplitude), u(frange), u(spec.offset)
     phase = float(rng.uniform(-math.pi, math.pi)) if spec.random_phase else 0.0
     if kind == "random":
         return random_reference(rng, amp, spec.random_f_max, spec.random_components, off)
@@ -340,9 +341,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._infobuf = np.empty(CL.N_INFO)
         self._trace: deque[tuple[float, ...]] = deque(maxlen=2000)
         self._noise_rng: np.random.Generator = np.random.default_rng(0)
-        self._has_reset = False
-        self._diverged = False
-        self._has_reset = False  # step() before the first reset() is refused (no plant drawn yet)
+        self._diverged = self._has_reset = False  # step() before the first reset() is refused
         self._last_obs = self._obs.copy()  # the last observation returned (what a diverged step returns)
 
     # ------------------------------------------------------------------------------------
@@ -377,7 +376,6 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
             raise
         self.plant, self.reference = new_plant, new_ref
         self._diverged = False
-        self._has_reset = True
         if noise_seed is not None:
             self._noise_rng = np.random.default_rng(int(noise_seed))
         else:
