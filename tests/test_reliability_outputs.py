@@ -234,7 +234,8 @@ def test_there_is_one_atomic_write_helper() -> None:
     """No module writes its own temporary-file-and-rename twin (they all use pneumatic_env.outdir)."""
     pattern = re.compile(r"mkstemp\(|os\.replace\(|\btmp\.replace\(|\.with_suffix\([^)]*\.tmp")
     allowed = {"pneumatic_env/outdir.py",
-               "agents/checkpoints.py"}  # os.replace there renames progress.csv aside, not a write
+               "agents/checkpoints.py",  # os.replace there renames progress.csv aside, not a write
+               "pneumatic_env/identification/outputs.py"}  # a whole set staged, then moved: all or nothing
     found = []
     for pkg in ("pneumatic_env", "agents", "evaluation", "baselines"):
         for f in (ROOT / pkg).rglob("*.py"):

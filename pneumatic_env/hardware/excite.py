@@ -51,8 +51,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
-import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -62,6 +60,7 @@ import numpy as np
 
 from .. import kernel as K
 from ..exceptions import ConfigError, HardwareError, SafetyFault
+from ..outdir import atomic_write
 from ..params import PlantParams
 from .config import HardwareConfig, make_hardware_config
 from .driver import BaseDriver, Calibration, PlantTruth, RigDriver
@@ -248,7 +247,8 @@ class InProcessRig(BaseDriver):
 
 class _Excitation:
     """The command rule of one segment: spool command [m] from the time in the segment and the
-    measured position and velocity (position loop + added excitation)."""
+    measured position and velocity (position loop + added excitation).
+    """
 
     def __init__(self, seg: Segment, x0: float, umax: float, period: float, lo: float, hi: float,
                  kff: float) -> None:
@@ -337,39 +337,17 @@ def flow_gain(plant: Any) -> float:
 
 
 def _write_csv_atomic(path: Path, rows: np.ndarray, columns: tuple[str, ...]) -> str:
-    """Write ``rows`` as CSV (temporary file, then rename); return its sha256."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            np.savetxt(fh, rows + 0.0, fmt="%.12g", delimiter=",", header=",".join(columns), comments="")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    """Write ``rows`` as CSV (atomic: :func:`pneumatic_env.outdir.atomic_write`); return its sha256."""
+    with atomic_write(path, "w", newline="") as fh:
+        np.savetxt(fh, rows + 0.0, fmt="%.12g", delimiter=",", header=",".join(columns), comments="")
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def write_json_atomic(path: Path, obj: Any) -> None:
-    """Write ``obj`` as indented JSON (temporary file, then rename)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(obj, fh, indent=2, sort_keys=False, allow_nan=False)
-            fh.write("\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    """Write ``obj`` as indented JSON (atomic: :func:`pneumatic_env.outdir.atomic_write`)."""
+    with atomic_write(path, "w") as fh:
+        json.dump(obj, fh, indent=2, sort_keys=False, allow_nan=False)
+        fh.write("\n")
 
 
 def run_recipe(driver: RigDriver, hw: HardwareConfig, segments: list[Segment], out: Path,
