@@ -18,10 +18,11 @@ DEFAULT_OUT = "runs/residual_distill"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``pneumatic-force distill``."""
-    parser.add_argument("--config", default="residual_gain",
+    parser.add_argument("--config", default="residual_anticipate",
                         help="training config (name in configs/train/ or a YAML path) on design1, with "
                              "env.residual_space 'gain' (teachers beta, exact) or 'v' (teacher anticipate); its "
-                             "policy block gives the network and the history (default residual_gain)")
+                             "policy block gives the network and the history (default residual_anticipate, the "
+                             "shipped policy's recipe)")
     parser.add_argument("-o", "--output", "--out", dest="out", default=DEFAULT_OUT,
                         help="output folder of the policy (must be new or empty, or --overwrite; default "
                              "runs/residual_distill, or a fresh runs/residual_distill_2 ... when it holds results)")
@@ -33,13 +34,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--epochs", type=int, default=6, help="fit epochs per round (default 6)")
     parser.add_argument("--steps", type=int, default=None,
                         help="agent steps per episode (default: the config's env.max_episode_steps)")
-    parser.add_argument("--noise", type=float, default=0.1, help="std of the exploration noise on a [-] (default 0.1)")
+    parser.add_argument("--noise", type=float, default=0.03,
+                        help="std of the exploration noise on a [-] (default 0.03, the shipped recipe's)")
     parser.add_argument("--seed", type=int, default=0, help="first training plant seed (plants seed + i; default 0)")
-    parser.add_argument("--teacher", choices=["beta", "exact", "anticipate"], default="beta",
-                        help="gain space: beta, the correction of beta(t) only (default); exact, of the plant's "
+    parser.add_argument("--teacher", choices=["beta", "exact", "anticipate"], default="anticipate",
+                        help="gain space: beta, the correction of beta(t) only; exact, of the plant's "
                              "whole flow gain beta h (dead volumes and the model's state included).  v space: "
                              "anticipate, push toward a jump of the reference seen in the preview so that the "
-                             "error is split around it")
+                             "error is split around it (default: the shipped recipe's)")
+    parser.add_argument("--gate-quantile", type=float, default=None,
+                        help="the gate's dead zone: this quantile of the student's |a| where the teacher's a is 0 "
+                             "(agents.gate; default 0.99); the box of the training features is always stored")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -48,11 +53,19 @@ def main(args: argparse.Namespace) -> int:
     from agents.distill import DistillSettings, distill
 
     settings = DistillSettings(rounds=args.rounds, episodes=args.episodes, n_envs=args.n_envs, epochs=args.epochs,
-                               noise=args.noise, seed=args.seed, steps=args.steps, teacher=args.teacher)
+                               noise=args.noise, seed=args.seed, steps=args.steps, teacher=args.teacher,
+                               **({} if args.gate_quantile is None else {"gate_quantile": args.gate_quantile}))
     summary = distill(args.config, args.out, settings, progress=not args.no_progress,
                       overwrite=getattr(args, "overwrite", False), auto_fresh=args.out == DEFAULT_OUT)
-    print(json.dumps({k: summary[k] for k in ("output", "wall_time_s", "agent_steps", "agent_steps_per_s")}))
-    for r in summary["rounds"]:
-        print(f"round {r['round']} ({r['driver']}): {r['samples']} samples, fit rms(a) {r['fit_rms_a']:.3f}, "
-              f"behaviour rms error {r['behaviour_rms_error_N']:.2f} N")
+    print(format_summary(summary))
     return 0
+
+
+def format_summary(summary: dict) -> str:
+    """The rounds in order, then the totals (the last lines are the outcome)."""
+    lines = [f"round {r['round']} ({r['driver']}): {r['samples']} samples, fit rms(a) {r['fit_rms_a']:.3f}, "
+             f"behaviour rms error {r['behaviour_rms_error_N']:.2f} N" for r in summary["rounds"]]
+    lines.append(f"policy written to {summary['output']}: {summary['agent_steps']} agent steps in "
+                 f"{summary['wall_time_s']:.1f} s ({summary['agent_steps_per_s']:.0f} per s)")
+    lines.append(json.dumps({k: summary[k] for k in ("output", "wall_time_s", "agent_steps", "agent_steps_per_s")}))
+    return "\n".join(lines)

@@ -49,8 +49,9 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
         res = run_classical(ctrls, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
                             traced, plan.progress, cfg.nominal_follows)
     if plan.policy is not None and plan.engine != "ray":
-        # the policy's base controller keeps its gains but runs on the preset's nominal model
-        pres = run_policy(policy_on_nominal(plan.policy, plan.nominal), plan.scenarios, plants, seeds,
+        # the policy's base controller runs on the preset's nominal model, with its own gains or,
+        # when its file says its base follows the preset, the preset's tuned ones
+        pres = run_policy(policy_on_nominal(plan.policy, plan.nominal, plan.preset_path), plan.scenarios, plants, seeds,
                           plan.duration, plan.window_start,
                           traced, plan.progress, follow=cfg.nominal_follows)
         res = pres if res is None else res.merge(pres)
@@ -62,7 +63,7 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
     if plan.policy is not None:
         rules = Rules() if cfg.randomize else Rules.for_rig()
         verdict = policy_verdict(rows, rules)
-        verdict["rule_set"] = ("held-out plants (randomized preset): issue 10's five rules" if cfg.randomize else
+        verdict["rule_set"] = ("held-out plants (randomized preset): the five acceptance rules" if cfg.randomize else
                                "one rig (no randomize block): no row worse than design1, reduction reported")
     plan.out.mkdir(parents=True, exist_ok=True)
     figures = write_figures(plan, res, rows) if plan.figures else []

@@ -27,7 +27,7 @@ from evaluation.benchmark.plan import BenchmarkPlan
 from evaluation.benchmark.run import SuiteResult
 from evaluation.benchmark.suite import POLICY_ID
 from pneumatic_env.config import EnvConfig, config_from_dict
-from pneumatic_env.controllers.nominal import base_on_nominal, nominal_from_config
+from pneumatic_env.controllers.nominal import nominal_from_config, preset_base
 from pneumatic_env.controllers.tuned import load_tuned, tuned_path
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.outdir import write_csv, write_text
@@ -184,11 +184,17 @@ def _policy_base_info(policy: Any, plan: BenchmarkPlan) -> dict[str, Any]:
     """What the policy's base controller ran on: the preset's nominal model, and how the policy's
     training rig's nominal model differs from it (never used here).
     """
-    base = base_on_nominal(policy.env_kwargs.get("base", "design1"), plan.nominal)
+    base, tuned_file = preset_base(policy, plan.preset_path, plan.nominal)
     info: dict[str, Any] = {
         "class": type(base).__name__,
         "params": {f.name: _jsonable(getattr(base, f.name)) for f in dataclasses.fields(base) if f.name != "nominal"},
         "nominal": plan.nominal.to_json(),
+        # what it runs on here: the preset's tuned gains (file named) or the policy's own
+        "gains_from": f"configs/tuned/{tuned_file}" if tuned_file else "the policy file (its training base's gains)",
+        # what the policy file says it was trained on (controller, gains, tuned file, preset)
+        "trained_on": _jsonable((getattr(policy, "meta", None) or {}).get("base")
+                                or {"gains": _jsonable(policy.env_kwargs.get("base", "design1")),
+                                    "note": "not recorded by this policy file"}),
     }
     try:
         block = policy.env_kwargs.get("config")

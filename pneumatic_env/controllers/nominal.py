@@ -11,11 +11,16 @@ what its engineer believes in an optional top-level ``nominal:`` block of its YA
       beta: 0.80                  # -> Design 1's beta_n
       dead_volume_left: 2.5e-5
 
+The block is part of the loaded config (:attr:`pneumatic_env.config.EnvConfig.nominal`,
+validated by :func:`pneumatic_env.config.load_config`), so every place that builds a base
+controller from a config (the envs, the residual and vector envs, training and its
+validation, the benchmark, the hardware loop, the position env) sees the same model.
+
 Rule (:func:`nominal_model`): the nominal plant is the preset's ``default.plant`` with
 ``alpha`` and ``beta`` set to Table 2's nominal values (alpha_n = 1.1999, beta_n = 0.7023; the
 plant block's alpha and beta are the *true* plant's), then the ``nominal:`` block's fields.
-Without a block this is exactly what the benchmark always did (e.g. ``paper_rig``: true beta
-1.15, nominal 0.7023).
+Without a block this is the plant with Table 2's alpha_n, beta_n (e.g. ``paper_rig``: true
+beta 1.15, nominal 0.7023).
 
 :func:`base_on_nominal` is the one place that builds a learned policy's base controller for a
 preset: the policy keeps its base controller's *gains*, the nominal model is always the
@@ -35,10 +40,9 @@ from pneumatic_env.controllers.design1 import Design1
 from pneumatic_env.controllers.design2 import Design2
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
-from pneumatic_env.textfile import read_yaml
 
 __all__ = ["TABLE2_ALPHA_N", "TABLE2_BETA_N", "COMPENSATOR_FIELDS", "NominalModel", "nominal_model", "nominal_from_config",
-           "base_on_nominal", "policy_on_nominal", "split_spec"]
+           "base_on_nominal", "policy_on_nominal", "policy_base_follows_preset", "preset_base", "split_spec"]
 
 #: Table 2's nominal alpha_n and beta_n [-] (the Design1 defaults).
 TABLE2_ALPHA_N = 1.1999
@@ -107,17 +111,15 @@ class NominalModel:
         return out
 
 
-def nominal_from_config(cfg: EnvConfig, block: Mapping[str, Any] | None = None,
-                        source: str = "the preset's plant with Table 2's alpha_n, beta_n") -> NominalModel:
-    """The nominal model of ``cfg`` with an optional ``nominal:`` block (see the module rule)."""
-    kw: dict[str, Any] = {"alpha": TABLE2_ALPHA_N, "beta": TABLE2_BETA_N}
-    if block:
-        if not isinstance(block, Mapping):
-            raise ConfigError("nominal: must be a mapping of PlantParams field: value")
-        bad = sorted(set(block) - _NAMES)
-        if bad:
-            raise ConfigError(f"nominal: unknown plant parameter(s) {bad}")
-        kw.update(block)
+def nominal_from_config(cfg: EnvConfig, source: str | None = None) -> NominalModel:
+    """The nominal model of ``cfg``: its plant, Table 2's alpha_n, beta_n, then ``cfg.nominal``.
+
+    ``source``: the sentence reports show (default: what the config says).
+    """
+    kw: dict[str, Any] = {"alpha": TABLE2_ALPHA_N, "beta": TABLE2_BETA_N, **cfg.nominal}
+    if source is None:
+        source = ("the config's nominal block" if cfg.nominal else
+                  "the preset's plant with Table 2's alpha_n, beta_n")
     try:
         plant = cfg.plant.replace(**kw)
     except ConfigError as exc:
@@ -126,20 +128,13 @@ def nominal_from_config(cfg: EnvConfig, block: Mapping[str, Any] | None = None,
 
 
 def nominal_model(preset: str | Path | EnvConfig) -> NominalModel:
-    """The nominal model of a preset (name or YAML path; an EnvConfig has no block)."""
+    """The nominal model of a preset (name or YAML path) or of a loaded config."""
     if isinstance(preset, EnvConfig):
         return nominal_from_config(preset)
     path = preset_path(preset)
     cfg = load_config(path)
-    data = read_yaml(path, "preset")  # load_config has read it already (bounded, UTF-8)
-    block = data.get("nominal") if isinstance(data, dict) else None
-    if block is None:
-        return nominal_from_config(cfg, None, f"{path.name}: its plant with Table 2's alpha_n, beta_n "
-                                              "(no nominal block)")
-    try:
-        return nominal_from_config(cfg, block, f"{path.name}: its nominal block")
-    except ConfigError as exc:
-        raise ConfigError(f"{path}: {exc}") from exc
+    return nominal_from_config(cfg, f"{path.name}: its nominal block" if cfg.nominal else
+                               f"{path.name}: its plant with Table 2's alpha_n, beta_n (no nominal block)")
 
 
 def split_spec(base: Mapping[str, Any], strict: bool) -> tuple[str, dict[str, Any]]:
@@ -190,15 +185,70 @@ def base_on_nominal(base: Any, nominal: NominalModel) -> Design1 | Design2:
     raise ConfigError(f"base controller {base!r}: must be 'design1', 'design2', a mapping or an instance")
 
 
-def policy_on_nominal(policy: Any, nominal: NominalModel) -> Any:
+def policy_base_follows_preset(policy: Any) -> bool:
+    """True when the policy file asks for the preset's own tuned base gains (``base.follows_preset``).
+
+    A policy's ``meta["base"]`` records the base it was trained on (controller, gains, the
+    tuned-gains file and preset they came from); ``follows_preset: true`` means it was trained
+    across draws whose base gains are the tuned ones of the draw's preset, so on another preset
+    it runs on that preset's tuned ``design1_adaptive`` (or ``design1_tuned``) gains.
+    """
+    rec = (getattr(policy, "meta", None) or {}).get("base")
+    return isinstance(rec, Mapping) and bool(rec.get("follows_preset", False))
+
+
+def base_controller_id(base: Any) -> str:
+    """The benchmark id of a policy's stored base: ``design1_adaptive`` (Design 1 with gains and
+    ``adaptive``), ``design1_tuned`` (Design 1 with other gains), else its kind (design1, design2).
+    """
+    if isinstance(base, Mapping):
+        kind = base.get("kind", "design1")
+        if kind == "design1" and set(base) - {"kind"}:
+            return "design1_adaptive" if base.get("adaptive") else "design1_tuned"
+        return str(kind)
+    if isinstance(base, Design1):
+        return "design1_adaptive" if base.adaptive else "design1_tuned"
+    return "design2" if isinstance(base, Design2) else str(base)
+
+
+def preset_base(policy: Any, preset: str | Path, nominal: NominalModel) -> tuple[Design1 | Design2, str | None]:
+    """The base controller of ``policy`` on ``preset`` and the tuned-gains file it came from.
+
+    With ``base.follows_preset`` (:func:`policy_base_follows_preset`) and a tuned-gains file of
+    the preset for the recorded controller kind: that file's gains on ``nominal``; otherwise
+    the policy's own gains on ``nominal`` (:func:`base_on_nominal`) and None.
+    """
+    from .tuned import (  # the tuned files read the nominal model: no cycle at import
+        tuned_design1,
+        tuned_path,
+    )
+
+    base = policy.env_kwargs.get("base", "design1")
+    rec = (getattr(policy, "meta", None) or {}).get("base") or {}
+    controller = rec.get("controller") or base_controller_id(base)
+    if policy_base_follows_preset(policy) and controller in ("design1_adaptive", "design1_tuned"):
+        adaptive = controller == "design1_adaptive"
+        path = tuned_path(preset, adaptive)
+        if path.exists():
+            return tuned_design1(preset, nominal, adaptive=adaptive), path.name
+    return base_on_nominal(base, nominal), None
+
+
+def policy_on_nominal(policy: Any, nominal: NominalModel, preset: str | Path | None = None) -> Any:
     """A copy of a loaded policy whose residual env's base controller uses ``nominal``.
 
     The policy's weights, observation layout and env settings are untouched; only
     ``env_kwargs["base"]`` becomes :func:`base_on_nominal` of the policy's own base (and a
     training preset's ``env.nominal_follows`` is dropped: the model is ``nominal``).
+    ``preset``: the preset the policy runs on; a policy whose file says its base follows the
+    preset (:func:`policy_base_follows_preset`) then gets that preset's tuned gains
+    (:func:`preset_base`).
     """
     kw = dict(policy.env_kwargs)
-    kw["base"] = base_on_nominal(kw.get("base", "design1"), nominal)
+    if preset is not None:
+        kw["base"] = preset_base(policy, preset, nominal)[0]
+    else:
+        kw["base"] = base_on_nominal(kw.get("base", "design1"), nominal)
     block = kw.get("config")
     if isinstance(block, Mapping) and isinstance(block.get("env"), Mapping) and block["env"].get("nominal_follows"):
         # a policy trained with the model following each draw (env.nominal_follows) runs on
