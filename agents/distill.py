@@ -63,6 +63,7 @@ from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
 from pneumatic_env import laws as L
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.preview import push_toward_jump, valve_lag  # noqa: F401  (the rule's home; re-exported)
 from pneumatic_env.references import next_jump
 from pneumatic_env.seeds import TRAINING_SEED_LIMIT
 
@@ -135,31 +136,6 @@ def _anticipate(S: np.ndarray, P: np.ndarray, R: np.ndarray, horizon: float, per
         g = K.force_g(S[i, K.S_PL], S[i, K.S_PR], S[i, K.S_X], S[i, K.S_V], p)
         out[i] = push_toward_jump(jump, tj, dfd, S[i, K.S_BETA_T] * h * p[K.P_UMAX] - d * S[i, K.S_ALPHA_T] * g,
                                   valve_lag(p), S[i, L.X_ERR], period)
-
-
-@njit(cache=True)
-def valve_lag(p: np.ndarray) -> float:
-    """The valve's lag [s] of plant array ``p``: 2 zeta / omega (second order), 1 / omega (first)."""
-    wn = 2.0 * math.pi * p[K.P_VF]
-    return 2.0 * p[K.P_VZ] / wn if int(p[K.P_VORD]) == 2 else 1.0 / wn
-
-
-@njit(cache=True)
-def push_toward_jump(jump: float, tj: float, dfd: float, full_rate: float, lag: float, err: float,
-                     period: float) -> float:
-    """The anticipation rule of :func:`_anticipate` for one row, from its inputs.
-
-    ``jump`` [N] at time to go ``tj`` [s], the reference's rate ``dfd`` [N/s], the force rate
-    at full stroke toward the jump ``full_rate`` [N/s] (> 0), the valve's ``lag`` [s], the
-    measured force error F - F_d ``err`` [N], the agent ``period`` [s]; returns a in [-1, 1].
-    """
-    d = 1.0 if jump > 0.0 else -1.0
-    rate = full_rate - d * dfd
-    # already half-way (the force moved early, e.g. a student's push): hold, do not overshoot
-    if rate <= 0.0 or d * err >= 0.5 * abs(jump):
-        return 0.0
-    frac = (lag + abs(jump) / (2.0 * rate) - tj + period) / period
-    return d * min(1.0, max(0.0, frac))
 
 
 @njit(cache=True)

@@ -18,6 +18,12 @@ are thin aliases of :func:`make_controller`.
   :func:`pneumatic_env.laws.beta_ratio_update`: a classical adaptive controller) and its own
   gains tuned for ``preset`` with the adaptation on (``configs/tuned/design1_adaptive_<preset>.yaml``,
   ``pneumatic-force tune --adaptive``);
+* ``"design1_preview"``: ``design1_adaptive`` (the same tuned gains file: a preset without one
+  has no preview row either) plus the closed-form jump rule on the model's rates, pushing
+  toward a jump of the reference seen ahead (:func:`pneumatic_env.preview.push_toward_jump`);
+  the classical controller with a jump preview (docs/controllers.md, "Preview controllers");
+* ``"design1_preview_ff"``: ``design1_preview`` plus the ZPETC feedforward on the reference's
+  rate (:func:`pneumatic_env.preview.zpetc_taps`), for smooth references;
 * ``"none"``: :class:`ZeroController` (valve centred, for sanity rows);
 * a :class:`~baselines.design1.Design1` / :class:`~baselines.design2.Design2` instance;
 * a mapping ``{"kind": "design1", "K": [K_1, K_2], ...}`` of gains (how a policy file stores a
@@ -55,11 +61,20 @@ from .design2 import Design2
 from .nominal import NominalModel, base_on_nominal, nominal_from_config, split_spec
 from .tuned import tuned_design1
 
-__all__ = ["CONTROLLER_IDS", "ZeroController", "make_controller", "make_controllers", "controller_state",
+__all__ = ["CONTROLLER_IDS", "PREVIEW_IDS", "TUNED_IDS", "ZeroController", "make_controller", "make_controllers", "controller_state",
            "as_nominal_model"]
 
 #: The controller ids :func:`make_controller` knows (the benchmark's ``--controllers``).
-CONTROLLER_IDS: tuple[str, ...] = ("design1", "design2", "design1_tuned", "design1_adaptive", "none")
+CONTROLLER_IDS: tuple[str, ...] = ("design1", "design2", "design1_tuned", "design1_adaptive", "design1_preview",
+                                   "design1_preview_ff", "none")
+#: The ids built on ``design1_adaptive``'s tuned gains, with the preview terms they add (Design1 fields).
+PREVIEW_IDS: dict[str, dict[str, bool]] = {
+    "design1_preview": {"jump_rule": True},
+    "design1_preview_ff": {"jump_rule": True, "feedforward": True},
+}
+#: The ids that need the preset's tuned gains file, and whether it is the adaptive one.
+TUNED_IDS: dict[str, bool] = {"design1_tuned": False, "design1_adaptive": True,
+                              **{k: True for k in PREVIEW_IDS}}
 
 
 class ZeroController:
@@ -91,11 +106,12 @@ def make_controller(spec: Any, nominal: NominalModel | PlantParams | None = None
     """
     if spec == "none":
         return ZeroController()
-    if spec in ("design1_tuned", "design1_adaptive"):
+    if isinstance(spec, str) and spec in TUNED_IDS:
         if preset is None:
             raise ConfigError(f"controller {spec!r} needs the preset its gains were tuned for (preset=...)")
         model = nominal if isinstance(nominal, NominalModel) else as_nominal_model(nominal or PlantParams())
-        return tuned_design1(preset, model, adaptive=spec == "design1_adaptive")
+        design = tuned_design1(preset, model, adaptive=TUNED_IDS[spec])
+        return design.replace(**PREVIEW_IDS[spec]) if spec in PREVIEW_IDS else design
     if isinstance(nominal, NominalModel):
         return base_on_nominal(spec, nominal)
     if nominal is not None and not isinstance(nominal, PlantParams):

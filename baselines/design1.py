@@ -24,7 +24,10 @@ from scipy.linalg import solve_continuous_lyapunov
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env import laws as L
 from pneumatic_env.params import PlantParams
+from pneumatic_env.preview import zpetc_taps
+from pneumatic_env.references import JUMP_MIN
 
 __all__ = ["Design1", "PAPER_K", "lyapunov_p"]
 
@@ -62,6 +65,16 @@ class Design1:
     ``adaptive``: divide the linearizing command by the loop's online estimate of
     beta / beta_n (:func:`pneumatic_env.laws.beta_ratio_update`): a certainty-equivalence
     adaptive Design 1 (the benchmark's ``design1_adaptive``, docs/controllers.md).
+
+    Preview terms (:func:`pneumatic_env.laws.preview_dv`, docs/controllers.md "Preview
+    controllers"): ``jump_rule`` pushes v by +-``push`` [N/s] toward a jump of the reference
+    seen within ``jump_horizon`` [s] and larger than ``jump_min`` [N]
+    (:func:`pneumatic_env.preview.push_toward_jump` on the corrected model's full-stroke rate;
+    the benchmark's ``design1_preview``); ``feedforward`` replaces v's dF_d/dt by the ZPETC
+    feedforward on the reference's rate for the nominal valve at the control period
+    (:func:`pneumatic_env.preview.zpetc_taps`; ``design1_preview_ff``).  The defaults match
+    the shipped anticipation policy's information and authority (its env's ``jump_preview``
+    40 ms, ``jump_min`` 40 N, ``residual_scale`` 30 kN/s).
     """
 
     K: tuple[float, float] = PAPER_K
@@ -75,6 +88,11 @@ class Design1:
     anti_windup: bool = True
     adaptive: bool = False
     nominal: PlantParams = field(default_factory=PlantParams)
+    jump_rule: bool = False
+    feedforward: bool = False
+    push: float = 3.0e4
+    jump_horizon: float = 0.04
+    jump_min: float = 40.0
 
     kind = 1
 
@@ -97,6 +115,10 @@ class Design1:
             raise ConfigError(f"Design1.alpha_n={self.alpha_n}: must lie in [1, zeta]")
         if not self.beta_n > 0:
             raise ConfigError(f"Design1.beta_n={self.beta_n}: must be > 0")
+        for name, lo in (("push", 0.0), ("jump_horizon", 0.0), ("jump_min", JUMP_MIN)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < lo:
+                raise ConfigError(f"Design1.{name}={v!r}: must be a finite number >= {lo}")
 
     @classmethod
     def from_synthesis(cls, result: object, **kw: object) -> Design1:
@@ -137,7 +159,23 @@ class Design1:
         c[CL.C_AW] = 1.0 if self.anti_windup else 0.0
         c[CL.C_UMAX] = self.nominal.spool_max
         c[CL.C_ADAPT] = 1.0 if self.adaptive else 0.0
+        if self.jump_rule:
+            c[L.C_JUMP] = 1.0
+            c[L.C_PUSH] = self.push
+            c[L.C_JHOR] = self.jump_horizon
+            c[L.C_JMIN] = self.jump_min
+        if self.feedforward:
+            n = self.nominal
+            j0, w = zpetc_taps(n.valve_order, n.valve_frequency, n.valve_damping, n.control_period)
+            c[L.C_FFN] = len(w)
+            c[L.C_FFJ0] = j0
+            c[L.C_FF0:L.C_FF0 + len(w)] = w
         return self.nominal.to_array(), c
+
+    @property
+    def preview(self) -> bool:
+        """True if a preview term is on (the law reads the reference ahead)."""
+        return self.jump_rule or self.feedforward
 
     def controller(self) -> ControllerState:
         """A stateful controller for step-by-step use (hardware, Python loops)."""
@@ -148,6 +186,10 @@ class ControllerState:
     """Stateful face of a Design 1/Design 2 parameter object, one call per control period."""
 
     def __init__(self, design: object) -> None:
+        if getattr(design, "preview", False):
+            raise ConfigError("a preview controller (design1_preview, design1_preview_ff) reads the reference "
+                              "ahead inside the jitted loop; it has no step-by-step face (command() sees only "
+                              "F_d and dF_d/dt now): run it with baselines.rollout or the benchmark")
         self.design = design
         self.pn, self.c = design.arrays()  # type: ignore[attr-defined]
         self.kind = int(design.kind)  # type: ignore[attr-defined]

@@ -32,6 +32,8 @@ from numba import njit
 
 from . import kernel as K
 from .exceptions import ConfigError
+from .preview import N_FF_MAX, next_jump_cached, push_toward_jump, valve_lag
+from .references import ref_eval
 
 __all__ = ["design1_law", "design1_law_dv", "design1_law_kv", "design2_law", "control_command", "residual_space_code",
            "RESIDUAL_SPACES", "N_CTRL", "N_CSTATE", "N_ROW"]
@@ -51,7 +53,15 @@ C_KI = 10  # Design 2 integral gain [m/(N s)]
 C_AW = 11  # anti-windup: 1 = conditional integration, 0 = none
 C_UMAX = 12  # controller's spool limit [m]
 C_ADAPT = 13  # 1: Design 1 divides its linearizing command by the online beta / beta_n estimate
-N_CTRL = 14
+# preview terms (design1_preview, design1_preview_ff; pneumatic_env.preview, preview_dv)
+C_JUMP = 14  # 1: the jump rule pushes toward the next jump of the reference ahead
+C_PUSH = 15  # the push's authority on v [N/s] (a = +-1 adds +-C_PUSH to v)
+C_JHOR = 16  # how far ahead the rule looks for a jump [s]
+C_JMIN = 17  # the smallest jump it acts on [N]
+C_FFN = 18  # number of ZPETC feedforward taps on the reference's rate (0: none)
+C_FFJ0 = 19  # the first tap's sample offset j0 [-] (tap j reads dF_d/dt at t + (j0 + j) dt)
+C_FF0 = 20  # the taps, C_FF0 .. C_FF0 + N_FF_MAX - 1 [-]
+N_CTRL = C_FF0 + N_FF_MAX
 # ---- controller state cs ------------------------------------------------------------------
 CS_I = 0  # integral of the force error [N s]
 CS_URAW = 1  # last unsaturated command [m]
@@ -70,7 +80,8 @@ CS_US = 12  # the model valve's spool [m] (the command through the nominal valve
 CS_USR = 13  # its rate [m/s]
 CS_EHOLD = 14  # time left [s] in which the fit does not update (after a saturated command)
 CS_ETIME = 15  # time [s] the fit has updated so far (the adaptive design waits for EST_WARMUP of it)
-N_CSTATE = 16
+CS_JUMP0 = 16  # 5 slots: the jump rule's incremental scan of the reference (preview.next_jump_cached)
+N_CSTATE = CS_JUMP0 + 5
 #: the estimator's constants: filter bandwidth [rad/s], forgetting time [s], prior weight [(N/s)^2],
 #: estimate range [-] (docs/residual.md, "The online beta estimate")
 EST_OMEGA = 2.0 * math.pi * 20.0
@@ -193,9 +204,10 @@ def _base_command(s: np.ndarray, r: np.ndarray, kind: int, pn: np.ndarray, c: np
                   cs: np.ndarray, dt: float) -> float:
     if kind == 1:
         ka = adaptive_gain(s, c, cs)
-        if ka != 1.0:
+        pdv = preview_dv(s, r, pn, c, cs, dt) if c[C_JUMP] > 0.0 or c[C_FFN] > 0.0 else 0.0
+        if ka != 1.0 or pdv != 0.0:
             return design1_law_kv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
-                                  pn, c, cs, dt, 0.0, ka)
+                                  pn, c, cs, dt, pdv, ka)
         return design1_law(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
                            pn, c, cs, dt)
     if kind == 2:
@@ -266,12 +278,17 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
     elif space == 1 and kind == 1:
         dv = scale * action
         ka = adaptive_gain(s, c, cs)
+        dvt = dv
+        if c[C_JUMP] > 0.0 or c[C_FFN] > 0.0:
+            pdv = preview_dv(s, r, pn, c, cs, dt)
+            if pdv != 0.0:
+                dvt = dv + pdv
         if ka != 1.0:
             tot = design1_law_kv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
-                                 pn, c, cs, dt, dv, ka)
+                                 pn, c, cs, dt, dvt, ka)
         else:
             tot = design1_law_dv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
-                                 pn, c, cs, dt, dv)
+                                 pn, c, cs, dt, dvt)
         base = tot
         if dv != 0.0:
             base = _clip_finite(cs[CS_URAW] - ka * dv / (c[C_BETA_N] * cs[CS_H]), c[C_UMAX])
@@ -281,8 +298,9 @@ def control_command(s: np.ndarray, r: np.ndarray, action: float, kind: int, spac
         kr = math.exp(math.log(scale) * action) if action != 0.0 else 1.0
         ka = adaptive_gain(s, c, cs)
         kg = kr * ka
+        pdv = preview_dv(s, r, pn, c, cs, dt) if c[C_JUMP] > 0.0 or c[C_FFN] > 0.0 else 0.0
         tot = design1_law_kv(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], s[K.S_VF], s[X_FD], s[X_DFD],
-                             pn, c, cs, dt, 0.0, kg)
+                             pn, c, cs, dt, pdv, kg)
         base = tot
         if kr != 1.0:
             base = _clip_finite(cs[CS_URAW] / kr, c[C_UMAX])
@@ -322,14 +340,56 @@ def rate_limits(s: np.ndarray, c: np.ndarray, cs: np.ndarray, pn: np.ndarray) ->
     floored at h_min) from the measured pressures and position on the controller's nominal
     plant, g of this period, and theta = 10 ** s[X_BRATIO] the online estimate of beta / beta_n.
     """
+    s[X_RUP], s[X_RDN] = full_stroke_rates(s, c, cs, pn)
+
+
+@njit(cache=True, error_model="numpy")
+def full_stroke_rates(s: np.ndarray, c: np.ndarray, cs: np.ndarray, pn: np.ndarray) -> tuple[float, float]:
+    """(up, down) [N/s]: the corrected model's force rates at full stroke of :func:`rate_limits`."""
     th = 10.0 ** s[X_BRATIO]
     hmin = c[C_HMIN]
     hup = max(K.force_h(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], 1.0, pn), hmin)
     hdn = max(K.force_h(s[K.S_PLM], s[K.S_PRM], s[K.S_XM], -1.0, pn), hmin)
     q = th * c[C_BETA_N] * c[C_UMAX]
     ag = c[C_ALPHA_N] * cs[CS_G]
-    s[X_RUP] = q * hup - ag
-    s[X_RDN] = q * hdn + ag
+    return q * hup - ag, q * hdn + ag
+
+
+@njit(cache=True, error_model="numpy")
+def preview_dv(s: np.ndarray, r: np.ndarray, pn: np.ndarray, c: np.ndarray, cs: np.ndarray,
+               dt: float) -> float:
+    """The preview terms' addition to Design 1's virtual input v [N/s] for this control period.
+
+    Two terms, each on when its slots say so (``design1_preview``: the jump rule;
+    ``design1_preview_ff``: both; :mod:`pneumatic_env.preview`), from the reference ahead, the
+    controller's nominal model ``pn`` and the loop's own estimate only:
+
+    * ``c[C_JUMP]``: with a jump J of the reference within ``c[C_JHOR]`` (larger than
+      ``c[C_JMIN]``), ``c[C_PUSH] * a`` with a from
+      :func:`pneumatic_env.preview.push_toward_jump` on the corrected model's full-stroke
+      rate toward the jump (:func:`full_stroke_rates`, g of the last period), the model
+      valve's lag and the measured error, held over one control period ``dt``;
+    * ``c[C_FFN]`` taps: the ZPETC feedforward on the reference's rate,
+      ``sum_j w_j dF_d/dt(t + (j0 + j) dt) - dF_d/dt(t)`` (Design 1's v already holds
+      dF_d/dt(t)).
+    """
+    dv = 0.0
+    t = s[K.S_T]
+    if c[C_JUMP] > 0.0:
+        jump, tj = next_jump_cached(r, t, c[C_JHOR], c[C_JMIN], cs[CS_JUMP0:CS_JUMP0 + 5])
+        if jump != 0.0:
+            up, dn = full_stroke_rates(s, c, cs, pn)
+            full = up if jump > 0.0 else dn
+            dv += c[C_PUSH] * push_toward_jump(jump, tj, s[X_DFD], full, valve_lag(pn), s[X_ERR], dt)
+    nff = int(c[C_FFN])
+    if nff > 0:
+        j0 = c[C_FFJ0]
+        w = 0.0
+        for j in range(nff):
+            _, d = ref_eval(r, t + (j0 + j) * dt)
+            w += c[C_FF0 + j] * d
+        dv += w - s[X_DFD]
+    return dv
 
 
 @njit(cache=True, error_model="numpy")

@@ -602,7 +602,8 @@ def test_factory_rules_for_the_model() -> None:
         make_controller("design3", rig)
     both = make_controllers(["design2", "design1"], rig)
     assert list(both) == ["design2", "design1"] and both["design1"].nominal == nom.plant
-    assert set(CONTROLLER_IDS) == {"design1", "design2", "design1_tuned", "design1_adaptive", "none"}
+    assert set(CONTROLLER_IDS) == {"design1", "design2", "design1_tuned", "design1_adaptive", "design1_preview",
+                                   "design1_preview_ff", "none"}
 
 
 def test_old_factory_names_are_the_factory() -> None:

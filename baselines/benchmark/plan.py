@@ -22,6 +22,7 @@ from pneumatic_env.engines import check_engine
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.outdir import prepare_output_dir
 
+from ..controllers import TUNED_IDS
 from ..nominal import nominal_model
 from ..scenarios import Scenario
 from ..tuned import tuned_design1, tuned_path
@@ -87,9 +88,9 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     window_steps(duration, t_start, cfg.plant.control_period)
     policy = load_policy_arg(args.policy) if args.policy else None
     nominal = nominal_model(path)
-    for cid in ("design1_tuned", "design1_adaptive"):
+    for cid, adaptive in TUNED_IDS.items():
         if cid in ids:  # a missing or broken gains file fails here, before any work
-            tuned_design1(path, nominal, adaptive=cid == "design1_adaptive")
+            tuned_design1(path, nominal, adaptive=adaptive)
     if not ids and policy is None:
         raise ConfigError("nothing to run: give --controllers and/or --policy")
     if getattr(args, "engine", "local") == "ray" and cfg.nominal_follows:
