@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 import scipy.signal as sg
 
-from baselines.controllers import make_controller
-from baselines.nominal import nominal_model
-from baselines.rollout import simulate
-from baselines.tuned import tuned_design1
+from pneumatic_env.controllers.factory import make_controller
+from pneumatic_env.controllers.nominal import nominal_model
+from pneumatic_env.controllers.tuned import tuned_design1
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.preview import next_jump_cached, zpetc_taps
 from pneumatic_env.references import Reference, next_jump
+from pneumatic_env.rollout import simulate
 
 PRESET = "paper_rig"
 
