@@ -17,6 +17,15 @@ for the preset, :mod:`evaluation.tuning`) row by row and applies the rules
 For a single rig (``paper_rig``, ``second_rig``: a preset without randomization) the issue asks
 for rules 3 and 4 only, with the overall reduction reported: :meth:`Rules.for_rig`.  A rule
 whose controllers are not in the run is "not evaluated" (``passed`` None) and named as such.
+
+Two more comparisons, on every preset, when the caller names their rows (the benchmark does,
+:mod:`evaluation.strongest`):
+
+6. with ``strongest`` (the strongest classical row with the policy's information, measured on
+   the run): overall mean rms at least ``rms_vs_strongest`` = 10 % below its;
+7. with ``base`` (the policy's own base controller, residual zero): no row whose mean rms is
+   more than ``base_rms_tolerance`` = 1 % above the base's, and none whose mean peak is more
+   than ``base_peak_tolerance`` = 5 % above it (a residual must never make its base worse).
 """
 
 from __future__ import annotations
@@ -37,10 +46,15 @@ class Rules:
     rms_vs_tuned: float | None = 0.10
     worst_peak_tolerance: float | None = 0.10
     no_row_worse: bool = True
+    rms_vs_strongest: float | None = 0.10
+    base_rms_tolerance: float | None = 0.01
+    base_peak_tolerance: float | None = 0.05
 
     @classmethod
     def for_rig(cls) -> Rules:
-        """Rules for one fixed rig: no row worse than design1 (rms and peak), reduction reported."""
+        """Rules for one fixed rig: no row worse than design1 (rms and peak), reduction reported;
+        the comparisons with the strongest classical row and the policy's base stay.
+        """
         return cls(rms_vs_design1=None, rms_vs_tuned=None, worst_peak_tolerance=None)
 
 
@@ -60,7 +74,8 @@ ADAPTIVE = "design1_adaptive"
 
 
 def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), policy: str = "policy",
-                   design1: str = "design1", tuned: str = "design1_tuned") -> dict[str, Any]:
+                   design1: str = "design1", tuned: str = "design1_tuned", strongest: str | None = None,
+                   base: str | None = None) -> dict[str, Any]:
     """The verdict dict (stored as ``results.json["verdict"]``); see the module docstring.
 
     Keys: ``rules`` (the thresholds), ``passed`` (True/False, or None if nothing could be
@@ -68,7 +83,8 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
     the mean rms and mean peak per controller [N], and the policy's relative changes),
     ``rows`` (per scenario: the three controllers' ``rms_mean``, ``peak_mean``,
     ``peak_worst`` and the policy's relative changes), ``failing_rows`` (scenario ids that
-    break rule 3, 4 or 5).
+    break rule 3, 4, 5 or 7).  ``strongest``, ``base``: the ids of rules 6 and 7 (None: those
+    rules are not part of the verdict); the verdict's ``controllers`` names them.
     """
     by: dict[str, dict[str, dict[str, Any]]] = {}
     order: list[str] = []
@@ -80,7 +96,8 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
         by[sid][cid] = r
     have = {c for d in by.values() for c in d}
     out: dict[str, Any] = {"rules": asdict(rules), "controllers": {"policy": policy, "design1": design1,
-                                                                   "design1_tuned": tuned}}
+                                                                   "design1_tuned": tuned, "strongest": strongest,
+                                                                   "base": base}}
     checks: list[dict[str, Any]] = []
     if policy not in have or design1 not in have:
         missing = [c for c in (policy, design1) if c not in have]
@@ -90,13 +107,16 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
         return out
     use = [s for s in order if policy in by[s] and design1 in by[s]]
     has_tuned = tuned in have and all(tuned in by[s] for s in use)
+    has_strong = strongest is not None and all(strongest in by[s] for s in use)
+    has_base = base is not None and all(base in by[s] for s in use)
     per_row = []
-    bad_rms, bad_peak, bad_worst = [], [], []
+    bad_rms, bad_peak, bad_worst, bad_base_rms, bad_base_peak = [], [], [], [], []
     for s in use:
         p, d = by[s][policy], by[s][design1]
         t = by[s].get(tuned) if has_tuned else None
         e: dict[str, Any] = {"scenario": s}
-        for name, r in ((policy, p), (design1, d), (tuned, t)):
+        extra = [(strongest, by[s][strongest] if has_strong else None), (base, by[s][base] if has_base else None)]
+        for name, r in ((policy, p), (design1, d), (tuned, t), *extra):
             if r is not None:
                 e[name] = {k: float(r[k]) for k in ("rms_mean", "peak_mean", "peak_worst")}
         e["rms_change_vs_design1"] = _change(p["rms_mean"], d["rms_mean"])
@@ -116,6 +136,20 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
                 1.0 + rules.worst_peak_tolerance):
             bad_worst.append(s)
             fails.append(f"worst-case peak > {rules.worst_peak_tolerance:.0%} worse than design1")
+        if has_strong:
+            e["rms_change_vs_strongest"] = _change(p["rms_mean"], by[s][strongest]["rms_mean"])
+        if has_base:
+            b = by[s][base]
+            e["rms_change_vs_base"] = _change(p["rms_mean"], b["rms_mean"])
+            e["peak_change_vs_base"] = _change(p["peak_mean"], b["peak_mean"])
+            if rules.base_rms_tolerance is not None and not p["rms_mean"] <= b["rms_mean"] * (
+                    1.0 + rules.base_rms_tolerance):
+                bad_base_rms.append(s)
+                fails.append(f"mean rms > {rules.base_rms_tolerance:.0%} above its base")
+            if rules.base_peak_tolerance is not None and not p["peak_mean"] <= b["peak_mean"] * (
+                    1.0 + rules.base_peak_tolerance):
+                bad_base_peak.append(s)
+                fails.append(f"mean peak > {rules.base_peak_tolerance:.0%} above its base")
         e["failures"] = fails
         per_row.append(e)
 
@@ -134,6 +168,10 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
         # reported, not a rule: the classical adaptive Design 1 beside the policy
         overall[ADAPTIVE] = {"rms_mean": mean_of(ADAPTIVE, "rms_mean"), "peak_mean": mean_of(ADAPTIVE, "peak_mean")}
         overall["rms_change_vs_adaptive"] = _change(overall[policy]["rms_mean"], overall[ADAPTIVE]["rms_mean"])
+    for flag, cid, key in ((has_strong, strongest, "strongest"), (has_base, base, "base")):
+        if flag:
+            overall[cid] = {"rms_mean": mean_of(cid, "rms_mean"), "peak_mean": mean_of(cid, "peak_mean")}
+            overall[f"rms_change_vs_{key}"] = _change(overall[policy]["rms_mean"], overall[cid]["rms_mean"])
     n = len(use)
     if rules.rms_vs_design1 is not None:
         ch = overall["rms_change_vs_design1"]
@@ -160,6 +198,27 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
         checks.append({"name": f"no row with a worst-case peak > {rules.worst_peak_tolerance:.0%} worse than design1",
                        "passed": not bad_worst,
                        "detail": f"{len(bad_worst)} of {n} rows" + (f": {', '.join(bad_worst)}" if bad_worst else "")})
+    if strongest is not None and rules.rms_vs_strongest is not None:
+        name = (f"mean rms >= {rules.rms_vs_strongest:.0%} below the strongest classical row with the "
+                f"policy's information ({strongest})")
+        if has_strong:
+            ch = overall["rms_change_vs_strongest"]
+            checks.append({"name": name, "passed": ch is not None and ch <= -rules.rms_vs_strongest,
+                           "detail": f"{overall[policy]['rms_mean']:.3f} vs {overall[strongest]['rms_mean']:.3f} N "
+                                     f"({_pct(ch)})"})
+        else:
+            checks.append({"name": name, "passed": None, "detail": f"not evaluated: no {strongest} rows on every scenario"})
+    if base is not None:
+        for tol, bad, what in ((rules.base_rms_tolerance, bad_base_rms, "mean rms"),
+                               (rules.base_peak_tolerance, bad_base_peak, "mean peak")):
+            if tol is None:
+                continue
+            name = f"no row with a {what} > {tol:.0%} above the policy's own base ({base})"
+            if has_base:
+                checks.append({"name": name, "passed": not bad,
+                               "detail": f"{len(bad)} of {n} rows" + (f": {', '.join(bad)}" if bad else "")})
+            else:
+                checks.append({"name": name, "passed": None, "detail": f"not evaluated: no {base} rows on every scenario"})
     evaluated = [c["passed"] for c in checks if c["passed"] is not None]
     out.update(passed=all(evaluated) if evaluated else None, checks=checks, overall=overall, rows=per_row,
                failing_rows=[e["scenario"] for e in per_row if e["failures"]])
@@ -169,6 +228,7 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
 def format_verdict(v: dict[str, Any], markdown: bool = False) -> str:
     """The verdict as text (stdout) or markdown (report.md): checks, overall, per-row table."""
     pol, d1, tu = (v["controllers"][k] for k in ("policy", "design1", "design1_tuned"))
+    st, ba = v["controllers"].get("strongest"), v["controllers"].get("base")
     lines: list[str] = []
     state = {True: "PASS", False: "FAIL", None: "NOT EVALUATED"}[v["passed"]]
     lines.append(f"{'**' if markdown else ''}Verdict on the policy: {state}{'**' if markdown else ''}")
@@ -186,11 +246,21 @@ def format_verdict(v: dict[str, Any], markdown: bool = False) -> str:
                  + (f", vs {tu} {_pct(o['rms_change_vs_tuned'])}" if "rms_change_vs_tuned" in o else "")
                  + (f"; {ADAPTIVE} {o[ADAPTIVE]['rms_mean']:.3f} N (policy vs it "
                     f"{_pct(o['rms_change_vs_adaptive'])}, reported, not a rule)" if ADAPTIVE in o else ""))
+    if st is not None and st in o:
+        lines.append(f"Strongest classical row with the policy's information: {st} {o[st]['rms_mean']:.3f} N "
+                     f"(policy vs it {_pct(o['rms_change_vs_strongest'])})")
+    if ba is not None and ba in o:
+        lines.append(f"The policy's own base ({ba}): {o[ba]['rms_mean']:.3f} N (policy vs it {_pct(o['rms_change_vs_base'])})")
     lines.append("")
     head = ["scenario", f"rms {pol}", f"rms {d1}", "d rms", f"peak {pol}", f"peak {d1}", "d peak",
             f"worst pk {pol}", f"worst pk {d1}", "d worst"]
     if tu in o:
         head += [f"rms {tu}", "d rms vs tuned"]
+    show_st, show_ba = st is not None and st in o, ba is not None and ba in o
+    if show_st:
+        head += [f"rms {st}", "d rms vs strongest"]
+    if show_ba:
+        head += [f"rms {ba}", "d rms vs base", "d peak vs base"]
     head.append("fails")
     body = []
     for e in v["rows"]:
@@ -200,6 +270,10 @@ def format_verdict(v: dict[str, Any], markdown: bool = False) -> str:
                  f"{p['peak_worst']:.2f}", f"{d['peak_worst']:.2f}", _pct(e["worst_peak_change_vs_design1"])]
         if tu in o:
             cells += [f"{e[tu]['rms_mean']:.2f}", _pct(e.get("rms_change_vs_tuned"))]
+        if show_st:
+            cells += [f"{e[st]['rms_mean']:.2f}", _pct(e.get("rms_change_vs_strongest"))]
+        if show_ba:
+            cells += [f"{e[ba]['rms_mean']:.2f}", _pct(e.get("rms_change_vs_base")), _pct(e.get("peak_change_vs_base"))]
         cells.append("; ".join(e["failures"]) or "-")
         body.append(cells)
     if markdown:

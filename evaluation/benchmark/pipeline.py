@@ -21,8 +21,9 @@ from evaluation.benchmark.report import report_markdown
 from evaluation.benchmark.run import SuiteResult, make_controllers, run_classical, run_policy
 from evaluation.benchmark.schema import build_rows, results_dict, write_results
 from evaluation.benchmark.suite import POLICY_ID, draw_plants, noise_seeds
+from evaluation.strongest import BASE_ID, candidate_rows, strongest_row
 from evaluation.verdict import Rules, policy_verdict
-from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal
+from pneumatic_env.controllers.nominal import base_on_nominal, nominal_model, policy_on_nominal
 
 __all__ = ["run"]
 
@@ -53,13 +54,24 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
                           traced, plan.progress, follow=cfg.nominal_follows)
         res = pres if res is None else res.merge(pres)
         ctrls[POLICY_ID] = plan.policy
+    if plan.policy is not None:
+        # the policy's own base controller (residual zero) as a classical row, on the same model
+        base = base_on_nominal(plan.policy.env_kwargs.get("base", "design1"), plan.nominal)
+        bres = run_classical({BASE_ID: base}, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
+                             traced, plan.progress, cfg.nominal_follows)
+        res = bres if res is None else res.merge(bres)
+        ctrls[BASE_ID] = base
     assert res is not None
     rows = build_rows(res)
     checks = calibration_checks(rows)
     verdict = None
     if plan.policy is not None:
         rules = Rules() if cfg.randomize else Rules.for_rig()
-        verdict = policy_verdict(rows, rules)
+        candidates = candidate_rows(bool(plan.policy_preview))
+        strongest = strongest_row(rows, candidates)
+        verdict = policy_verdict(rows, rules, strongest=strongest, base=BASE_ID)
+        verdict["information"] = {"preview": bool(plan.policy_preview), "candidates": list(candidates),
+                                  "strongest": strongest}
         verdict["rule_set"] = ("held-out plants (randomized preset): issue 10's five rules" if cfg.randomize else
                                "one rig (no randomize block): no row worse than design1, reduction reported")
     plan.out.mkdir(parents=True, exist_ok=True)

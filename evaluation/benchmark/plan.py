@@ -20,6 +20,7 @@ import numpy as np
 from evaluation.benchmark.run import load_policy_arg, window_steps
 from evaluation.benchmark.suite import resolve_controllers, resolve_scenarios
 from evaluation.scenarios import Scenario
+from evaluation.strongest import default_rows, policy_has_preview
 from pneumatic_env.config import EnvConfig, load_config, preset_path
 from pneumatic_env.controllers.factory import TUNED_IDS
 from pneumatic_env.controllers.nominal import nominal_model
@@ -55,6 +56,7 @@ class BenchmarkPlan:
     address: str | None = None
     cpus_per_task: float = 1.0
     chunk_plants: int | None = None
+    policy_preview: bool | None = None  # the policy's observation shows the reference ahead (None: no policy)
 
 
 #: the default output folder; when it already holds results a fresh ``out/benchmark_N`` is used
@@ -72,8 +74,10 @@ def _positive_int(name: str, v: Any, lo: int = 1) -> int:
 def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     """Validate every argument (and load the policy) before any rollout; typed errors."""
     scenarios = resolve_scenarios(args.scenarios)
+    policy = load_policy_arg(args.policy) if args.policy else None
+    preview = policy_has_preview(policy) if policy is not None else None
     if getattr(args, "controllers", None) is None:
-        args.controllers = _default_controllers(args)
+        args.controllers = _default_controllers(args, preview)
     ids = resolve_controllers(args.controllers)
     n_plants = _positive_int("--plants", args.plants)
     seed = _positive_int("--seed", args.seed, lo=0)
@@ -85,7 +89,6 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     path = preset_path(args.preset)
     cfg = load_config(path)
     window_steps(duration, t_start, cfg.plant.control_period)
-    policy = load_policy_arg(args.policy) if args.policy else None
     nominal = nominal_model(path)
     for cid, adaptive in TUNED_IDS.items():
         if cid in ids:  # a missing or broken gains file fails here, before any work
@@ -106,20 +109,21 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
         policy_path=Path(args.policy) if args.policy else None, policy=policy, n_plants=n_plants,
         seed=seed, duration=duration, window_start=t_start, out=out, figures=not args.no_figures,
         progress=not args.no_progress, command=_command(args), nominal=nominal, engine=engine,
-        address=address, cpus_per_task=cpus, chunk_plants=chunk,
+        address=address, cpus_per_task=cpus, chunk_plants=chunk, policy_preview=preview,
     )
 
 
-def _default_controllers(args: argparse.Namespace) -> str:
-    """``design1,design2``; with ``--policy`` also ``design1_tuned`` and ``design1_adaptive`` when
-    the preset has their tuned gains (a policy is compared with the best classical controllers).
+def _default_controllers(args: argparse.Namespace, preview: bool | None = None) -> str:
+    """``design1,design2``; with ``--policy`` the classical rows of the policy's information
+    (``preview``: its observation shows the reference ahead; :func:`evaluation.strongest.default_rows`)
+    that the preset has tuned gains for, then ``design2``: a policy is compared with the
+    strongest classical controllers that know what it knows.
     """
     if getattr(args, "policy", None):
         try:
             path = preset_path(args.preset)
-            ids = ["design1"] + [c for c, a in (("design1_tuned", False), ("design1_adaptive", True))
-                                 if tuned_path(path, a).exists()]
-            return ",".join(ids + ["design2"])
+            have = [c for c, a in TUNED_IDS.items() if tuned_path(path, a).exists()]
+            return ",".join(default_rows(bool(preview), have))
         except ConfigError:
             pass  # an unknown preset is reported by prepare()
     return "design1,design2"

@@ -27,7 +27,9 @@ from evaluation.benchmark.checks import BANDS, Check
 from evaluation.benchmark.plan import BenchmarkPlan
 from evaluation.benchmark.run import SuiteResult
 from evaluation.benchmark.suite import POLICY_ID
+from evaluation.strongest import BASE_ID
 from pneumatic_env.config import EnvConfig, config_from_dict
+from pneumatic_env.controllers.factory import TUNED_IDS
 from pneumatic_env.controllers.nominal import base_on_nominal, nominal_from_config
 from pneumatic_env.controllers.tuned import load_tuned, tuned_path
 from pneumatic_env.exceptions import ConfigError
@@ -172,12 +174,15 @@ def _controller_info(cid: str, obj: Any, plan: BenchmarkPlan) -> dict[str, Any]:
         return {"class": "ZeroController", "description": "sanity row: the valve stays centred (u = 0)"}
     params = {f.name: _jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.name != "nominal"}
     params["nominal"] = plan.nominal.to_json(plan.config.plant) if plan.nominal is not None else None
-    if cid in ("design1_tuned", "design1_adaptive"):
-        t = load_tuned(plan.preset_path, cid == "design1_adaptive")
-        params["tuned_from"] = {"file": str(tuned_path(plan.preset_path, cid == "design1_adaptive")),
+    if cid in TUNED_IDS:
+        t = load_tuned(plan.preset_path, TUNED_IDS[cid])
+        params["tuned_from"] = {"file": str(tuned_path(plan.preset_path, TUNED_IDS[cid])),
                                 **{k: t.get(k) for k in ("command", "seed", "n_plants", "scenarios", "score",
                                                          "paper_gains_score")}}
-    return {"class": type(obj).__name__, "params": params}
+    info = {"class": type(obj).__name__, "params": params}
+    if cid == BASE_ID:
+        info["description"] = "the policy's own base controller (its env_kwargs['base'] on this nominal model), residual zero"
+    return info
 
 
 def _policy_base_info(policy: Any, plan: BenchmarkPlan) -> dict[str, Any]:
