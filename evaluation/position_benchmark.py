@@ -59,11 +59,12 @@ from pneumatic_env.controllers.cascade import (
     make_position_controller,
     simulate_position_batch,
 )
-from pneumatic_env.env import sample_plant
+from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv, load_position_config
 from pneumatic_env.position_refs import R_B, R_C, R_D, R_N, PositionReference
+from pneumatic_env.stability import check_log
 
 __all__ = ["PositionScenario", "POSITION_SCENARIOS", "POSITION_GROUPS", "scenario_metrics", "run_position",
            "main", "DEFAULT_CONTROLLERS", "METRICS"]
@@ -203,12 +204,6 @@ def _load_preset(name: str) -> tuple[EnvConfig, str]:
             raise first from None
 
 
-def draw_position_plants(cfg: EnvConfig, n: int, seed: int) -> list[PlantParams]:
-    """``n`` plants from ``cfg.randomize`` with ``numpy.random.default_rng(seed)`` (in order)."""
-    rng = np.random.default_rng(seed)
-    return [sample_plant(cfg, rng) for _ in range(n)]
-
-
 def _progress(total: int, desc: str, enabled: bool) -> Any:
     return tqdm(total=total, desc=desc, unit="s simulated", disable=not enabled, leave=False, file=sys.stderr,
                 dynamic_ncols=True)
@@ -221,8 +216,12 @@ def _policy_log(policy: Any, plant: PlantParams, sc: PositionScenario, seed: int
     obs, _ = env.reset(seed=seed, options={"plant": plant, "reference": sc.reference, "noise_seed": seed})
     steps = int(round(sc.duration / (plant.control_period * env.config.frame_skip)))
     for _ in range(steps):
-        obs, *_ = env.step(policy.predict(obs).astype(np.float32))
-    return env.trace_log()
+        obs, _, term, _, info = env.step(policy.predict(obs).astype(np.float32))
+        if term and info.get("diverged"):
+            break
+    log = env.trace_log()
+    check_log(log, plant, f"position benchmark, the policy on {sc.id}")  # DivergenceError, never NaN rows
+    return log
 
 
 def run_position(controller_ids: list[str], scenarios: list[PositionScenario], plants: list[PlantParams],
@@ -451,7 +450,7 @@ def main(args: argparse.Namespace) -> int:
                                   "trained on PneumaticPositionResidual-v0 (env_kwargs task: position)")
     if not ids and policy is None:
         raise ConfigError("nothing to run: give --controllers and/or --policy")
-    plants = draw_position_plants(cfg, n_plants, seed)
+    plants = draw_plants(cfg, n_plants, seed)
     seeds = [seed + i for i in range(n_plants)]
     results, traces = run_position(ids, scenarios, plants, seeds, cfg.plant, policy,
                                    progress=not getattr(args, "no_progress", False))
