@@ -73,8 +73,9 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
         verdict = policy_verdict(rows, rules, strongest=strongest, base=BASE_ID)
         verdict["information"] = {"preview": bool(plan.policy_preview), "candidates": list(candidates),
                                   "strongest": strongest}
-        verdict["rule_set"] = ("held-out plants (randomized preset): issue 10's five rules" if cfg.randomize else
-                               "one rig (no randomize block): no row worse than design1, reduction reported")
+        verdict["rule_set"] = ("held-out plants (randomized preset): rules 1-7 (docs/benchmark.md)" if cfg.randomize else
+                               "one rig (no randomize block): no row worse than design1, 10 % below the strongest "
+                               "classical row, never worse than its base; reduction reported")
     plan.out.mkdir(parents=True, exist_ok=True)
     figures = write_figures(plan, res, rows) if plan.figures else []
     results = results_dict(plan, plants, seeds, ctrls, rows, checks, figures, verdict, engine)
