@@ -48,6 +48,18 @@ ORDER = ("design1", "design1_tuned", "design1_adaptive", "design1_preview", "des
          "policy")
 
 
+def _t_interval(x: np.ndarray) -> tuple[float, float]:
+    """(mean, half-width of the 95 % Student t interval) of the samples ``x``."""
+    n = len(x)
+    half = float(stats.t.ppf(0.975, n - 1) * x.std(ddof=1) / math.sqrt(n)) if n > 1 else float("nan")
+    return float(x.mean()), half
+
+
+def per_plant(res: dict, cid: str) -> np.ndarray:
+    """The mean over the run's rows of controller ``cid``'s rms, per plant [N]."""
+    return np.mean([r["per_plant"]["rms"] for r in res["rows"] if r["controller"] == cid], axis=0)
+
+
 def group_means(res: dict) -> tuple[dict[str, dict[str, float]], dict[str, tuple[float, float]]]:
     """(controller -> group -> mean over rows of rms_mean, controller -> (mean, 95 % half-width) over plants)."""
     by: dict[str, dict[str, dict]] = {}
@@ -57,10 +69,7 @@ def group_means(res: dict) -> tuple[dict[str, dict[str, float]], dict[str, tuple
     for c, rows in by.items():
         out[c] = {g: float(np.mean([r["rms_mean"] for s, r in rows.items() if f(s)])) for g, f in GROUPS.items()
                   if any(f(s) for s in rows)}
-        per_plant = np.mean([r["per_plant"]["rms"] for r in rows.values()], axis=0)
-        n = len(per_plant)
-        half = float(stats.t.ppf(0.975, n - 1) * per_plant.std(ddof=1) / math.sqrt(n)) if n > 1 else float("nan")
-        ci[c] = (float(per_plant.mean()), half)
+        ci[c] = _t_interval(per_plant(res, c))
     return out, ci
 
 
@@ -70,13 +79,17 @@ def table(res: dict) -> str:
     pol = m.get("policy")
     head = ["controller", *[f"{g} [N]" for g in GROUPS], "all: 95 % interval over plants"]
     if pol:
-        head.append("policy vs it (all)")
+        head += ["policy vs it (all)", "policy / it - 1 per plant: 95 % interval"]
+        pp = per_plant(res, "policy")
     lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 1)]
     for c in ids:
         cells = [f"`{c}`", *[f"{m[c][g]:.3f}" if g in m[c] else "-" for g in GROUPS],
                  f"{ci[c][0]:.3f} +- {ci[c][1]:.3f}"]
-        if pol:
-            cells.append("-" if c == "policy" else f"{100 * (pol['all'] / m[c]['all'] - 1):+.1f} %")
+        if pol and c == "policy":
+            cells += ["-", "-"]
+        elif pol:
+            mu, half = _t_interval(pp / per_plant(res, c) - 1.0)
+            cells += [f"{100 * (pol['all'] / m[c]['all'] - 1):+.1f} %", f"{100 * mu:+.1f} +- {100 * half:.1f} %"]
         lines.append("| " + " | ".join(cells) + " |")
     v = res.get("verdict") or {}
     info = v.get("information")
