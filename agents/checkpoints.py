@@ -33,16 +33,16 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import re
-import shutil
-import tempfile
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 
+from pneumatic_env import outdir
 from pneumatic_env.exceptions import ConfigError
 
 __all__ = [
@@ -70,6 +70,13 @@ RESUMABLE_ENV_KEYS = ("config", "max_episode_steps")
 RUN_FILES = ("checkpoints", "policy", "best_policy", "eval.csv", "eval_refs.csv", "progress.csv",
              "model.zip", "model.json", "model.vecnormalize.npz", "vecnormalize.pkl", "summary.json",
              "train_config.yaml", "training_curve.png", "log.txt", "progress.json")
+#: the files themselves, as globs (``--overwrite`` removes these; a user's file inside
+#: ``checkpoints/``, ``policy/`` or ``best_policy/`` stays)
+RUN_PATTERNS = ("checkpoints/rl_model_*_steps.*", "policy/policy.json", "policy/policy.npz",
+                "best_policy/policy.json", "best_policy/policy.npz", "eval.csv", "eval_refs.csv", "progress.csv",
+                "progress.until_*.csv", "model.zip", "model.json", "model.vecnormalize.npz", "model.replay.npz",
+                "vecnormalize.pkl", "summary.json", "train_config.yaml", "training_curve.png", "log.txt",
+                "progress.json", "events.out.tfevents.*")
 RESUME_HELP = ("continue from a checkpoint (checkpoints/rl_model_N_steps.zip of a run; its .json, "
                ".vecnormalize.npz and, for SAC, .replay.npz beside it). The model is rebuilt from "
                "--config and must have the same algo/policy/normalize sections and env (except "
@@ -79,27 +86,10 @@ RESUME_HELP = ("continue from a checkpoint (checkpoints/rl_model_N_steps.zip of 
 _CK = re.compile(r"^(?P<stem>.*_(?P<steps>\d+)_steps)\.zip$")
 
 
-# ---- atomic writes -------------------------------------------------------------------------
-@contextlib.contextmanager
-def atomic_write(path: str | Path, mode: str = "wb") -> Iterator[IO[Any]]:
-    """Open a temporary file beside ``path``; on success fsync it and rename it to ``path``.
-
-    On an exception (or a kill) the temporary file is removed (or left as ``.*.tmp``) and
-    ``path`` keeps its previous content.
-    """
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, mode) as f:
-            yield f
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+# ---- atomic writes: the one helper of every command (pneumatic_env.outdir) ----------------
+def atomic_write(path: str | Path, mode: str = "wb") -> Any:
+    """:func:`pneumatic_env.outdir.atomic_write` (binary by default): temporary file, fsync, rename."""
+    return outdir.atomic_write(path, mode)
 
 
 def _write_json(path: Path, data: Mapping[str, Any]) -> None:
@@ -158,6 +148,13 @@ def load_vecnormalize(path: str | Path, venv: Any) -> Any:
             raise ConfigError(f"{p}: {k} holds non-finite or non-numeric values")
     if np.any(a["obs_var"] < 0) or np.any(a["ret_var"] < 0):
         raise ConfigError(f"{p}: a negative variance")
+    # statistics with which the exported policy would divide by zero or return NaN
+    for k, ok, want in (("epsilon", a["epsilon"] > 0, "> 0"), ("obs_count", a["obs_count"] > 0, "> 0"),
+                        ("ret_count", a["ret_count"] > 0, "> 0"), ("clip_obs", a["clip_obs"] > 0, "> 0"),
+                        ("clip_reward", a["clip_reward"] > 0, "> 0"),
+                        ("gamma", (a["gamma"] > 0) & (a["gamma"] <= 1), "in (0, 1]")):
+        if not np.all(ok):
+            raise ConfigError(f"{p}: {k}={a[k]!r} must be {want} (the normalisation would return NaN or inf)")
     vn = VecNormalize(venv, norm_obs=bool(a["norm_obs"]), norm_reward=bool(a["norm_reward"]),
                       clip_obs=float(a["clip_obs"]), clip_reward=float(a["clip_reward"]),
                       gamma=float(a["gamma"]), epsilon=float(a["epsilon"]))
@@ -285,10 +282,21 @@ def restore(model: Any, zip_path: str | Path, state: Mapping[str, Any]) -> None:
         if isinstance(cur, torch.Tensor) and isinstance(value, torch.Tensor) and cur.shape == value.shape:
             with torch.no_grad():
                 cur.copy_(value)
-    for name, tensors in params.items():
-        for t in (tensors.values() if isinstance(tensors, dict) else []):
-            if isinstance(t, torch.Tensor) and t.is_floating_point() and not bool(torch.isfinite(t).all()):
-                raise ConfigError(f"--resume {zp}: {name} holds non-finite numbers")
+    def tensors(obj: Any, where: str) -> Iterator[tuple[str, Any]]:  # nested: the optimizer's moments too
+        if isinstance(obj, torch.Tensor):
+            yield where, obj
+        elif isinstance(obj, Mapping):
+            for k, v in obj.items():
+                yield from tensors(v, f"{where}.{k}")
+        elif isinstance(obj, list | tuple):
+            for i, v in enumerate(obj):
+                yield from tensors(v, f"{where}[{i}]")
+        elif isinstance(obj, float) and not math.isfinite(obj):
+            yield where, torch.tensor(obj)
+
+    for name, t in tensors(params, "params"):
+        if (t.is_floating_point() or t.is_complex()) and not bool(torch.isfinite(t).all()):
+            raise ConfigError(f"--resume {zp}: {name} holds non-finite numbers (NaN or inf)")
     model.num_timesteps = int(state["num_timesteps"])
     model._n_updates = int(state.get("n_updates", 0))
     model._episode_num = int(state.get("episode_num", 0))
@@ -375,17 +383,13 @@ def prepare_run_folder(out: str | Path, resume: str | Path | None = None, resume
             if same_run:
                 raise ConfigError("--overwrite with --resume into the checkpoint's own run folder would delete "
                                   "the checkpoint; resume into a new folder instead")
-            for name in found:
-                target = p / name
-                shutil.rmtree(target) if target.is_dir() else target.unlink()
-            echo(f"--overwrite: removed the previous run's files from {p} ({', '.join(found)})")
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-        with atomic_write(p / ".write_test"):
-            pass
-        (p / ".write_test").unlink()
-    except OSError as exc:
-        raise ConfigError(f"--output {p}: not writable: {exc}") from exc
+            outdir.prepare_output_dir(p, resume=True)  # the lock first: not while another run writes
+            removed = outdir.set_aside_outputs(p, RUN_PATTERNS)
+            echo(f"--overwrite: removed the previous run's files from {p} ({', '.join(removed[:8])}"
+                 f"{', ...' if len(removed) > 8 else ''})")
+    # the shared rule: writable, locked against a second command into the same folder, and a
+    # new run only into an empty folder (or --overwrite, which removes only run files)
+    outdir.prepare_output_dir(p, overwrite=overwrite, outputs=RUN_PATTERNS, resume=same_run)
     if same_run and (p / "progress.csv").exists():
         os.replace(p / "progress.csv", p / f"progress.until_{resume_steps}.csv")
     return p

@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 from stable_baselines3 import PPO, SAC
 
 from agents.history import check_history
@@ -30,20 +29,22 @@ from agents.policy import config_block, make_residual_env
 from pneumatic_env.config import load_config
 from pneumatic_env.env import make_config
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import check_name, check_relative_path
 from pneumatic_env.references import Reference
 from pneumatic_env.resources import config_dir
 from pneumatic_env.seeds import VALIDATION_NOISE_SEED0, VALIDATION_PLANT_SEED
+from pneumatic_env.textfile import BoundedLoader, read_yaml
 
 __all__ = [
     "EnvSection", "NormalizeSection", "RewardSection", "PolicySection", "ValidationSection",
     "CheckpointSection", "LoggingSection", "TrainConfig", "config_from_mapping", "load_train_config",
-    "load_yaml", "env_config", "env_kwargs_of",
+    "load_yaml", "env_config", "env_kwargs_of", "base_gains_of", "base_record",
 ]
 
 
 # ---- YAML with YAML 1.2 floats ("3e-4", "5.0e4" are numbers, not strings) ------------------
-class _Loader(yaml.SafeLoader):
-    pass
+class _Loader(BoundedLoader):
+    """The bounded safe loader (:class:`pneumatic_env.textfile.BoundedLoader`) with YAML 1.2 floats."""
 
 
 _Loader.add_implicit_resolver(
@@ -59,10 +60,7 @@ _Loader.add_implicit_resolver(
 
 def load_yaml(path: Path) -> Any:
     """Read a training or sweep YAML file with YAML 1.2 floats; a ConfigError if it is not YAML."""
-    try:
-        return yaml.load(path.read_text(), Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    return read_yaml(path, "config", _Loader)
 
 
 # ---- the config ---------------------------------------------------------------------------
@@ -72,7 +70,8 @@ class EnvSection:
 
     config: str = "wide"
     base: str = "design1"
-    base_gains: dict[str, Any] = field(default_factory=dict)
+    base_gains: dict[str, Any] | str = field(default_factory=dict)  # or "tuned" / "tuned_adaptive"
+    base_follows_preset: bool = False
     residual_space: str = "spool"
     residual_scale: float = 1.0
     agent_period: float = 1e-3
@@ -92,7 +91,10 @@ class NormalizeSection:
 
 @dataclass(frozen=True)
 class RewardSection:
-    """Training reward: ``env`` (the env's own) or ``abs`` (-|e|/scale - penalty * da^2)."""
+    """Training reward: ``env`` (the env's own), ``abs`` (-|e|/scale - penalty * da^2) or
+    ``vs_base`` ((|e_base| - |e|)/scale - penalty * da^2, e_base the base's own error on the same
+    plant and noise, from a shadow rollout of the base).
+    """
 
     kind: str = "env"
     scale: float = 10.0
@@ -165,6 +167,7 @@ class TrainConfig:
     device: str = "cpu"
     lr_schedule: str = "constant"
     output_dir: str | None = None
+    init_from: str | None = None  # a policy folder or shipped name: PPO starts from it (agents.finetune)
     env: EnvSection = field(default_factory=EnvSection)
     normalize: NormalizeSection = field(default_factory=NormalizeSection)
     reward: RewardSection = field(default_factory=RewardSection)
@@ -183,13 +186,41 @@ _SECTIONS = {"env": EnvSection, "normalize": NormalizeSection, "reward": RewardS
              "validation": ValidationSection, "checkpoint": CheckpointSection, "logging": LoggingSection}
 _CHOICES = {"lr_schedule": ("constant", "linear"), "algo": ("ppo", "sac"), "vec_env": ("dummy", "subproc", "native"), "env.base": ("design1", "design2"),
             "env.residual_space": ("spool", "v", "gain"), "validation.selection": ("mean", "worst_row"),
-            "policy.activation": ("tanh", "relu", "elu"), "reward.kind": ("env", "abs")}
+            "policy.activation": ("tanh", "relu", "elu"), "reward.kind": ("env", "abs", "vs_base")}
 _POSITIVE = {"total_timesteps", "n_envs", "torch_threads", "env.residual_scale", "env.agent_period",
              "env.max_episode_steps", "normalize.clip_obs", "normalize.clip_reward",
              "validation.every_steps", "validation.n_plants", "validation.duration",
              "checkpoint.every_steps", "reward.scale"}
 _RESERVED_ALGO_KWARGS = {"policy", "env", "seed", "policy_kwargs", "tensorboard_log", "verbose", "device",
                          "_init_setup_model"}
+
+
+#: algo_kwargs ranges (lo, hi, lo included, hi included, integer): outside them SB3 trains on NaN
+#: losses or fails deep inside (a discount above 1 makes returns diverge; a zero batch divides by zero)
+_ALGO_RANGES: dict[str, tuple[float, float, bool, bool, bool]] = {
+    "learning_rate": (0.0, 1.0, False, True, False), "gamma": (0.0, 1.0, False, True, False),
+    "gae_lambda": (0.0, 1.0, True, True, False), "clip_range": (0.0, 10.0, False, True, False),
+    "clip_range_vf": (0.0, 1e6, False, True, False), "ent_coef": (0.0, 1e3, True, True, False),
+    "vf_coef": (0.0, 1e3, True, True, False), "max_grad_norm": (0.0, 1e6, False, True, False),
+    "target_kl": (0.0, 1e3, False, True, False), "tau": (0.0, 1.0, False, True, False),
+    "n_steps": (2, 10**7, True, True, True), "batch_size": (2, 10**7, True, True, True),
+    "n_epochs": (1, 10**4, True, True, True), "buffer_size": (1, 10**8, True, True, True),
+    "learning_starts": (0, 10**9, True, True, True), "target_update_interval": (1, 10**9, True, True, True),
+    "sde_sample_freq": (-1, 10**9, True, True, True),
+}
+
+
+def _check_algo_range(key: str, val: Any) -> None:
+    if key not in _ALGO_RANGES or val is None or (key == "ent_coef" and isinstance(val, str)):
+        return  # None: SB3's "off" (target_kl, clip_range_vf); ent_coef "auto" (SAC)
+    lo, hi, lo_in, hi_in, integer = _ALGO_RANGES[key]
+    num = isinstance(val, int | float) and not isinstance(val, bool) and math.isfinite(val)
+    ok = num and (val >= lo if lo_in else val > lo) and (val <= hi if hi_in else val < hi)
+    if integer and not (isinstance(val, int) and not isinstance(val, bool)):
+        ok = False
+    if not ok:
+        raise ConfigError(f"algo_kwargs.{key}={val!r}: must be {'an integer' if integer else 'a number'} in "
+                          f"{'[' if lo_in else '('}{lo:g}, {hi:g}{']' if hi_in else ')'}")
 
 
 def _type_ok(value: Any, typ: Any) -> bool:
@@ -239,6 +270,9 @@ def config_from_mapping(data: Any, name: str = "residual") -> TrainConfig:
     for sec, cls in _SECTIONS.items():
         if sec in top:
             kw[sec] = cls(**_check_fields(cls, top[sec], sec))
+    check_name(kw["name"], "name")  # runs/<name>: a name, never a path out of runs/
+    if kw.get("output_dir") is not None:
+        check_relative_path(kw["output_dir"], "output_dir")
     cfg = TrainConfig(**kw)
     _check_details(cfg)
     return cfg
@@ -267,6 +301,7 @@ def _check_details(cfg: TrainConfig) -> None:
         if isinstance(default, int | float) and not isinstance(default, bool) and not is_num \
                 and not (key == "train_freq" and isinstance(val, list)):
             raise ConfigError(f"algo_kwargs.{key}={val!r}: must be a number")
+        _check_algo_range(key, val)
     if cfg.policy.preview_features not in ("difference", "increments"):
         raise ConfigError(f"policy.preview_features={cfg.policy.preview_features!r}: must be 'difference' "
                           "(preview minus the current reference) or 'increments' (each preview sample minus "
@@ -316,15 +351,50 @@ def env_config(cfg: TrainConfig) -> Any:
     return make_config(load_config(cfg.env.config), **cfg.env.overrides)
 
 
+def base_gains_of(cfg: TrainConfig) -> tuple[dict[str, Any], str | None]:
+    """The base controller's gains of a config and the tuned-gains file they came from.
+
+    ``env.base_gains``: a mapping of Design1/Design2 fields (file None), or ``"tuned"`` /
+    ``"tuned_adaptive"``: the training preset's ``configs/tuned/design1[_adaptive]_<preset>.yaml``
+    (``pneumatic-force tune --preset P [--adaptive]``), ``adaptive: true`` for the second.
+    """
+    g = cfg.env.base_gains
+    if isinstance(g, dict):
+        return dict(g), None
+    if g not in ("tuned", "tuned_adaptive") or cfg.env.base != "design1":
+        raise ConfigError(f"env.base_gains={g!r}: must be a mapping of Design1/Design2 gain fields, or 'tuned' / "
+                          "'tuned_adaptive' (the training preset's tuned Design 1 gains, base design1)")
+    from pneumatic_env.controllers.tuned import load_tuned, tuned_path
+
+    adaptive = g == "tuned_adaptive"
+    data = load_tuned(cfg.env.config, adaptive)
+    out = {k: (list(v) if isinstance(v, tuple) else v) for k, v in data["gains"].items()}
+    if adaptive:
+        out["adaptive"] = True
+    return out, tuned_path(cfg.env.config, adaptive).name
+
+
+def base_record(cfg: TrainConfig) -> dict[str, Any]:
+    """What a policy file records of its base (``meta["base"]``): the controller, its gains, the
+    tuned-gains file and the preset they came from, and whether it follows the preset it runs
+    on (``env.base_follows_preset``: the benchmark then gives it that preset's tuned gains).
+    """
+    gains, file = base_gains_of(cfg)
+    kind = cfg.env.base
+    controller = kind if kind != "design1" or not gains else (
+        "design1_adaptive" if gains.get("adaptive") else "design1_tuned")
+    return {"controller": controller, "gains": gains, "tuned_file": f"configs/tuned/{file}" if file else None,
+            "preset": str(cfg.env.config), "follows_preset": bool(cfg.env.base_follows_preset)}
+
+
 def env_kwargs_of(cfg: TrainConfig) -> dict[str, Any]:
     """Return the :class:`~pneumatic_env.residual.ResidualForceEnv` keyword arguments of a config.
 
     The env config is fully resolved into a block, so the saved policy is self-contained.
     """
     env_cfg = env_config(cfg)
-    if not isinstance(cfg.env.base_gains, dict):
-        raise ConfigError("env.base_gains: must be a mapping of Design1/Design2 gain fields")
-    base: Any = {"kind": cfg.env.base, **cfg.env.base_gains} if cfg.env.base_gains else cfg.env.base
+    gains, _ = base_gains_of(cfg)
+    base: Any = {"kind": cfg.env.base, **gains} if gains else cfg.env.base
     kw = {"config": config_block(env_cfg), "base": base, "residual_scale": cfg.env.residual_scale,
           "agent_period": cfg.env.agent_period, "preview_steps": env_cfg.preview_steps,
           "preview_dt": env_cfg.preview_dt}

@@ -73,6 +73,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
 from . import closed_loop as CL
 from . import kernel as K
@@ -88,6 +89,7 @@ from .constraints import Constraints, make_constraints
 from .exceptions import ActionError, ConfigError, DivergenceError
 from .params import PlantParams
 from .references import Reference, random_reference
+from .rows import noise_rows, refill_noise, reset_arrays
 from .signals import NamedSignals
 
 INFO_KEYS = CL.INFO_KEYS  # re-exported: the info layout is defined with its builder, closed_loop.fill_info
@@ -97,7 +99,6 @@ __all__ = [
     "resolve_reference", "reset_options", "ResetOptions", "INFO_KEYS",
 ]
 
-_NOISE_ROWS = 4096
 _PLANT_NAMES = {f.name for f in dataclasses.fields(PlantParams)}
 _ENV_NAMES = {f.name for f in dataclasses.fields(EnvConfig)} - {"plant", "randomize", "reference"}
 
@@ -166,7 +167,8 @@ def sample_reference(spec: ReferenceSpec, rng: np.random.Generator) -> Reference
     def u(r: tuple[float, float]) -> float:
         return float(rng.uniform(r[0], r[1])) if r[1] > r[0] else r[0]
 
-    amp, freq, off = u(spec.amplitude), u(spec.frequency), u(spec.offset)
+    frange = spec.square_frequency if kind == "square" and spec.square_frequency is not None else spec.frequency
+    amp, freq, off = u(spec.amplitude), u(frange), u(spec.offset)
     phase = float(rng.uniform(-math.pi, math.pi)) if spec.random_phase else 0.0
     if kind == "random":
         return random_reference(rng, amp, spec.random_f_max, spec.random_components, off)
@@ -324,7 +326,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._p = self.plant.to_array()
         self.reference = Reference()
         self._r = self.reference.to_array()
-        self._noise_rows = max(_NOISE_ROWS, 4 * cfg.frame_skip)
+        self._noise_rows = noise_rows(cfg.frame_skip)
         self._noise = np.zeros((self._noise_rows, 3))
         self._cfg = CL.loop_config(cfg, self._base_kind, **self._residual_settings())
         self._pn, self._c = self._controller_arrays()
@@ -339,8 +341,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         self._infobuf = np.empty(CL.N_INFO)
         self._trace: deque[tuple[float, ...]] = deque(maxlen=2000)
         self._noise_rng: np.random.Generator = np.random.default_rng(0)
-        self._has_reset = False
-        self._diverged = False
+        self._diverged = self._has_reset = False  # step() before the first reset() is refused
         self._last_obs = self._obs.copy()  # the last observation returned (what a diverged step returns)
 
     # ------------------------------------------------------------------------------------
@@ -374,19 +375,16 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
                 self._np_random.bit_generator.state = state
             raise
         self.plant, self.reference = new_plant, new_ref
-        self.plant.fill_array(self._p)
-        self._pn[self._follow] = self._p[self._follow]  # env.nominal_follows: the model takes the plant's
-        self._r[:] = self.reference.to_array()
         self._diverged = False
         if noise_seed is not None:
             self._noise_rng = np.random.default_rng(int(noise_seed))
         else:
             self._noise_rng = self.np_random
-        self._noise[:] = self._noise_rng.standard_normal((self._noise_rows, 3))
-        CL.reset_row(self._s, self._p, self._r, self._noise[0], self._cs)
-        self._cfg[CL.G_K0] = 1
+        # the row's arrays, reset as any row is (pneumatic_env.rows; env.nominal_follows: the
+        # model takes those fields from the plant)
+        reset_arrays(self.plant, self.reference, self._noise_rng, self._s, self._p, self._r, self._pn,
+                     self._follow, self._noise, self._cs, self._cfg, self._obs)
         self._prev_action = 0.0
-        CL.fill_obs(self._s, self._p, self._r, self._cfg, 0.0, self._obs)
         self._trace.clear()
         if self._tracelog is not None:
             self._tracelog = []
@@ -407,16 +405,13 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
         return self._p.copy(), np.zeros(CL.N_CTRL)
 
     def _refill_noise(self) -> None:
-        # keep one continuous stream: move the unread rows to the front, draw the rest
-        k0 = int(self._cfg[CL.G_K0])
-        left = self._noise_rows - k0
-        self._noise[:left] = self._noise[k0:]
-        self._noise[left:] = self._noise_rng.standard_normal((self._noise_rows - left, 3))
-        self._cfg[CL.G_K0] = 0
+        refill_noise(self._noise, self._cfg, self._noise_rng)  # one continuous stream
 
     # ------------------------------------------------------------------------------------
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold ``action`` for ``frame_skip`` control periods of 100 us."""
+        if not self._has_reset:
+            raise ResetNeeded(f"{type(self).__name__}: call reset() before step() (no plant or reference drawn yet)")
         a, clipped = check_action(action)
         if self._cfg[CL.G_K0] + self._cfg[CL.G_N] > self._noise_rows:
             self._refill_noise()

@@ -83,15 +83,26 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
 from . import closed_loop as CL
 from . import kernel as K
 from . import position_loop as PL
-from .config import CONFIG_DIR, EnvConfig, config_from_dict, load_config, preset_path, read_block
-from .env import _NOISE_ROWS, _PLANT_NAMES, check_action, reset_options, sample_plant
+from .config import (
+    CONFIG_DIR,
+    EnvConfig,
+    check_agent_period,
+    config_from_dict,
+    load_config,
+    preset_path,
+    read_block,
+)
+from .controllers.nominal import nominal_model
+from .env import _PLANT_NAMES, check_action, reset_options, sample_plant
 from .exceptions import ConfigError, DivergenceError
 from .params import PlantParams
 from .position_refs import PositionReference, PositionTaskSpec, sample_position_reference
+from .rows import noise_rows
 from .stability import row_finite
 
 __all__ = ["PneumaticPositionEnv", "PositionConfig", "load_position_config", "make_position_config",
@@ -145,6 +156,7 @@ class PositionConfig:
         v = self.frame_skip
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise ConfigError(f"env.frame_skip={v!r}: must be an integer >= 1")
+        check_agent_period(v, self.base.plant.control_period)
         for name in ("reward_position_scale", "error_scale", "integral_scale", "velocity_scale",
                      "acceleration_scale", "pressure_scale", "force_scale", "obs_clip"):
             v = getattr(self, name)
@@ -224,7 +236,7 @@ def make_position_config(config: str | PositionConfig | dict | None = None, **ov
     return dataclasses.replace(cfg, base=base, **env_kw)
 
 
-def _make_base(base: Any, nominal: PlantParams) -> Any:
+def _make_base(base: Any, nominal: Any) -> Any:
     if base is None:
         return None
     from pneumatic_env.controllers.cascade import Cascade, PidSpool, make_position_controller
@@ -263,7 +275,7 @@ class PneumaticPositionEnv(gym.Env):
         if residual_spool > 2.0:
             raise ConfigError(f"residual_spool={residual_spool}: must be in [0, 2] (fraction of u_max)")
         self.render_mode = None
-        self.base_controller = _make_base(base, cfg.plant)
+        self.base_controller = _make_base(base, nominal_model(cfg.base))  # the preset's model
         self.residual_force = float(residual_force)
         self.residual_spool = float(residual_spool)
         kind = 0 if self.base_controller is None else int(self.base_controller.kind)
@@ -276,7 +288,7 @@ class PneumaticPositionEnv(gym.Env):
                                            stroke=self.plant.stroke)
         self._r = self.reference.to_array()
         self._s = np.zeros(PL.N_PROW)
-        self._noise_rows = max(_NOISE_ROWS, 4 * cfg.frame_skip)
+        self._noise_rows = noise_rows(cfg.frame_skip)
         self._noise = np.zeros((self._noise_rows, 3))
         self._cfg = PL.loop_config(cfg, kind, self.residual_force, self.residual_spool)
         if self.base_controller is not None:
@@ -377,6 +389,7 @@ class PneumaticPositionEnv(gym.Env):
         if self._tracelog is not None:
             self._tracelog = []
         PL.fill_obs(self._s, self._p, self._cfg, 0.0, self._obs)
+        self._has_reset = True
         self._last_obs = self._obs.copy()
         info = self._info(False)
         info["plant"] = self.plant.to_dict()
@@ -392,6 +405,8 @@ class PneumaticPositionEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold ``action`` for ``frame_skip`` control periods of 100 us."""
+        if not getattr(self, "_has_reset", False):
+            raise ResetNeeded(f"{type(self).__name__}: call reset() before step() (no plant or reference drawn yet)")
         a, clipped = check_action(action)
         if self._diverged:
             raise DivergenceError(f"the simulation diverged at t = {self._s[K.S_T]:.6g} s; call reset()")

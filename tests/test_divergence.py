@@ -1,4 +1,4 @@
-"""Silent divergence (issue 11, item 3): a derived stability limit, and a guard on every path.
+"""Silent divergence (reliability): a derived stability limit, and a guard on every path.
 
 Plants the limit refuses cannot be built; the runtime guard is tested with a plant that
 slipped past validation (built, then changed in place), standing for a nonlinear corner the
@@ -253,8 +253,12 @@ def test_a_refused_position_vector_reset_changes_no_sub_env() -> None:
 
 
 def test_position_simulation_and_benchmark_raise_on_divergence(monkeypatch: pytest.MonkeyPatch) -> None:
-    from pneumatic_env.controllers.cascade import make_position_controller, simulate_position, simulate_position_batch
     from evaluation.position_benchmark import resolve_position_scenarios, run_position
+    from pneumatic_env.controllers.cascade import (
+        make_position_controller,
+        simulate_position,
+        simulate_position_batch,
+    )
     from pneumatic_env.position_refs import PositionReference
 
     bad = _unvalidated(mass=0.005, initial_position=0.25)

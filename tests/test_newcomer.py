@@ -336,3 +336,136 @@ def test_docs_have_no_leftovers() -> None:
         for bad in ("MODEL" + ".md", ".." + "/shared", "/wo" + "rk/", "/ro" + "ot/", "until the lead",
                     "the issue"):
             assert bad not in text, f"{f.name}: {bad!r}"
+
+
+# ---- figures ------------------------------------------------------------------------------
+def test_every_controller_of_a_figure_gets_its_own_colour() -> None:
+    """design1_tuned used to fall on matplotlib's cycle, whose first colour is Design 1's."""
+    from evaluation.benchmark.figures import controller_colors
+
+    ids = ["design1", "design1_tuned", "design1_adaptive", "design1_preview", "design2", "policy", "none"]
+    cols = controller_colors(ids)
+    assert len(set(cols.values())) == len(ids)
+    assert cols["design1"] == "C0" and cols["policy"] == "C2"  # the fixed ones stay where they were
+
+
+def test_the_valve_panel_mean_keeps_the_length_and_the_average() -> None:
+    from evaluation.benchmark.figures import _moving_mean
+
+    t = np.arange(1000) * 1e-4
+    log = np.column_stack([t, np.zeros_like(t)])
+    x = np.sin(2 * np.pi * t) + np.where(np.arange(1000) % 2, 0.5, -0.5)  # a sine under a +-0.5 chatter
+    m = _moving_mean(x, 5e-3, log)
+    assert m.shape == x.shape
+    assert np.max(np.abs(m[50:-50] - np.sin(2 * np.pi * t[50:-50]))) < 0.02  # the chatter averaged out
+
+
+# ---- the command line ---------------------------------------------------------------------
+def test_a_mistyped_option_prints_the_subcommands_usage(capsys: pytest.CaptureFixture[str]) -> None:
+    from pneumatic_env.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["benchmark", "--plantz", "3"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2
+    assert "usage: pneumatic-force benchmark" in err and "unrecognized arguments: --plantz 3" in err
+
+
+def test_the_top_level_help_is_plain_text(capsys: pytest.CaptureFixture[str]) -> None:
+    from pneumatic_env.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = capsys.readouterr().out
+    assert "pneumatic-force COMMAND --help" in out
+    assert not any(m in out for m in ("``", ":mod:", ":func:", ":class:"))
+
+
+def test_suite_table_results_print_as_their_table() -> None:
+    from evaluation.policy_table import SuiteTable, SuiteTableRow
+
+    row = SuiteTableRow(table="3", label="sine 90 N 1 Hz", d1_peak=3.0, d1_rms=1.0, pol_peak=2.5, pol_rms=0.8,
+                        pol_rms_std=0.1, d1_rms_std=0.1)
+    res = SuiteTable((row,), 2, 7, 9, 3.0, 1.0, "wide", {})
+    assert str(res) == res.to_markdown() and "| table | reference |" in str(res)
+
+
+def test_the_paper_bands_are_not_applied_to_another_rig(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from pneumatic_env.cli import main
+
+    assert main(["benchmark", "--preset", "second_rig", "--scenarios", "sine_75N_1Hz", "--duration", "1.2",
+                 "--window-start", "0.5", "--no-figures", "--no-progress", "-o", str(tmp_path / "b")]) == 0
+    out = capsys.readouterr().out
+    assert "not applied (preset 'second_rig' is not the paper's rig" in out and "FAIL" not in out
+    assert "is not the paper's rig" in (tmp_path / "b" / "report.md").read_text()
+
+
+def test_synthesize_prints_the_d_stable_interval_readably() -> None:
+    from baselines.lmi.report import _dstable_text
+
+    assert _dstable_text(None) == "D-stable for no b in the envelope"
+    assert _dstable_text([2125858.8287977567, 38453932.42798527]) == "D-stable for b in [2.126e+06, 3.845e+07] N/(s m)"
+
+
+def test_distill_prints_its_rounds_before_its_summary() -> None:
+    from agents.distill_cli import format_summary
+
+    summary = {"output": "runs/x", "wall_time_s": 12.5, "agent_steps": 480, "agent_steps_per_s": 38.4,
+               "rounds": [{"round": k, "driver": "teacher" if k == 0 else "student", "samples": 100,
+                           "fit_rms_a": 0.1, "behaviour_rms_error_N": 2.0} for k in range(2)]}
+    lines = format_summary(summary).splitlines()
+    assert lines[0].startswith("round 0 (teacher)") and lines[1].startswith("round 1 (student)")
+    assert lines[2].startswith("policy written to runs/x") and json.loads(lines[-1])["agent_steps"] == 480
+
+
+def test_a_local_sweep_or_seed_run_shows_progress(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """Each local training gets its step bar (whatever its config's logging says) under a jobs bar."""
+    import agents.seeds as S
+    import agents.train as T
+    from agents.config import load_train_config
+
+    seen = []
+
+    def fake_train(cfg: object, out: Path, progress_bar: object = None, verbose: int = 1) -> dict:
+        seen.append(progress_bar)
+        Path(out).mkdir(parents=True)
+        return {"timesteps": 1}
+
+    monkeypatch.setattr(T, "train", fake_train)
+    cfg = load_train_config("tiny")
+    S.run_trainings([(k, cfg, tmp_path / f"t{k}") for k in (0, 1)], engine="local", progress=True)
+    assert seen == [True, True]
+    assert "local: 2 trainings" in capsys.readouterr().err
+
+
+def test_wide_tables_are_split_to_100_columns_without_losing_a_cell() -> None:
+    from pneumatic_env.terminal import fit_width
+
+    header = "scenario" + "".join(f"  {'column_' + str(k):>14s}" for k in range(12))
+    rows = [f"{'row' + str(r):>8s}" + "".join(f"  {r * 100 + k:14d}" for k in range(12)) for r in range(3)]
+    text = "Title of the table\n" + "\n".join([header, *rows]) + "\n\n" + "word " * 60
+    out = fit_width(text)
+    assert max(len(ln) for ln in out.splitlines()) <= 100
+    assert out.startswith("Title of the table\n")
+    for r in range(3):  # every cell still there, each group led by the row's name
+        for k in range(12):
+            assert str(r * 100 + k) in out
+        assert out.count(f"row{r}") >= 2
+    assert fit_width("short\n  a  b  c") == "short\n  a  b  c"  # narrow text untouched
+
+
+def test_no_documented_command_writes_into_the_tracked_tree() -> None:
+    """A reader running the docs' commands must not rewrite docs/figures, configs or policies."""
+    sys.path.insert(0, str(ROOT / ".ci"))
+    try:
+        import docs_commands as DC
+    finally:
+        sys.path.pop(0)
+    bad = []
+    for page in DC.pages(ROOT):
+        for line, cmd in DC.extract(page, ROOT):
+            m = re.search(r"(?:--output|--out|-o)[ =](\S+)", cmd)
+            if m and m.group(1).startswith(("docs/", "configs/", "policies/", "pneumatic_env/")):
+                bad.append(f"{page.name}:{line}: {cmd}")
+    assert not bad, bad

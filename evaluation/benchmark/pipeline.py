@@ -23,8 +23,9 @@ from evaluation.benchmark.schema import build_rows, results_dict, write_results
 from evaluation.benchmark.suite import POLICY_ID, noise_seeds
 from evaluation.strongest import BASE_ID, candidate_rows, strongest_row
 from evaluation.verdict import Rules, policy_verdict
-from pneumatic_env.controllers.nominal import base_on_nominal, nominal_model, policy_on_nominal
+from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal, preset_base
 from pneumatic_env.env import draw_plants
+from pneumatic_env.outdir import write_text
 
 __all__ = ["run"]
 
@@ -49,15 +50,16 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
         res = run_classical(ctrls, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
                             traced, plan.progress, cfg.nominal_follows)
     if plan.policy is not None and plan.engine != "ray":
-        # the policy's base controller keeps its gains but runs on the preset's nominal model
-        pres = run_policy(policy_on_nominal(plan.policy, plan.nominal), plan.scenarios, plants, seeds,
+        # the policy's base controller runs on the preset's nominal model, with its own gains or,
+        # when its file says its base follows the preset, the preset's tuned ones
+        pres = run_policy(policy_on_nominal(plan.policy, plan.nominal, plan.preset_path), plan.scenarios, plants, seeds,
                           plan.duration, plan.window_start,
                           traced, plan.progress, follow=cfg.nominal_follows)
         res = pres if res is None else res.merge(pres)
         ctrls[POLICY_ID] = plan.policy
     if plan.policy is not None:
         # the policy's own base controller (residual zero) as a classical row, on the same model
-        base = base_on_nominal(plan.policy.env_kwargs.get("base", "design1"), plan.nominal)
+        base = preset_base(plan.policy, plan.preset_path, plan.nominal)[0]
         bres = run_classical({BASE_ID: base}, plan.scenarios, plants, seeds, plan.duration, plan.window_start,
                              traced, plan.progress, cfg.nominal_follows)
         res = bres if res is None else res.merge(bres)
@@ -80,5 +82,5 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
     figures = write_figures(plan, res, rows) if plan.figures else []
     results = results_dict(plan, plants, seeds, ctrls, rows, checks, figures, verdict, engine)
     write_results(plan.out, results)
-    (plan.out / "report.md").write_text(report_markdown(plan, results, checks, figures))
+    write_text(plan.out / "report.md", report_markdown(plan, results, checks, figures))
     return results

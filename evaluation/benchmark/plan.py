@@ -23,13 +23,17 @@ from evaluation.scenarios import Scenario
 from evaluation.strongest import default_rows, policy_has_preview
 from pneumatic_env.config import EnvConfig, load_config, preset_path
 from pneumatic_env.controllers.factory import TUNED_IDS
-from pneumatic_env.controllers.nominal import nominal_model
+from pneumatic_env.controllers.nominal import (
+    base_controller_id,
+    nominal_model,
+    policy_base_follows_preset,
+)
 from pneumatic_env.controllers.tuned import tuned_design1, tuned_path
 from pneumatic_env.engines import check_engine
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.outdir import prepare_output_dir
 
-__all__ = ["BenchmarkPlan", "DEFAULT_OUT", "BENCHMARK_OUTPUTS", "prepare"]
+__all__ = ["BenchmarkPlan", "DEFAULT_OUT", "BENCHMARK_OUTPUTS", "prepare", "is_paper_rig"]
 
 
 @dataclass
@@ -62,7 +66,8 @@ class BenchmarkPlan:
 #: the default output folder; when it already holds results a fresh ``out/benchmark_N`` is used
 DEFAULT_OUT = "out/benchmark"
 #: what the benchmark writes into its folder (``--overwrite`` replaces these, nothing else)
-BENCHMARK_OUTPUTS = ("results.json", "results.csv", "report.md", "figures")
+#: (glob patterns: a user's own file inside figures/ stays)
+BENCHMARK_OUTPUTS = ("results.json", "results.csv", "report.md", "figures/fig*_*.png", "figures/tables_3_4.png")
 
 
 def _positive_int(name: str, v: Any, lo: int = 1) -> int:
@@ -89,6 +94,11 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
     path = preset_path(args.preset)
     cfg = load_config(path)
     window_steps(duration, t_start, cfg.plant.control_period)
+    choice = getattr(args, "policy_base", "file")
+    if policy is not None and choice != "file":  # --policy-base preset | trained: overrides the file's choice
+        base = policy.env_kwargs.get("base", "design1")
+        rec = dict(policy.meta.get("base") or {"controller": base_controller_id(base), "gains": base})
+        policy.meta["base"] = {**rec, "follows_preset": choice == "preset"}
     nominal = nominal_model(path)
     for cid, adaptive in TUNED_IDS.items():
         if cid in ids:  # a missing or broken gains file fails here, before any work
@@ -99,6 +109,9 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
         raise ConfigError(f"--engine ray: preset {args.preset!r} has env.nominal_follows "
                           f"{list(cfg.nominal_follows)} (the controllers' model follows each plant); "
                           "run it with the local engine")
+    if getattr(args, "engine", "local") == "ray" and policy is not None and policy_base_follows_preset(policy):
+        raise ConfigError("--engine ray: the policy's base follows the preset (its file's base.follows_preset), "
+                          "which the Ray tasks do not apply yet; run it with the local engine")
     engine, address, cpus, chunk = _engine_args(args)
     # checked (writable, not holding another run's files) before any compute
     out = prepare_output_dir(args.out, getattr(args, "overwrite", False), BENCHMARK_OUTPUTS,
@@ -111,6 +124,16 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
         progress=not args.no_progress, command=_command(args), nominal=nominal, engine=engine,
         address=address, cpus_per_task=cpus, chunk_plants=chunk, policy_preview=preview,
     )
+
+
+def is_paper_rig(path: Any) -> bool:
+    """Whether ``path`` is the shipped paper-rig preset (the one the calibration bands are for)."""
+    from pneumatic_env.config import CONFIG_DIR
+
+    try:
+        return Path(path).resolve() == (CONFIG_DIR / "paper_rig.yaml").resolve()
+    except (OSError, TypeError):
+        return False
 
 
 def _default_controllers(args: argparse.Namespace, preview: bool | None = None) -> str:

@@ -10,7 +10,6 @@ a results.json and checks it against the layout (:func:`check_results_schema`).
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import importlib.metadata
 import json
@@ -30,9 +29,10 @@ from evaluation.benchmark.suite import POLICY_ID
 from evaluation.strongest import BASE_ID
 from pneumatic_env.config import EnvConfig, config_from_dict
 from pneumatic_env.controllers.factory import TUNED_IDS
-from pneumatic_env.controllers.nominal import base_on_nominal, nominal_from_config
+from pneumatic_env.controllers.nominal import nominal_from_config, preset_base
 from pneumatic_env.controllers.tuned import load_tuned, tuned_path
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import write_csv, write_text
 from pneumatic_env.params import PlantParams
 from pneumatic_env.seeds import seed_role
 
@@ -189,11 +189,17 @@ def _policy_base_info(policy: Any, plan: BenchmarkPlan) -> dict[str, Any]:
     """What the policy's base controller ran on: the preset's nominal model, and how the policy's
     training rig's nominal model differs from it (never used here).
     """
-    base = base_on_nominal(policy.env_kwargs.get("base", "design1"), plan.nominal)
+    base, tuned_file = preset_base(policy, plan.preset_path, plan.nominal)
     info: dict[str, Any] = {
         "class": type(base).__name__,
         "params": {f.name: _jsonable(getattr(base, f.name)) for f in dataclasses.fields(base) if f.name != "nominal"},
         "nominal": plan.nominal.to_json(),
+        # what it runs on here: the preset's tuned gains (file named) or the policy's own
+        "gains_from": f"configs/tuned/{tuned_file}" if tuned_file else "the policy file (its training base's gains)",
+        # what the policy file says it was trained on (controller, gains, tuned file, preset)
+        "trained_on": _jsonable((getattr(policy, "meta", None) or {}).get("base")
+                                or {"gains": _jsonable(policy.env_kwargs.get("base", "design1")),
+                                    "note": "not recorded by this policy file"}),
     }
     try:
         block = policy.env_kwargs.get("config")
@@ -262,7 +268,7 @@ def results_dict(plan: BenchmarkPlan, plants: Sequence[PlantParams], seeds: Sequ
 
 def write_results(out: Path, results: dict[str, Any]) -> None:
     """Write ``out/results.json`` and ``out/results.csv`` (the rows without the per-plant lists)."""
-    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    write_text(out / "results.json", json.dumps(results, indent=1) + "\n")
     _write_csv(out / "results.csv", results["rows"])
 
 
@@ -290,9 +296,6 @@ def read_results(path: str | Path) -> dict[str, Any]:
 
 def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
     cols = [k for k in rows[0] if k != "per_plant"]
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(cols)
-        for r in rows:
-            w.writerow([" ".join(r[c]) if c == "tables" else ("" if r[c] is None else r[c]) for c in cols])
+    write_csv(path, ([" ".join(r[c]) if c == "tables" else ("" if r[c] is None else r[c]) for c in cols]
+                     for r in rows), cols)
 

@@ -3,6 +3,7 @@
 * ``read``: valve at neutral, sample the three inputs for ``--seconds`` and print mean and
   standard deviation in volts and in SI units (the calibration procedure of
   ``docs/hardware.md`` uses it);
+* ``excite``: the identification recipe of :mod:`.excite` (segment logs + manifest in ``--output``);
 * ``run``: a short force-tracking run with Design 1 (or Design 2) through
   ``PneumaticForceHardware-v0``; prints the tracking error and the loop's timing; the valve
   is at neutral when it returns, whatever happened.
@@ -27,7 +28,7 @@ import sys
 
 import numpy as np
 
-from pneumatic_env.controllers.factory import make_controller
+from pneumatic_env.controllers.factory import controller_state, make_controller
 from pneumatic_env.references import Reference
 
 from ..exceptions import ConfigError
@@ -38,7 +39,9 @@ __all__ = ["add_arguments", "main"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``read`` and ``run`` actions and their options."""
-    parser.add_argument("action", choices=["read", "run"], help="read: sensor read-out; run: first safe run")
+    parser.add_argument("action", choices=["read", "run", "excite"],
+                        help="read: sensor read-out; run: first safe run; excite: the identification "
+                             "recipe (pneumatic_env.hardware.excite), logs into --output DIR")
     parser.add_argument("--preset", "--config", dest="config", default="emulated", metavar="PRESET",
                         help="hardware preset in configs/hardware/ or a YAML path (default: emulated; "
                              "--config is the old spelling)")
@@ -46,6 +49,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="duration [s] (default: read 2, run 5)")
     parser.add_argument("--controller", choices=["design1", "design2"], default="design1",
                         help="run: the classical controller (default: design1)")
+    parser.add_argument("--model", default=None, metavar="PRESET",
+                        help="run: the controller's nominal model from this simulation preset (its nominal: block, "
+                             "e.g. OUT/identified.yaml of `identify`); default: the hardware preset's plant with "
+                             "Table 2's alpha_n, beta_n")
     parser.add_argument("--amplitude", type=float, default=None,
                         help="run: sine amplitude [N] (default: the config's reference)")
     parser.add_argument("--frequency", type=float, default=None, help="run: sine frequency [Hz]")
@@ -57,7 +64,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "max_overruns, watchdog) as on a real rig; default: a lock-step dry run that "
                              "reports the timing without ending the run")
     parser.add_argument("-o", "--output", "--csv", dest="csv", default=None,
-                        help="run: write the trace (SI units) to this CSV file (--csv is the old spelling)")
+                        help="run: write the trace (SI units) to this CSV file (--csv is the old spelling); "
+                             "excite: the folder of the segment logs and their manifest")
+    parser.add_argument("--unpaced", action="store_true",
+                        help="excite, emulated rig only: no wall-clock pacing (the lock-step plant gives the "
+                             "same logs, faster)")
+    parser.add_argument("--in-process", action="store_true",
+                        help="excite, emulated rig only: run the emulated plant in this process (same protocol, no "
+                             "child process; implies --unpaced)")
+    parser.add_argument("--seed", type=int, default=None, help="excite, emulated rig: sensor-noise seed")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="excite: replace the logs of an earlier run in --output")
 
 
 def _read(env: object, seconds: float) -> int:
@@ -89,7 +106,20 @@ def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
     freq = args.frequency if args.frequency is not None else spec.frequency[0]
     ref = Reference(kind="sine", amplitude=amp, frequency=freq, offset=args.offset)
     plant = env.plant  # type: ignore[attr-defined]
-    ctrl = make_controller(args.controller, plant).controller()
+    if getattr(args, "model", None):
+        import dataclasses
+
+        from ..controllers.nominal import nominal_model
+
+        model = nominal_model(args.model)
+        # the hardware loop's period and grid (the control law integrates its error on it)
+        model = dataclasses.replace(model, plant=model.plant.replace(control_period=plant.control_period,
+                                                                     substeps=plant.substeps))
+        print(f"{args.controller}: nominal model {model.source} (alpha_n {model.alpha_n:.4g}, beta_n "
+              f"{model.beta_n:.4g})")
+        ctrl = make_controller(args.controller, model).controller()
+    else:
+        ctrl = controller_state(args.controller, plant, nominal=cfg.nominal)  # the config's model
     _, info = env.reset(seed=0, options={"reference": ref})  # type: ignore[attr-defined]
     ctrl.reset()
     n = int(round(seconds / (env.hw.control_period * cfg.frame_skip)))  # type: ignore[attr-defined]
@@ -162,6 +192,14 @@ def _dry_run_overrides(config: str, seconds: float) -> tuple[dict, object | None
 
 def main(args: argparse.Namespace) -> int:
     """Run the chosen action; the environment (and the valve) is closed on every path."""
+    if args.action == "excite":
+        from .excite import excite
+
+        if not args.csv:
+            raise ConfigError("hardware excite: --output DIR is required (the folder of the logs)")
+        man = excite(args.config, args.csv, seconds=args.seconds, unpaced=args.unpaced, seed=args.seed,
+                     overwrite=args.overwrite, in_process=args.in_process)
+        return 0 if man["complete"] else 1
     seconds = args.seconds if args.seconds is not None else (2.0 if args.action == "read" else 5.0)
     if not (seconds > 0 and seconds <= 3600):
         raise ConfigError(f"--seconds={seconds}: must be in (0, 3600]")
