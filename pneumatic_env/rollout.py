@@ -13,12 +13,11 @@ import numpy as np
 
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.config import EnvConfig
-from pneumatic_env.controllers.factory import ZeroController  # noqa: F401  (re-exported: its home is the factory)
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 from pneumatic_env.stability import check_log
 
-__all__ = ["ClosedLoopRun", "simulate", "simulate_batch", "force_metrics", "ZeroController"]
+__all__ = ["ClosedLoopRun", "simulate", "simulate_batch", "force_metrics"]
 #: The observation settings of a rollout's loop configuration (the observation is unused).
 _OBS_CONFIG = EnvConfig()
 

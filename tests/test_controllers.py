@@ -19,11 +19,12 @@ from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as KN
 from pneumatic_env.controllers.design1 import PAPER_K, ControllerState, Design1, lyapunov_p
 from pneumatic_env.controllers.design2 import PAPER_KI, PAPER_KP, Design2
+from pneumatic_env.controllers.factory import ZeroController
 from pneumatic_env.env import PneumaticForceEnv
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
-from pneumatic_env.rollout import ZeroController, force_metrics, simulate, simulate_batch
+from pneumatic_env.rollout import force_metrics, simulate, simulate_batch
 
 NOMINAL = PlantParams()
 #: No valve lag, no sensor noise, no quantization (the "nominal plant" of the controller tests).

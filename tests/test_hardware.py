@@ -26,7 +26,7 @@ import pneumatic_env  # noqa: F401 - registers the ids
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
 from pneumatic_env.controllers.design1 import Design1
-from pneumatic_env.env import INFO_KEYS, PneumaticForceEnv
+from pneumatic_env.env import INFO_KEYS, PneumaticForceEnv, check_action
 from pneumatic_env.exceptions import ActionError, ConfigError, HardwareError, SafetyFault
 from pneumatic_env.hardware import make_driver
 from pneumatic_env.hardware.config import load_hardware_config, make_hardware_config
@@ -40,7 +40,7 @@ from pneumatic_env.hardware.driver import (
 )
 from pneumatic_env.hardware.emulator import EmulatedRig, advance_plant
 from pneumatic_env.hardware.env import HARDWARE_INFO_KEYS, PneumaticForceHardwareEnv
-from pneumatic_env.hardware.loop import HARDWARE_INFO_EXTRAS, check_action, ingest_sample
+from pneumatic_env.hardware.loop import HARDWARE_INFO_EXTRAS, ingest_sample
 from pneumatic_env.hardware.nidaq import DAQMX_READ_TIMEOUT, NiDaqDriver
 from pneumatic_env.references import Reference
 from pneumatic_env.residual import ResidualForceEnv

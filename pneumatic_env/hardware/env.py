@@ -72,7 +72,7 @@ from gymnasium import spaces
 
 from .. import closed_loop as CL
 from .. import kernel as K
-from ..env import INFO_KEYS, reset_options, resolve_reference, sample_reference
+from ..env import INFO_KEYS, check_action, reset_options, resolve_reference, sample_reference
 from ..exceptions import ActionError, ConfigError
 from ..references import Reference
 from ..signals import NamedSignals
@@ -80,7 +80,7 @@ from . import make_driver
 from .config import HardwareConfig, make_hardware_config
 from .driver import RigDriver
 from .fallback import Fallback
-from .loop import HARDWARE_INFO_EXTRAS, HardwareLoop, check_action
+from .loop import HARDWARE_INFO_EXTRAS, HardwareLoop
 
 __all__ = ["PneumaticForceHardwareEnv", "HARDWARE_INFO_KEYS"]
 

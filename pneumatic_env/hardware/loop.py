@@ -37,7 +37,6 @@ from pneumatic_env.controllers.factory import controller_state
 
 from .. import closed_loop as CL
 from .. import kernel as K
-from ..env import check_action  # noqa: F401  (re-exported: the one action rule)
 from ..exceptions import ActionError, ConfigError, HardwareError, SafetyFault
 from ..references import Reference, ref_eval
 from .config import HardwareConfig
@@ -50,7 +49,7 @@ from .safety import (
     unregister_for_shutdown,
 )
 
-__all__ = ["HardwareLoop", "check_action", "ingest_sample", "HARDWARE_INFO_EXTRAS", "make_base_controller"]
+__all__ = ["HardwareLoop", "ingest_sample", "HARDWARE_INFO_EXTRAS", "make_base_controller"]
 
 #: ``info`` keys the hardware env adds to :data:`pneumatic_env.env.INFO_KEYS`.
 HARDWARE_INFO_EXTRAS: tuple[str, ...] = (
