@@ -61,7 +61,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
                  "pneumatic_env.shutdown", "pneumatic_env.textfile", "pneumatic_env.jsonable",
                  "pneumatic_env.terminal")),
     ("plant", ("pneumatic_env.params", "pneumatic_env.stability", "pneumatic_env.kernel",
-               "pneumatic_env.laws", "pneumatic_env.references", "pneumatic_env.position_refs",
+               "pneumatic_env.laws", "pneumatic_env.preview", "pneumatic_env.references", "pneumatic_env.position_refs",
                "pneumatic_env.linearization")),
     ("loop", ("pneumatic_env.config", "pneumatic_env.closed_loop", "pneumatic_env.constraints", "pneumatic_env.rows",
               "pneumatic_env.vector_kernels", "pneumatic_env.position_loop")),
