@@ -73,7 +73,8 @@ def export_sb3(model: Any, vecnormalize: Any, env_kwargs: Mapping[str, Any],
         var = np.asarray(vecnormalize.obs_rms.var, dtype=np.float64)
         clip_obs, eps = float(vecnormalize.clip_obs), float(vecnormalize.epsilon)
     else:
-        mean, var, clip_obs, eps = np.zeros(n_in), np.ones(n_in), math.inf, 0.0
+        # no normalisation: the identity up to 5e-9 (a policy file needs epsilon > 0)
+        mean, var, clip_obs, eps = np.zeros(n_in), np.ones(n_in), math.inf, 1e-8
     log_std = head = None
     if isinstance(model, PPO):
         pol = model.policy

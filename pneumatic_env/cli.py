@@ -58,6 +58,8 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pneumatic-force", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"pneumatic-force {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
+    subparsers: dict[str, argparse.ArgumentParser] = {}
+    parser.subcommand_parsers = subparsers  # type: ignore[attr-defined]  (main: a subcommand's own usage)
     for name, (modname, help_) in SUBCOMMANDS.items():
         if only is not None and name != only:
             sub.add_parser(name, help=help_, description=help_)  # listed; arguments loaded when chosen
@@ -71,7 +73,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         sp = sub.add_parser(name, help=help_, description=help_)
         mod.add_arguments(sp)
         sp.set_defaults(_main=mod.main)
-        parser.set_defaults(**{f"_parser_{name}": sp})
+        subparsers[name] = sp
     return parser
 
 
@@ -91,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser(_chosen(argv))
     args, extra = parser.parse_known_args(argv)
     if extra:  # a mistyped option: the chosen subcommand's usage, not the top-level one
-        sp = getattr(args, f"_parser_{args.command}", parser)
+        sp = getattr(parser, "subcommand_parsers", {}).get(args.command, parser)
         sp.error(f"unrecognized arguments: {' '.join(extra)}")
     try:
         rc = int(args._main(args) or 0)
