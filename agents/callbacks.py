@@ -99,7 +99,14 @@ class ValidationCallback(BaseCallback):
             self.best_score = float(val.get("worst_row", np.inf))
 
     def evaluate(self) -> dict[str, float]:
-        """Run the validation now; return and log the metrics."""
+        """Run the validation now; return and log the metrics.
+
+        At a step already validated (the last periodic validation falls on the run's last
+        step, which the final validation then asks for again) the row of that validation is
+        returned: computed, printed and stored once.
+        """
+        if self.history and self.history[-1]["timesteps"] == float(self.num_timesteps):
+            return self.history[-1]
         pol = self.export(self.model)
         m = metrics_from_logs(policy_logs(pol, self.plants, self.references, self.seeds, self.duration),
                               self.t_start)

@@ -469,3 +469,18 @@ def test_no_documented_command_writes_into_the_tracked_tree() -> None:
             if m and m.group(1).startswith(("docs/", "configs/", "policies/", "pneumatic_env/")):
                 bad.append(f"{page.name}:{line}: {cmd}")
     assert not bad, bad
+
+
+def test_the_last_validation_is_computed_printed_and_stored_once() -> None:
+    from agents.callbacks import ValidationCallback
+
+    cb = ValidationCallback.__new__(ValidationCallback)
+    row = {"timesteps": 4096.0, "rms": 1.0}
+    cb.history = [row]
+    cb.num_timesteps = 4096
+
+    def no_export(model: object) -> None:
+        raise AssertionError("validated again")
+
+    cb.export = no_export
+    assert cb.evaluate() is row
