@@ -331,11 +331,14 @@ def _cli_run(*extra: str) -> int:
     return cli.main(p.parse_args(["run", "--seconds", "0.4", "--t-start", "0.1", *extra]))
 
 
-def test_the_emulated_dry_run_succeeds_and_reports_overruns(monkeypatch: pytest.MonkeyPatch,
+def test_the_emulated_dry_run_succeeds_and_reports_overruns(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
                                                             capsys: pytest.CaptureFixture[str]) -> None:
     _overrunning(monkeypatch)
-    assert _cli_run() == 0
+    assert _cli_run("-o", str(tmp_path / "first.csv")) == 0
     out = capsys.readouterr().out
+    rows = (tmp_path / "first.csv").read_text().splitlines()
+    assert rows[0].startswith("t,force_measured") and len(rows) > 300
+    assert all(len(v.lstrip("-").split("e")[0].replace(".", "").lstrip("0")) <= 9 for v in rows[5].split(","))  # %.9g
     assert re.search(r"timing \(lock-step dry run.*\): 39\d of 400 periods overran", out), out
     assert "timing NOT OK for a real rig" in out and "What to do" in out
 

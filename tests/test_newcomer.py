@@ -484,3 +484,10 @@ def test_the_last_validation_is_computed_printed_and_stored_once() -> None:
 
     cb.export = no_export
     assert cb.evaluate() is row
+
+
+def test_a_progress_bar_label_stays_short_for_many_controllers() -> None:
+    from evaluation.benchmark.run import bar_label
+
+    assert bar_label(["design1", "design2"]) == "design1+design2"
+    assert bar_label([f"candidate_{k}" for k in range(20)]) == "20 controllers"
