@@ -54,7 +54,8 @@ import torch
 from numba import njit
 from tqdm.auto import tqdm
 
-from agents.config import env_kwargs_of, load_train_config
+from agents.config import base_record, env_kwargs_of, load_train_config
+from agents.gate import DEFAULT_QUANTILE, gate_from_samples
 from agents.history import History
 from agents.policy import OBS_PREVIEW0, OBS_REF, LoadedPolicy, feature_map, save_policy
 from pneumatic_env import closed_loop as CL
@@ -62,6 +63,7 @@ from pneumatic_env import kernel as K
 from pneumatic_env import laws as L
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.outdir import prepare_output_dir, write_json
+from pneumatic_env.preview import push_toward_jump, valve_lag  # noqa: F401  (the rule's home; re-exported)
 from pneumatic_env.references import next_jump
 from pneumatic_env.residual import ResidualForceVectorEnv
 from pneumatic_env.seeds import TRAINING_SEED_LIMIT
@@ -84,6 +86,7 @@ class DistillSettings:
     seed: int = 0
     steps: int | None = None  # agent steps per episode; None: the config's env.max_episode_steps
     teacher: str = "beta"  # gain space: "beta" (a* from beta(t)), "exact" (beta h); v space: "anticipate"
+    gate_quantile: float | None = DEFAULT_QUANTILE  # the gate's dead zone (agents.gate); None: no gate
 
     def __post_init__(self) -> None:
         for name in ("rounds", "episodes", "n_envs", "epochs", "batch_size", "keep_every"):
@@ -96,6 +99,9 @@ class DistillSettings:
             raise ConfigError(f"distill noise={self.noise!r}: must be in [0, 1] (std of a)")
         if not (math.isfinite(self.learning_rate) and self.learning_rate > 0):
             raise ConfigError(f"distill learning_rate={self.learning_rate!r}: must be > 0")
+        if self.gate_quantile is not None and not (isinstance(self.gate_quantile, int | float)
+                                                   and 0.0 < self.gate_quantile <= 1.0):
+            raise ConfigError(f"distill gate_quantile={self.gate_quantile!r}: must be in (0, 1] or None")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"distill --seed={self.seed!r}: must be an integer >= 0 (plants seed + i are drawn "
                               "from numpy's SeedSequence, which takes no negative seed)")
@@ -141,31 +147,6 @@ def _anticipate(S: np.ndarray, P: np.ndarray, R: np.ndarray, horizon: float, per
         g = K.force_g(S[i, K.S_PL], S[i, K.S_PR], S[i, K.S_X], S[i, K.S_V], p)
         out[i] = push_toward_jump(jump, tj, dfd, S[i, K.S_BETA_T] * h * p[K.P_UMAX] - d * S[i, K.S_ALPHA_T] * g,
                                   valve_lag(p), S[i, L.X_ERR], period)
-
-
-@njit(cache=True)
-def valve_lag(p: np.ndarray) -> float:
-    """The valve's lag [s] of plant array ``p``: 2 zeta / omega (second order), 1 / omega (first)."""
-    wn = 2.0 * math.pi * p[K.P_VF]
-    return 2.0 * p[K.P_VZ] / wn if int(p[K.P_VORD]) == 2 else 1.0 / wn
-
-
-@njit(cache=True)
-def push_toward_jump(jump: float, tj: float, dfd: float, full_rate: float, lag: float, err: float,
-                     period: float) -> float:
-    """The anticipation rule of :func:`_anticipate` for one row, from its inputs.
-
-    ``jump`` [N] at time to go ``tj`` [s], the reference's rate ``dfd`` [N/s], the force rate
-    at full stroke toward the jump ``full_rate`` [N/s] (> 0), the valve's ``lag`` [s], the
-    measured force error F - F_d ``err`` [N], the agent ``period`` [s]; returns a in [-1, 1].
-    """
-    d = 1.0 if jump > 0.0 else -1.0
-    rate = full_rate - d * dfd
-    # already half-way (the force moved early, e.g. a student's push): hold, do not overshoot
-    if rate <= 0.0 or d * err >= 0.5 * abs(jump):
-        return 0.0
-    frac = (lag + abs(jump) / (2.0 * rate) - tj + period) / period
-    return d * min(1.0, max(0.0, frac))
 
 
 @njit(cache=True)
@@ -404,8 +385,13 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     name = Path(str(config))
     meta = {"algo": "distill", "trained_by": "agents.distill (DAgger from the beta teacher)",
             "train_config": name.name if name.is_absolute() else str(config),  # no machine path in the file
-            "distill": s.__dict__, "rounds": rounds}
+            "distill": s.__dict__, "rounds": rounds, "base": base_record(cfg)}
     pol = _export(student, fmap, kw, frames, stride, cfg.policy.activation, meta)
+    if s.gate_quantile is not None:  # the gate from the aggregate data (agents.gate)
+        X, Y = np.concatenate(xs), np.concatenate(ys)
+        z = (X.astype(np.float64) - student.mean) / np.sqrt(student.var + student.eps)
+        pol.gate = gate_from_samples(z, student.predict(X), Y, s.gate_quantile,
+                                     info={"source": "the distillation's aggregate data", "teacher": s.teacher})
     save_policy(pol, out)
     summary = {"output": str(out), "wall_time_s": wall, "agent_steps": total,
                "agent_steps_per_s": total / wall, "rounds": rounds, "settings": s.__dict__}

@@ -38,6 +38,9 @@ MLP fitted to a privileged teacher's gain-space action (DAgger).
 
 :func:`agents.export.export_sb3` writes this format from a stable-baselines3 PPO or SAC model (and its
 ``VecNormalize``); :func:`load_policy` reads it back and checks it.
+
+size: about 510 lines, not split: the file format, the loader's checks of a file that may come
+from someone else (one trust boundary, read in one place) and the numpy forward pass they guard.
 """
 
 from __future__ import annotations
@@ -54,13 +57,14 @@ import gymnasium as gym
 import numpy as np
 
 from agents.checkpoints import atomic_write
+from agents.gate import Gate
 from agents.history import History, check_history
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.outdir import check_name
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv
-from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv
+from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv, agent_period_of
 
 __all__ = [
     "FORMAT",
@@ -134,14 +138,17 @@ def config_block(cfg: Any) -> dict[str, Any]:
     :func:`pneumatic_env.config.config_from_dict` reads back to an equal config.
     """
     env = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)
-           if f.name not in ("plant", "randomize", "reference")}
+           if f.name not in ("plant", "randomize", "reference", "nominal")}
     ref = dataclasses.asdict(cfg.reference)
-    return {
+    out = {
         "plant": cfg.plant.to_dict(),
         "randomize": {k: list(v) for k, v in cfg.randomize.items()},
         "reference": {k: list(v) if isinstance(v, tuple) else v for k, v in ref.items()},
         "env": env,
     }
+    if cfg.nominal:  # the controllers' model (a preset's nominal block), only when there is one
+        out["nominal"] = dict(cfg.nominal)
+    return out
 
 
 class FeatureObservation(gym.ObservationWrapper):
@@ -208,6 +215,7 @@ class LoadedPolicy:
     meta: dict[str, Any] = field(default_factory=dict)
     history_frames: int = 1
     history_stride: int = 1
+    gate: Gate | None = None
 
     def __post_init__(self) -> None:
         if self.activation not in _ACTIVATIONS:
@@ -239,13 +247,14 @@ class LoadedPolicy:
         for arr in (self.feature_matrix, self.obs_mean, self.obs_var, *(a for lb in self.layers for a in lb), *extra):
             if np.iscomplexobj(arr) or not np.all(np.isfinite(arr)):
                 raise PolicyLoadError("the policy holds non-finite or complex numbers (weights, statistics or log_std)")
-        for name in ("clip_obs", "epsilon"):  # the normalisation divides by sqrt(var + epsilon), then clips
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise PolicyLoadError(f"{name}={v!r}: must be a finite number > 0 (else the policy returns NaN or 0)")
-        if np.any(self.obs_var < 0):
-            raise PolicyLoadError("a negative observation variance (the policy would return NaN)")
+        c, e = self.clip_obs, self.epsilon  # the normalisation divides by sqrt(var + epsilon), then clips
+        if not (math.isfinite(c) and c > 0 and math.isfinite(e) and e >= 0 and np.all(self.obs_var + e > 0)):
+            raise PolicyLoadError(f"clip_obs={c!r} (> 0), epsilon={e!r} (>= 0, obs_var + epsilon > 0): the policy "
+                                  "would return NaN or a constant")
+        if self.gate is not None:
+            self.gate.check_width(self.obs_mean.shape[0])
         self.n_obs = n
+        self.last_info: dict[str, np.ndarray] = {}
         self._scale = 1.0 / np.sqrt(self.obs_var + self.epsilon)
         self._act = _ACTIVATIONS[self.activation]
         self._history: Any = None
@@ -253,7 +262,7 @@ class LoadedPolicy:
     @property
     def agent_period(self) -> float:
         """Agent period [s] the policy was trained at."""
-        return float(self.env_kwargs.get("agent_period", 1e-3))
+        return agent_period_of(self.env_kwargs)
 
     @property
     def stateful(self) -> bool:
@@ -277,10 +286,20 @@ class LoadedPolicy:
                 out = h.reset(x, m)
         return out
 
-    def _mean_and_latent(self, obs: np.ndarray, episode_start: np.ndarray | None = None
-                         ) -> tuple[np.ndarray, np.ndarray]:
-        x = self._stack(obs @ self.feature_matrix.T, episode_start)
-        x = np.clip((x - self.obs_mean) * self._scale, -self.clip_obs, self.clip_obs)
+    def normalised(self, obs: np.ndarray, episode_start: np.ndarray | None = None) -> np.ndarray:
+        """The network's input before the clip, (B, width): stacked features, normalised.
+
+        One agent step of a stateful policy (it pushes the history), like :meth:`predict`;
+        pass the result to ``predict(obs, z=...)`` to act on the same step.
+        """
+        x = self._stack(np.asarray(obs, dtype=np.float64) @ self.feature_matrix.T, episode_start)
+        return (x - self.obs_mean) * self._scale
+
+    def _mean_and_latent(self, obs: np.ndarray, episode_start: np.ndarray | None = None,
+                         z: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        if z is None:
+            z = self.normalised(obs, episode_start)
+        x = np.clip(z, -self.clip_obs, self.clip_obs)
         for w, b in self.layers[:-1]:
             x = self._act(x @ w.T + b)
         w, b = self.layers[-1]
@@ -288,13 +307,20 @@ class LoadedPolicy:
 
     def predict(self, obs: np.ndarray, deterministic: bool = True,
                 rng: np.random.Generator | None = None,
-                episode_start: np.ndarray | None = None) -> np.ndarray:
+                episode_start: np.ndarray | None = None, z: np.ndarray | None = None,
+                return_info: bool = False) -> Any:
         """Residual actions in [-1, 1], shape (B, 1), for raw observations (B, n_obs) or (n_obs,).
 
         ``deterministic=False`` samples the Gaussian exploration noise from ``rng``
         (default: a fresh ``numpy.random.default_rng()``).  With a history (:attr:`stateful`)
         every call is one agent step; ``episode_start`` (B,) bools restart the history of
-        the rows whose episode begins with this observation.
+        the rows whose episode begins with this observation.  ``z``: the step's
+        :meth:`normalised` input, when already computed (the history is then not pushed again).
+
+        With a :attr:`gate` (:mod:`agents.gate`) the action is exactly 0 out of distribution
+        and in the dead zone.  The flags of the call, ``{"ood": (B,), "gated": (B,)}`` bools
+        (all False without a gate), are in :attr:`last_info`; ``return_info=True`` returns
+        ``(action, flags)``.
         """
         arr = np.asarray(obs, dtype=np.float64)
         single = arr.ndim == 1
@@ -302,7 +328,9 @@ class LoadedPolicy:
             arr = arr[None, :]
         if arr.ndim != 2 or arr.shape[1] != self.n_obs:
             raise PolicyLoadError(f"observation shape {np.shape(obs)}: the policy expects (B, {self.n_obs})")
-        mu, latent = self._mean_and_latent(arr, episode_start)
+        if z is None:
+            z = self.normalised(arr, episode_start)
+        mu, latent = self._mean_and_latent(arr, z=z)
         if not deterministic:
             rng = rng or np.random.default_rng()
             if self.squash == "tanh" and self.log_std_head is not None:
@@ -314,7 +342,14 @@ class LoadedPolicy:
                 log_std = np.full(mu.shape, -np.inf)
             mu = mu + np.exp(log_std) * rng.standard_normal(mu.shape)
         out = np.tanh(mu) if self.squash == "tanh" else np.clip(mu, -1.0, 1.0)
-        return out[0] if single else out
+        if self.gate is not None:
+            out, info = self.gate.apply(out, z)
+        else:
+            info = {"ood": np.zeros(out.shape[0], dtype=bool), "gated": np.zeros(out.shape[0], dtype=bool)}
+        self.last_info = info
+        if single:
+            out, info = out[0], {k: v[0] for k, v in info.items()}
+        return (out, info) if return_info else out
 
     def make_env(self, max_episode_steps: int | None = None, nominal: Any = None) -> gym.Env:
         """Build a residual env matching the training one (raw observations).
@@ -375,6 +410,21 @@ class LoadedPolicy:
         """Forget the observation history: the next :meth:`predict` starts a new episode."""
         self._history = None
 
+    def zeroed(self) -> LoadedPolicy:
+        """The zero residual of this policy: its output layer zeroed, everything else kept.
+
+        Its action is exactly 0 for every observation, so its env is the base controller bit
+        for bit: the candidate every training validates first (agents.callbacks).
+        """
+        w, b = self.layers[-1]
+        layers = [*self.layers[:-1], (np.zeros_like(w), np.zeros_like(b))]
+        return dataclasses.replace(self, layers=layers, meta=dict(self.meta))
+
+    def is_zero(self) -> bool:
+        """True when the mean action is 0 for every observation (a zeroed output layer)."""
+        w, b = self.layers[-1]
+        return not np.any(w) and not np.any(b)
+
 
 # ------------------------------------------------------------------------------------------
 def _paths(path: str | Path) -> tuple[Path, Path]:
@@ -398,12 +448,17 @@ def save_policy(policy: LoadedPolicy, path: str | Path) -> Path:
         arrays["log_std"] = np.asarray(policy.log_std)
     if policy.log_std_head is not None:
         arrays["log_std_w"], arrays["log_std_b"] = policy.log_std_head
+    if policy.gate is not None and policy.gate.low is not None:
+        arrays["gate_low"], arrays["gate_high"] = policy.gate.low, policy.gate.high
 
     with atomic_write(folder / "policy.npz") as f:  # a kill mid-save keeps the previous policy
         np.savez_compressed(f, **{k: np.asarray(v, dtype=np.float32) for k, v in arrays.items()})
     meta = dict(policy.meta)
     if policy.history_frames > 1:
         meta["history"] = {"frames": policy.history_frames, "stride": policy.history_stride}
+    meta.pop("gate", None)
+    if policy.gate is not None:
+        meta["gate"] = policy.gate.to_meta()
     meta.update({
         "format": FORMAT, "format_version": FORMAT_VERSION, "env_kwargs": policy.env_kwargs,
         "n_layers": len(policy.layers), "activation": policy.activation, "squash": policy.squash,
@@ -481,8 +536,9 @@ def load_policy(path: str | Path) -> LoadedPolicy:
             clip_obs=float(meta["clip_obs"]), epsilon=float(meta["epsilon"]), layers=layers,
             activation=str(meta["activation"]), squash=str(meta["squash"]),
             log_std=arrs.get("log_std"), log_std_head=head,
-            meta={k: v for k, v in meta.items() if k not in ("env_kwargs",)},
+            meta={k: v for k, v in meta.items() if k not in ("env_kwargs", "gate")},
             history_frames=hist.get("frames", 1), history_stride=hist.get("stride", 1),
+            gate=Gate.from_meta(meta["gate"], arrs) if meta.get("gate") is not None else None,
         )
     except KeyError as exc:
         raise PolicyLoadError(f"{path}: incomplete policy, missing {exc}") from exc
@@ -490,14 +546,17 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         if isinstance(exc, PolicyLoadError):
             raise
         raise PolicyLoadError(f"{path}: malformed policy: {exc}") from exc
-    cfg = pol.env_kwargs.get("config")
-    if isinstance(cfg, str):  # a file's content picks a preset: a shipped name only, never a path
-        try:
-            check_name(cfg, "env_kwargs.config")
-        except ConfigError as exc:
-            raise PolicyLoadError(f"{jpath}: {exc} (a policy names a shipped preset or carries its config block)") from exc
+    if isinstance(pol.env_kwargs.get("config"), str):  # a file picks a preset: a shipped name, never a path
+        _named(pol.env_kwargs["config"], jpath)
     _check_env_fit(pol, path)
     return pol
+
+
+def _named(name: str, jpath: Path) -> None:
+    try:
+        check_name(name, "env_kwargs.config")
+    except ConfigError as exc:
+        raise PolicyLoadError(f"{jpath}: {exc} (a policy names a shipped preset or carries its config block)") from exc
 
 
 def _check_env_fit(pol: LoadedPolicy, path: str | Path) -> None:

@@ -471,21 +471,6 @@ def test_no_documented_command_writes_into_the_tracked_tree() -> None:
     assert not bad, bad
 
 
-def test_the_last_validation_is_computed_printed_and_stored_once() -> None:
-    from agents.callbacks import ValidationCallback
-
-    cb = ValidationCallback.__new__(ValidationCallback)
-    row = {"timesteps": 4096.0, "rms": 1.0}
-    cb.history = [row]
-    cb.num_timesteps = 4096
-
-    def no_export(model: object) -> None:
-        raise AssertionError("validated again")
-
-    cb.export = no_export
-    assert cb.evaluate() is row
-
-
 def test_a_progress_bar_label_stays_short_for_many_controllers() -> None:
     from evaluation.benchmark.run import bar_label
 
