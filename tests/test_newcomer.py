@@ -469,3 +469,10 @@ def test_no_documented_command_writes_into_the_tracked_tree() -> None:
             if m and m.group(1).startswith(("docs/", "configs/", "policies/", "pneumatic_env/")):
                 bad.append(f"{page.name}:{line}: {cmd}")
     assert not bad, bad
+
+
+def test_a_progress_bar_label_stays_short_for_many_controllers() -> None:
+    from evaluation.benchmark.run import bar_label
+
+    assert bar_label(["design1", "design2"]) == "design1+design2"
+    assert bar_label([f"candidate_{k}" for k in range(20)]) == "20 controllers"
