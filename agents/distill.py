@@ -125,16 +125,21 @@ def _anticipate(S: np.ndarray, P: np.ndarray, R: np.ndarray, horizon: float, per
     ``jump_preview`` observation shows).
     """
     for i in range(S.shape[0]):
-        out[i] = 0.0
-        jump, tj, dfd = next_jump(R[i], S[i, K.S_T], horizon, jmin)
-        if jump == 0.0:
-            continue
-        d = 1.0 if jump > 0.0 else -1.0
-        p = P[i]
-        h = K.force_h(S[i, K.S_PL], S[i, K.S_PR], S[i, K.S_X], d, p)
-        g = K.force_g(S[i, K.S_PL], S[i, K.S_PR], S[i, K.S_X], S[i, K.S_V], p)
-        out[i] = push_toward_jump(jump, tj, dfd, S[i, K.S_BETA_T] * h * p[K.P_UMAX] - d * S[i, K.S_ALPHA_T] * g,
-                                  valve_lag(p), S[i, L.X_ERR], period)
+        out[i] = anticipate_row(S[i], P[i], R[i], horizon, period, jmin)
+
+
+@njit(cache=True)
+def anticipate_row(s: np.ndarray, p: np.ndarray, r: np.ndarray, horizon: float, period: float,
+                   jmin: float = 2.0) -> float:
+    """:func:`_anticipate`'s action for one row (state ``s``, plant ``p``, reference ``r``)."""
+    jump, tj, dfd = next_jump(r, s[K.S_T], horizon, jmin)
+    if jump == 0.0:
+        return 0.0
+    d = 1.0 if jump > 0.0 else -1.0
+    h = K.force_h(s[K.S_PL], s[K.S_PR], s[K.S_X], d, p)
+    g = K.force_g(s[K.S_PL], s[K.S_PR], s[K.S_X], s[K.S_V], p)
+    return push_toward_jump(jump, tj, dfd, s[K.S_BETA_T] * h * p[K.P_UMAX] - d * s[K.S_ALPHA_T] * g,
+                            valve_lag(p), s[L.X_ERR], period)
 
 
 @njit(cache=True)

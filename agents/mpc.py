@@ -1,0 +1,300 @@
+"""A privileged short-horizon optimisation teacher for v residuals (sampling / shooting MPC).
+
+The anticipation teacher (:func:`agents.distill.anticipate_row`) is a closed-form rule: push
+toward a jump ahead at full authority from lag + |J| / (2 R) before it.  This teacher instead
+*searches* for the residual: every ``every`` agent steps it copies the true plant's state (the
+plant, the base controller's state, the future sensor noise: privileged, a rig has none of
+it), rolls a few candidate residual sequences over the next ``horizon`` agent steps through
+the very same jitted :func:`pneumatic_env.closed_loop.step_row` the envs run, scores each by
+the closed-loop force error itself,
+
+    J = sum over the horizon's control periods of (F_m - F_d)^2
+        + rate_weight * n * sum over its agent steps of (a_k - a_{k-1})^2        [N^2]
+
+(``n`` control periods per agent step, F_m the measured force, as the benchmark scores it),
+and applies the best sequence's first ``every`` actions.  The candidates (:data:`N_CAND`):
+
+0. zero (the base alone), 1. the anticipation rule run closed loop over the horizon,
+2. the previous best shifted by ``every`` (warm start),
+3-5. the rule's sequence of candidate 1 shifted 1 and 2 agent steps earlier and 1 later
+   (1 and 3-5 are skipped, being 0, without a jump within the rule's preview of the horizon),
+6-9. the best of 0-5 with its first and its second block of ``block`` agent steps moved by
+   +-``delta`` (+-``delta_smooth`` without a jump in sight),
+
+all clipped to [-1, 1].  Zero and the rule are candidates and a rollout is exact (the same
+noise, the same floats), so over every horizon it plans the teacher scores no worse than
+either (``tests/test_mpc.py``); over a whole episode it is a receding-horizon controller, so
+the gain there is measured, not guaranteed (``benchmarks/teacher_headroom.py``).
+
+Everything runs inside numba: :func:`plan_row` for one plant, :func:`run_rows` a whole
+episode of many plants (``prange`` over plants), :func:`plan_rows` the first actions of many
+plants at their current states (the DAgger labels, :mod:`agents.distill`).  :func:`episode_logs` sets the rows up from a policy file's env as
+:func:`agents.evaluate.policy_logs` does.  The jitted part is framework free.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numba import njit, prange
+
+from pneumatic_env import closed_loop as CL
+from pneumatic_env import kernel as K
+from pneumatic_env.references import next_jump
+from pneumatic_env.exceptions import ConfigError
+
+from agents.distill import anticipate_row
+
+__all__ = ["MpcSettings", "N_CAND", "MODES", "plan_row", "plan_rows", "run_rows", "rollout", "episode_logs"]
+
+#: what :func:`run_rows` drives the rows with: its ``mode`` codes
+MODES = {"base": 0, "rule": 1, "mpc": 2}
+#: number of candidate sequences per plan (module docstring)
+N_CAND = 10
+# slots of the packed settings vector of the jitted functions
+_H, _EVERY, _BLOCK, _DELTA, _RATE, _JH, _JMIN, _PERIOD, _DSMOOTH = range(9)
+
+
+@dataclass(frozen=True)
+class MpcSettings:
+    """The teacher's settings (module docstring).
+
+    ``horizon`` and ``block`` and ``every`` in agent steps (1 ms each with the shipped
+    ``agent_period``), ``delta`` [-] the knot move with a jump in sight, ``delta_smooth``
+    without (a smooth reference needs corrections of a few hundred N/s, a jump a push of
+    thousands), ``rate_weight`` [N^2] the action-rate weight per control period.
+    """
+
+    horizon: int = 30
+    every: int = 5
+    block: int = 5
+    delta: float = 0.15
+    delta_smooth: float = 0.03
+    rate_weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("horizon", "every", "block"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(f"mpc {name}={v!r}: must be an integer >= 1 (agent steps)")
+        if self.every > self.horizon or 2 * self.block > self.horizon:
+            raise ConfigError(f"mpc every={self.every}, block={self.block}: need every <= horizon and "
+                              f"2 block <= horizon={self.horizon}")
+        for name in ("delta", "delta_smooth"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0.0 < v <= 1.0):
+                raise ConfigError(f"mpc {name}={v!r}: must be in (0, 1]")
+        if not (math.isfinite(self.rate_weight) and self.rate_weight >= 0.0):
+            raise ConfigError(f"mpc rate_weight={self.rate_weight!r}: must be >= 0 [N^2]")
+
+    def packed(self, jump_horizon: float, jump_min: float, period: float) -> np.ndarray:
+        """The settings vector of the jitted functions, with the rule's preview ``jump_horizon``
+        [s] and ``jump_min`` [N] and the agent ``period`` [s]."""
+        v = np.zeros(9)
+        v[_DSMOOTH] = self.delta_smooth
+        v[_H], v[_EVERY], v[_BLOCK], v[_DELTA], v[_RATE] = (self.horizon, self.every, self.block, self.delta,
+                                                         self.rate_weight)
+        v[_JH], v[_JMIN], v[_PERIOD] = jump_horizon, jump_min, period
+        return v
+
+
+@njit(cache=True, error_model="numpy")
+def rollout(s0: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, pn: np.ndarray, c: np.ndarray,
+            cs0: np.ndarray, cfg0: np.ndarray, seq: np.ndarray, closed: bool, a_prev: float, SET: np.ndarray,
+            s: np.ndarray, cs: np.ndarray, cfg: np.ndarray, obs: np.ndarray, rec: np.ndarray) -> float:
+    """The cost J [N^2] (module docstring) of ``seq`` (or of the rule, ``closed``) from state ``s0``.
+
+    ``s0``, ``cs0``, ``cfg0``: the plant's state, controller state and step configuration
+    (left unchanged; ``s``, ``cs``, ``cfg``, ``obs`` are scratch copies); ``noise`` its noise
+    block (a rollout past its end reads it again from the start); ``a_prev`` the action
+    applied before.  The actions taken are written to ``rec``.  A rollout that diverges costs
+    +inf.
+    """
+    s[:] = s0
+    cs[:] = cs0
+    cfg[:] = cfg0
+    # the observation is not read in a rollout: skip its preview, jump search and rate limits
+    # (written to observation-only slots; the control law never reads them)
+    cfg[CL.G_NPREV] = 0.0
+    cfg[CL.G_JUMPH] = 0.0
+    cfg[CL.G_RLIMOBS] = 0.0
+    nolog = np.empty((0, CL.N_LOG))
+    n = int(cfg[CL.G_N])
+    w = SET[_RATE] * n
+    cost = 0.0
+    prev = a_prev
+    for k in range(int(SET[_H])):
+        if closed:
+            a = anticipate_row(s, p, r, SET[_JH], SET[_PERIOD], SET[_JMIN])
+        else:
+            a = min(1.0, max(-1.0, seq[k]))
+        rec[k] = a
+        if cfg[CL.G_K0] + n > noise.shape[0]:
+            cfg[CL.G_K0] = 0
+        cost += CL.step_row(s, p, r, noise, a, pn, c, cs, cfg, obs, nolog) + w * (a - prev) ** 2
+        prev = a
+    if not math.isfinite(cost):
+        return math.inf
+    return cost
+
+
+@njit(cache=True, error_model="numpy")
+def plan_row(s0: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, pn: np.ndarray, c: np.ndarray,
+             cs0: np.ndarray, cfg0: np.ndarray, a_prev: float, warm: np.ndarray, has_warm: bool,
+             SET: np.ndarray, plan: np.ndarray, costs: np.ndarray) -> int:
+    """Plan one plant from its current state: the best candidate's actions into ``plan`` (horizon,).
+
+    ``warm``: the previous plan already shifted (used if ``has_warm``).  ``costs`` (N_CAND,)
+    receives every candidate's J (+inf for a candidate not tried); returns the best's index.
+    """
+    H = int(SET[_H])
+    blk = int(SET[_BLOCK])
+    s = np.empty_like(s0)
+    cs = np.empty_like(cs0)
+    cfg = np.empty_like(cfg0)
+    obs = np.empty(16 + int(cfg0[CL.G_NPREV]))
+    rec = np.empty(H)
+    rule = np.zeros(H)
+    seq = np.zeros(H)
+    costs[:] = math.inf
+    best = 0
+    costs[0] = rollout(s0, p, r, noise, pn, c, cs0, cfg0, seq, False, a_prev, SET, s, cs, cfg, obs, rec)
+    plan[:] = rec
+    # no jump within the rule's preview of any step of the horizon: the rule's sequence is 0
+    jump, _, _ = next_jump(r, s0[K.S_T], SET[_JH] + H * SET[_PERIOD], SET[_JMIN])
+    if jump != 0.0:
+        costs[1] = rollout(s0, p, r, noise, pn, c, cs0, cfg0, seq, True, a_prev, SET, s, cs, cfg, obs, rule)
+    else:
+        costs[1] = costs[0]
+    if costs[1] < costs[best]:
+        best = 1
+        plan[:] = rule
+    for j in range(2, 6):
+        if j > 2 and jump == 0.0:
+            continue  # the shifted rule sequences are 0 as well
+        if j == 2:
+            if not has_warm:
+                continue
+            seq[:] = warm
+        else:
+            shift = (1, 2, -1)[j - 3]
+            for k in range(H):
+                m = k + shift
+                seq[k] = rule[m] if 0 <= m < H else 0.0
+        costs[j] = rollout(s0, p, r, noise, pn, c, cs0, cfg0, seq, False, a_prev, SET, s, cs, cfg, obs, rec)
+        if costs[j] < costs[best]:
+            best = j
+            plan[:] = rec
+    base = plan.copy()
+    for j in range(6, N_CAND):
+        seq[:] = base
+        b = (j - 6) // 2
+        d = SET[_DELTA] if jump != 0.0 else SET[_DSMOOTH]
+        if (j - 6) % 2 == 1:
+            d = -d
+        for k in range(b * blk, min(H, (b + 1) * blk)):
+            seq[k] += d
+        costs[j] = rollout(s0, p, r, noise, pn, c, cs0, cfg0, seq, False, a_prev, SET, s, cs, cfg, obs, rec)
+        if costs[j] < costs[best]:
+            best = j
+            plan[:] = rec
+    return best
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def plan_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, PN: np.ndarray, C: np.ndarray,
+              CS: np.ndarray, CFG: np.ndarray, A_PREV: np.ndarray, WARM: np.ndarray, HAS: np.ndarray,
+              SET: np.ndarray, PLAN: np.ndarray, ROWS: np.ndarray) -> None:
+    """:func:`plan_row` for the rows ``ROWS`` of a batch, in parallel; PLAN[i] receives row i's plan."""
+    for j in prange(ROWS.shape[0]):
+        i = ROWS[j]
+        costs = np.empty(N_CAND)
+        plan_row(S[i], P[i], R[i], NOISE[i], PN[i], C[i], CS[i], CFG[i], A_PREV[i], WARM[i], HAS[i], SET,
+                 PLAN[i], costs)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def run_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, PN: np.ndarray, C: np.ndarray,
+             CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray, LOG: np.ndarray, n_steps: int, mode: int,
+             SET: np.ndarray, plan_from: int = 0) -> None:
+    """Run ``n_steps`` agent steps of every row, logging every control period into LOG[i].
+
+    ``mode`` 0: the zero residual (the base alone), 1: the anticipation rule, 2: this teacher
+    (plans every ``every`` steps from agent step ``plan_from`` on, applies the plan in
+    between; the rule before, e.g. over a settling time that is not scored).  ``NOISE[i]``
+    must hold the whole episode's noise (and a horizon more for mode 2): rows are never
+    refilled here.
+    """
+    n = int(CFG[0, CL.G_N])
+    H = int(SET[_H])
+    every = int(SET[_EVERY])
+    for i in prange(S.shape[0]):
+        plan = np.zeros(H)
+        warm = np.zeros(H)
+        costs = np.empty(N_CAND)
+        a_prev = 0.0
+        for k in range(n_steps):
+            if mode == 0:
+                a = 0.0
+            elif mode == 1 or k < plan_from:
+                a = anticipate_row(S[i], P[i], R[i], SET[_JH], SET[_PERIOD], SET[_JMIN])
+            else:
+                j = (k - plan_from) % every
+                if j == 0:
+                    for q in range(H):
+                        warm[q] = plan[q + every] if q + every < H else 0.0
+                    plan_row(S[i], P[i], R[i], NOISE[i], PN[i], C[i], CS[i], CFG[i], a_prev, warm, k > plan_from,
+                             SET, plan, costs)
+                a = plan[j]
+            CL.step_row(S[i], P[i], R[i], NOISE[i], a, PN[i], C[i], CS[i], CFG[i], OBS[i],
+                        LOG[i, k * n:(k + 1) * n])
+            a_prev = a
+
+
+def episode_logs(policy: Any, plants: Sequence[Any], references: Sequence[Any], seeds: Sequence[int],
+                 duration: float, mode: str, settings: MpcSettings = MpcSettings(),
+                 nominal: Any = None, plan_from: float = 0.0) -> np.ndarray:
+    """Logs (N, n, LOG_COLUMNS) at the control period of ``policy``'s env driven by ``mode``.
+
+    ``mode``: ``"base"`` (zero residual), ``"rule"`` (the privileged anticipation rule, the
+    ``anticipate`` teacher) or ``"mpc"`` (this teacher).  Row i is (plants[i],
+    references[i], seeds[i]) with the sensor noise of ``seeds[i]``: the same rows, noise and
+    floats as :func:`agents.evaluate.policy_logs` (``tests/test_mpc.py``).  ``nominal``: the
+    base controller's model (as there).  ``plan_from`` [s]: the teacher plans from then on
+    (the rule before).
+    """
+    from agents.policy import make_residual_env
+
+    if mode not in MODES:
+        raise ConfigError(f"episode_logs mode={mode!r}: must be one of {list(MODES)}")
+    m = len(plants)
+    if not (len(references) == len(seeds) == m) or m == 0:
+        raise ConfigError("episode_logs: plants, references and seeds must be non-empty and of one length")
+    period = float(policy.env_kwargs.get("agent_period", 1e-3))
+    n_steps = int(round(duration / period))
+    if n_steps < 1 or abs(n_steps * period - duration) > 1e-9:
+        raise ConfigError(f"duration={duration} s must be a positive multiple of the agent period {period} s")
+    envs = [make_residual_env(policy.env_kwargs, nominal=nominal).unwrapped for _ in range(m)]
+    for env, pl, rf, sd in zip(envs, plants, references, seeds, strict=True):
+        env.reset(options={"noise_seed": int(sd), "plant": pl, "reference": rf})
+    S, P, R, PN, C, CS, CFG = (np.stack([getattr(e, k) for e in envs]) for k in
+                               ("_s", "_p", "_r", "_pn", "_c", "_cs", "_cfg"))
+    OBS = np.stack([e._obs for e in envs]).astype(np.float64)
+    n = int(CFG[0, CL.G_N])
+    if np.any(CFG[:, CL.G_N] != n) or np.any(CFG[:, CL.G_K0] != 1):
+        raise ConfigError("episode_logs: every row must have the same frame_skip and a fresh noise block")
+    # one continuous noise stream per row (the env's block and its refills), a horizon beyond the end
+    rows = (n_steps + settings.horizon + 1) * n
+    NOISE = np.stack([np.random.default_rng(int(sd)).standard_normal((rows, 3)) for sd in seeds])
+    cfg = envs[0].config
+    horizon = float(cfg.jump_preview) or cfg.preview_steps * cfg.preview_dt
+    SET = settings.packed(horizon, float(cfg.jump_min), period)
+    LOG = np.zeros((m, n_steps * n, CL.N_LOG))
+    run_rows(S, P, R, NOISE, PN, C, CS, CFG, OBS, LOG, n_steps, MODES[mode], SET, int(round(plan_from / period)))
+    for env in envs:
+        env.close()
+    return LOG
