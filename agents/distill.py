@@ -7,6 +7,9 @@ Two kinds of teacher (``DistillSettings.teacher``, :data:`TEACHERS`):
   ``policies/residual_anticipate``): with a jump of the reference ahead, push the force toward
   the new level at full authority from lag + |J| / (2 R) before it (R: the true plant's
   full-stroke force rate), so that the error is split around the jump; nothing otherwise.
+* ``mpc``, in the ``v`` space (:mod:`agents.mpc`): a privileged sampling MPC that rolls a
+  few residual sequences (zero and the anticipation rule among them) over the next 30 ms of
+  the true plant and applies the best; ``mpc_horizon``, ``mpc_every`` [agent steps].
 
 The gain teachers.  In the ``gain`` residual space (:func:`pneumatic_env.closed_loop.control_command`) the action
 ``a`` multiplies Design 1's linearizing command by ``kg = scale ** a``: Design 1 with its
@@ -83,7 +86,9 @@ class DistillSettings:
     keep_every: int = 2  # record every k-th agent step (neighbouring steps are nearly equal)
     seed: int = 0
     steps: int | None = None  # agent steps per episode; None: the config's env.max_episode_steps
-    teacher: str = "beta"  # gain space: "beta" (a* from beta(t)), "exact" (beta h); v space: "anticipate"
+    teacher: str = "beta"  # gain space: "beta" (a* from beta(t)), "exact" (beta h); v space: "anticipate", "mpc"
+    mpc_horizon: int = 30  # the mpc teacher's horizon and planning interval [agent steps] (agents.mpc.MpcSettings)
+    mpc_every: int = 5
 
     def __post_init__(self) -> None:
         for name in ("rounds", "episodes", "n_envs", "epochs", "batch_size", "keep_every"):
@@ -98,10 +103,18 @@ class DistillSettings:
             raise ConfigError(f"distill learning_rate={self.learning_rate!r}: must be > 0")
         if self.teacher not in TEACHERS:
             raise ConfigError(f"distill teacher={self.teacher!r}: must be one of {list(TEACHERS)}")
+        self.mpc_settings()  # checks the mpc fields
+
+    def mpc_settings(self) -> Any:
+        """The mpc teacher's :class:`agents.mpc.MpcSettings` (its other fields at their defaults)."""
+        from agents.mpc import MpcSettings
+
+        return MpcSettings(horizon=self.mpc_horizon, every=self.mpc_every,
+                           block=min(MpcSettings.block, self.mpc_horizon // 2))
 
 
 #: the teachers (module docstring) and the residual space each one acts in
-TEACHERS = {"beta": "gain", "exact": "gain", "anticipate": "v"}
+TEACHERS = {"beta": "gain", "exact": "gain", "anticipate": "v", "mpc": "v"}
 
 @njit(cache=True)
 def _anticipate(S: np.ndarray, P: np.ndarray, R: np.ndarray, horizon: float, period: float,
@@ -190,12 +203,19 @@ def teacher_action(venv: Any, teacher: str = "beta") -> np.ndarray:
 
     ``"anticipate"`` (v space): :func:`_anticipate` over the env's ``jump_preview`` horizon
     (if set, else its reference preview's), so the student can see every jump it acts on.
+    ``"mpc"`` (v space): the first action of :mod:`agents.mpc`'s plan from each sub-env's
+    present state, with the default settings and no warm start (:func:`collect` keeps an
+    :class:`agents.mpc.MpcTeacher` with its plans instead).
 
     ``"beta"``: log(beta_n / beta(t)) / log(scale).  ``"exact"``: log(beta_n h_n / (beta(t)
     h)) / log(scale), the whole flow-gain mismatch (beta, dead volumes, the model's state).
     On an adaptive base (``design1_adaptive``) the action is the correction on top of its
     own online factor: log(ka) is subtracted.
     """
+    if teacher == "mpc":
+        from agents.mpc import MpcTeacher
+
+        return MpcTeacher(venv).act(venv, fresh=True)
     if teacher == "anticipate":
         out = np.empty(venv.num_envs)
         cfg = venv.config
@@ -251,30 +271,49 @@ class _Student:
 
 def collect(venv: Any, fmap: np.ndarray, frames: int, stride: int, steps: int, episodes: int,
             student: _Student | None, noise: float, rng: np.random.Generator, keep_every: int,
-            progress: Any = None, teacher: str = "beta") -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
+            progress: Any = None, teacher: str = "beta",
+            mpc: Any = None) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
     """Run ``episodes`` episodes; return (stacked features, a*, stats) of every ``keep_every``-th step.
 
     The behaviour action is the teacher's a* (``student`` None) or the student's prediction,
     plus N(0, ``noise``^2), clipped to [-1, 1].  ``stats``: the rms force error [N] of the
-    behaviour and the rms of (behaviour - a*) [-].
+    behaviour and the rms of (behaviour - a*) [-].  The ``mpc`` teacher (an
+    :class:`agents.mpc.MpcTeacher` on ``venv``) is asked only where its action is used: every
+    step when it drives (its plan, re-planned every ``every`` steps), at the recorded steps
+    when the student does (a fresh plan from the student's state); its deviation statistic
+    covers the steps it was asked at.
     """
     n = venv.num_envs
+    if teacher == "mpc" and mpc is None:
+        from agents.mpc import MpcTeacher
+
+        mpc = MpcTeacher(venv)
     hist = History(n, fmap.shape[0], frames, stride)
     xs, ys = [], []
-    se = cnt = dev = 0.0
+    se = cnt = dev = dcnt = 0.0
     for _ in range(episodes):
         obs, _ = venv.reset()
         x = hist.reset(obs.astype(np.float64) @ fmap.T)
         for k in range(steps):
-            target = teacher_action(venv, teacher)
+            keep = k % keep_every == 0
+            if mpc is None:
+                target = teacher_action(venv, teacher)
+            elif student is None or keep:
+                target = mpc.act(venv, fresh=student is not None or k == 0)
+            else:
+                target = None
             act = target if student is None else student.predict(x)
             if noise > 0:
                 act = act + noise * rng.standard_normal(n)
             act = np.clip(act, -1.0, 1.0)
-            if k % keep_every == 0:
+            if keep:
                 xs.append(x.astype(np.float32))
                 ys.append(target.astype(np.float32))
-            dev += float(np.sum((act - target) ** 2))
+            if target is not None:
+                dev += float(np.sum((act - target) ** 2))
+                dcnt += n
+            if mpc is not None:
+                mpc.applied(act)
             obs, _, term, trunc, info = venv.step(act.astype(np.float32)[:, None])
             e = info["force_true"] - info["force_ref"] if "force_ref" in info else None
             if e is not None:
@@ -286,7 +325,7 @@ def collect(venv: Any, fmap: np.ndarray, frames: int, stride: int, steps: int, e
             if progress is not None:
                 progress.update(n)
     stats = {"behaviour_rms_error_N": math.sqrt(se / cnt) if se else float("nan"),
-             "behaviour_vs_teacher_rms": math.sqrt(dev / cnt)}
+             "behaviour_vs_teacher_rms": math.sqrt(dev / dcnt)}
     return np.concatenate(xs), np.concatenate(ys), stats
 
 
@@ -382,6 +421,11 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     if jump:
         student.unit_scaled = np.array([f * n_feat + n_feat - 1 for f in range(frames)])
     rng = np.random.default_rng(s.seed)
+    mpc = None
+    if s.teacher == "mpc":
+        from agents.mpc import MpcTeacher
+
+        mpc = MpcTeacher(venv, s.mpc_settings())
     t0 = time.time()
     xs: list[np.ndarray] = []
     ys: list[np.ndarray] = []
@@ -390,7 +434,7 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     with tqdm(total=total, desc="distill: agent steps", unit="step", disable=not progress, dynamic_ncols=True) as bar:
         for r in range(s.rounds + 1):
             x, y, stats = collect(venv, fmap, frames, stride, steps, s.episodes, None if r == 0 else student,
-                                  s.noise, rng, s.keep_every, bar, s.teacher)
+                                  s.noise, rng, s.keep_every, bar, s.teacher, mpc)
             xs.append(x)
             ys.append(y)
             X, Y = np.concatenate(xs), np.concatenate(ys)
@@ -401,7 +445,7 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     venv.close()
     wall = time.time() - t0
     name = Path(str(config))
-    meta = {"algo": "distill", "trained_by": "agents.distill (DAgger from the beta teacher)",
+    meta = {"algo": "distill", "trained_by": f"agents.distill (DAgger from the {s.teacher} teacher)",
             "train_config": name.name if name.is_absolute() else str(config),  # no machine path in the file
             "distill": s.__dict__, "rounds": rounds}
     pol = _export(student, fmap, kw, frames, stride, cfg.policy.activation, meta)

@@ -29,11 +29,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="agent steps per episode (default: the config's env.max_episode_steps)")
     parser.add_argument("--noise", type=float, default=0.1, help="std of the exploration noise on a [-] (default 0.1)")
     parser.add_argument("--seed", type=int, default=0, help="first training plant seed (plants seed + i; default 0)")
-    parser.add_argument("--teacher", choices=["beta", "exact", "anticipate"], default="beta",
+    parser.add_argument("--teacher", choices=["beta", "exact", "anticipate", "mpc"], default="beta",
                         help="gain space: beta, the correction of beta(t) only (default); exact, of the plant's "
                              "whole flow gain beta h (dead volumes and the model's state included).  v space: "
                              "anticipate, push toward a jump of the reference seen in the preview so that the "
-                             "error is split around it")
+                             "error is split around it; mpc, a privileged sampling MPC over the next --mpc-horizon "
+                             "agent steps of the true plant (zero and the anticipate rule among its candidates)")
+    parser.add_argument("--mpc-horizon", type=int, default=30, help="mpc teacher: horizon [agent steps] (default 30)")
+    parser.add_argument("--mpc-every", type=int, default=5,
+                        help="mpc teacher: agent steps between its plans when it drives (default 5)")
+    parser.add_argument("--keep-every", type=int, default=2,
+                        help="record every k-th agent step (default 2; the mpc teacher plans at each of them when "
+                             "the student drives, so a larger k is cheaper)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -42,7 +49,8 @@ def main(args: argparse.Namespace) -> int:
     from agents.distill import DistillSettings, distill
 
     settings = DistillSettings(rounds=args.rounds, episodes=args.episodes, n_envs=args.n_envs, epochs=args.epochs,
-                               noise=args.noise, seed=args.seed, steps=args.steps, teacher=args.teacher)
+                               noise=args.noise, seed=args.seed, steps=args.steps, teacher=args.teacher,
+                               mpc_horizon=args.mpc_horizon, mpc_every=args.mpc_every, keep_every=args.keep_every)
     summary = distill(args.config, args.out, settings, progress=not args.no_progress)
     print(json.dumps({k: summary[k] for k in ("output", "wall_time_s", "agent_steps", "agent_steps_per_s")}))
     for r in summary["rounds"]:

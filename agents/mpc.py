@@ -49,7 +49,7 @@ from pneumatic_env.exceptions import ConfigError
 
 from agents.distill import anticipate_row
 
-__all__ = ["MpcSettings", "N_CAND", "MODES", "plan_row", "plan_rows", "run_rows", "rollout", "episode_logs"]
+__all__ = ["MpcSettings", "N_CAND", "MODES", "plan_row", "plan_rows", "run_rows", "rollout", "episode_logs", "MpcTeacher"]
 
 #: what :func:`run_rows` drives the rows with: its ``mode`` codes
 MODES = {"base": 0, "rule": 1, "mpc": 2}
@@ -298,3 +298,46 @@ def episode_logs(policy: Any, plants: Sequence[Any], references: Sequence[Any], 
     for env in envs:
         env.close()
     return LOG
+
+
+class MpcTeacher:
+    """The teacher on a residual vector env's sub-envs, with a plan kept per sub-env (DAgger).
+
+    :meth:`act` returns the action of every sub-env: the current plan's next action,
+    re-planned from the sub-env's present state when the plan is ``every`` steps old or when
+    ``fresh`` (a DAgger label of a state the student reached).  The previous plan, shifted,
+    is the warm start.  Privileged: it reads the env's true state, base-controller state and
+    noise block (``venv._s`` ..., as the other teachers of :mod:`agents.distill`).
+    """
+
+    def __init__(self, venv: Any, settings: MpcSettings = MpcSettings()) -> None:
+        cfg = venv.config
+        n, h = venv.num_envs, settings.horizon
+        self.settings = settings
+        horizon = float(cfg.jump_preview) or cfg.preview_steps * cfg.preview_dt
+        self.SET = settings.packed(horizon, float(cfg.jump_min), float(venv.agent_period))
+        self.plan = np.zeros((n, h))
+        self.age = np.full(n, settings.every)
+        self.has = np.zeros(n, dtype=np.bool_)
+        self.prev = np.zeros(n)
+
+    def act(self, venv: Any, fresh: bool = False) -> np.ndarray:
+        """The teacher's action of every sub-env (see the class docstring), shape (N,)."""
+        h, every = self.settings.horizon, self.settings.every
+        rows = np.arange(venv.num_envs) if fresh else np.flatnonzero(self.age >= every)
+        if rows.size:
+            warm = np.zeros_like(self.plan)
+            for i in rows:
+                k = int(min(self.age[i], h))
+                warm[i, :h - k] = self.plan[i, k:]
+            plan_rows(venv._s, venv._p, venv._r, venv._noise, venv._pn, venv._c, venv._cs, venv._cfg, self.prev,
+                      warm, self.has, self.SET, self.plan, rows.astype(np.int64))
+            self.has[rows] = True
+            self.age[rows] = 0
+        a = self.plan[np.arange(venv.num_envs), self.age].copy()
+        self.age += 1
+        return a
+
+    def applied(self, actions: np.ndarray) -> None:
+        """Record the actions the sub-envs were stepped with (the action-rate term's a_{k-1})."""
+        self.prev[:] = actions

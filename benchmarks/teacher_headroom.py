@@ -69,7 +69,7 @@ def group_of(sc) -> str:
 
 
 def run_preset(preset: str, pol, n_plants: int, seed: int, scenarios, settings: MpcSettings,
-               chunk: int = 10) -> list[dict]:
+               chunk: int = 10, csv_path: str | None = None, before: list[dict] | None = None) -> list[dict]:
     """Every (scenario, plant) row of ``preset`` under the three drivers; one dict per row."""
     nom = nominal_model(preset)
     p = policy_on_nominal(pol, nom)
@@ -89,7 +89,17 @@ def run_preset(preset: str, pol, n_plants: int, seed: int, scenarios, settings: 
                         **{f"{mode}_rms": m[mode][k, 1] for mode in MODES},
                         **{f"{mode}_peak": m[mode][k, 0] for mode in MODES}})
         print(f"  {preset}: {min(j0 + chunk, len(jobs))}/{len(jobs)} rows", file=sys.stderr, flush=True)
+        if csv_path:  # after every chunk: an interrupted run keeps what it measured
+            write_csv(csv_path, (before or []) + out)
     return out
+
+
+def write_csv(path: str, rows: list[dict]) -> None:
+    """Every row (one dict each) to ``path``."""
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
 
 
 def summarize(rows: list[dict]) -> None:
@@ -140,17 +150,12 @@ def main() -> int:
     for preset in args.presets.split(","):
         t0 = time.time()
         n = args.rig_plants if preset.endswith("_rig") else args.plants
-        rows = run_preset(preset, pol, n, args.seed, scenarios, settings)
+        rows = run_preset(preset, pol, n, args.seed, scenarios, settings, csv_path=args.csv, before=allrows)
         allrows += rows
         print(f"\n{preset}, {n} plant(s), seed {args.seed}, {settings}: mean rms / mean peak [N], t >= 1 s "
               f"({time.time() - t0:.0f} s)")
         summarize(rows)
         sys.stdout.flush()
-        if args.csv:
-            with open(args.csv, "w", newline="") as fh:
-                w = csv.DictWriter(fh, fieldnames=list(allrows[0]))
-                w.writeheader()
-                w.writerows(allrows)
     return 0
 
 
