@@ -103,7 +103,12 @@ class DistillSettings:
             raise ConfigError(f"distill learning_rate={self.learning_rate!r}: must be > 0")
         if self.teacher not in TEACHERS:
             raise ConfigError(f"distill teacher={self.teacher!r}: must be one of {list(TEACHERS)}")
-        self.mpc_settings()  # checks the mpc fields
+        for name in ("mpc_horizon", "mpc_every"):  # the rest is checked by agents.mpc.MpcSettings
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(f"distill {name}={v!r}: must be an integer >= 1 (agent steps)")
+        if self.mpc_every > self.mpc_horizon:
+            raise ConfigError(f"distill mpc_every={self.mpc_every} must be <= mpc_horizon={self.mpc_horizon}")
 
     def mpc_settings(self) -> Any:
         """The mpc teacher's :class:`agents.mpc.MpcSettings` (its other fields at their defaults)."""

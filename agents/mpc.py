@@ -9,6 +9,7 @@ the very same jitted :func:`pneumatic_env.closed_loop.step_row` the envs run, sc
 the closed-loop force error itself,
 
     J = sum over the horizon's control periods of (F_m - F_d)^2
+        + peak_weight * max over them of (F_m - F_d)^2
         + rate_weight * n * sum over its agent steps of (a_k - a_{k-1})^2        [N^2]
 
 (``n`` control periods per agent step, F_m the measured force, as the benchmark scores it),
@@ -56,7 +57,7 @@ MODES = {"base": 0, "rule": 1, "mpc": 2}
 #: number of candidate sequences per plan (module docstring)
 N_CAND = 10
 # slots of the packed settings vector of the jitted functions
-_H, _EVERY, _BLOCK, _DELTA, _RATE, _JH, _JMIN, _PERIOD, _DSMOOTH = range(9)
+_H, _EVERY, _BLOCK, _DELTA, _RATE, _JH, _JMIN, _PERIOD, _DSMOOTH, _PEAK = range(10)
 
 
 @dataclass(frozen=True)
@@ -66,7 +67,8 @@ class MpcSettings:
     ``horizon`` and ``block`` and ``every`` in agent steps (1 ms each with the shipped
     ``agent_period``), ``delta`` [-] the knot move with a jump in sight, ``delta_smooth``
     without (a smooth reference needs corrections of a few hundred N/s, a jump a push of
-    thousands), ``rate_weight`` [N^2] the action-rate weight per control period.
+    thousands), ``rate_weight`` [N^2] the action-rate weight per control period,
+    ``peak_weight`` [control periods] the weight of the horizon's largest squared error.
     """
 
     horizon: int = 30
@@ -75,6 +77,7 @@ class MpcSettings:
     delta: float = 0.15
     delta_smooth: float = 0.03
     rate_weight: float = 1.0
+    peak_weight: float = 50.0
 
     def __post_init__(self) -> None:
         for name in ("horizon", "every", "block"):
@@ -88,14 +91,17 @@ class MpcSettings:
             v = getattr(self, name)
             if not (math.isfinite(v) and 0.0 < v <= 1.0):
                 raise ConfigError(f"mpc {name}={v!r}: must be in (0, 1]")
-        if not (math.isfinite(self.rate_weight) and self.rate_weight >= 0.0):
-            raise ConfigError(f"mpc rate_weight={self.rate_weight!r}: must be >= 0 [N^2]")
+        for name in ("rate_weight", "peak_weight"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ConfigError(f"mpc {name}={v!r}: must be >= 0")
 
     def packed(self, jump_horizon: float, jump_min: float, period: float) -> np.ndarray:
         """The settings vector of the jitted functions, with the rule's preview ``jump_horizon``
         [s] and ``jump_min`` [N] and the agent ``period`` [s]."""
-        v = np.zeros(9)
+        v = np.zeros(10)
         v[_DSMOOTH] = self.delta_smooth
+        v[_PEAK] = self.peak_weight
         v[_H], v[_EVERY], v[_BLOCK], v[_DELTA], v[_RATE] = (self.horizon, self.every, self.block, self.delta,
                                                          self.rate_weight)
         v[_JH], v[_JMIN], v[_PERIOD] = jump_horizon, jump_min, period
@@ -122,10 +128,12 @@ def rollout(s0: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, pn:
     cfg[CL.G_NPREV] = 0.0
     cfg[CL.G_JUMPH] = 0.0
     cfg[CL.G_RLIMOBS] = 0.0
-    nolog = np.empty((0, CL.N_LOG))
     n = int(cfg[CL.G_N])
+    peak_w = SET[_PEAK]
+    log = np.empty((n if peak_w > 0.0 else 0, CL.N_LOG))  # the trace, for the largest error
     w = SET[_RATE] * n
     cost = 0.0
+    peak = 0.0
     prev = a_prev
     for k in range(int(SET[_H])):
         if closed:
@@ -135,8 +143,13 @@ def rollout(s0: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, pn:
         rec[k] = a
         if cfg[CL.G_K0] + n > noise.shape[0]:
             cfg[CL.G_K0] = 0
-        cost += CL.step_row(s, p, r, noise, a, pn, c, cs, cfg, obs, nolog) + w * (a - prev) ** 2
+        cost += CL.step_row(s, p, r, noise, a, pn, c, cs, cfg, obs, log) + w * (a - prev) ** 2
+        for q in range(log.shape[0]):
+            e2 = (log[q, 1] - log[q, 2]) ** 2
+            if e2 > peak:
+                peak = e2
         prev = a
+    cost += peak_w * peak
     if not math.isfinite(cost):
         return math.inf
     return cost

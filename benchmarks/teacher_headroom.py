@@ -5,7 +5,7 @@
                                           [--rig-plants 1] [--seed 4219] [--scenarios all]
                                           [--policy policies/residual_anticipate] [--csv FILE]
                                           [--horizon 30] [--every 5] [--block 5] [--delta 0.15]
-                                          [--delta-smooth 0.03] [--rate-weight 1.0]
+                                          [--delta-smooth 0.03] [--rate-weight 1.0] [--peak-weight 50]
 
 Measured before any student is distilled from it: on every benchmark row (``--scenarios``)
 and ``--plants`` plants of each randomized preset (``--rig-plants`` of a fixed rig; benchmark
@@ -141,9 +141,11 @@ def main() -> int:
     ap.add_argument("--delta", type=float, default=d.delta)
     ap.add_argument("--delta-smooth", type=float, default=d.delta_smooth)
     ap.add_argument("--rate-weight", type=float, default=d.rate_weight)
+    ap.add_argument("--peak-weight", type=float, default=d.peak_weight)
     args = ap.parse_args()
     settings = MpcSettings(horizon=args.horizon, every=args.every, block=args.block, delta=args.delta,
-                           delta_smooth=args.delta_smooth, rate_weight=args.rate_weight)
+                           delta_smooth=args.delta_smooth, rate_weight=args.rate_weight,
+                           peak_weight=args.peak_weight)
     pol = load_policy(args.policy)
     scenarios = resolve_scenarios(args.scenarios)
     allrows = []

@@ -41,17 +41,18 @@ def _cost_by_hand(venv, i: int, actions, rule: bool, settings: MpcSettings, a_pr
     s, cs, cfg = venv._s[i].copy(), venv._cs[i].copy(), venv._cfg[i].copy()
     obs = np.zeros(venv._obs.shape[1])
     n = int(cfg[CL.G_N])
-    nolog = np.empty((0, CL.N_LOG))
-    cost, prev = 0.0, a_prev
+    log = np.empty((n, CL.N_LOG))
+    cost, prev, peak = 0.0, a_prev, 0.0
     for k in range(settings.horizon):
         a = anticipate_row(s, venv._p[i], venv._r[i], venv.config.jump_preview, venv.agent_period,
                            venv.config.jump_min) if rule else actions[k]
         if cfg[CL.G_K0] + n > venv._noise.shape[1]:
             cfg[CL.G_K0] = 0
         cost += CL.step_row(s, venv._p[i], venv._r[i], venv._noise[i], a, venv._pn[i], venv._c[i], cs, cfg, obs,
-                            nolog) + settings.rate_weight * n * (a - prev) ** 2
+                            log) + settings.rate_weight * n * (a - prev) ** 2
+        peak = max(peak, float(np.max((log[:, 1] - log[:, 2]) ** 2)))
         prev = a
-    return cost
+    return cost + settings.peak_weight * peak
 
 
 def test_a_plan_is_never_worse_than_zero_or_the_rule_over_its_horizon_and_is_exact() -> None:
