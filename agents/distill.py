@@ -46,7 +46,6 @@ says *which* gain would have removed it.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass
@@ -61,13 +60,15 @@ from tqdm.auto import tqdm
 from agents.config import env_kwargs_of, load_train_config
 from agents.history import History
 from agents.policy import OBS_PREVIEW0, OBS_REF, LoadedPolicy, feature_map, save_policy
-from agents.residual import ResidualForceVectorEnv
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
 from pneumatic_env import laws as L
 from pneumatic_env.exceptions import ConfigError
-from pneumatic_env.references import next_jump
+from pneumatic_env.outdir import prepare_output_dir, write_json
+from pneumatic_env.residual import ResidualForceVectorEnv
 from pneumatic_env.seeds import TRAINING_SEED_LIMIT
+
+from agents.anticipation import _anticipate, anticipate_row, push_toward_jump, valve_lag  # noqa: F401  (their old home)
 
 __all__ = ["DistillSettings", "teacher_action", "collect", "fit", "distill"]
 
@@ -101,6 +102,9 @@ class DistillSettings:
             raise ConfigError(f"distill noise={self.noise!r}: must be in [0, 1] (std of a)")
         if not (math.isfinite(self.learning_rate) and self.learning_rate > 0):
             raise ConfigError(f"distill learning_rate={self.learning_rate!r}: must be > 0")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"distill --seed={self.seed!r}: must be an integer >= 0 (plants seed + i are drawn "
+                              "from numpy's SeedSequence, which takes no negative seed)")
         if self.teacher not in TEACHERS:
             raise ConfigError(f"distill teacher={self.teacher!r}: must be one of {list(TEACHERS)}")
         for name in ("mpc_horizon", "mpc_every"):  # the rest is checked by agents.mpc.MpcSettings
@@ -120,69 +124,8 @@ class DistillSettings:
 
 #: the teachers (module docstring) and the residual space each one acts in
 TEACHERS = {"beta": "gain", "exact": "gain", "anticipate": "v", "mpc": "v"}
-
-@njit(cache=True)
-def _anticipate(S: np.ndarray, P: np.ndarray, R: np.ndarray, horizon: float, period: float,
-                out: np.ndarray, jmin: float = 2.0) -> None:
-    """The anticipation teacher's action per row (module docstring): push toward a jump ahead.
-
-    The next jump J [N] of the reference within ``horizon`` [s] (the policy's preview), at
-    time-to-go t_j [s], is met half-way: the force starts to move toward the new level at the
-    full spool stroke when t_j <= T = lag + |J| / (2 R), so that the error at the jump is
-    about |J| / 2 on either side instead of |J| after it.  R [N/s] is the true plant's force
-    rate at full stroke toward the jump, relative to the reference's own rate, at the current
-    state: beta h(d) u_max - d alpha g - d dF_d/dt (d = sgn J; h, g of eqs. 9-10 from the true
-    pressures, position and velocity); lag [s] is the valve's (2 zeta / omega for a second-order
-    valve, 1 / omega for a first-order one).  The action is d in the agent period that starts
-    the push and after it, d times the fraction of the period past T in the period before
-    (a v residual's effect on the force is its integral over the period), 0 without a jump ahead
-    or with R <= 0.  It is also 0 once the measured force is already |J| / 2 or more beyond
-    the current reference toward the jump: a push that started early (the student's, in the
-    DAgger rounds) is held there instead of running on, so the student learns to stop too.
-    Only jumps larger than ``jmin`` [N] count (the env's ``jump_min``, what its
-    ``jump_preview`` observation shows).
-    """
-    for i in range(S.shape[0]):
-        out[i] = anticipate_row(S[i], P[i], R[i], horizon, period, jmin)
-
-
-@njit(cache=True)
-def anticipate_row(s: np.ndarray, p: np.ndarray, r: np.ndarray, horizon: float, period: float,
-                   jmin: float = 2.0) -> float:
-    """:func:`_anticipate`'s action for one row (state ``s``, plant ``p``, reference ``r``)."""
-    jump, tj, dfd = next_jump(r, s[K.S_T], horizon, jmin)
-    if jump == 0.0:
-        return 0.0
-    d = 1.0 if jump > 0.0 else -1.0
-    h = K.force_h(s[K.S_PL], s[K.S_PR], s[K.S_X], d, p)
-    g = K.force_g(s[K.S_PL], s[K.S_PR], s[K.S_X], s[K.S_V], p)
-    return push_toward_jump(jump, tj, dfd, s[K.S_BETA_T] * h * p[K.P_UMAX] - d * s[K.S_ALPHA_T] * g,
-                            valve_lag(p), s[L.X_ERR], period)
-
-
-@njit(cache=True)
-def valve_lag(p: np.ndarray) -> float:
-    """The valve's lag [s] of plant array ``p``: 2 zeta / omega (second order), 1 / omega (first)."""
-    wn = 2.0 * math.pi * p[K.P_VF]
-    return 2.0 * p[K.P_VZ] / wn if int(p[K.P_VORD]) == 2 else 1.0 / wn
-
-
-@njit(cache=True)
-def push_toward_jump(jump: float, tj: float, dfd: float, full_rate: float, lag: float, err: float,
-                     period: float) -> float:
-    """The anticipation rule of :func:`_anticipate` for one row, from its inputs.
-
-    ``jump`` [N] at time to go ``tj`` [s], the reference's rate ``dfd`` [N/s], the force rate
-    at full stroke toward the jump ``full_rate`` [N/s] (> 0), the valve's ``lag`` [s], the
-    measured force error F - F_d ``err`` [N], the agent ``period`` [s]; returns a in [-1, 1].
-    """
-    d = 1.0 if jump > 0.0 else -1.0
-    rate = full_rate - d * dfd
-    # already half-way (the force moved early, e.g. a student's push): hold, do not overshoot
-    if rate <= 0.0 or d * err >= 0.5 * abs(jump):
-        return 0.0
-    frac = (lag + abs(jump) / (2.0 * rate) - tj + period) / period
-    return d * min(1.0, max(0.0, frac))
+#: what ``distill`` writes into its folder (``--overwrite`` removes these, nothing else)
+DISTILL_OUTPUTS = ("policy.json", "policy.npz", "distill.json")
 
 
 @njit(cache=True)
@@ -388,7 +331,7 @@ def _export(student: _Student, fmap: np.ndarray, env_kwargs: dict[str, Any], fra
 
 
 def distill(config: str | Path, output: str | Path, settings: DistillSettings = DistillSettings(),
-            progress: bool = True) -> dict[str, Any]:
+            progress: bool = True, overwrite: bool = False, auto_fresh: bool = False) -> dict[str, Any]:
     """Distill the teacher into a policy for the training config ``config``; write it to ``output``.
 
     ``config``: a training config (name in ``configs/train/`` or a path) whose ``env`` block
@@ -396,6 +339,8 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     (``net_arch``, ``activation``) and the history (``history_frames``, ``history_stride``).
     Writes ``output/policy.json`` + ``policy.npz`` (the last round's student) and
     ``output/distill.json`` (settings, per-round statistics, wall time); returns the summary.
+    ``output`` follows the output-folder rule of :func:`pneumatic_env.outdir.prepare_output_dir`
+    (new or empty, or ``overwrite`` for this command's files; ``auto_fresh`` for the default).
     """
     cfg = load_train_config(config)
     s = settings
@@ -407,9 +352,7 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     if s.seed + s.n_envs > TRAINING_SEED_LIMIT:
         raise ConfigError(f"distill seed {s.seed} + n_envs {s.n_envs} must stay below the training-seed limit "
                           f"{TRAINING_SEED_LIMIT} (pneumatic_env.seeds)")
-    out = Path(output)
-    if out.exists() and any(out.iterdir()):
-        raise ConfigError(f"{out}: not empty; choose another --output (nothing was computed)")
+    out = prepare_output_dir(output, overwrite, DISTILL_OUTPUTS, auto_fresh=auto_fresh)
     kw = env_kwargs_of(cfg)
     steps = int(cfg.env.max_episode_steps) if s.steps is None else s.steps
     frames, stride = cfg.policy.history_frames, cfg.policy.history_stride
@@ -457,5 +400,5 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     save_policy(pol, out)
     summary = {"output": str(out), "wall_time_s": wall, "agent_steps": total,
                "agent_steps_per_s": total / wall, "rounds": rounds, "settings": s.__dict__}
-    (out / "distill.json").write_text(json.dumps({k: v for k, v in summary.items() if k != "output"}, indent=2) + "\n")
+    write_json(out / "distill.json", {k: v for k, v in summary.items() if k != "output"}, default=None)
     return summary

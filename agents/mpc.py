@@ -1,6 +1,6 @@
 """A privileged short-horizon optimisation teacher for v residuals (sampling / shooting MPC).
 
-The anticipation teacher (:func:`agents.distill.anticipate_row`) is a closed-form rule: push
+The anticipation teacher (:func:`agents.anticipation.anticipate_row`) is a closed-form rule: push
 toward a jump ahead at full authority from lag + |J| / (2 R) before it.  This teacher instead
 *searches* for the residual: every ``every`` agent steps it copies the true plant's state (the
 plant, the base controller's state, the future sensor noise: privileged, a rig has none of
@@ -25,7 +25,7 @@ and applies the best sequence's first ``every`` actions.  The candidates (:data:
 all clipped to [-1, 1].  Zero and the rule are candidates and a rollout is exact (the same
 noise, the same floats), so over every horizon it plans the teacher scores no worse than
 either (``tests/test_mpc.py``); over a whole episode it is a receding-horizon controller, so
-the gain there is measured, not guaranteed (``benchmarks/teacher_headroom.py``).
+the gain there is measured, not guaranteed (``scripts/teacher_headroom.py``).
 
 Everything runs inside numba: :func:`plan_row` for one plant, :func:`run_rows` a whole
 episode of many plants (``prange`` over plants), :func:`plan_rows` the first actions of many
@@ -48,7 +48,7 @@ from pneumatic_env import kernel as K
 from pneumatic_env.references import next_jump
 from pneumatic_env.exceptions import ConfigError
 
-from agents.distill import anticipate_row
+from agents.anticipation import anticipate_row
 
 __all__ = ["MpcSettings", "N_CAND", "MODES", "plan_row", "plan_rows", "run_rows", "rollout", "episode_logs", "MpcTeacher"]
 

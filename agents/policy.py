@@ -27,7 +27,7 @@ them).  The computation, for a batch of raw env observations ``obs`` of shape (B
    ``log_std`` head) before the clip/squash.
 
 The action is the normalised residual in [-1, 1] of
-:class:`agents.residual.ResidualForceEnv`, in the residual space that ``env_kwargs`` names
+:class:`pneumatic_env.residual.ResidualForceEnv`, in the residual space that ``env_kwargs`` names
 (``residual_space``: ``"spool"``, the default of files without the key, adds
 ``residual_scale * u_max * a`` to the spool command; ``"v"`` adds ``residual_scale * a``
 [N/s] to Design 1's virtual input before its feedback linearization; ``"gain"`` multiplies
@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -54,17 +55,19 @@ import numpy as np
 
 from agents.checkpoints import atomic_write
 from agents.history import History, check_history
-from agents.residual import ResidualForceEnv, ResidualForceVectorEnv
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
+from pneumatic_env.outdir import check_name
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv
+from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv
 
 __all__ = [
     "FORMAT",
     "FORMAT_VERSION",
     "LoadedPolicy",
     "load_policy",
+    "export_fix",
     "save_policy",
     "feature_map",
     "FeatureObservation",
@@ -112,7 +115,8 @@ def feature_map(n_obs: int, preview_steps: int, extra: int = 0, increments: bool
 
 def estimate_entries(env_kwargs: Mapping[str, Any]) -> int:
     """Entries a policy's env (``env_kwargs``) appends after the preview: 1 for the online
-    beta estimate, 2 for the rate limits (``pneumatic_env.closed_loop.extra_entries``)."""
+    beta estimate, 2 for the rate limits (``pneumatic_env.closed_loop.extra_entries``).
+    """
     block = env_kwargs.get("config")
     env = (block.get("env") if isinstance(block, Mapping) else None) or {}
 
@@ -159,7 +163,7 @@ class FeatureObservation(gym.ObservationWrapper):
 
 def make_residual_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | None = None,
                       features: bool = False, nominal: Any = None) -> gym.Env:
-    """Build a :class:`agents.residual.ResidualForceEnv` from a policy's ``env_kwargs``.
+    """Build a :class:`pneumatic_env.residual.ResidualForceEnv` from a policy's ``env_kwargs``.
 
     ``features=True`` wraps it in :class:`FeatureObservation` with the default preview
     features (``difference``; :meth:`LoadedPolicy.predict` expects the *raw* observation and
@@ -182,7 +186,7 @@ def make_residual_env(env_kwargs: Mapping[str, Any], max_episode_steps: int | No
 class LoadedPolicy:
     """A residual policy ready for numpy inference (see the module docstring).
 
-    ``env_kwargs``: keyword arguments of :class:`agents.residual.ResidualForceEnv` that
+    ``env_kwargs``: keyword arguments of :class:`pneumatic_env.residual.ResidualForceEnv` that
     reproduce the training env (``config`` is the full env config block, so the policy does
     not depend on a preset file that may change later); ``layers``: (W, b) per layer, the last
     one the mean-action head; ``activation``: hidden activation; ``squash``: ``"clip"``
@@ -231,9 +235,16 @@ class LoadedPolicy:
             width = w.shape[0]
         if width != 1:
             raise PolicyLoadError(f"the last layer has {width} outputs; the residual action has 1")
-        for arr in (self.feature_matrix, self.obs_mean, self.obs_var, *(a for lb in self.layers for a in lb)):
-            if not np.all(np.isfinite(arr)):
-                raise PolicyLoadError("the policy holds non-finite numbers")
+        extra = [a for a in (self.log_std, *(self.log_std_head or ())) if a is not None]
+        for arr in (self.feature_matrix, self.obs_mean, self.obs_var, *(a for lb in self.layers for a in lb), *extra):
+            if np.iscomplexobj(arr) or not np.all(np.isfinite(arr)):
+                raise PolicyLoadError("the policy holds non-finite or complex numbers (weights, statistics or log_std)")
+        for name in ("clip_obs", "epsilon"):  # the normalisation divides by sqrt(var + epsilon), then clips
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise PolicyLoadError(f"{name}={v!r}: must be a finite number > 0 (else the policy returns NaN or 0)")
+        if np.any(self.obs_var < 0):
+            raise PolicyLoadError("a negative observation variance (the policy would return NaN)")
         self.n_obs = n
         self._scale = 1.0 / np.sqrt(self.obs_var + self.epsilon)
         self._act = _ACTIVATIONS[self.activation]
@@ -316,7 +327,7 @@ class LoadedPolicy:
     def make_vector_env(self, num_envs: int, nominal: Any = None, **kwargs: Any) -> gym.vector.VectorEnv:
         """Build the native vector env of the policy's residual env (``num_envs`` plants).
 
-        ``kwargs`` go to :class:`agents.residual.ResidualForceVectorEnv`
+        ``kwargs`` go to :class:`pneumatic_env.residual.ResidualForceVectorEnv`
         (``max_episode_steps``, ``autoreset_mode``, ...).
         """
         return ResidualForceVectorEnv(num_envs, nominal=nominal, **{**self.env_kwargs, **kwargs})
@@ -413,6 +424,13 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"{type(o).__name__} is not JSON serialisable")
 
 
+def export_fix(zip_path: str | Path) -> str:
+    """The Python line that exports the SB3 zip ``zip_path`` of a train run (see :func:`agents.export.export_saved`)."""
+    out = str(Path(zip_path).with_suffix("")) + "_policy"
+    return (f"from agents.export import export_saved; from agents.policy import save_policy; "
+            f"save_policy(export_saved({str(zip_path)!r}), {out!r})")
+
+
 def load_policy(path: str | Path) -> LoadedPolicy:
     """Read a saved policy (its folder, or its policy.json / policy.npz path).
 
@@ -425,9 +443,10 @@ def load_policy(path: str | Path) -> LoadedPolicy:
                               "and policy.npz)")
     jpath, npath = _paths(path)
     if Path(path).suffix == ".zip":
-        raise PolicyLoadError(f"{path}: a stable-baselines3 zip, not an exported policy; export it with "
-                              "save_policy(export_sb3(model, model.get_vec_normalize_env(), env_kwargs), folder) from "
-                              "agents.policy (pneumatic-force train does this into <output>/policy/)")
+        raise PolicyLoadError(f"{path}: a stable-baselines3 zip, not an exported policy (pneumatic-force train "
+                              "exports its policy into <output>/policy/). Export a saved zip of a train run "
+                              f"(with the .vecnormalize.npz and .json beside it) in Python: {export_fix(path)}  "
+                              "(docs/residual.md, 'Exporting a saved SB3 model')")
     for p in (jpath, npath):
         if not p.exists():
             raise PolicyLoadError(f"{path}: missing {p.name} (a saved policy is a folder with policy.json and policy.npz)")
@@ -442,9 +461,13 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         raise PolicyLoadError(f"{jpath}: format_version {version!r} is not supported (this code reads <= {FORMAT_VERSION})")
     try:
         with np.load(npath, allow_pickle=False) as z:
-            arrs = {k: np.asarray(z[k], dtype=np.float64) for k in z.files}
+            raw = {k: z[k] for k in z.files}
     except Exception as exc:  # zipfile.BadZipFile, ValueError, OSError, EOFError ...
         raise PolicyLoadError(f"{npath}: cannot read the weights: {exc}") from exc
+    odd = sorted(k for k, a in raw.items() if a.dtype.kind not in "fiu")  # complex would lose its imaginary part
+    if odd:
+        raise PolicyLoadError(f"{npath}: arrays {odd} are not real numbers ({', '.join(str(raw[k].dtype) for k in odd)})")
+    arrs = {k: np.asarray(a, dtype=np.float64) for k, a in raw.items()}
     try:
         n_layers = int(meta["n_layers"])
         layers = [(arrs[f"w{i}"], arrs[f"b{i}"]) for i in range(n_layers)]
@@ -467,6 +490,12 @@ def load_policy(path: str | Path) -> LoadedPolicy:
         if isinstance(exc, PolicyLoadError):
             raise
         raise PolicyLoadError(f"{path}: malformed policy: {exc}") from exc
+    cfg = pol.env_kwargs.get("config")
+    if isinstance(cfg, str):  # a file's content picks a preset: a shipped name only, never a path
+        try:
+            check_name(cfg, "env_kwargs.config")
+        except ConfigError as exc:
+            raise PolicyLoadError(f"{jpath}: {exc} (a policy names a shipped preset or carries its config block)") from exc
     _check_env_fit(pol, path)
     return pol
 

@@ -26,8 +26,8 @@ from numba import njit, prange
 from . import kernel as K
 from .config import EnvConfig
 from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env.laws)
-    C_ALPHA_N,
     C_ADAPT,
+    C_ALPHA_N,
     C_AW,
     C_BETA_N,
     C_HMIN,
@@ -50,11 +50,11 @@ from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env
     N_CTRL,
     N_ROW,
     RESIDUAL_SPACES,
+    X_BRATIO,
     X_DFD,
     X_ERR,
     X_FD,
     X_FM,
-    X_BRATIO,
     X_IERR,
     X_RDN,
     X_RMODEL,
@@ -157,7 +157,8 @@ def loop_config(cfg: EnvConfig, kind: int = 0, *, residual_scale: float = 0.0, r
 
 def obs_size(cfg: EnvConfig, base_obs: bool) -> int:
     """Length of the observation of an env with ``cfg``: 10 signals, the base slot of a
-    residual env (``base_obs``), the preview samples, then :func:`extra_entries`."""
+    residual env (``base_obs``), the preview samples, then :func:`extra_entries`.
+    """
     return 10 + (1 if base_obs else 0) + cfg.preview_steps + extra_entries(cfg)
 
 

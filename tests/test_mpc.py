@@ -15,13 +15,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.distill import DistillSettings, anticipate_row, distill
+from agents.anticipation import anticipate_row
+from agents.distill import DistillSettings, distill
 from agents.evaluate import metrics_from_logs, policy_logs
 from agents.mpc import N_CAND, MpcSettings, episode_logs, plan_row
 from agents.policy import load_policy
-from agents.residual import ResidualForceVectorEnv
+from pneumatic_env.residual import ResidualForceVectorEnv
 from pneumatic_env import closed_loop as CL
-from pneumatic_env.config import load_config
+from pneumatic_env.env import draw_plants
 from pneumatic_env.references import Reference
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -85,9 +86,7 @@ def test_a_plan_is_never_worse_than_zero_or_the_rule_over_its_horizon_and_is_exa
 
 def test_episode_driver_equals_policy_logs_with_the_zero_residual() -> None:
     pol = load_policy(POLICY)
-    from baselines.benchmark import draw_plants
-
-    plants = draw_plants(load_config("wide_full"), 2, 11)
+    plants = draw_plants("wide_full", 2, 11)
     refs = [Reference("tooth", 90.0, 1.0), Reference("sine", 60.0, 5.0)]
 
     class Zero:
@@ -106,9 +105,7 @@ def test_the_teacher_beats_the_rule_on_a_tooth() -> None:
     1.4-1.8 s, around one drop, the teacher's rms and peak error are below the anticipation
     rule's, which already cuts the base's rms by more than 30 %."""
     pol = load_policy(POLICY)
-    from baselines.benchmark import draw_plants
-
-    plants = draw_plants(load_config("wide_full"), 1, 7)
+    plants = draw_plants("wide_full", 1, 7)
     ref = [Reference("tooth", 90.0, 1.0)]
     m = {mode: metrics_from_logs(episode_logs(pol, plants, ref, [7], 1.8, mode, plan_from=1.3), 1.4)[0]
          for mode in ("base", "rule", "mpc")}
