@@ -45,6 +45,8 @@ RULES: list[tuple[str, str, str, str, str]] = [
     ("distillation", r"^(pneumatic-force|python3? -m pneumatic_env\.cli) distill\b", "--episodes", "1", "cap"),
     ("distillation", r"^(pneumatic-force|python3? -m pneumatic_env\.cli) distill\b", "--n-envs", "8", "cap"),
     ("distillation", r"^(pneumatic-force|python3? -m pneumatic_env\.cli) distill\b", "--steps", "300", "cap"),
+    ("MPC teacher headroom", r"scripts/teacher_headroom\.py\b", "--plants", "1", "cap"),
+    ("MPC teacher headroom", r"scripts/teacher_headroom\.py\b", "--max-scenarios", "1", "cap"),
     ("benchmark over many plants", r"^(pneumatic-force|python3? -m pneumatic_env\.cli) benchmark\b",
      "--plants", "2", "cap-if-given"),
     ("plain-SB3 thread benchmark", r"scripts/bench_sb3_threads\.py\b", "--steps", "1024", "cap"),

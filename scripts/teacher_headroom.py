@@ -2,7 +2,7 @@
 """The privileged MPC teacher's headroom over the anticipation rule and over the base, per row group.
 
     python scripts/teacher_headroom.py [--presets wide_full,paper_rig,second_rig] [--plants 10]
-                                          [--rig-plants 1] [--seed 4219] [--scenarios all]
+                                          [--rig-plants 1] [--seed 4219] [--scenarios all] [--max-scenarios N] [--duration 3]
                                           [--policy policies/residual_anticipate] [--csv FILE]
                                           [--horizon 30] [--every 5] [--block 5] [--delta 0.15]
                                           [--delta-smooth 0.03] [--rate-weight 1.0] [--peak-weight 50]
@@ -69,7 +69,7 @@ def group_of(sc) -> str:
 
 
 def run_preset(preset: str, pol, n_plants: int, seed: int, scenarios, settings: MpcSettings,
-               chunk: int = 10, csv_path: str | None = None, before: list[dict] | None = None) -> list[dict]:
+               duration: float = 3.0, chunk: int = 10, csv_path: str | None = None, before: list[dict] | None = None) -> list[dict]:
     """Every (scenario, plant) row of ``preset`` under the three drivers; one dict per row."""
     nom = nominal_model(preset)
     p = policy_on_nominal(pol, nom)
@@ -82,7 +82,7 @@ def run_preset(preset: str, pol, n_plants: int, seed: int, scenarios, settings: 
         pl = [sc.plant_for(plants[i]) for sc, i in part]
         rf = [sc.reference() for sc, _ in part]
         sd = [int(seeds[i]) for _, i in part]
-        m = {mode: metrics_from_logs(episode_logs(p, pl, rf, sd, 3.0, mode, settings, nominal=nom.plant,
+        m = {mode: metrics_from_logs(episode_logs(p, pl, rf, sd, duration, mode, settings, nominal=nom.plant,
                                                   plan_from=0.9), 1.0) for mode in MODES}
         for k, (sc, i) in enumerate(part):
             out.append({"preset": preset, "scenario": sc.id, "group": group_of(sc), "plant": i,
@@ -132,8 +132,13 @@ def main() -> int:
     ap.add_argument("--rig-plants", type=int, default=1, help="plants of paper_rig / second_rig (default 1)")
     ap.add_argument("--seed", type=int, default=4219, help="plant seed (default 4219, used for nothing else)")
     ap.add_argument("--scenarios", default="all")
+    ap.add_argument("--max-scenarios", type=int, default=0,
+                    help="only the first N of --scenarios (default 0: all; a quick look)")
     ap.add_argument("--policy", default=str(ROOT / "policies" / "residual_anticipate"))
     ap.add_argument("--csv", default=None, help="write every row here")
+    ap.add_argument("--duration", type=float, default=3.0,
+                    help="episode length [s], scored from 1 s on (default 3, the benchmark's; 2 still holds "
+                         "the tooth's drop and the steps at 1.5 s, at half the teacher's cost)")
     d = MpcSettings()
     ap.add_argument("--horizon", type=int, default=d.horizon)
     ap.add_argument("--every", type=int, default=d.every)
@@ -148,13 +153,17 @@ def main() -> int:
                            peak_weight=args.peak_weight)
     pol = load_policy(args.policy)
     scenarios = resolve_scenarios(args.scenarios)
+    if args.max_scenarios > 0:
+        scenarios = scenarios[:args.max_scenarios]
     allrows = []
     for preset in args.presets.split(","):
         t0 = time.time()
         n = args.rig_plants if preset.endswith("_rig") else args.plants
-        rows = run_preset(preset, pol, n, args.seed, scenarios, settings, csv_path=args.csv, before=allrows)
+        rows = run_preset(preset, pol, n, args.seed, scenarios, settings, args.duration, csv_path=args.csv,
+                          before=allrows)
         allrows += rows
-        print(f"\n{preset}, {n} plant(s), seed {args.seed}, {settings}: mean rms / mean peak [N], t >= 1 s "
+        print(f"\n{preset}, {n} plant(s), seed {args.seed}, {settings}: mean rms / mean peak [N], "
+              f"1 s <= t < {args.duration:g} s "
               f"({time.time() - t0:.0f} s)")
         summarize(rows)
         sys.stdout.flush()
