@@ -7,16 +7,16 @@ hand-written rule on a rig's model (``scripts/anticipation.py``).  Jitted, frame
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from numba import njit
 
 from pneumatic_env import kernel as K
 from pneumatic_env import laws as L
+from pneumatic_env.preview import push_toward_jump, valve_lag
 from pneumatic_env.references import next_jump
 
-__all__ = ["anticipate_row", "push_toward_jump", "valve_lag"]
+__all__ = ["anticipate_row"]
 
 
 @njit(cache=True)
@@ -56,28 +56,3 @@ def anticipate_row(s: np.ndarray, p: np.ndarray, r: np.ndarray, horizon: float, 
     g = K.force_g(s[K.S_PL], s[K.S_PR], s[K.S_X], s[K.S_V], p)
     return push_toward_jump(jump, tj, dfd, s[K.S_BETA_T] * h * p[K.P_UMAX] - d * s[K.S_ALPHA_T] * g,
                             valve_lag(p), s[L.X_ERR], period)
-
-
-@njit(cache=True)
-def valve_lag(p: np.ndarray) -> float:
-    """The valve's lag [s] of plant array ``p``: 2 zeta / omega (second order), 1 / omega (first)."""
-    wn = 2.0 * math.pi * p[K.P_VF]
-    return 2.0 * p[K.P_VZ] / wn if int(p[K.P_VORD]) == 2 else 1.0 / wn
-
-
-@njit(cache=True)
-def push_toward_jump(jump: float, tj: float, dfd: float, full_rate: float, lag: float, err: float,
-                     period: float) -> float:
-    """The anticipation rule of :func:`_anticipate` for one row, from its inputs.
-
-    ``jump`` [N] at time to go ``tj`` [s], the reference's rate ``dfd`` [N/s], the force rate
-    at full stroke toward the jump ``full_rate`` [N/s] (> 0), the valve's ``lag`` [s], the
-    measured force error F - F_d ``err`` [N], the agent ``period`` [s]; returns a in [-1, 1].
-    """
-    d = 1.0 if jump > 0.0 else -1.0
-    rate = full_rate - d * dfd
-    # already half-way (the force moved early, e.g. a student's push): hold, do not overshoot
-    if rate <= 0.0 or d * err >= 0.5 * abs(jump):
-        return 0.0
-    frac = (lag + abs(jump) / (2.0 * rate) - tj + period) / period
-    return d * min(1.0, max(0.0, frac))

@@ -39,6 +39,7 @@ from baselines.lmi.synthesis import (
     synthesize_gains,
 )
 from pneumatic_env.exceptions import InfeasibleRegionError
+from pneumatic_env.jsonable import jsonable
 from pneumatic_env.params import PlantParams
 
 __all__ = ["DESIGN2_FALLBACK", "compare_design2", "run_synthesize"]
@@ -90,6 +91,14 @@ def compare_design2(
 
 #: Narrower Design 2 envelope used when the Table 2 envelope is infeasible: beta known (nominal).
 DESIGN2_FALLBACK: dict[str, Any] = {"beta_range": (BETA_NOMINAL, BETA_NOMINAL)}
+
+
+def _dstable_text(interval: Any) -> str:
+    """'D-stable for b in [lo, hi] N/(s m)' (4 digits), or 'D-stable for no b in the envelope'."""
+    if interval is None:
+        return "D-stable for no b in the envelope"
+    lo, hi = interval
+    return f"D-stable for b in [{lo:.4g}, {hi:.4g}] N/(s m)"
 
 
 def _fmt_poles(poles: ArrayLike) -> str:
@@ -177,7 +186,7 @@ def run_synthesize(
         print(f"  {name}: K_i = {e['K'][0]:.4g}, K_p = {e['K'][1]:.4g}; poles at b_min "
               f"{_fmt_poles([complex(*q) for q in e['poles_at_b_min']])}; at b_max "
               f"{_fmt_poles([complex(*q) for q in e['poles_at_b_max']])}; margin "
-              f"{e['margin']:.4g} rad/s; D-stable for b in {e['dstable_b_interval']}")
+              f"{e['margin']:.4g} rad/s; {_dstable_text(e['dstable_b_interval'])}")
     d2_report["comparison"] = cmp
     gains2: dict[str, LmiResult | ArrayLike] = {
         "paper (K_p=11.17e-6, K_i=3.21e-6)": cmp["paper"]["K"],
@@ -191,18 +200,4 @@ def run_synthesize(
     )
     report["design2"] = d2_report
     report["figures"] = [path1, path2]
-    return cast(dict[str, Any], _jsonable(report))
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.floating | np.integer):
-        return obj.item()
-    if isinstance(obj, complex):
-        return [obj.real, obj.imag]
-    return obj
+    return cast(dict[str, Any], jsonable(report))

@@ -18,6 +18,12 @@ are thin aliases of :func:`make_controller`.
   :func:`pneumatic_env.laws.beta_ratio_update`: a classical adaptive controller) and its own
   gains tuned for ``preset`` with the adaptation on (``configs/tuned/design1_adaptive_<preset>.yaml``,
   ``pneumatic-force tune --adaptive``);
+* ``"design1_preview"``: ``design1_adaptive`` (the same tuned gains file: a preset without one
+  has no preview row either) plus the closed-form jump rule on the model's rates, pushing
+  toward a jump of the reference seen ahead (:func:`pneumatic_env.preview.push_toward_jump`);
+  the classical controller with a jump preview (docs/controllers.md, "Preview controllers");
+* ``"design1_preview_ff"``: ``design1_preview`` plus the ZPETC feedforward on the reference's
+  rate (:func:`pneumatic_env.preview.zpetc_taps`), for smooth references;
 * ``"none"``: :class:`ZeroController` (valve centred, for sanity rows);
 * a :class:`~pneumatic_env.controllers.design1.Design1` / :class:`~pneumatic_env.controllers.design2.Design2` instance;
 * a mapping ``{"kind": "design1", "K": [K_1, K_2], ...}`` of gains (how a policy file stores a
@@ -59,11 +65,20 @@ from pneumatic_env.controllers.tuned import tuned_design1
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 
-__all__ = ["CONTROLLER_IDS", "ZeroController", "make_controller", "make_controllers", "controller_state",
+__all__ = ["CONTROLLER_IDS", "PREVIEW_IDS", "TUNED_IDS", "ZeroController", "make_controller", "make_controllers", "controller_state",
            "as_nominal_model"]
 
 #: The controller ids :func:`make_controller` knows (the benchmark's ``--controllers``).
-CONTROLLER_IDS: tuple[str, ...] = ("design1", "design2", "design1_tuned", "design1_adaptive", "none")
+CONTROLLER_IDS: tuple[str, ...] = ("design1", "design2", "design1_tuned", "design1_adaptive", "design1_preview",
+                                   "design1_preview_ff", "none")
+#: The ids built on ``design1_adaptive``'s tuned gains, with the preview terms they add (Design1 fields).
+PREVIEW_IDS: dict[str, dict[str, bool]] = {
+    "design1_preview": {"jump_rule": True},
+    "design1_preview_ff": {"jump_rule": True, "feedforward": True},
+}
+#: The ids that need the preset's tuned gains file, and whether it is the adaptive one.
+TUNED_IDS: dict[str, bool] = {"design1_tuned": False, "design1_adaptive": True,
+                              **{k: True for k in PREVIEW_IDS}}
 
 
 class ZeroController:
@@ -95,11 +110,12 @@ def make_controller(spec: Any, nominal: NominalModel | PlantParams | None = None
     """
     if spec == "none":
         return ZeroController()
-    if spec in ("design1_tuned", "design1_adaptive"):
+    if isinstance(spec, str) and spec in TUNED_IDS:
         if preset is None:
             raise ConfigError(f"controller {spec!r} needs the preset its gains were tuned for (preset=...)")
         model = nominal if isinstance(nominal, NominalModel) else as_nominal_model(nominal or PlantParams())
-        return tuned_design1(preset, model, adaptive=spec == "design1_adaptive")
+        design = tuned_design1(preset, model, adaptive=TUNED_IDS[spec])
+        return design.replace(**PREVIEW_IDS[spec]) if spec in PREVIEW_IDS else design
     if isinstance(nominal, NominalModel):
         return base_on_nominal(spec, nominal)
     if nominal is not None and not isinstance(nominal, PlantParams):
@@ -128,18 +144,20 @@ def make_controllers(ids: Sequence[str], nominal: NominalModel | PlantParams,
     return {i: make_controller(i, model, preset=preset) for i in ids}
 
 
-def controller_state(spec: Any, plant: PlantParams, source: str = "the hardware config's plant"
-                     ) -> ControllerState | None:
+def controller_state(spec: Any, plant: PlantParams, source: str = "the hardware config's plant",
+                     nominal: Mapping[str, Any] | None = None) -> ControllerState | None:
     """The stateful face (:class:`~pneumatic_env.controllers.design1.ControllerState`) of ``spec`` on a rig's ``plant``.
 
     ``spec`` ``None`` gives ``None`` (no base controller).  Whatever the spec, its nominal
-    model is ``plant`` with Table 2's alpha_n, beta_n, never the one an instance or a
+    model is ``plant`` with Table 2's alpha_n, beta_n and the config's ``nominal`` block
+    (:attr:`pneumatic_env.config.EnvConfig.nominal`), never the one an instance or a
     policy's training rig carried (gains kept, model swapped); its integrator runs on
     ``plant.control_period``.  What the hardware loop runs.
     """
     if spec is None:
         return None
-    design = make_controller(spec, as_nominal_model(plant, source))
+    model = nominal_from_config(EnvConfig(plant=plant, nominal=dict(nominal or {})), source)
+    design = make_controller(spec, model)
     if isinstance(design, ZeroController):
         raise ConfigError("base controller 'none': pass base=None for no base controller")
     return design.controller()

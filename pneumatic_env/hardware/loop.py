@@ -54,7 +54,7 @@ __all__ = ["HardwareLoop", "check_action", "ingest_sample", "HARDWARE_INFO_EXTRA
 
 #: ``info`` keys the hardware env adds to :data:`pneumatic_env.env.INFO_KEYS`.
 HARDWARE_INFO_EXTRAS: tuple[str, ...] = (
-    "period_achieved", "jitter", "overruns", "watchdog_trips", "fault", "valve_volts",
+    "period_achieved", "jitter", "overruns", "watchdog_trips", "fault", "valve_volts", "fallbacks", "fallback",
 )
 _TWO_PI = 2.0 * math.pi
 
@@ -92,12 +92,13 @@ def ingest_sample(s: np.ndarray, p: np.ndarray, r: np.ndarray, plm: float, prm: 
         s[CL.X_IERR] += (fm - fd) * dt
 
 
-def make_base_controller(base: Any, plant: Any) -> Any:
+def make_base_controller(base: Any, plant: Any, nominal: Any = None) -> Any:
     """The base controller's :class:`pneumatic_env.controllers.design1.ControllerState` on the rig's ``plant``
     (``None`` for ``base=None``): :func:`pneumatic_env.controllers.factory.controller_state`, the factory's
-    rig face (gains kept, the hardware config's plant as the model, Table 2's alpha_n, beta_n).
+    rig face (gains kept, the hardware config's plant as the model, Table 2's alpha_n, beta_n,
+    then the config's ``nominal`` block).
     """
-    return controller_state(base, plant)
+    return controller_state(base, plant, nominal=nominal)
 
 
 class HardwareLoop:
@@ -127,7 +128,7 @@ class HardwareLoop:
                                      self.plant.area_left, self.plant.area_right)
         self.latch = FaultLatch()
         self.watchdog = Watchdog(hw.safety.watchdog_timeout, self._on_watchdog)
-        self.controller = make_base_controller(base, self.plant)
+        self.controller = make_base_controller(base, self.plant, hw.env.nominal)
         self._kind = 0 if self.controller is None else int(self.controller.kind)
         self.rate_limits = False  # also write laws.rate_limits every period (set by an env with env.rate_limits)
         self._space = CL.residual_space_code(residual_space, residual_scale, self._kind or 1)
@@ -143,6 +144,8 @@ class HardwareLoop:
         self.valve_volts = self.valve.v_neutral
         self.overruns = 0
         self.watchdog_trips = 0
+        self.fallbacks = 0  # agent steps of the episode whose residual fell back to the base controller
+        self.fallback = ""  # why this step's did ('' if it did not)
         self.period_achieved = math.nan
         self.jitter = math.nan
         self.terminated_reason = ""
@@ -280,6 +283,8 @@ class HardwareLoop:
             self._ingest(sample, True)
             self.s[K.S_UCMD] = self.valve.spool(self.valve_volts)
             self.overruns = 0
+            self.fallbacks = 0
+            self.fallback = ""
             self.period_achieved = math.nan
             self.jitter = math.nan
             self.terminated_reason = ""
@@ -386,7 +391,8 @@ class HardwareLoop:
         # valve order: the simulation's "the command when valve_order is 0" does not apply
         info["spool"] = self.s[K.S_SP]
         info.update(period_achieved=self.period_achieved, jitter=self.jitter, overruns=self.overruns,
-                    watchdog_trips=self.watchdog_trips, fault=self.fault, valve_volts=self.valve_volts)
+                    watchdog_trips=self.watchdog_trips, fault=self.fault, valve_volts=self.valve_volts,
+                    fallbacks=self.fallbacks, fallback=self.fallback)
         return info
 
 
