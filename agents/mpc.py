@@ -280,7 +280,7 @@ def episode_logs(policy: Any, plants: Sequence[Any], references: Sequence[Any], 
     base controller's model (as there).  ``plan_from`` [s]: the teacher plans from then on
     (the rule before).
     """
-    from agents.policy import make_residual_env
+    from pneumatic_env.residual import ResidualForceEnv
 
     if mode not in MODES:
         raise ConfigError(f"episode_logs mode={mode!r}: must be one of {list(MODES)}")
@@ -291,7 +291,10 @@ def episode_logs(policy: Any, plants: Sequence[Any], references: Sequence[Any], 
     n_steps = int(round(duration / period))
     if n_steps < 1 or abs(n_steps * period - duration) > 1e-9:
         raise ConfigError(f"duration={duration} s must be a positive multiple of the agent period {period} s")
-    envs = [make_residual_env(policy.env_kwargs, nominal=nominal).unwrapped for _ in range(m)]
+    kw = dict(policy.env_kwargs)
+    if kw.pop("task", "force") != "force":
+        raise ConfigError("episode_logs: the MPC teacher drives force residuals only")
+    envs = [ResidualForceEnv(**kw, nominal=nominal) for _ in range(m)]
     for env, pl, rf, sd in zip(envs, plants, references, seeds, strict=True):
         env.reset(options={"noise_seed": int(sd), "plant": pl, "reference": rf})
     S, P, R, PN, C, CS, CFG = (np.stack([getattr(e, k) for e in envs]) for k in
