@@ -37,14 +37,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--noise", type=float, default=0.03,
                         help="std of the exploration noise on a [-] (default 0.03, the shipped recipe's)")
     parser.add_argument("--seed", type=int, default=0, help="first training plant seed (plants seed + i; default 0)")
-    parser.add_argument("--teacher", choices=["beta", "exact", "anticipate"], default="anticipate",
+    parser.add_argument("--teacher", choices=["beta", "exact", "anticipate", "mpc"], default="anticipate",
                         help="gain space: beta, the correction of beta(t) only; exact, of the plant's "
                              "whole flow gain beta h (dead volumes and the model's state included).  v space: "
                              "anticipate, push toward a jump of the reference seen in the preview so that the "
-                             "error is split around it (default: the shipped recipe's)")
+                             "error is split around it (default: the shipped recipe's); mpc, a privileged sampling "
+                             "MPC over the next --mpc-horizon agent steps of the true plant (zero and the anticipate "
+                             "rule among its candidates)")
     parser.add_argument("--gate-quantile", type=float, default=None,
                         help="the gate's dead zone: this quantile of the student's |a| where the teacher's a is 0 "
                              "(agents.gate; default 0.99); the box of the training features is always stored")
+    parser.add_argument("--mpc-horizon", type=int, default=30, help="mpc teacher: horizon [agent steps] (default 30)")
+    parser.add_argument("--mpc-every", type=int, default=5,
+                        help="mpc teacher: agent steps between its plans when it drives (default 5)")
+    parser.add_argument("--keep-every", type=int, default=2,
+                        help="record every k-th agent step (default 2; the mpc teacher plans at each of them when "
+                             "the student drives, so a larger k is cheaper)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -54,6 +62,7 @@ def main(args: argparse.Namespace) -> int:
 
     settings = DistillSettings(rounds=args.rounds, episodes=args.episodes, n_envs=args.n_envs, epochs=args.epochs,
                                noise=args.noise, seed=args.seed, steps=args.steps, teacher=args.teacher,
+                               mpc_horizon=args.mpc_horizon, mpc_every=args.mpc_every, keep_every=args.keep_every,
                                **({} if args.gate_quantile is None else {"gate_quantile": args.gate_quantile}))
     summary = distill(args.config, args.out, settings, progress=not args.no_progress,
                       overwrite=getattr(args, "overwrite", False), auto_fresh=args.out == DEFAULT_OUT)
