@@ -57,6 +57,7 @@ import torch
 from numba import njit
 from tqdm.auto import tqdm
 
+from agents.anticipation import _anticipate, anticipate_row  # noqa: F401  (their old home)
 from agents.config import base_record, env_kwargs_of, load_train_config
 from agents.gate import DEFAULT_QUANTILE, gate_from_samples
 from agents.history import History
@@ -66,11 +67,9 @@ from pneumatic_env import kernel as K
 from pneumatic_env import laws as L
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.outdir import prepare_output_dir, write_json
+from pneumatic_env.preview import push_toward_jump, valve_lag  # noqa: F401  (the rule's home; re-exported)
 from pneumatic_env.residual import ResidualForceVectorEnv
 from pneumatic_env.seeds import TRAINING_SEED_LIMIT
-
-from agents.anticipation import _anticipate, anticipate_row  # noqa: F401  (their old home)
-from pneumatic_env.preview import push_toward_jump, valve_lag  # noqa: F401  (the rule's home; re-exported)
 
 __all__ = ["DistillSettings", "teacher_action", "collect", "fit", "distill"]
 
