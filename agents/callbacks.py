@@ -15,7 +15,8 @@ in ``best_policy/`` by one of two rules (``selection``):
 * ``worst_row``: the lowest *worst-row score*, the largest over the references of
   ``max(rms / rms_D1, peak / peak_D1, worst_peak / (1.1 worst_peak_D1))`` (means over the
   plants, worst = the worst plant): the benchmark verdict's per-row acceptance rules as one number,
-  <= 1 when every row passes them; ties (within 1e-9) go to the lower mean rms.  Logged as
+  <= 1 when every row passes them; scores within :data:`WORST_ROW_TOLERANCE` (1 %) of the lowest
+  seen are ties, won by the lower mean rms.  Logged as
   ``eval/worst_row``.
 
 **Step 0: the zero residual.**  A new run first validates the *zero residual* (the policy
@@ -47,6 +48,10 @@ from pneumatic_env.references import Reference
 
 __all__ = ["ValidationCallback", "EVAL_COLUMNS"]
 
+#: worst-row scores this close to the best one seen are ties, decided by the mean rms (1 %: the
+#: acceptance rules' tolerance on a row's rms against the policy's own base)
+WORST_ROW_TOLERANCE = 0.01
+
 EVAL_COLUMNS = ("timesteps", "wall_time_s", "rms", "peak", "d1_rms", "d1_peak", "rms_ratio", "peak_ok",
                 "worst_row", "zero_residual")
 
@@ -71,6 +76,7 @@ class ValidationCallback(BaseCallback):
             raise ValueError(f"selection={selection!r}: must be 'mean' or 'worst_row'")
         self.selection = selection
         self.best_score = np.inf
+        self.min_score = np.inf  # the lowest worst-row score seen (selection worst_row)
         self.groups = list(groups) if groups is not None else ["all"] * len(plants)
         self.best_ok = False
         self._d1_rows: np.ndarray | None = None
@@ -114,6 +120,7 @@ class ValidationCallback(BaseCallback):
             self.best_rms = float(val.get("rms", np.inf))
             self.best_ok = bool(val.get("peak_ok", False))
             self.best_score = float(val.get("worst_row", np.inf))
+            self.min_score = self.best_score
             self.best_row = dict(val) if val else None
 
     def _validate_step0(self) -> None:
@@ -149,6 +156,18 @@ class ValidationCallback(BaseCallback):
     def kept(self) -> dict[str, Any] | None:
         """What ``best_policy/`` holds: its validation (``zero_residual`` true when it is the base)."""
         return self.best_row
+
+    def _better(self, score: float, rms: float, ok: bool) -> bool:
+        """Does an evaluation (worst-row ``score``, mean ``rms`` [N], peaks ``ok``) beat the kept one?"""
+        if self.selection == "worst_row":
+            # scores within WORST_ROW_TOLERANCE of the best seen are ties, won by the lower mean rms:
+            # the base (score exactly 1) must not beat a policy 40 % better on the mean for a
+            # 0.003 % worse peak on one row
+            self.min_score = min(self.min_score, score)
+            cut = self.min_score + WORST_ROW_TOLERANCE
+            return score <= cut and (self.best_score > cut or rms < self.best_rms)
+        return (ok and (not self.best_ok or rms < self.best_rms)) or \
+            (not ok and not self.best_ok and rms < self.best_rms)
 
     def evaluate(self, policy: LoadedPolicy | None = None, source: str = "model",
                  progress: bool = False, metrics: np.ndarray | None = None) -> dict[str, Any]:
@@ -196,12 +215,7 @@ class ValidationCallback(BaseCallback):
                 w.writerow(("timesteps", "reference", "peak", "d1_peak", "rms", "d1_rms"))
             for label, pk, d1pk, rms, d1rms in per_ref:
                 w.writerow((int(row["timesteps"]), label, pk, d1pk, rms, d1rms))
-        if self.selection == "worst_row":
-            sc = row["worst_row"]
-            better = sc < self.best_score - 1e-9 or (abs(sc - self.best_score) <= 1e-9 and row["rms"] < self.best_rms)
-        else:
-            better = (ok and (not self.best_ok or row["rms"] < self.best_rms)) or \
-                     (not ok and not self.best_ok and row["rms"] < self.best_rms)
+        better = self._better(row["worst_row"], row["rms"], ok)
         if better:
             self.best_rms, self.best_ok, self.best_score = row["rms"], ok, row["worst_row"]
             pol.meta["validation"] = {"timesteps": int(row["timesteps"]), "rms": row["rms"], "peak": row["peak"],

@@ -80,3 +80,25 @@ def test_kept_line_names_the_score_against_the_base() -> None:
     line = kept_line(kept, Path("r/best_policy"))
     assert "step 512" in line and "-20.0 %" in line and "2.500 N" in line
     assert "zero residual" in kept_line({**kept, "zero_residual": True, "rms": 2.5}, Path("x"))
+
+
+def test_worst_row_selection_treats_scores_within_one_percent_as_ties(tmp_path: Path) -> None:
+    """The base scores exactly 1; a policy 40 % lower in mean rms whose worst row is 0.003 % above
+    the base's wins; a later evaluation 3 % worse on its worst row does not, however low its rms.
+    """
+    from agents.callbacks import ValidationCallback
+
+    cb = ValidationCallback(1, [], [], [], 1.0, 0.0, {}, lambda m: None, tmp_path, selection="worst_row")
+
+    def offer(score: float, rms: float) -> bool:
+        won = cb._better(score, rms, True)
+        if won:
+            cb.best_score, cb.best_rms = score, rms
+        return won
+
+    assert offer(1.0, 12.2)            # the zero residual
+    assert offer(1.00003, 7.0)         # the student: a tie on the score, much lower rms
+    assert not offer(1.003, 7.01)      # a tie, higher rms
+    assert not offer(1.03, 5.0)        # outside the tolerance
+    assert offer(0.95, 7.5)            # a clearly better score wins whatever its rms
+    assert not offer(1.0, 6.0)         # now 1.0 is outside 0.95 + 1 %
