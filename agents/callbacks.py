@@ -158,7 +158,7 @@ class ValidationCallback(BaseCallback):
         return self.best_row
 
     def _better(self, score: float, rms: float, ok: bool) -> bool:
-        """Does an evaluation (worst-row ``score``, mean ``rms`` [N], peaks ``ok``) beat the kept one?"""
+        """True when an evaluation (worst-row ``score``, mean ``rms`` [N], peaks ``ok``) beats the kept one."""
         if self.selection == "worst_row":
             # scores within WORST_ROW_TOLERANCE of the best seen are ties, won by the lower mean rms:
             # the base (score exactly 1) must not beat a policy 40 % better on the mean for a
