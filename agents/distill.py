@@ -55,7 +55,7 @@ from numba import njit
 from tqdm.auto import tqdm
 
 from agents.config import base_record, env_kwargs_of, load_train_config
-from agents.gate import DEFAULT_QUANTILE, gate_from_samples
+from agents.gate import DEFAULT_MARGIN, DEFAULT_QUANTILE, Gate, gate_from_samples
 from agents.history import History
 from agents.policy import OBS_PREVIEW0, OBS_REF, LoadedPolicy, feature_map, save_policy
 from pneumatic_env import closed_loop as CL
@@ -67,7 +67,7 @@ from pneumatic_env.references import next_jump
 from pneumatic_env.residual import ResidualForceVectorEnv
 from pneumatic_env.seeds import TRAINING_SEED_LIMIT
 
-__all__ = ["DistillSettings", "teacher_action", "collect", "fit", "distill"]
+__all__ = ["DistillSettings", "teacher_action", "collect", "fit", "distill", "calibrate_gate"]
 
 
 @dataclass(frozen=True)
@@ -421,3 +421,43 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
                "agent_steps_per_s": total / wall, "rounds": rounds, "settings": s.__dict__}
     write_json(out / "distill.json", {k: v for k, v in summary.items() if k != "output"}, default=None)
     return summary
+
+
+def calibrate_gate(policy: Any, n_envs: int = 32, episodes: int = 2, seed: int = 500, teacher: str | None = "anticipate",
+              quantile: float = DEFAULT_QUANTILE, margin: float = DEFAULT_MARGIN, steps: int | None = None,
+              progress: bool = False) -> Gate:
+    """Calibrate the gate (:mod:`agents.gate`) of a loaded policy on its own training draws.
+
+    ``n_envs`` plants of the policy's training env (its ``env_kwargs``: preset block, base,
+    residual), training seeds ``seed + i`` (below ``pneumatic_env.seeds.TRAINING_SEED_LIMIT``),
+    ``episodes`` episodes of ``steps`` agent steps (default: 3 s) driven by the policy itself
+    (ungated), each step labelled by ``teacher`` (``agents.distill.teacher_action``; None: no
+    dead zone).  Returns the :class:`Gate` (assign it to ``policy.gate`` and save).
+    """
+    if seed < 0 or seed + n_envs > TRAINING_SEED_LIMIT:
+        raise ConfigError(f"gate calibration seeds {seed}..{seed + n_envs - 1}: must lie in [0, {TRAINING_SEED_LIMIT})")
+    kw = dict(policy.env_kwargs)
+    venv = ResidualForceVectorEnv(num_envs=n_envs, max_episode_steps=None, **kw)
+    n = int(steps if steps is not None else round(3.0 / policy.agent_period))
+    saved, policy.gate = policy.gate, None
+    zs, acts, labels = [], [], []
+    try:
+        with tqdm(total=episodes * n * n_envs, desc="gate calibration", unit="step", disable=not progress) as bar:
+            for ep in range(episodes):
+                obs, _ = venv.reset(seed=[seed + i for i in range(n_envs)] if ep == 0 else None)
+                policy.reset()
+                for _ in range(n):
+                    z = policy.normalised(obs.astype(np.float64))
+                    a = policy.predict(obs.astype(np.float64), z=z)
+                    if teacher is not None:
+                        labels.append(teacher_action(venv, teacher).astype(np.float32))
+                    zs.append(z.astype(np.float32))
+                    acts.append(a[:, 0].astype(np.float32))
+                    obs, *_ = venv.step(a.astype(np.float32))
+                    bar.update(n_envs)
+    finally:
+        policy.gate = saved
+        venv.close()
+    info = {"n_envs": n_envs, "episodes": episodes, "seed": seed, "teacher": teacher, "steps": n}
+    return gate_from_samples(np.concatenate(zs), np.concatenate(acts),
+                             np.concatenate(labels) if teacher is not None else None, quantile, margin, info)

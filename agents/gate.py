@@ -16,7 +16,8 @@ the vector env and the hardware loop all get it), makes the residual exactly 0 i
    shrunk continuously, ``a' = sign(a) (|a| - a0) / (1 - a0)``, so a full push (|a| = 1) is
    kept whole.  a0 is fixed from the training distribution: the ``quantile`` of the
    policy's own |a| over the training samples where the teacher's action is exactly 0
-   (:func:`calibrate`; ``agents.distill`` does it from its own data).
+   (:func:`agents.distill.calibrate_gate` for a saved policy; ``agents.distill`` does it from its
+   own data when it distills).
 
 Why a dead zone and a box rather than a learned gate: both are fixed by the training data with
 no new model to train and no new failure mode; the dead zone removes exactly the bias the
@@ -38,7 +39,7 @@ import numpy as np
 
 from pneumatic_env.exceptions import PolicyLoadError
 
-__all__ = ["Gate", "calibrate", "gate_from_samples", "DEFAULT_QUANTILE", "DEFAULT_MARGIN"]
+__all__ = ["Gate", "gate_from_samples", "DEFAULT_QUANTILE", "DEFAULT_MARGIN"]
 
 #: the share of the teacher-zero training samples whose policy output the dead zone removes
 DEFAULT_QUANTILE = 0.99
@@ -141,49 +142,3 @@ def gate_from_samples(z: np.ndarray, a: np.ndarray, teacher: np.ndarray | None, 
             a0 = float(min(np.quantile(a[quiet], quantile), 0.95))
     meta = {"samples": int(len(a)), "teacher_zero_samples": n_zero, "quantile": quantile, **(info or {})}
     return Gate(dead_zone=a0, low=z.min(axis=0), high=z.max(axis=0), margin=margin, info=meta)
-
-
-def calibrate(policy: Any, n_envs: int = 32, episodes: int = 2, seed: int = 500, teacher: str | None = "anticipate",
-              quantile: float = DEFAULT_QUANTILE, margin: float = DEFAULT_MARGIN, steps: int | None = None,
-              progress: bool = False) -> Gate:
-    """Calibrate the gate of a loaded policy on its own training draws.
-
-    ``n_envs`` plants of the policy's training env (its ``env_kwargs``: preset block, base,
-    residual), training seeds ``seed + i`` (below ``pneumatic_env.seeds.TRAINING_SEED_LIMIT``),
-    ``episodes`` episodes of ``steps`` agent steps (default: 3 s) driven by the policy itself
-    (ungated), each step labelled by ``teacher`` (``agents.distill.teacher_action``; None: no
-    dead zone).  Returns the :class:`Gate` (assign it to ``policy.gate`` and save).
-    """
-    from agents.distill import teacher_action  # torch: only for calibration
-    from pneumatic_env.residual import ResidualForceVectorEnv
-    from pneumatic_env.seeds import TRAINING_SEED_LIMIT
-
-    if seed < 0 or seed + n_envs > TRAINING_SEED_LIMIT:
-        raise PolicyLoadError(f"gate calibration seeds {seed}..{seed + n_envs - 1}: must lie in [0, {TRAINING_SEED_LIMIT})")
-    kw = dict(policy.env_kwargs)
-    venv = ResidualForceVectorEnv(num_envs=n_envs, max_episode_steps=None, **kw)
-    n = int(steps if steps is not None else round(3.0 / policy.agent_period))
-    saved, policy.gate = policy.gate, None
-    zs, acts, labels = [], [], []
-    try:
-        from tqdm.auto import tqdm
-
-        with tqdm(total=episodes * n * n_envs, desc="gate calibration", unit="step", disable=not progress) as bar:
-            for ep in range(episodes):
-                obs, _ = venv.reset(seed=[seed + i for i in range(n_envs)] if ep == 0 else None)
-                policy.reset()
-                for _ in range(n):
-                    z = policy.normalised(obs.astype(np.float64))
-                    a = policy.predict(obs.astype(np.float64), z=z)
-                    if teacher is not None:
-                        labels.append(teacher_action(venv, teacher).astype(np.float32))
-                    zs.append(z.astype(np.float32))
-                    acts.append(a[:, 0].astype(np.float32))
-                    obs, *_ = venv.step(a.astype(np.float32))
-                    bar.update(n_envs)
-    finally:
-        policy.gate = saved
-        venv.close()
-    info = {"n_envs": n_envs, "episodes": episodes, "seed": seed, "teacher": teacher, "steps": n}
-    return gate_from_samples(np.concatenate(zs), np.concatenate(acts),
-                             np.concatenate(labels) if teacher is not None else None, quantile, margin, info)
