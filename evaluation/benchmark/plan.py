@@ -31,7 +31,7 @@ from pneumatic_env.engines import check_engine
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.outdir import prepare_output_dir
 
-__all__ = ["BenchmarkPlan", "DEFAULT_OUT", "BENCHMARK_OUTPUTS", "prepare"]
+__all__ = ["BenchmarkPlan", "DEFAULT_OUT", "BENCHMARK_OUTPUTS", "prepare", "is_paper_rig"]
 
 
 @dataclass
@@ -120,6 +120,16 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
         progress=not args.no_progress, command=_command(args), nominal=nominal, engine=engine,
         address=address, cpus_per_task=cpus, chunk_plants=chunk,
     )
+
+
+def is_paper_rig(path: Any) -> bool:
+    """Whether ``path`` is the shipped paper-rig preset (the one the calibration bands are for)."""
+    from pneumatic_env.config import CONFIG_DIR
+
+    try:
+        return Path(path).resolve() == (CONFIG_DIR / "paper_rig.yaml").resolve()
+    except (OSError, TypeError):
+        return False
 
 
 def _default_controllers(args: argparse.Namespace) -> str:
