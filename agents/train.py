@@ -59,6 +59,9 @@ The actor starts at a zero output (last layer's weights and bias zeroed; for PPO
 This module is the trainer (a library: torch and stable-baselines3 imported at the top; set
 ``OMP_WAIT_POLICY`` before importing it, as :mod:`agents.train_cli` does); the command line is
 :mod:`agents.train_cli`, the config schema :mod:`agents.config` (its names are re-exported here).
+
+size: about 520 lines, not split: the training wrapper (features, history, the rewards and the
+base's shadow), the run (model, callbacks, outputs) and the summary lines of one command.
 """
 
 from __future__ import annotations
