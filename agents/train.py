@@ -34,7 +34,9 @@ A training config (``configs/train/<name>.yaml``) is checked key by key by
       max_episode_steps: 2000
       overrides: {preview_steps: 8, preview_dt: 0.005}   # EnvConfig / PlantParams fields
     normalize: {obs: true, reward: true, clip_obs: 10.0, clip_reward: 10.0}
-    reward: {kind: abs, scale: 10.0, action_rate_penalty: 0.5}   # or kind: env
+    reward: {kind: abs, scale: 10.0, action_rate_penalty: 0.5}   # or kind: env | vs_base
+                                # (vs_base: the gain over a shadow rollout of the base)
+    init_from: null             # a saved policy PPO starts from (agents.finetune; --init-from)
     policy: {net_arch: [64, 64], activation: tanh, log_std_init: -2.0, zero_init: true,
              history_frames: 1, history_stride: 1}   # observation history (agents.history)
     algo_kwargs: {learning_rate: 3.0e-4, n_steps: 512, ...}   # PPO(...) / SAC(...) arguments
@@ -54,13 +56,16 @@ state), ``train_config.yaml`` (the resolved config), ``training_curve.png`` and
 (``--overwrite`` replaces it); every file is written atomically (temporary name + rename).
 
 The actor starts at a zero output (last layer's weights and bias zeroed; for PPO a small
-``log_std``), so training starts from Design 1's behaviour.
+``log_std``), so training starts from Design 1's behaviour, or from a saved policy
+(``init_from``).  The first validation is the zero residual's (the base's), so the kept
+``best_policy/`` is never worse than the base by the selection rule; the run ends with a line
+giving the kept policy's score against the base.
 
 This module is the trainer (a library: torch and stable-baselines3 imported at the top; set
 ``OMP_WAIT_POLICY`` before importing it, as :mod:`agents.train_cli` does); the command line is
 :mod:`agents.train_cli`, the config schema :mod:`agents.config` (its names are re-exported here).
 
-size: about 520 lines, not split: the training wrapper (features, history, the rewards and the
+size: about 525 lines, not split: the training wrapper (features, history, the rewards and the
 base's shadow), the run (model, callbacks, outputs) and the summary lines of one command.
 """
 
