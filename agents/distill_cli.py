@@ -44,7 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "error is split around it (default: the shipped recipe's)")
     parser.add_argument("--gate-quantile", type=float, default=None,
                         help="the gate's dead zone: this quantile of the student's |a| where the teacher's a is 0 "
-                             "(agents.gate; default 0.99); the box of the training features is always stored")
+                             "(agents.gate; default 0.999); the box of the training features is always stored")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

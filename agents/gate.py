@@ -42,7 +42,7 @@ from pneumatic_env.exceptions import PolicyLoadError
 __all__ = ["Gate", "gate_from_samples", "DEFAULT_QUANTILE", "DEFAULT_MARGIN"]
 
 #: the share of the teacher-zero training samples whose policy output the dead zone removes
-DEFAULT_QUANTILE = 0.99
+DEFAULT_QUANTILE = 0.999
 #: how far beyond the training range (as a fraction of it) a feature may go before ``ood``
 DEFAULT_MARGIN = 0.25
 

@@ -117,7 +117,7 @@ def test_the_shipped_gate_keeps_a_smooth_reference_on_an_unseen_rig_at_its_base(
         path = rig_path("slow_valve", Path(tmp))
         cfg, nom = load_config(path), nominal_model(path)
     pol = load_policy("policies/residual_anticipate")
-    assert pol.gate is not None and 0 < pol.gate.dead_zone < 0.1
+    assert pol.gate is not None and 0 < pol.gate.dead_zone < 0.5
     scen = resolve_scenarios("sine_90N_4Hz,tooth_90N_1Hz")
     plants, seeds = draw_plants(cfg, 1, 0), noise_seeds(0, 1)
     rms = {name: run_policy(policy_on_nominal(p, nom), scen, plants, seeds).rms[0, :, 0]
