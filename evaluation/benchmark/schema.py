@@ -26,10 +26,13 @@ from evaluation.benchmark.checks import BANDS, Check
 from evaluation.benchmark.plan import BenchmarkPlan
 from evaluation.benchmark.run import SuiteResult
 from evaluation.benchmark.suite import POLICY_ID
+from evaluation.strongest import BASE_ID
 from pneumatic_env.config import EnvConfig, config_from_dict
+from pneumatic_env.controllers.factory import TUNED_IDS
 from pneumatic_env.controllers.nominal import nominal_from_config, preset_base
 from pneumatic_env.controllers.tuned import load_tuned, tuned_path
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.jsonable import jsonable
 from pneumatic_env.outdir import write_csv, write_text
 from pneumatic_env.params import PlantParams
 from pneumatic_env.seeds import seed_role
@@ -149,35 +152,24 @@ def _versions() -> dict[str, str | None]:
     return out
 
 
-def _jsonable(obj: Any) -> Any:
-    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: _jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, Path):
-        return str(obj)
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
-
-
 def _controller_info(cid: str, obj: Any, plan: BenchmarkPlan) -> dict[str, Any]:
     if cid == POLICY_ID:
         # LoadedPolicy.meta: format, algorithm, provenance (its arrays stay out of the JSON)
         return {"class": type(obj).__name__, "path": str(plan.policy_path),
-                "meta": _jsonable(getattr(obj, "meta", {})), "base_controller": _policy_base_info(obj, plan)}
+                "meta": jsonable(getattr(obj, "meta", {})), "base_controller": _policy_base_info(obj, plan)}
     if cid == "none":
         return {"class": "ZeroController", "description": "sanity row: the valve stays centred (u = 0)"}
-    params = {f.name: _jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.name != "nominal"}
+    params = {f.name: jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.name != "nominal"}
     params["nominal"] = plan.nominal.to_json(plan.config.plant) if plan.nominal is not None else None
-    if cid in ("design1_tuned", "design1_adaptive"):
-        t = load_tuned(plan.preset_path, cid == "design1_adaptive")
-        params["tuned_from"] = {"file": str(tuned_path(plan.preset_path, cid == "design1_adaptive")),
+    if cid in TUNED_IDS:
+        t = load_tuned(plan.preset_path, TUNED_IDS[cid])
+        params["tuned_from"] = {"file": str(tuned_path(plan.preset_path, TUNED_IDS[cid])),
                                 **{k: t.get(k) for k in ("command", "seed", "n_plants", "scenarios", "score",
                                                          "paper_gains_score")}}
-    return {"class": type(obj).__name__, "params": params}
+    info = {"class": type(obj).__name__, "params": params}
+    if cid == BASE_ID:
+        info["description"] = "the policy's own base controller (its env_kwargs['base'] on this nominal model), residual zero"
+    return info
 
 
 def _policy_base_info(policy: Any, plan: BenchmarkPlan) -> dict[str, Any]:
@@ -187,13 +179,13 @@ def _policy_base_info(policy: Any, plan: BenchmarkPlan) -> dict[str, Any]:
     base, tuned_file = preset_base(policy, plan.preset_path, plan.nominal)
     info: dict[str, Any] = {
         "class": type(base).__name__,
-        "params": {f.name: _jsonable(getattr(base, f.name)) for f in dataclasses.fields(base) if f.name != "nominal"},
+        "params": {f.name: jsonable(getattr(base, f.name)) for f in dataclasses.fields(base) if f.name != "nominal"},
         "nominal": plan.nominal.to_json(),
         # what it runs on here: the preset's tuned gains (file named) or the policy's own
         "gains_from": f"configs/tuned/{tuned_file}" if tuned_file else "the policy file (its training base's gains)",
         # what the policy file says it was trained on (controller, gains, tuned file, preset)
-        "trained_on": _jsonable((getattr(policy, "meta", None) or {}).get("base")
-                                or {"gains": _jsonable(policy.env_kwargs.get("base", "design1")),
+        "trained_on": jsonable((getattr(policy, "meta", None) or {}).get("base")
+                                or {"gains": jsonable(policy.env_kwargs.get("base", "design1")),
                                     "note": "not recorded by this policy file"}),
     }
     try:
@@ -229,7 +221,7 @@ def results_dict(plan: BenchmarkPlan, plants: Sequence[PlantParams], seeds: Sequ
         "command": plan.command,
         "preset": plan.preset,
         "preset_path": str(plan.preset_path),
-        "config": _jsonable(cfg),
+        "config": jsonable(cfg),
         "seed": plan.seed,
         "n_plants": plan.n_plants,
         "duration_s": plan.duration,
@@ -238,10 +230,10 @@ def results_dict(plan: BenchmarkPlan, plants: Sequence[PlantParams], seeds: Sequ
         "controllers": {c: _controller_info(c, o, plan) for c, o in ctrls.items()},
         "scenarios": [{"id": s.id, "kind": s.kind, "amplitude_N": s.amplitude, "frequency_Hz": s.frequency,
                        "tables": list(s.tables), "figure": s.figure, "suite": s.suite,
-                       "description": s.describe(), "reference": _jsonable(s.reference()),
+                       "description": s.describe(), "reference": jsonable(s.reference()),
                        "plant_overrides": s.overrides()} for s in plan.scenarios],
         "plants": [{"index": i, "noise_seed": sd,
-                    "randomized": {k: _jsonable(getattr(p, k)) for k in rand_fields}}
+                    "randomized": {k: jsonable(getattr(p, k)) for k in rand_fields}}
                    for i, (p, sd) in enumerate(zip(plants, seeds, strict=True))],
         "rows": rows,
         "calibration": {
