@@ -46,7 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "rule among its candidates)")
     parser.add_argument("--gate-quantile", type=float, default=None,
                         help="the gate's dead zone: this quantile of the student's |a| where the teacher's a is 0 "
-                             "(agents.gate; default 0.99); the box of the training features is always stored")
+                             "(agents.gate; default 0.999); the box of the training features is always stored")
     parser.add_argument("--mpc-horizon", type=int, default=30, help="mpc teacher: horizon [agent steps] (default 30)")
     parser.add_argument("--mpc-every", type=int, default=5,
                         help="mpc teacher: agent steps between its plans when it drives (default 5)")
