@@ -40,16 +40,11 @@ FRAMEWORKS = ("gymnasium", "torch", "stable_baselines3")
 #: Known exceptions, each naming its reason; an entry that no longer applies fails the test, so
 #: the list only shrinks.  (None today: the benchmark and the LMI synthesis are packages of
 #: small modules, evaluation.position_benchmark states its size.)
-KNOWN_CIRCLES: tuple[frozenset[str], ...] = (
-    # the never-worse gate calibrates on the distillation teacher (agents.gate -> agents.distill,
-    # inside a function) while a policy file loads its gate (agents.policy -> agents.gate): to be
-    # broken by moving the teacher's action below agents.config
-    frozenset({"agents.config", "agents.distill", "agents.gate", "agents.policy"}),
-)
+KNOWN_CIRCLES: tuple[frozenset[str], ...] = ()
 KNOWN_OVERSIZED: tuple[str, ...] = (
     # grew past the limit in the parallel work that landed with the layout (training with the
     # gate, freqresp bounds): to be split or given a size: line
-    "agents.train", "evaluation.freqresp",
+    "evaluation.freqresp",
 )
 CORE = ("pneumatic_env.kernel", "pneumatic_env.laws")
 #: The layers, lowest first: (name, module patterns (fnmatch)).  A module imports only modules
