@@ -7,7 +7,6 @@ hand-written rule on a rig's model (``scripts/anticipation.py``).  Jitted, frame
 
 from __future__ import annotations
 
-
 import numpy as np
 from numba import njit
 

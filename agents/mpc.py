@@ -43,12 +43,11 @@ from typing import Any
 import numpy as np
 from numba import njit, prange
 
+from agents.anticipation import anticipate_row
 from pneumatic_env import closed_loop as CL
 from pneumatic_env import kernel as K
-from pneumatic_env.references import next_jump
 from pneumatic_env.exceptions import ConfigError
-
-from agents.anticipation import anticipate_row
+from pneumatic_env.references import next_jump
 
 __all__ = ["MpcSettings", "N_CAND", "MODES", "plan_row", "plan_rows", "run_rows", "rollout", "episode_logs", "MpcTeacher"]
 
@@ -98,7 +97,8 @@ class MpcSettings:
 
     def packed(self, jump_horizon: float, jump_min: float, period: float) -> np.ndarray:
         """The settings vector of the jitted functions, with the rule's preview ``jump_horizon``
-        [s] and ``jump_min`` [N] and the agent ``period`` [s]."""
+        [s] and ``jump_min`` [N] and the agent ``period`` [s].
+        """
         v = np.zeros(10)
         v[_DSMOOTH] = self.delta_smooth
         v[_PEAK] = self.peak_weight

@@ -109,8 +109,8 @@ def summarize(rows: list[dict]) -> None:
         by_sc.setdefault(r["scenario"], []).append(r)
     mean = {sid: {k: float(np.mean([r[k] for r in rs])) for k in rs[0] if k.endswith(("_rms", "_peak"))} | {
         "group": rs[0]["group"]} for sid, rs in by_sc.items()}
-    print(f"| group | rows | base rms / peak | rule rms / peak | mpc rms / peak | mpc vs base | mpc vs rule | "
-          f"rows mpc > rule |")
+    print("| group | rows | base rms / peak | rule rms / peak | mpc rms / peak | mpc vs base | mpc vs rule | "
+          "rows mpc > rule |")
     print("|---|---:|---|---|---|---:|---:|---:|")
     for g in GROUPS + ("all",):
         ms = [v for v in mean.values() if g in ("all", v["group"])]

@@ -20,10 +20,10 @@ from agents.distill import DistillSettings, distill
 from agents.evaluate import metrics_from_logs, policy_logs
 from agents.mpc import N_CAND, MpcSettings, episode_logs, plan_row
 from agents.policy import load_policy
-from pneumatic_env.residual import ResidualForceVectorEnv
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.env import draw_plants
 from pneumatic_env.references import Reference
+from pneumatic_env.residual import ResidualForceVectorEnv
 
 ROOT = Path(__file__).resolve().parent.parent
 POLICY = ROOT / "policies" / "residual_anticipate"
@@ -60,7 +60,8 @@ def test_a_plan_is_never_worse_than_zero_or_the_rule_over_its_horizon_and_is_exa
     """States before and at a tooth's drop, a step and on a fast sine: the chosen plan's J is
     at most the zero residual's and the rule's J (computed here, not by the teacher), some
     plans are strictly better than both, and stepping the env with the plan costs what the
-    teacher predicted."""
+    teacher predicted.
+    """
     settings = MpcSettings()
     refs = [Reference("tooth", 90.0, 1.0), Reference("step", 60.0, offset=-30.0, t_step=0.3),
             Reference("sine", 90.0, 5.0)]
@@ -103,7 +104,8 @@ def test_episode_driver_equals_policy_logs_with_the_zero_residual() -> None:
 def test_the_teacher_beats_the_rule_on_a_tooth() -> None:
     """A 90 N tooth (drops of 180 N at 0.5, 1.5, 2.5 s) on a held-out wide_full plant: over
     1.4-1.8 s, around one drop, the teacher's rms and peak error are below the anticipation
-    rule's, which already cuts the base's rms by more than 30 %."""
+    rule's, which already cuts the base's rms by more than 30 %.
+    """
     pol = load_policy(POLICY)
     plants = draw_plants("wide_full", 1, 7)
     ref = [Reference("tooth", 90.0, 1.0)]
