@@ -1052,7 +1052,8 @@ def test_model_rate_and_beta_estimate_reach_the_hardware_observation() -> None:
     obs[10] is Design 1's model force rate, the last entry the online estimate; a Design 2
     base is refused for them.
     """
-    env, _ = fake_env(base="design1", base_obs="model_rate", beta_estimate=True)
+    env, _ = fake_env(base="design1", base_obs="model_rate", beta_estimate=True,
+                      safety={"max_overruns": 10**6})  # a loaded host overruns; not what is tested
     try:
         assert env.observation_space.shape == (12,)
         assert env.observation_names[10] == "model_force_rate" and env.observation_names[-1] == "beta_ratio_estimate"
@@ -1075,7 +1076,8 @@ def test_rate_limits_and_the_next_jump_reach_the_hardware_observation() -> None:
     """env.rate_limits and env.jump_preview on the rig: the loop's laws.rate_limits slots, then
     the next jump (none on a sine); the rate limits are refused on a Design 2 base.
     """
-    env, _ = fake_env(base="design1", beta_estimate=True, rate_limits=True, jump_preview=0.04)
+    env, _ = fake_env(base="design1", beta_estimate=True, rate_limits=True, jump_preview=0.04,
+                      safety={"max_overruns": 10**6})  # a loaded host overruns; not what is tested
     try:
         assert env.observation_names[-4:] == ("force_rate_up_max", "force_rate_down_max", "next_jump", "next_jump_time")
         obs, _ = env.reset(seed=0, options={"reference": SINE})
