@@ -144,7 +144,7 @@ def test_out_is_a_file(tmp_path: Path) -> None:
     f = tmp_path / "file.txt"
     f.write_text("x")
     rc, _, stderr = run_cli(["synthesize", "--out", str(f)])
-    assert rc == 2 and "not a directory" in stderr
+    assert rc == 2 and "not a folder" in stderr
 
 
 def test_unknown_objective_is_an_argparse_error() -> None:
