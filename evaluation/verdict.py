@@ -98,7 +98,6 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
     out: dict[str, Any] = {"rules": asdict(rules), "controllers": {"policy": policy, "design1": design1,
                                                                    "design1_tuned": tuned, "strongest": strongest,
                                                                    "base": base}}
-    checks: list[dict[str, Any]] = []
     if policy not in have or design1 not in have:
         missing = [c for c in (policy, design1) if c not in have]
         out.update(passed=None, rows=[], overall={}, failing_rows=[],
@@ -109,13 +108,37 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
     has_tuned = tuned in have and all(tuned in by[s] for s in use)
     has_strong = strongest is not None and all(strongest in by[s] for s in use)
     has_base = base is not None and all(base in by[s] for s in use)
+    per_row, bad = _compare_rows(by, use, rules, policy, design1, tuned if has_tuned else None,
+                                 strongest if has_strong else None, base if has_base else None)
+    overall = _overall(by, use, have, policy, design1, tuned if has_tuned else None,
+                       strongest if has_strong else None, base if has_base else None)
+    n = len(use)
+    checks = (_design1_checks(rules, overall, bad, n, policy, design1, tuned, has_tuned)
+              + _strongest_checks(rules, overall, policy, strongest, has_strong)
+              + _base_checks(rules, bad, n, base, has_base))
+    evaluated = [c["passed"] for c in checks if c["passed"] is not None]
+    out.update(passed=all(evaluated) if evaluated else None, checks=checks, overall=overall, rows=per_row,
+               failing_rows=[e["scenario"] for e in per_row if e["failures"]])
+    return out
+
+
+def _compare_rows(by: dict[str, dict[str, dict[str, Any]]], use: list[str], rules: Rules, policy: str,
+                  design1: str, tuned: str | None, strongest: str | None,
+                  base: str | None) -> tuple[list[dict[str, Any]], dict[str, list[str]]]:
+    """The per-row comparisons and rules 3, 4, 5 and 7: (verdict rows, failing scenario ids per rule).
+
+    ``tuned``, ``strongest``, ``base``: None when the run lacks their rows on some scenario.
+    The failing ids are keyed ``rms``, ``peak`` (rules 3, 4), ``worst`` (rule 5), ``base_rms``
+    and ``base_peak`` (rule 7).
+    """
     per_row = []
-    bad_rms, bad_peak, bad_worst, bad_base_rms, bad_base_peak = [], [], [], [], []
+    bad: dict[str, list[str]] = {"rms": [], "peak": [], "worst": [], "base_rms": [], "base_peak": []}
     for s in use:
         p, d = by[s][policy], by[s][design1]
-        t = by[s].get(tuned) if has_tuned else None
+        t = by[s][tuned] if tuned is not None else None
         e: dict[str, Any] = {"scenario": s}
-        extra = [(strongest, by[s][strongest] if has_strong else None), (base, by[s][base] if has_base else None)]
+        extra = [(strongest, by[s][strongest] if strongest is not None else None),
+                 (base, by[s][base] if base is not None else None)]
         for name, r in ((policy, p), (design1, d), (tuned, t), *extra):
             if r is not None:
                 e[name] = {k: float(r[k]) for k in ("rms_mean", "peak_mean", "peak_worst")}
@@ -127,52 +150,67 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
             e["peak_change_vs_tuned"] = _change(p["peak_mean"], t["peak_mean"])
         fails = []
         if rules.no_row_worse and not p["rms_mean"] <= d["rms_mean"]:
-            bad_rms.append(s)
+            bad["rms"].append(s)
             fails.append("mean rms worse than design1")
         if rules.no_row_worse and not p["peak_mean"] <= d["peak_mean"]:
-            bad_peak.append(s)
+            bad["peak"].append(s)
             fails.append("mean peak worse than design1")
         if rules.worst_peak_tolerance is not None and not p["peak_worst"] <= d["peak_worst"] * (
                 1.0 + rules.worst_peak_tolerance):
-            bad_worst.append(s)
+            bad["worst"].append(s)
             fails.append(f"worst-case peak > {rules.worst_peak_tolerance:.0%} worse than design1")
-        if has_strong:
+        if strongest is not None:
             e["rms_change_vs_strongest"] = _change(p["rms_mean"], by[s][strongest]["rms_mean"])
-        if has_base:
+        if base is not None:
             b = by[s][base]
             e["rms_change_vs_base"] = _change(p["rms_mean"], b["rms_mean"])
             e["peak_change_vs_base"] = _change(p["peak_mean"], b["peak_mean"])
             if rules.base_rms_tolerance is not None and not p["rms_mean"] <= b["rms_mean"] * (
                     1.0 + rules.base_rms_tolerance):
-                bad_base_rms.append(s)
+                bad["base_rms"].append(s)
                 fails.append(f"mean rms > {rules.base_rms_tolerance:.0%} above its base")
             if rules.base_peak_tolerance is not None and not p["peak_mean"] <= b["peak_mean"] * (
                     1.0 + rules.base_peak_tolerance):
-                bad_base_peak.append(s)
+                bad["base_peak"].append(s)
                 fails.append(f"mean peak > {rules.base_peak_tolerance:.0%} above its base")
         e["failures"] = fails
         per_row.append(e)
+    return per_row, bad
 
+
+def _overall(by: dict[str, dict[str, dict[str, Any]]], use: list[str], have: set[str], policy: str,
+             design1: str, tuned: str | None, strongest: str | None, base: str | None) -> dict[str, Any]:
+    """Mean over the rows ``use`` of each controller's mean rms and mean peak [N], and the policy's changes.
+
+    ``tuned``, ``strongest``, ``base``: None when the run lacks their rows on some scenario.
+    The adaptive Design 1 is reported beside them when the run has it (not a rule).
+    """
     def mean_of(cid: str, key: str) -> float:
         return float(sum(float(by[s][cid][key]) for s in use) / len(use))
 
     overall: dict[str, Any] = {"n_rows": len(use)}
-    for cid in (policy, design1) + ((tuned,) if has_tuned else ()):
+    for cid in (policy, design1) + ((tuned,) if tuned is not None else ()):
         overall[cid] = {"rms_mean": mean_of(cid, "rms_mean"), "peak_mean": mean_of(cid, "peak_mean")}
     overall["rms_change_vs_design1"] = _change(overall[policy]["rms_mean"], overall[design1]["rms_mean"])
     overall["peak_change_vs_design1"] = _change(overall[policy]["peak_mean"], overall[design1]["peak_mean"])
-    if has_tuned:
+    if tuned is not None:
         overall["rms_change_vs_tuned"] = _change(overall[policy]["rms_mean"], overall[tuned]["rms_mean"])
         overall["peak_change_vs_tuned"] = _change(overall[policy]["peak_mean"], overall[tuned]["peak_mean"])
     if ADAPTIVE in have and all(ADAPTIVE in by[s] for s in use):
         # reported, not a rule: the classical adaptive Design 1 beside the policy
         overall[ADAPTIVE] = {"rms_mean": mean_of(ADAPTIVE, "rms_mean"), "peak_mean": mean_of(ADAPTIVE, "peak_mean")}
         overall["rms_change_vs_adaptive"] = _change(overall[policy]["rms_mean"], overall[ADAPTIVE]["rms_mean"])
-    for flag, cid, key in ((has_strong, strongest, "strongest"), (has_base, base, "base")):
-        if flag:
+    for cid, key in ((strongest, "strongest"), (base, "base")):
+        if cid is not None:
             overall[cid] = {"rms_mean": mean_of(cid, "rms_mean"), "peak_mean": mean_of(cid, "peak_mean")}
             overall[f"rms_change_vs_{key}"] = _change(overall[policy]["rms_mean"], overall[cid]["rms_mean"])
-    n = len(use)
+    return overall
+
+
+def _design1_checks(rules: Rules, overall: dict[str, Any], bad: dict[str, list[str]], n: int, policy: str,
+                    design1: str, tuned: str, has_tuned: bool) -> list[dict[str, Any]]:
+    """Rules 1-5, the comparisons with design1 and design1_tuned, as ``{name, passed, detail}`` checks."""
+    checks: list[dict[str, Any]] = []
     if rules.rms_vs_design1 is not None:
         ch = overall["rms_change_vs_design1"]
         checks.append({"name": f"mean rms >= {rules.rms_vs_design1:.0%} below design1",
@@ -189,6 +227,7 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
         else:
             checks.append({"name": f"mean rms >= {rules.rms_vs_tuned:.0%} below design1_tuned", "passed": None,
                            "detail": f"not evaluated: no {tuned} rows in this run (add it to --controllers)"})
+    bad_rms, bad_peak, bad_worst = bad["rms"], bad["peak"], bad["worst"]
     if rules.no_row_worse:
         checks.append({"name": "no row with a mean rms worse than design1", "passed": not bad_rms,
                        "detail": f"{len(bad_rms)} of {n} rows worse" + (f": {', '.join(bad_rms)}" if bad_rms else "")})
@@ -198,31 +237,41 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
         checks.append({"name": f"no row with a worst-case peak > {rules.worst_peak_tolerance:.0%} worse than design1",
                        "passed": not bad_worst,
                        "detail": f"{len(bad_worst)} of {n} rows" + (f": {', '.join(bad_worst)}" if bad_worst else "")})
-    if strongest is not None and rules.rms_vs_strongest is not None:
-        name = (f"mean rms >= {rules.rms_vs_strongest:.0%} below the strongest classical row with the "
-                f"policy's information ({strongest})")
-        if has_strong:
-            ch = overall["rms_change_vs_strongest"]
-            checks.append({"name": name, "passed": ch is not None and ch <= -rules.rms_vs_strongest,
-                           "detail": f"{overall[policy]['rms_mean']:.3f} vs {overall[strongest]['rms_mean']:.3f} N "
-                                     f"({_pct(ch)})"})
+    return checks
+
+
+def _strongest_checks(rules: Rules, overall: dict[str, Any], policy: str, strongest: str | None,
+                      has_strong: bool) -> list[dict[str, Any]]:
+    """Rule 6, the comparison with the strongest classical row (empty when no ``strongest`` is named)."""
+    if strongest is None or rules.rms_vs_strongest is None:
+        return []
+    name = (f"mean rms >= {rules.rms_vs_strongest:.0%} below the strongest classical row with the "
+            f"policy's information ({strongest})")
+    if not has_strong:
+        return [{"name": name, "passed": None, "detail": f"not evaluated: no {strongest} rows on every scenario"}]
+    ch = overall["rms_change_vs_strongest"]
+    return [{"name": name, "passed": ch is not None and ch <= -rules.rms_vs_strongest,
+             "detail": f"{overall[policy]['rms_mean']:.3f} vs {overall[strongest]['rms_mean']:.3f} N "
+                       f"({_pct(ch)})"}]
+
+
+def _base_checks(rules: Rules, bad: dict[str, list[str]], n: int, base: str | None,
+                 has_base: bool) -> list[dict[str, Any]]:
+    """Rule 7, never worse than the policy's own base (empty when no ``base`` is named)."""
+    checks: list[dict[str, Any]] = []
+    if base is None:
+        return checks
+    for tol, rows_bad, what in ((rules.base_rms_tolerance, bad["base_rms"], "mean rms"),
+                                (rules.base_peak_tolerance, bad["base_peak"], "mean peak")):
+        if tol is None:
+            continue
+        name = f"no row with a {what} > {tol:.0%} above the policy's own base ({base})"
+        if has_base:
+            checks.append({"name": name, "passed": not rows_bad,
+                           "detail": f"{len(rows_bad)} of {n} rows" + (f": {', '.join(rows_bad)}" if rows_bad else "")})
         else:
-            checks.append({"name": name, "passed": None, "detail": f"not evaluated: no {strongest} rows on every scenario"})
-    if base is not None:
-        for tol, bad, what in ((rules.base_rms_tolerance, bad_base_rms, "mean rms"),
-                               (rules.base_peak_tolerance, bad_base_peak, "mean peak")):
-            if tol is None:
-                continue
-            name = f"no row with a {what} > {tol:.0%} above the policy's own base ({base})"
-            if has_base:
-                checks.append({"name": name, "passed": not bad,
-                               "detail": f"{len(bad)} of {n} rows" + (f": {', '.join(bad)}" if bad else "")})
-            else:
-                checks.append({"name": name, "passed": None, "detail": f"not evaluated: no {base} rows on every scenario"})
-    evaluated = [c["passed"] for c in checks if c["passed"] is not None]
-    out.update(passed=all(evaluated) if evaluated else None, checks=checks, overall=overall, rows=per_row,
-               failing_rows=[e["scenario"] for e in per_row if e["failures"]])
-    return out
+            checks.append({"name": name, "passed": None, "detail": f"not evaluated: no {base} rows on every scenario"})
+    return checks
 
 
 def format_verdict(v: dict[str, Any], markdown: bool = False) -> str:
