@@ -42,7 +42,7 @@ PY
 pneumatic-force --version
 pneumatic-force benchmark --output results --no-progress | tail -3
 test -f results/results.json && ls results/figures/*.png >/dev/null
-pneumatic-force benchmark --policy residual_ppo --plants 1 --output results_policy --no-progress | tail -2
+pneumatic-force benchmark --policy residual_anticipate --plants 1 --output results_policy --no-progress | tail -2
 pneumatic-force train --config tiny --total-timesteps 128 --output run_tiny --no-progress | tail -1
 test -f run_tiny/policy/policy.json
 echo "check_install: the non-editable install works from another directory"

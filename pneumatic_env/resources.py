@@ -13,7 +13,14 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["data_dir", "config_dir", "policies_dir", "shipped_policies", "resolve_policy_path"]
+from pneumatic_env.exceptions import PolicyLoadError
+
+__all__ = ["data_dir", "config_dir", "policies_dir", "shipped_policies", "resolve_policy_path", "RETIRED_POLICIES"]
+
+#: policies shipped by earlier recipes, no longer shipped: name -> where the repository keeps them
+#: for the record (not packaged; load one by that path from a source checkout)
+RETIRED_POLICIES = {"residual_gain": "history/policies/residual_gain",
+                    "residual_ppo": "history/policies/residual_ppo"}
 
 _KINDS = ("configs", "policies")
 
@@ -49,8 +56,10 @@ def shipped_policies() -> list[str]:
 def resolve_policy_path(path_or_name: str | Path) -> Path:
     """A policy path as given if it exists, else the shipped policy of that name, else the path.
 
-    ``"residual_ppo"`` (or ``"policies/residual_ppo"``) finds the shipped policy from any
-    directory, also in a non-editable install; an existing path always wins.
+    ``"residual_anticipate"`` (or ``"policies/residual_anticipate"``) finds the shipped policy
+    from any directory, also in a non-editable install; an existing path always wins.  The name
+    of a retired policy (:data:`RETIRED_POLICIES`) is refused with a
+    :class:`~pneumatic_env.exceptions.PolicyLoadError` saying where it went.
     """
     p = Path(path_or_name)
     if p.exists():
@@ -61,4 +70,9 @@ def resolve_policy_path(path_or_name: str | Path) -> Path:
         cand = policies_dir() / name
         if (cand / "policy.json").is_file():
             return cand
+        if name in RETIRED_POLICIES:
+            raise PolicyLoadError(
+                f"{str(path_or_name)!r} is no longer a shipped policy: it is a previous recipe's policy, kept "
+                f"for the record in {RETIRED_POLICIES[name]} of the repository (pass that path to load it); "
+                f"the shipped policies are {', '.join(shipped_policies()) or 'none'}")
     return p

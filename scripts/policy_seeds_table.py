@@ -12,7 +12,7 @@ degrees of freedom).  Also the change vs design1_adaptive (when the runs list it
 worst-row score: the largest over the rows of max(rms ratio, mean-peak ratio, worst-peak
 ratio / 1.1) against design1, <= 1 when every row passes the acceptance rules; on the selection
 plants (12 of wide_full, seed 31337) it is the seed-selection score of
-policies/residual_anticipate.  Quoted in policies/residual_gain/README.md.
+policies/residual_anticipate.  Quoted in history/policies/residual_gain/README.md.
 """
 
 from __future__ import annotations

@@ -326,8 +326,8 @@ def test_shipped_configs_are_valid() -> None:
         env_kwargs_of(cfg)
 
 
-# ---- the shipped policy ------------------------------------------------------------------
-SHIPPED = ROOT / "policies" / "residual_ppo"
+# ---- the PPO policy kept for the record (history/policies/) --------------------------------------
+SHIPPED = ROOT / "history" / "policies" / "residual_ppo"
 
 
 def test_shipped_policy_loads_and_beats_design1_on_held_out_plants() -> None:

@@ -73,8 +73,8 @@ def test_distill_refuses_bad_input_before_compute(tmp_path: Path) -> None:
 
 
 def test_shipped_residual_gain_loads_and_runs_on_sim_and_vector_envs() -> None:
-    """Regression: the shipped policy loads, acts in the gain space, and the vector env agrees."""
-    pol = load_policy(ROOT / "policies" / "residual_gain")
+    """Regression: the previous shipped policy (kept in history/) loads, acts in the gain space, and the vector env agrees."""
+    pol = load_policy(ROOT / "history" / "policies" / "residual_gain")
     assert pol.env_kwargs["residual_space"] == "gain" and pol.meta["algo"] == "distill"
     acts = _sim_and_vector_agree(pol)
     assert np.all(np.isfinite(acts)) and max(abs(x) for x in acts) > 0.0  # it acts, within [-1, 1]

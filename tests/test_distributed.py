@@ -247,12 +247,12 @@ def test_policy_travels_as_bytes_not_as_a_path(tmp_path: Path) -> None:
     from evaluation.benchmark import distributed as D
 
     src = tmp_path / "pol"
-    shutil.copytree(ROOT / "policies" / "residual_ppo", src)
+    shutil.copytree(ROOT / "history" / "policies" / "residual_ppo", src)
     data = D.policy_bytes(src)
     shutil.rmtree(src)
     pol = D._policy_from_bytes(data)
     assert D._policy_from_bytes(data) is pol  # cached in the worker process
-    ref = load_policy(ROOT / "policies" / "residual_ppo")
+    ref = load_policy(ROOT / "history" / "policies" / "residual_ppo")
     obs = np.random.default_rng(0).standard_normal((4, ref.n_obs))
     assert np.array_equal(pol.predict(obs), ref.predict(obs))
     from pneumatic_env.exceptions import PolicyLoadError
@@ -274,7 +274,7 @@ def test_a_policy_folder_with_a_symlinked_file_travels_as_locally(tmp_path: Path
     from pneumatic_env.engines import pack_folder, unpack_folder
 
     store, src = tmp_path / "store", tmp_path / "pol"
-    shutil.copytree(ROOT / "policies" / "residual_ppo", store)
+    shutil.copytree(ROOT / "history" / "policies" / "residual_ppo", store)
     src.mkdir()
     for name in ("policy.json", "policy.npz"):
         if name == linked:

@@ -65,7 +65,7 @@ def test_closed_loop_of_the_shipped_policy_runs() -> None:
 
     from agents.policy import load_policy
 
-    pol = load_policy(Path(__file__).resolve().parent.parent / "policies" / "residual_ppo")
+    pol = load_policy(Path(__file__).resolve().parent.parent / "history" / "policies" / "residual_ppo")
     fr = closed_loop_response(PLANT, "policy", np.array([10.0]), 5.0, noise=False, policy=pol,
                               segments=2, settle_periods=1.0)
     assert fr.loop == "policy" and 0.5 < abs(fr.response[0]) < 2.0 and fr.coherence[0] > 0.99

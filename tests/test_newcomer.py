@@ -15,8 +15,9 @@ import pytest
 
 import pneumatic_env
 from pneumatic_env import cli
-from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.resources import (
+    RETIRED_POLICIES,
     config_dir,
     data_dir,
     policies_dir,
@@ -76,18 +77,38 @@ def test_version(capsys: pytest.CaptureFixture[str]) -> None:
 def test_data_dirs_in_a_checkout_are_the_repository_folders() -> None:
     assert config_dir() == ROOT / "configs"
     assert policies_dir() == ROOT / "policies"
-    assert "residual_ppo" in shipped_policies()
+    assert "residual_anticipate" in shipped_policies()
+    assert not set(RETIRED_POLICIES) & set(shipped_policies())
     with pytest.raises(ValueError, match="kind"):
         data_dir("figures")
 
 
 def test_a_shipped_policy_is_found_by_name_from_any_directory(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
-    assert resolve_policy_path("residual_ppo") == ROOT / "policies" / "residual_ppo"
-    assert resolve_policy_path("policies/residual_ppo") == ROOT / "policies" / "residual_ppo"
-    (tmp_path / "residual_ppo").mkdir()  # an existing path wins
-    assert resolve_policy_path("residual_ppo") == Path("residual_ppo")
+    assert resolve_policy_path("residual_anticipate") == ROOT / "policies" / "residual_anticipate"
+    assert resolve_policy_path("policies/residual_anticipate") == ROOT / "policies" / "residual_anticipate"
+    (tmp_path / "residual_anticipate").mkdir()  # an existing path wins
+    assert resolve_policy_path("residual_anticipate") == Path("residual_anticipate")
     assert resolve_policy_path("no_such_policy") == Path("no_such_policy")
+
+
+@pytest.mark.parametrize("name", ["residual_ppo", "policies/residual_gain"])
+def test_a_retired_policy_name_is_refused_saying_where_it_went(name: str, tmp_path: Path,
+                                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    stem = Path(name).name
+    with pytest.raises(PolicyLoadError, match=rf"no longer a shipped policy.*history/policies/{stem}.*residual_anticipate"):
+        resolve_policy_path(name)
+    assert (ROOT / RETIRED_POLICIES[stem] / "policy.json").is_file()  # the record is where the message says
+    (tmp_path / name).mkdir(parents=True)  # an existing path still wins
+    assert resolve_policy_path(name) == Path(name)
+
+
+def test_the_benchmark_refuses_a_retired_policy_name_naming_the_argument() -> None:
+    from evaluation.benchmark.run import load_policy_arg
+
+    with pytest.raises(PolicyLoadError, match=r"history/policies/residual_ppo"):
+        load_policy_arg("residual_ppo")
 
 
 def test_a_training_config_is_found_by_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -139,7 +160,8 @@ def test_a_built_wheel_carries_the_presets_and_the_policy(tmp_path: Path) -> Non
     names = set(zipfile.ZipFile(whl).namelist())
     assert "pneumatic_env/_data/configs/paper_rig.yaml" in names
     assert "pneumatic_env/_data/configs/train/residual_ppo.yaml" in names
-    assert "pneumatic_env/_data/policies/residual_ppo/policy.npz" in names
+    assert "pneumatic_env/_data/policies/residual_anticipate/policy.npz" in names
+    assert not any(n.startswith(("pneumatic_env/_data/policies/residual_ppo/", "history/")) for n in names)
 
 
 # ---- threads ----------------------------------------------------------------------------

@@ -30,7 +30,7 @@ from pneumatic_env.env import draw_plants  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "configs" / "train" / "tiny.yaml"
-POLICY = ROOT / "policies" / "residual_ppo"
+POLICY = ROOT / "history" / "policies" / "residual_ppo"
 
 
 @pytest.fixture(scope="module")

@@ -322,7 +322,7 @@ def test_sac_settings_outside_their_ranges_are_refused_at_load() -> None:
 
 def _policy_copy(tmp_path: Path) -> Path:
     dst = tmp_path / "pol"
-    shutil.copytree(ROOT / "policies" / "residual_ppo", dst)
+    shutil.copytree(ROOT / "history" / "policies" / "residual_ppo", dst)
     return dst
 
 

@@ -90,7 +90,7 @@ def test_a_policy_file_cannot_point_its_preset_at_a_path(tmp_path: Path) -> None
     from agents.policy import load_policy
 
     dst = tmp_path / "pol"
-    shutil.copytree(ROOT / "policies" / "residual_ppo", dst)
+    shutil.copytree(ROOT / "history" / "policies" / "residual_ppo", dst)
     meta = json.loads((dst / "policy.json").read_text())
     meta["env_kwargs"]["config"] = "../../../etc/some_preset.yaml"
     (dst / "policy.json").write_text(json.dumps(meta))

@@ -7,7 +7,7 @@
 # [0.53, 9.4]), a 16-frame observation history over 60 ms (the pressure response to the spool
 # command identifies beta), no reference preview (with a 40 ms preview the student's estimate
 # reacted to steps in the reference, docs/residual.md), 3 s episodes.
-# The shipped policies/residual_gain is distilled from the beta teacher with this file:
+# The previous shipped policy (history/policies/residual_gain, kept for the record) is distilled from the beta teacher with this file:
 #   pneumatic-force distill --config configs/train/residual_gain.yaml   (agents/distill.py, DAgger)
 # `pneumatic-force train --config configs/train/residual_gain.yaml` trains the same env with PPO
 # instead (3 M steps measured: about -10 % rms vs Design 1 on the validation plants, docs/residual.md).

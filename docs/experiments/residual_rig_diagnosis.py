@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Where a residual policy's peak error arises on a fixed rig: sensor noise or end-stop contact.
 
-    python docs/experiments/residual_rig_diagnosis.py [--policy policies/residual_ppo] [--preset paper_rig]
+    python docs/experiments/residual_rig_diagnosis.py [--policy history/policies/residual_ppo] [--preset paper_rig]
                                                 [--seeds 5]
 
 For the 90 N sines at 0.5 and 1 Hz and the 90 N triangle, runs Design 1 alone and Design 1 +
@@ -34,7 +34,7 @@ def main() -> int:
     from pneumatic_env.references import Reference
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--policy", default="policies/residual_ppo")
+    ap.add_argument("--policy", default="history/policies/residual_ppo")
     ap.add_argument("--preset", default="paper_rig")
     ap.add_argument("--seeds", type=int, default=5)
     args = ap.parse_args()

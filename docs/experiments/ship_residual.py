@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Evaluate a trained residual policy on the paper suite and write its shipped folder.
 
-    python docs/experiments/ship_residual.py RUN_DIR policies/residual_ppo [--which best|final]
+    python docs/experiments/ship_residual.py RUN_DIR history/policies/residual_ppo [--which best|final]
                                        [--n-plants 20] [--config wide_full]
                                        [--seeds-json SEEDS.json] [--train-command CMD]
 

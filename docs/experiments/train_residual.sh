@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The exact training of the shipped residual policy (policies/residual_ppo/): the recipe
+# The exact training of the PPO policy now kept for the record in history/policies/residual_ppo/: the recipe
 # configs/train/residual_v.yaml with three seeds, one after the other (or give one seed).
 # Usage: docs/experiments/train_residual.sh [RUN_PREFIX] [SEED ...]
 #        (default RUN_PREFIX runs/residual_v, seeds 0 1 2; run folders RUN_PREFIX_seedN)
