@@ -98,6 +98,30 @@ def _edit_cell(lines: list[str], row: int, col: int, text: str) -> list[str]:
     return lines
 
 
+def test_gauge_pressures_are_refused_and_nothing_is_written(logs_dir: Path, nominal, tmp_path: Path) -> None:
+    """Every segment logged as gauge pressure (absolute minus the exhaust's) passes the unit checks
+    (2-5 bar is a plausible absolute pressure) but no plant replays it: the fit is refused by its
+    held-out residual and no output is written.
+    """
+    d = _copy(logs_dir, tmp_path / "gauge")
+
+    def to_gauge(ls: list[str]) -> list[str]:
+        for name in ("p_left_measured_Pa", "p_right_measured_Pa"):
+            c = _col(ls, name)
+            for i in range(1, len(ls)):
+                f = ls[i].split(",")
+                f[c] = repr(float(f[c]) - nominal.exhaust_pressure)
+                ls[i] = ",".join(f)
+        return ls
+
+    for e in json.loads((d / MANIFEST).read_text())["segments"]:
+        _rewrite(d / e["file"], to_gauge)
+    out = tmp_path / "out"
+    with pytest.raises(LogError, match="gauge"):
+        icli.main(_args(d, out))
+    assert not (out / "identified.yaml").exists() and not (out / "identification.json").exists()
+
+
 @pytest.mark.parametrize("case", ["truncated", "nan", "bar", "saturated", "time", "missing", "no_manifest"])
 def test_bad_logs_are_refused_naming_the_problem(logs_dir: Path, nominal, tmp_path: Path, case: str) -> None:
     d = _copy(logs_dir, tmp_path / "bad")

@@ -25,10 +25,15 @@ from ..config import CONFIG_DIR, load_config, preset_path, read_block
 from ..exceptions import ConfigError
 from ..params import PlantParams
 from .fit import DEFAULT_FIT, FitSpec, identify_logs
-from .logs import load_logs
+from .logs import LogError, load_logs
 from .outputs import OUTPUTS, preset_block, write_outputs
 
-__all__ = ["add_arguments", "main", "rig_preset"]
+__all__ = ["add_arguments", "main", "rig_preset", "MAX_HELDOUT_RATIO"]
+
+#: Held-out pressure residual / sensor noise above which a fit is refused: a model that cannot
+#: replay the logs within a few noise levels is not a simulation of the rig (gauge instead of
+#: absolute pressures, another rig's preset, a leak the model lacks).  A good fit reads 1.0-1.3.
+MAX_HELDOUT_RATIO = 3.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -47,6 +52,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="comma-separated names to fit instead of the spec's (e.g. add mass)")
     parser.add_argument("--bootstrap", type=int, default=200, help="bootstrap draws over segments (default 200)")
     parser.add_argument("--max-nfev", type=int, default=40, help="least-squares evaluations per stage (default 40)")
+    parser.add_argument("--allow-misfit", action="store_true",
+                        help=f"write the outputs even when the fitted model replays the held-out segments at more "
+                             f"than {MAX_HELDOUT_RATIO:g} x the sensor noise (default: refused, nothing written)")
     parser.add_argument("--no-figures", action="store_true", help="skip validation.png")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -95,6 +103,12 @@ def main(args: argparse.Namespace) -> int:
           f"{', '.join(spec.fit)}", file=sys.stderr)
     res = identify_logs(logs, plant, spec, n_boot=args.bootstrap, max_nfev=args.max_nfev,
                         progress=not args.no_progress)
+    ratio = float(res.validation["summary"]["heldout_pressure_ratio"])
+    if not (ratio <= MAX_HELDOUT_RATIO) and not args.allow_misfit:
+        raise LogError(f"the fitted model replays the held-out segments at {ratio:.3g} x the sensor noise (a good "
+                       f"fit: 1.0-1.3; refused above {MAX_HELDOUT_RATIO:g}): these logs are not reproduced by this "
+                       f"rig's model. Check that pressures are absolute Pa (not gauge), that --preset is this "
+                       f"rig's datasheet, and the rig for leaks; nothing was written (--allow-misfit writes anyway)")
     wall = time.perf_counter() - t0
     cpu = time.process_time() - c0  # every thread of this process (numba's workers included)
     command = "pneumatic-force identify " + " ".join(shlex.quote(a) for a in sys.argv[2:]) \
