@@ -314,6 +314,21 @@ def valve_rates(u_cmd: float, spool: float, spool_rate: float, p: np.ndarray) ->
 
 
 @njit(cache=True, error_model="numpy")
+def spool_stop(sp: float, spr: float, u_cmd: float, umax: float, order: int) -> tuple[float, float]:
+    """The spool after an integration step: (spool [m], spool rate [m/s]).  An ideal valve
+    (order 0) follows the command at once; otherwise the spool stops at its mechanical limits
+    +-umax, its rate zeroed where it pushes outward.
+    """
+    if order == 0:
+        return u_cmd, 0.0
+    if sp > umax:
+        return umax, (0.0 if spr > 0.0 else spr)
+    if sp < -umax:
+        return -umax, (0.0 if spr < 0.0 else spr)
+    return sp, spr
+
+
+@njit(cache=True, error_model="numpy")
 def derivatives(y: np.ndarray, t: float, u_cmd: float, p: np.ndarray, dy: np.ndarray) -> None:
     """Right-hand side of the continuous states ``y[:N_CONT]`` into ``dy`` (SI per second)."""
     d = _rhs(y[S_X], y[S_V], y[S_PL], y[S_PR], y[S_Z], y[S_SP], y[S_SPR], t, u_cmd, p)
@@ -353,18 +368,7 @@ def rk4_period(s: np.ndarray, u_cmd: float, p: np.ndarray) -> None:
         sp += h6 * (a[5] + 2.0 * b[5] + 2.0 * c[5] + d[5])
         spr += h6 * (a[6] + 2.0 * b[6] + 2.0 * c[6] + d[6])
         t += h
-        # the spool hits its mechanical stop
-        if order == 0:
-            sp = u_cmd
-            spr = 0.0
-        elif sp > umax:
-            sp = umax
-            if spr > 0.0:
-                spr = 0.0
-        elif sp < -umax:
-            sp = -umax
-            if spr < 0.0:
-                spr = 0.0
+        sp, spr = spool_stop(sp, spr, u_cmd, umax, order)  # the spool hits its mechanical stop
         if mode == 4:
             x, v, _ = load_motion(t, p)
         # an RK stage may overshoot below vacuum in a stiff corner; pressure is >= 0

@@ -103,17 +103,7 @@ def pressure_replay(params: np.ndarray, offset: np.ndarray, u: np.ndarray, xs: n
                     pr += h / 6.0 * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1])
                     sp += h / 6.0 * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2])
                     spr += h / 6.0 * (a[3] + 2.0 * b[3] + 2.0 * c[3] + d[3])
-                    if order == 0:
-                        sp = uc
-                        spr = 0.0
-                    elif sp > umax:
-                        sp = umax
-                        if spr > 0.0:
-                            spr = 0.0
-                    elif sp < -umax:
-                        sp = -umax
-                        if spr < 0.0:
-                            spr = 0.0
+                    sp, spr = K.spool_stop(sp, spr, uc, umax, order)
                     if pl < 0.0:
                         pl = 0.0
                     if pr < 0.0:
