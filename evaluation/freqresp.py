@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 from tqdm.auto import tqdm
 
 from agents.evaluate import policy_logs
@@ -181,36 +181,50 @@ def plant_at(plant: PlantParams, op: Any, blocked: bool = False) -> PlantParams:
     return plant.replace(**kw)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def _open_loop_batch(p: np.ndarray, z0: float, w: np.ndarray, amp: np.ndarray, noise: np.ndarray,
-                     n: int, U: np.ndarray, Y: np.ndarray) -> None:
-    """Spool command ``amp[i] cos(w[i] t)`` [m] held per control period; measured force -> Y."""
-    umax = p[K.P_UMAX]
-    dt = p[K.P_DT]
-    for i in prange(w.shape[0]):
-        s = np.zeros(CL.N_ROW)
-        cs = np.zeros(CL.N_CSTATE)
-        r = np.zeros(N_REF)
-        cfg = np.zeros(CL.N_CFG)
-        cfg[CL.G_N] = 1
-        cfg[CL.G_FS] = 1.0
-        cfg[CL.G_DS] = 1.0
-        cfg[CL.G_IS] = 1.0
-        cfg[CL.G_PS] = 1.0
-        cfg[CL.G_VS] = 1.0
-        cfg[CL.G_OBSCLIP] = 1e300
-        obs = np.zeros(16, dtype=np.float32)
-        log = np.empty((0, CL.N_LOG))
-        nz = noise[i]
-        CL.reset_row(s, p, r, nz[0], cs)
-        s[K.S_Z] = z0
-        for k in range(n):
+@njit(cache=True, error_model="numpy")
+def _sine_commands(w: np.ndarray, amp: np.ndarray, dt: float, umax: float, U: np.ndarray, A: np.ndarray) -> None:
+    """Spool command ``U[i, k] = amp[i] cos(w[i] k dt)`` [m] and its normalised action ``A = U / umax``."""
+    for i in range(w.shape[0]):
+        for k in range(U.shape[1]):
             t = k * dt
             u = amp[i] * math.cos(w[i] * t)
-            cfg[CL.G_K0] = k + 1
-            CL.step_row(s, p, r, nz, u / umax, p, p, cs, cfg, obs, log)
             U[i, k] = u
-            Y[i, k] = s[CL.X_FM]
+            A[i, k] = u / umax
+
+
+def _open_loop_batch(p: np.ndarray, z0: float, w: np.ndarray, amp: np.ndarray, noise: np.ndarray,
+                     n: int, U: np.ndarray, Y: np.ndarray) -> None:
+    """Spool command ``amp[i] cos(w[i] t)`` [m] held per control period; measured force -> Y.
+
+    Row i is one frequency: ``n`` agent steps of one control period each with the action of
+    :func:`_sine_commands`, through the one batch loop (:func:`pneumatic_env.closed_loop.step_rows`).
+    """
+    m = w.shape[0]
+    cfg = np.zeros(CL.N_CFG)
+    cfg[CL.G_N] = 1
+    cfg[CL.G_FS] = 1.0
+    cfg[CL.G_DS] = 1.0
+    cfg[CL.G_IS] = 1.0
+    cfg[CL.G_PS] = 1.0
+    cfg[CL.G_VS] = 1.0
+    cfg[CL.G_OBSCLIP] = 1e300
+    S = np.zeros((m, CL.N_ROW))
+    CS = np.zeros((m, CL.N_CSTATE))
+    P = np.tile(p, (m, 1))
+    R = np.zeros((m, N_REF))
+    for i in range(m):
+        CL.reset_row(S[i], P[i], R[i], noise[i, 0], CS[i])
+    S[:, K.S_Z] = z0
+    CFG = np.tile(cfg, (m, 1))
+    CFG[:, CL.G_K0] = 1
+    A = np.zeros((m, n))
+    _sine_commands(w, amp, p[K.P_DT], p[K.P_UMAX], U, A)
+    LOG = np.zeros((m, n, CL.N_LOG))
+    # the agent alone (kind 0): the plant's vector fills the unused controller rows
+    CL.step_rows(S, P, R, noise, CL.NO_I, A, P, P.copy(), CS, CFG, np.zeros((m, 16), dtype=np.float32), CL.NO_F,
+                 LOG, CL.NO_I, 0, CL.NO_ACC, 0, CL.NO_B, CL.NO_F, CL.NO_F, CL.NO_I, CL.NO_F, CL.NO_B, CL.NO_B,
+                 CL.NO_INFO, CL.NO_OBS)
+    Y[:] = LOG[:, :, CL.LOG_COLUMNS.index("force_measured")]
 
 
 def _noise(m: int, n: int, seed: int, on: bool) -> np.ndarray:

@@ -12,8 +12,16 @@ vector built from an :class:`~pneumatic_env.config.EnvConfig` (:func:`loop_confi
 reward (:func:`step_reward`), the ``info`` values (:func:`fill_info`, :func:`info_dict`) and
 the divergence-checked step (:func:`step_row_checked`).
 
+The one batch loop, :func:`step_rows` (and its one-core twin :func:`step_rows_serial`), runs
+:func:`step_row` over a batch of rows for every caller that has a batch: the vector envs,
+:class:`~pneumatic_env.rows.RowBatch`, the rollouts, the benchmark (its statistics folded in
+by :func:`accumulate`) and the frequency response.
+
 The control laws, the controller array layout and the residual rule live in
 :mod:`pneumatic_env.laws` (re-exported here under their old names).
+
+size: the step, what every env derives from it and the one batch loop over it stay in one
+module, so that the loop and the step it repeats are read (and changed) together.
 """
 
 from __future__ import annotations
@@ -75,7 +83,7 @@ from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env
 from .references import next_jump, ref_eval
 from .stability import row_finite
 
-__all__ = ["step_row", "step_batch", "step_row_checked", "reset_row", "fill_obs", "clip_obs", "loop_config", "obs_size",
+__all__ = ["step_row", "step_rows", "step_rows_serial", "step_batch", "accumulate", "N_ACC", "step_row_checked", "reset_row", "fill_obs", "clip_obs", "loop_config", "obs_size",
            "step_reward", "reward_weights", "fill_info", "info_dict", "INFO_KEYS", "INFO_FLOAT_KEYS", "N_INFO", "extra_entries",
            "design1_law", "design2_law", "control_command", "residual_space_code",
            "RESIDUAL_SPACES", "N_CTRL", "N_CSTATE", "N_CFG", "N_ROW"]
@@ -347,18 +355,168 @@ def clip_obs(obs: np.ndarray, n: int, clip: float) -> None:
             obs[i] = -clip
 
 
+# ---- the one batch loop ------------------------------------------------------------------
+# acc row of :func:`accumulate`: [peak |e| (N), sum e^2 (N^2), samples, samples at the spool limit]
+N_ACC = 4
+#: slots of the env weights ``W`` of :func:`step_rows` (an empty ``W``: no env bookkeeping)
+W_MAXSTEPS = 0  # steps after which a sub-env truncates (0: never)
+W_INVN = 1  # 1 / frame_skip
+W_RW = 2  # 1 / reward_force_scale^2 [1/N^2]
+W_PEN = 3  # action-rate penalty
+W_DIVREW = 4  # reward of a diverged step
+N_W = 5
+
+
+@njit(cache=True, error_model="numpy")
+def accumulate(buf: np.ndarray, m: int, k0: int, k_start: int, umax: float, acc: np.ndarray) -> None:
+    """Fold ``m`` logged control periods (samples k0+1 .. k0+m) into ``acc`` for k >= k_start.
+
+    ``acc`` (:data:`N_ACC`): the largest |F - F_d| [N] (a non-finite error wins), the sum of
+    (F - F_d)^2 [N^2], the number of samples and those with the spool command at +-u_max.
+    """
+    lim = umax * (1.0 - 1e-9)
+    for j in range(m):
+        if k0 + j + 1 < k_start:
+            continue
+        e = buf[j, 1] - buf[j, 2]
+        ae = abs(e)
+        if ae > acc[0] or not math.isfinite(ae):
+            acc[0] = ae
+        acc[1] += e * e
+        acc[2] += 1.0
+        if abs(buf[j, 3]) >= lim:
+            acc[3] += 1.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _drive_row(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, NIDX: np.ndarray,
+               A: np.ndarray, PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
+               SSE: np.ndarray, LOG: np.ndarray, LOGROW: np.ndarray, j0: int, ACC: np.ndarray, k_start: int,
+               ACTIVE: np.ndarray, W: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray, REW: np.ndarray,
+               TRUNC: np.ndarray, DIV: np.ndarray, INFO: np.ndarray, OBSPREV: np.ndarray,
+               nolog: np.ndarray) -> int:
+    """Row i's share of :func:`step_rows`; returns 1 if its next step needs a noise refill."""
+    if ACTIVE.shape[0] > 0 and not ACTIVE[i]:
+        return 0
+    s, p, r, pn, c, cs, cfg, obs = S[i], P[i], R[i], PN[i], C[i], CS[i], CFG[i], OBS[i]
+    noise = NOISE[i] if NIDX.shape[0] == 0 else NOISE[NIDX[i]]
+    li = np.int64(i) if LOGROW.shape[0] == 0 else LOGROW[i]  # (a prange index may be unsigned)
+    logged = LOG.shape[1] > 0 and li >= 0
+    acc = ACC.shape[0] > 0
+    env = W.shape[0] > 0
+    sse = 0.0
+    for t in range(A.shape[1]):
+        a = A[i, t]
+        n = int(cfg[G_N])
+        if env:
+            for j in range(obs.shape[0]):
+                OBSPREV[i, j] = obs[j]
+        if logged:
+            lg = LOG[li, j0 + t * n:j0 + (t + 1) * n]
+        elif acc:
+            lg = np.empty((n, N_LOG))
+        else:
+            lg = nolog
+        sse = step_row(s, p, r, noise, a, pn, c, cs, cfg, obs, lg)
+        if acc:
+            accumulate(lg, n, j0 + t * n, k_start, p[K.P_UMAX], ACC[i])
+        if env:
+            da = a - PREV[i]
+            REW[i] = step_reward(sse, W[W_INVN], W[W_RW], W[W_PEN], da)  # PneumaticForceEnv.step's reward
+            if not (math.isfinite(sse) and row_finite(s)):
+                # diverged (as PneumaticForceEnv._diverge): last finite observation, worst reward
+                DIV[i] = True
+                REW[i] = W[W_DIVREW]
+                for j in range(obs.shape[0]):
+                    obs[j] = OBSPREV[i, j]
+            PREV[i] = a
+            STEPS[i] += 1
+            TRUNC[i] = W[W_MAXSTEPS] > 0 and STEPS[i] >= W[W_MAXSTEPS]
+            if INFO.shape[0] > 0:
+                fill_info(s, p, INFO[:, i])
+    if SSE.shape[0] > 0:
+        SSE[i] = sse
+    # 1 if the next step would read past the noise block (the caller refills it first)
+    return 1 if cfg[G_K0] + cfg[G_N] > noise.shape[0] else 0
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
+def step_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, NIDX: np.ndarray,
+              A: np.ndarray, PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
+              SSE: np.ndarray, LOG: np.ndarray, LOGROW: np.ndarray, j0: int, ACC: np.ndarray, k_start: int,
+              ACTIVE: np.ndarray, W: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray, REW: np.ndarray,
+              TRUNC: np.ndarray, DIV: np.ndarray, INFO: np.ndarray, OBSPREV: np.ndarray) -> int:
+    """The one batch loop: :func:`step_row` over the rows of a batch, rows in parallel over cores.
+
+    Every batch of rows (the vector envs, :class:`~pneumatic_env.rows.RowBatch`, the rollouts,
+    the benchmark, the frequency response) is advanced here, so they share one compiled loop.
+    Row i runs ``A.shape[1]`` agent steps of ``CFG[i, G_N]`` control periods, step t with the
+    action ``A[i, t]``.  Optional parts are switched on by non-empty arrays:
+
+    * ``NIDX`` (int64): row i reads the noise block ``NOISE[NIDX[i]]`` (rows sharing a plant's
+      sensor-noise stream); empty: its own ``NOISE[i]``;
+    * ``LOG`` (rows, time, N_LOG): the control periods of step t go to
+      ``LOG[LOGROW[i], j0 + t n : j0 + (t + 1) n]`` (``LOGROW`` empty: row i; -1: not logged);
+      a ``LOG`` with no columns of time logs nothing;
+    * ``ACC`` (N, N_ACC): the error statistics of :func:`accumulate` folded in, sample index
+      ``j0 + ...``, from sample ``k_start`` on;
+    * ``SSE`` (N,): the last step's sum of squared errors [N^2];
+    * ``ACTIVE`` (bool): only these rows step;
+    * ``W`` (:data:`N_W`): the env's bookkeeping (the vector env): the reward ``REW`` of
+      :func:`step_reward` from the action change against ``PREV`` (then updated), the step
+      count ``STEPS`` and truncation ``TRUNC``, the divergence flag ``DIV`` (a non-finite
+      state keeps the last finite observation, saved in ``OBSPREV``, and the divergence
+      reward) and, if ``INFO`` (N_INFO, N) is not empty, the ``info`` values of :func:`fill_info`.
+
+    Returns how many rows need a noise refill before their next step.
+    """
+    nolog = np.empty((0, N_LOG))
+    refill = 0
+    for i in prange(S.shape[0]):
+        refill += _drive_row(i, S, P, R, NOISE, NIDX, A, PN, C, CS, CFG, OBS, SSE, LOG, LOGROW, j0, ACC, k_start,
+                             ACTIVE, W, PREV, STEPS, REW, TRUNC, DIV, INFO, OBSPREV, nolog)
+    return refill
+
+
+@njit(cache=True, error_model="numpy")
+def step_rows_serial(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, NIDX: np.ndarray,
+                     A: np.ndarray, PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
+                     SSE: np.ndarray, LOG: np.ndarray, LOGROW: np.ndarray, j0: int, ACC: np.ndarray, k_start: int,
+                     ACTIVE: np.ndarray, W: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray, REW: np.ndarray,
+                     TRUNC: np.ndarray, DIV: np.ndarray, INFO: np.ndarray, OBSPREV: np.ndarray) -> int:
+    """:func:`step_rows` on one core (no parallel-region cost, for small batches); same rows, same floats."""
+    nolog = np.empty((0, N_LOG))
+    refill = 0
+    for i in range(S.shape[0]):
+        refill += _drive_row(i, S, P, R, NOISE, NIDX, A, PN, C, CS, CFG, OBS, SSE, LOG, LOGROW, j0, ACC, k_start,
+                             ACTIVE, W, PREV, STEPS, REW, TRUNC, DIV, INFO, OBSPREV, nolog)
+    return refill
+
+
+#: the empty arrays of the optional parts of :func:`step_rows` (never written)
+NO_I = np.zeros(0, dtype=np.int64)
+NO_F = np.zeros(0)
+NO_B = np.zeros(0, dtype=np.bool_)
+NO_ACC = np.zeros((0, N_ACC))
+NO_INFO = np.zeros((0, 0))
+NO_OBS = np.zeros((0, 0), dtype=np.float32)
+
+
+def no_log(rows: int) -> np.ndarray:
+    """A log of no time columns for ``rows`` rows: :func:`step_rows` logs nothing."""
+    return np.zeros((rows, 0, N_LOG))
+
+
 def step_batch(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
                PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
                SSE: np.ndarray, LOG: np.ndarray, j0: int) -> None:
-    """:func:`step_row` over the rows of a batch, in parallel over cores (the one batch loop).
+    """One agent step of every row with actions ``A`` (N,): :func:`step_rows` with its SSE and log.
 
     Row i's control periods are logged into ``LOG[i, j0:j0 + n]`` (``n = CFG[i, G_N]``); a
     ``LOG`` with no columns of time (shape (N, 0, N_LOG)) logs nothing.
     """
-    for i in prange(S.shape[0]):
-        n = int(CFG[i, G_N])
-        SSE[i] = step_row(S[i], P[i], R[i], NOISE[i], A[i], PN[i], C[i], CS[i], CFG[i], OBS[i], LOG[i, j0:j0 + n])
+    step_rows(S, P, R, NOISE, NO_I, np.ascontiguousarray(A, dtype=np.float64).reshape(-1, 1), PN, C, CS, CFG,
+              OBS, SSE, LOG, NO_I, j0, NO_ACC, 0, NO_B, NO_F, NO_F, NO_I, NO_F, NO_B, NO_B, NO_INFO, NO_OBS)
 
 
 @njit(cache=True, error_model="numpy")

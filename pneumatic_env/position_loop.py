@@ -4,7 +4,8 @@ Framework free and jitted, in the style of :mod:`pneumatic_env.closed_loop` and 
 same pieces: the plant kernel (:mod:`pneumatic_env.kernel`), the sensors, and the paper's
 force law :func:`pneumatic_env.closed_loop.design1_law`, which the cascade calls unchanged as
 its inner loop.  :func:`step_row` advances one plant by ``n`` control periods of 100 us with
-the agent's action held; :func:`step_batch` runs many rows in parallel.
+the agent's action held; :func:`step_rows` runs many rows in parallel (the
+position stack's one batch loop, in the shape of :func:`pneumatic_env.closed_loop.step_rows`).
 
 Base controllers (``cfg[Q_KIND]``):
 
@@ -35,7 +36,7 @@ from . import kernel as K
 from .position_refs import pos_ref_eval
 
 __all__ = [
-    "step_row", "step_batch", "reset_row", "fill_obs", "loop_config", "cascade_objective", "pid_spool_law",
+    "step_row", "step_rows", "step_rows_serial", "reset_row", "fill_obs", "loop_config", "cascade_objective", "pid_spool_law",
     "observer_zss", "N_PC", "N_PCS", "N_QCFG", "N_PROW", "LOG_COLUMNS", "N_LOG", "N_OBS_BASE",
 ]
 
@@ -367,12 +368,50 @@ def fill_obs(s: np.ndarray, p: np.ndarray, cfg: np.ndarray, prev_action: float, 
     CL.clip_obs(obs, j, cfg[Q_OBSCLIP])
 
 
+# ---- the position stack's one batch loop (the shape of closed_loop.step_rows) ---------------
+@njit(cache=True, error_model="numpy")
+def _drive_row(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
+               PN: np.ndarray, C: np.ndarray, CS: np.ndarray, PC: np.ndarray, PCS: np.ndarray, CFG: np.ndarray,
+               OBS: np.ndarray, SSE: np.ndarray, LOG: np.ndarray, ACTIVE: np.ndarray, W: np.ndarray,
+               PREV: np.ndarray, REW: np.ndarray, nolog: np.ndarray) -> None:
+    """Row i's share of :func:`step_rows`."""
+    if ACTIVE.shape[0] > 0 and not ACTIVE[i]:
+        return
+    a = A[i]
+    lg = LOG[i] if LOG.shape[1] > 0 else nolog
+    sse = step_row(S[i], P[i], R[i], NOISE[i], a, PN[i], C[i], CS[i], PC[i], PCS[i], CFG[i], OBS[i], lg)
+    if SSE.shape[0] > 0:
+        SSE[i] = sse
+    if W.shape[0] > 0:
+        REW[i] = CL.step_reward(sse, W[CL.W_INVN], W[CL.W_RW], W[CL.W_PEN], a - PREV[i])  # PneumaticPositionEnv.step's
+        PREV[i] = a
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
-def step_batch(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
-               PN: np.ndarray, C: np.ndarray, CS: np.ndarray, PC: np.ndarray, PCS: np.ndarray,
-               CFG: np.ndarray, OBS: np.ndarray, SSE: np.ndarray) -> None:
-    """:func:`step_row` over the rows of a batch, in parallel over cores."""
+def step_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
+              PN: np.ndarray, C: np.ndarray, CS: np.ndarray, PC: np.ndarray, PCS: np.ndarray, CFG: np.ndarray,
+              OBS: np.ndarray, SSE: np.ndarray, LOG: np.ndarray, ACTIVE: np.ndarray, W: np.ndarray,
+              PREV: np.ndarray, REW: np.ndarray) -> None:
+    """The position stack's one batch loop: :func:`step_row` over the rows, in parallel over cores.
+
+    The shape of :func:`pneumatic_env.closed_loop.step_rows`, with optional parts switched on by
+    non-empty arrays: ``SSE`` (N,) the step's sum of squared position errors [m^2]; ``LOG``
+    (N, n, N_LOG) row i's trace (no columns of time: none); ``ACTIVE`` (bool) only these rows
+    step; ``W`` (``closed_loop.N_W``, its ``W_INVN``, ``W_RW``, ``W_PEN`` slots) the reward
+    ``REW`` of :func:`~pneumatic_env.closed_loop.step_reward` from the action change against
+    ``PREV`` (then updated).  Used by the position vector env and the cascade's batch rollout.
+    """
     nolog = np.empty((0, N_LOG))
     for i in prange(S.shape[0]):
-        SSE[i] = step_row(S[i], P[i], R[i], NOISE[i], A[i], PN[i], C[i], CS[i], PC[i], PCS[i],
-                          CFG[i], OBS[i], nolog)
+        _drive_row(i, S, P, R, NOISE, A, PN, C, CS, PC, PCS, CFG, OBS, SSE, LOG, ACTIVE, W, PREV, REW, nolog)
+
+
+@njit(cache=True, error_model="numpy")
+def step_rows_serial(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
+                     PN: np.ndarray, C: np.ndarray, CS: np.ndarray, PC: np.ndarray, PCS: np.ndarray,
+                     CFG: np.ndarray, OBS: np.ndarray, SSE: np.ndarray, LOG: np.ndarray, ACTIVE: np.ndarray,
+                     W: np.ndarray, PREV: np.ndarray, REW: np.ndarray) -> None:
+    """:func:`step_rows` on one core (for small batches); same rows, same floats."""
+    nolog = np.empty((0, N_LOG))
+    for i in range(S.shape[0]):
+        _drive_row(i, S, P, R, NOISE, A, PN, C, CS, PC, PCS, CFG, OBS, SSE, LOG, ACTIVE, W, PREV, REW, nolog)

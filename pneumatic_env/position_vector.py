@@ -4,8 +4,8 @@
 (or ``"PneumaticPositionResidual-v0"``) builds :class:`PneumaticPositionVectorEnv`.  Sub-env
 ``i`` *is* a :class:`~pneumatic_env.position.PneumaticPositionEnv` whose state arrays are rows
 of the batch: its own ``reset`` draws the plant, the reference and the sensor noise (so the
-random streams are the single env's by construction), and one call of a jitted kernel
-(:func:`pneumatic_env.position_loop.step_row` per row, ``prange`` from
+random streams are the single env's by construction), and one call of the position stack's
+one batch loop (:func:`pneumatic_env.position_loop.step_rows`, ``prange`` from
 :data:`~pneumatic_env.vector.PARALLEL_MIN_ENVS` sub-envs on) advances every plant.  Sub-env
 ``i`` of ``reset(seed=s)`` equals ``gymnasium.make("PneumaticPosition-v0").reset(seed=s + i)``
 followed by the same actions, bit for bit, through autoresets (tested).
@@ -29,8 +29,8 @@ from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
-from numba import njit, prange
 
+from . import closed_loop as CL
 from . import kernel as K
 from . import position_loop as PL
 from .exceptions import ActionError, ConfigError
@@ -39,40 +39,6 @@ from .stability import rows_finite
 from .vector import PARALLEL_MIN_ENVS
 
 __all__ = ["PneumaticPositionVectorEnv"]
-
-
-@njit(cache=True, error_model="numpy")
-def _one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
-         PN: np.ndarray, C: np.ndarray, CS: np.ndarray, PC: np.ndarray, PCS: np.ndarray, CFG: np.ndarray,
-         OBS: np.ndarray, PREV: np.ndarray, inv_n: float, rw: float, pen: float, REW: np.ndarray,
-         nolog: np.ndarray) -> None:
-    a = A[i]
-    sse = PL.step_row(S[i], P[i], R[i], NOISE[i], a, PN[i], C[i], CS[i], PC[i], PCS[i], CFG[i], OBS[i], nolog)
-    da = a - PREV[i]
-    REW[i] = -sse * inv_n * rw - pen * da * da  # PneumaticPositionEnv.step's expression
-    PREV[i] = a
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def _step_parallel(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
-                   PN: np.ndarray, C: np.ndarray, CS: np.ndarray, PC: np.ndarray, PCS: np.ndarray,
-                   CFG: np.ndarray, OBS: np.ndarray, PREV: np.ndarray, ACTIVE: np.ndarray, inv_n: float,
-                   rw: float, pen: float, REW: np.ndarray) -> None:
-    nolog = np.empty((0, PL.N_LOG))
-    for i in prange(S.shape[0]):
-        if ACTIVE[i]:
-            _one(i, S, P, R, NOISE, A, PN, C, CS, PC, PCS, CFG, OBS, PREV, inv_n, rw, pen, REW, nolog)
-
-
-@njit(cache=True, error_model="numpy")
-def _step_serial(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
-                 PN: np.ndarray, C: np.ndarray, CS: np.ndarray, PC: np.ndarray, PCS: np.ndarray,
-                 CFG: np.ndarray, OBS: np.ndarray, PREV: np.ndarray, ACTIVE: np.ndarray, inv_n: float,
-                 rw: float, pen: float, REW: np.ndarray) -> None:
-    nolog = np.empty((0, PL.N_LOG))
-    for i in range(S.shape[0]):
-        if ACTIVE[i]:
-            _one(i, S, P, R, NOISE, A, PN, C, CS, PC, PCS, CFG, OBS, PREV, inv_n, rw, pen, REW, nolog)
 
 
 class PneumaticPositionVectorEnv(VectorEnv):
@@ -108,7 +74,7 @@ class PneumaticPositionVectorEnv(VectorEnv):
         self.autoreset_mode = AutoresetMode.NEXT_STEP
         self.render_mode = None
         self.step_info = bool(step_info)
-        self._kernel = _step_parallel if ((n >= PARALLEL_MIN_ENVS) if parallel is None else parallel) else _step_serial
+        self._kernel = PL.step_rows if ((n >= PARALLEL_MIN_ENVS) if parallel is None else parallel) else PL.step_rows_serial
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.single_observation_space = e0.observation_space
         self.action_space = batch_space(self.single_action_space, n)
@@ -128,6 +94,9 @@ class PneumaticPositionVectorEnv(VectorEnv):
         self._inv_n = e0._inv_n
         self._rw = e0._rw
         self._pen = float(self.config.action_rate_penalty)
+        self._nolog = np.zeros((n, 0, PL.N_LOG))
+        self._w = np.zeros(CL.N_W)  # the reward weights of the one batch loop (position_loop.step_rows)
+        self._w[[CL.W_INVN, CL.W_RW, CL.W_PEN]] = self._inv_n, self._rw, self._pen
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -185,7 +154,7 @@ class PneumaticPositionVectorEnv(VectorEnv):
         for i in np.flatnonzero(active & (b["_cfg"][:, PL.Q_K0] + b["_cfg"][:, PL.Q_N] > rows)):
             self.envs[i]._refill_noise()
         self._kernel(b["_s"], b["_p"], b["_r"], b["_noise"], a, b["_pn"], b["_c"], b["_cs"], b["_pc"], b["_pcs"],
-                     b["_cfg"], b["_obs"], self._prev, active, self._inv_n, self._rw, self._pen, rew)
+                     b["_cfg"], b["_obs"], CL.NO_F, self._nolog, active, self._w, self._prev, rew)
         self._steps[active] += 1
         finite = np.ones(n, dtype=np.bool_)
         rows_finite(b["_s"], finite)

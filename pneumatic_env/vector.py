@@ -94,7 +94,7 @@ from .params import N_PARAMS, PlantParams
 from .references import N_REF, Reference
 from .rows import noise_rows
 from .signals import NamedSignals
-from .vector_kernels import batched_dict, prepare_actions, reset_rows, step_parallel, step_serial
+from .vector_kernels import batched_dict, prepare_actions, reset_rows
 
 __all__ = ["PneumaticForceVectorEnv", "INFO_FLOAT_KEYS", "PARALLEL_MIN_ENVS"]
 
@@ -179,7 +179,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         self.render_mode = None
         self.step_info = bool(step_info)
         self._parallel = (n >= PARALLEL_MIN_ENVS) if parallel is None else bool(parallel)
-        self._kernel = step_parallel if self._parallel else step_serial
+        self._kernel = CL.step_rows if self._parallel else CL.step_rows_serial
 
         n_obs = CL.obs_size(cfg, bool(self._base_kind))
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
@@ -214,6 +214,10 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         self._inv_n, self._rw, self._pen = CL.reward_weights(cfg)
         self._obsprev = np.zeros_like(self._obs)
         self._div_rew = divergence_reward(cfg)
+        self._nolog = CL.no_log(n)
+        self._w = np.zeros(CL.N_W)  # the env's bookkeeping in the one batch loop (closed_loop.step_rows)
+        self._w[[CL.W_MAXSTEPS, CL.W_INVN, CL.W_RW, CL.W_PEN, CL.W_DIVREW]] = (
+            self.max_episode_steps or 0, self._inv_n, self._rw, self._pen, self._div_rew)
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._seeds: list[int | None] = [None] * n
         self._noise_rngs: list[np.random.Generator] = [np.random.default_rng(0)] * n
@@ -368,9 +372,9 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
             need = self._cfg[:, CL.G_K0] + self._cfg[:, CL.G_N] > self._noise_rows
             self._refill_noise(np.flatnonzero(need & active))
         self._refill_pending = self._kernel(
-            self._s, self._p, self._r, self._noise, a, self._pn, self._c, self._cs, self._cfg,
-            self._obs, self._prev, self.elapsed_steps, active, self.max_episode_steps or 0,
-            self._inv_n, self._rw, self._pen, rew, trunc, info_arr, self._obsprev, term, self._div_rew) > 0
+            self._s, self._p, self._r, self._noise, CL.NO_I, a.reshape(n, 1), self._pn, self._c, self._cs,
+            self._cfg, self._obs, CL.NO_F, self._nolog, CL.NO_I, 0, CL.NO_ACC, 0, active, self._w,
+            self._prev, self.elapsed_steps, rew, trunc, term, info_arr, self._obsprev) > 0
         # terminated by a diverged (non-finite) state (info["diverged"]) or by constraints
         diverged = term.copy() if term.any() else None
         info = self._info(info_arr, clipped, None)

@@ -1,12 +1,13 @@
-"""The jitted kernels of :class:`pneumatic_env.vector.PneumaticForceVectorEnv`.
+"""The jitted helpers of :class:`pneumatic_env.vector.PneumaticForceVectorEnv` around its step.
 
-One agent step of every active sub-env (:func:`step_parallel` over cores, :func:`step_serial`
-on one), the action check and clip of a batch (:func:`prepare_actions`), the reset of chosen
-rows (:func:`reset_rows`), and the vector-info layout of per-env records
-(:func:`batched_dict`).  Each sub-env's step is :func:`pneumatic_env.closed_loop.step_row`
+The step itself is the one batch loop, :func:`pneumatic_env.closed_loop.step_rows` (over
+cores, or :func:`~pneumatic_env.closed_loop.step_rows_serial` on one) with the env's
+bookkeeping switched on: each sub-env's step is :func:`~pneumatic_env.closed_loop.step_row`
 with the reward of :func:`~pneumatic_env.closed_loop.step_reward` and the ``info`` values of
-:func:`~pneumatic_env.closed_loop.fill_info`: the single env's, so the two agree bit for bit.
-Framework free.
+:func:`~pneumatic_env.closed_loop.fill_info`, the single env's, so the two agree bit for bit.
+Here: the action check and clip of a batch (:func:`prepare_actions`), the reset of chosen
+rows (:func:`reset_rows`), and the vector-info layout of per-env records
+(:func:`batched_dict`).  Framework free.
 """
 
 from __future__ import annotations
@@ -15,75 +16,11 @@ import math
 from typing import Any
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from . import closed_loop as CL
-from .stability import row_finite
 
-__all__ = ["step_parallel", "step_serial", "prepare_actions", "reset_rows", "batched_dict"]
-
-
-@njit(cache=True, error_model="numpy")
-def _step_one(i: int, S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray,
-              A: np.ndarray, PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray,
-              OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray, max_steps: int,
-              inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-              INFO: np.ndarray, nolog: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray,
-              div_rew: float) -> int:
-    a = A[i]
-    for j in range(OBS.shape[1]):
-        OBSPREV[i, j] = OBS[i, j]
-    sse = CL.step_row(S[i], P[i], R[i], NOISE[i], a, PN[i], C[i], CS[i], CFG[i], OBS[i], nolog)
-    da = a - PREV[i]
-    REW[i] = CL.step_reward(sse, inv_n, rw, pen, da)  # the reward of PneumaticForceEnv.step
-    if not (math.isfinite(sse) and row_finite(S[i])):
-        # diverged (as PneumaticForceEnv._diverge): last finite observation, worst reward
-        DIV[i] = True
-        REW[i] = div_rew
-        for j in range(OBS.shape[1]):
-            OBS[i, j] = OBSPREV[i, j]
-    PREV[i] = a
-    STEPS[i] += 1
-    TRUNC[i] = max_steps > 0 and STEPS[i] >= max_steps
-    if INFO.shape[0] > 0:
-        CL.fill_info(S[i], P[i], INFO[:, i])
-    # 1 if the next step would read past the noise block (the caller refills it first)
-    return 1 if CFG[i, CL.G_K0] + CFG[i, CL.G_N] > NOISE.shape[1] else 0
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def step_parallel(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
-                   PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
-                   PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
-                   inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-                   INFO: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray, div_rew: float) -> int:
-    """One agent step of every active sub-env, in parallel over cores.
-
-    Returns how many sub-envs need a noise refill before their next step.
-    """
-    nolog = np.empty((0, CL.N_LOG))
-    refill = 0
-    for i in prange(S.shape[0]):
-        if ACTIVE[i]:
-            refill += _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
-                                inv_n, rw, pen, REW, TRUNC, INFO, nolog, OBSPREV, DIV, div_rew)
-    return refill
-
-
-@njit(cache=True, error_model="numpy")
-def step_serial(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, A: np.ndarray,
-                 PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray,
-                 PREV: np.ndarray, STEPS: np.ndarray, ACTIVE: np.ndarray, max_steps: int,
-                 inv_n: float, rw: float, pen: float, REW: np.ndarray, TRUNC: np.ndarray,
-                 INFO: np.ndarray, OBSPREV: np.ndarray, DIV: np.ndarray, div_rew: float) -> int:
-    """:func:`step_parallel` on one core (no parallel-region cost, for small batches)."""
-    nolog = np.empty((0, CL.N_LOG))
-    refill = 0
-    for i in range(S.shape[0]):
-        if ACTIVE[i]:
-            refill += _step_one(i, S, P, R, NOISE, A, PN, C, CS, CFG, OBS, PREV, STEPS, max_steps,
-                                inv_n, rw, pen, REW, TRUNC, INFO, nolog, OBSPREV, DIV, div_rew)
-    return refill
+__all__ = ["prepare_actions", "reset_rows", "batched_dict"]
 
 
 @njit(cache=True, error_model="numpy")

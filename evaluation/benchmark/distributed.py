@@ -39,11 +39,11 @@ import numpy as np
 
 from agents.policy import load_policy
 from evaluation.benchmark.run import (
+    BATCH_LOOP,
     N_ACC,
     POLICY_CHUNK,
     SuiteResult,
     accumulate,
-    advance_rows,
     finish_stats,
     make_controllers,
     policy_rows,
@@ -110,11 +110,11 @@ def _classical_task(ids: list[str], nominal: Any, preset: str, scenarios: list[A
                     num_cpus: float) -> dict[str, Any]:
     """One chunk of plants through :func:`evaluation.benchmark.run.run_classical` (runs in a worker)."""
     worker_threads(num_cpus)
-    before = len(advance_rows.overloads) > 0
+    before = len(BATCH_LOOP.overloads) > 0
     res = run_classical(make_controllers(ids, nominal, preset), scenarios, plants, seeds, duration, t_start,
                         trace)
     return {"peak": res.peak, "rms": res.rms, "saturation": res.saturation, "traces": res.traces,
-            "diag": _diagnostics(advance_rows, before)}
+            "diag": _diagnostics(BATCH_LOOP, before)}
 
 
 def _policy_task(data: bytes, nominal: Any, jobs: list[tuple[int, int]], scenarios: list[Any],

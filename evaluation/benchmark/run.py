@@ -20,7 +20,6 @@ the samples t_k >= ``t_start``, and the fraction of those samples at the spool l
 
 from __future__ import annotations
 
-import math
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -39,7 +38,6 @@ from pneumatic_env import closed_loop as CL
 from pneumatic_env.config import EnvConfig, follow_indices
 from pneumatic_env.controllers.factory import make_controllers
 from pneumatic_env.exceptions import ConfigError, DivergenceError, PolicyLoadError
-from pneumatic_env.kernel import P_UMAX
 from pneumatic_env.params import PlantParams
 from pneumatic_env.residual import agent_period_of
 from pneumatic_env.resources import resolve_policy_path
@@ -49,30 +47,20 @@ __all__ = ["SuiteResult", "make_controllers", "run_classical", "run_policy", "po
 
 #: Control periods per jitted chunk (0.1 s at 100 us): the progress bar's grain.
 _CHUNK = 1000
+#: Observation entries of a rollout's loop configuration (written by the loop, never read).
+_N_OBS = 16
 #: Rows per call of the policy evaluator (bounds the memory of its full logs).
 POLICY_CHUNK = 16
 
 
-# ---- jitted batch rollout with on-the-fly statistics --------------------------------------
-# acc row: [peak |e| (N), sum e^2 (N^2), samples, samples at the spool limit]
-N_ACC = 4
-
-
-@njit(cache=True, error_model="numpy")
-def accumulate(buf: np.ndarray, m: int, k0: int, k_start: int, umax: float, acc: np.ndarray) -> None:
-    """Fold ``m`` logged control periods (samples k0+1 .. k0+m) into ``acc`` for k >= k_start."""
-    lim = umax * (1.0 - 1e-9)
-    for j in range(m):
-        if k0 + j + 1 < k_start:
-            continue
-        e = buf[j, 1] - buf[j, 2]
-        ae = abs(e)
-        if ae > acc[0] or not math.isfinite(ae):
-            acc[0] = ae
-        acc[1] += e * e
-        acc[2] += 1.0
-        if abs(buf[j, 3]) >= lim:
-            acc[3] += 1.0
+# ---- the batch rollout with on-the-fly statistics: the one batch loop, closed_loop.step_rows
+#: acc row of :func:`accumulate`: [peak |e| (N), sum e^2 (N^2), samples, samples at the spool limit]
+N_ACC = CL.N_ACC
+#: the one rule that reduces a log to the benchmark's statistics (closed_loop's, also folded in
+#: on the fly by closed_loop.step_rows)
+accumulate = CL.accumulate
+#: the jitted loop :func:`run_classical` runs (its numba dispatcher: compile and cache statistics)
+BATCH_LOOP = CL.step_rows
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -82,21 +70,18 @@ def reset_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NZ0: np.ndarray, PID
         CL.reset_row(S[i], P[i], R[i], NZ0[PIDX[i]], CS[i])
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
 def advance_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NZ: np.ndarray, PIDX: np.ndarray,
-             PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, k0: int, m: int,
-             k_start: int, ACC: np.ndarray, LOG: np.ndarray, LOGROW: np.ndarray) -> None:
-    """Advance every row by ``m`` control periods; rows share plant PIDX[i]'s noise block."""
-    for i in prange(S.shape[0]):
-        buf = np.empty((m, CL.N_LOG))
-        obs = np.empty(16, dtype=np.float32)
-        CFG[i, CL.G_N] = m
-        CFG[i, CL.G_K0] = 0
-        CL.step_row(S[i], P[i], R[i], NZ[PIDX[i]], 0.0, PN[i], C[i], CS[i], CFG[i], obs, buf)
-        accumulate(buf, m, k0, k_start, P[i, P_UMAX], ACC[i])
-        li = LOGROW[i]
-        if li >= 0:
-            LOG[li, k0:k0 + m, :] = buf
+                 PN: np.ndarray, C: np.ndarray, CS: np.ndarray, CFG: np.ndarray, OBS: np.ndarray, k0: int, m: int,
+                 k_start: int, ACC: np.ndarray, LOG: np.ndarray, LOGROW: np.ndarray) -> None:
+    """Advance every row by ``m`` control periods (samples k0+1 .. k0+m), statistics folded into
+    ``ACC``; rows share plant PIDX[i]'s noise block ``NZ[PIDX[i]]`` (read from its row 0); row i
+    is logged into ``LOG[LOGROW[i], k0:k0 + m]`` unless LOGROW[i] is -1.
+    """
+    CFG[:, CL.G_N] = m
+    CFG[:, CL.G_K0] = 0
+    A = np.zeros((S.shape[0], 1))
+    CL.step_rows(S, P, R, NZ, PIDX, A, PN, C, CS, CFG, OBS, CL.NO_F, LOG, LOGROW, k0, ACC, k_start,
+                 CL.NO_B, CL.NO_F, CL.NO_F, CL.NO_I, CL.NO_F, CL.NO_B, CL.NO_B, CL.NO_INFO, CL.NO_OBS)
 
 
 def _check_finite(S: np.ndarray, k0: int, m: int, dt: float, ids: Sequence[str], scenarios: Sequence[Any],
@@ -230,19 +215,20 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
     rngs = [np.random.default_rng(int(sd)) for sd in seeds]
     nz0 = np.stack([g.standard_normal((1, 3))[0] for g in rngs])
     reset_rows(S, P, R, nz0, PIDX, CS)
+    OBS = np.zeros((rows, _N_OBS), dtype=np.float32)  # written by the loop, not read
     bar = progress_bar(n, f"{bar_label(ids)}: {rows} rollouts in parallel", progress, "s simulated", dt)
     k0 = 0
     with bar:
         if progress:  # compile on a copy of one period first, so the bar's ETA excludes the JIT
             bar.set_postfix_str("compiling (first run only)", refresh=True)
-            advance_rows(S.copy(), P, R, np.zeros((npl, 1, 3)), PIDX, PN, C, CS.copy(), CFG, 0, 1, k_start,
-                     ACC.copy(), LOG[:, :1].copy(), LOGROW)
+            advance_rows(S.copy(), P, R, np.zeros((npl, 1, 3)), PIDX, PN, C, CS.copy(), CFG, OBS, 0, 1, k_start,
+                         ACC.copy(), LOG[:, :1].copy(), LOGROW)
             bar.set_postfix_str("")
             bar.reset(total=n)
         while k0 < n:
             m = min(_CHUNK, n - k0)
             nz = np.stack([g.standard_normal((m, 3)) for g in rngs])
-            advance_rows(S, P, R, nz, PIDX, PN, C, CS, CFG, k0, m, k_start, ACC, LOG, LOGROW)
+            advance_rows(S, P, R, nz, PIDX, PN, C, CS, CFG, OBS, k0, m, k_start, ACC, LOG, LOGROW)
             _check_finite(S, k0, m, dt, ids, scenarios, plants, si, pi, ci)
             k0 += m
             bar.update(m)

@@ -30,7 +30,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit, prange
 from scipy.linalg import expm
 
 from pneumatic_env import closed_loop as CL
@@ -357,19 +356,6 @@ def simulate_position(plant: PlantParams, reference: PositionReference, controll
     return PositionRun(log, plant, reference)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def _batch(P: np.ndarray, R: np.ndarray, NZ: np.ndarray, PN: np.ndarray, C: np.ndarray, PC: np.ndarray,
-           CFG: np.ndarray, LOG: np.ndarray) -> None:
-    for i in prange(P.shape[0]):
-        s = np.zeros(PL.N_PROW)
-        cs = np.zeros(CL.N_CSTATE)
-        pcs = np.zeros(PL.N_PCS)
-        obs = np.zeros(32, dtype=np.float32)
-        PL.reset_row(s, P[i], R[i], NZ[i, 0], cs, pcs)
-        CFG[i, PL.Q_K0] = 1
-        PL.step_row(s, P[i], R[i], NZ[i], 0.0, PN[i], C[i], cs, PC[i], pcs, CFG[i], obs, LOG[i])
-
-
 def simulate_position_batch(plants: list[PlantParams], references: list[PositionReference],
                             controllers: list[Cascade | PidSpool], duration: float = 4.0,
                             seeds: list[int] | None = None, noise: bool = True) -> np.ndarray:
@@ -401,7 +387,15 @@ def simulate_position_batch(plants: list[PlantParams], references: list[Position
     NZ = np.stack([np.random.default_rng(sd).standard_normal((n + 1, 3)) if noise else np.zeros((n + 1, 3))
                    for sd in seeds])
     LOG = np.zeros((m, n, PL.N_LOG))
-    _batch(P, R, NZ, PN, C, PC, CFG, LOG)
+    S = np.zeros((m, PL.N_PROW))
+    CS = np.zeros((m, CL.N_CSTATE))
+    PCS = np.zeros((m, PL.N_PCS))
+    for i in range(m):
+        PL.reset_row(S[i], P[i], R[i], NZ[i, 0], CS[i], PCS[i])
+    CFG[:, PL.Q_K0] = 1
+    # the whole run is one step of n control periods, zero action: the position stack's one batch loop
+    PL.step_rows(S, P, R, NZ, np.zeros(m), PN, C, CS, PC, PCS, CFG, np.zeros((m, 32), dtype=np.float32),
+                 CL.NO_F, LOG, CL.NO_B, CL.NO_F, CL.NO_F, CL.NO_F)
     for i in range(m):  # a diverged row is an error, never NaN metrics
         check_log(LOG[i], plants[i], f"simulate_position_batch row {i}")
     return LOG
