@@ -83,7 +83,7 @@ from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env
 from .references import next_jump, ref_eval
 from .stability import row_finite
 
-__all__ = ["step_row", "step_rows", "step_rows_serial", "step_batch", "accumulate", "N_ACC", "step_row_checked", "reset_row", "fill_obs", "clip_obs", "loop_config", "obs_size",
+__all__ = ["step_row", "step_rows", "step_rows_serial", "reset_rows", "step_batch", "accumulate", "N_ACC", "step_row_checked", "reset_row", "fill_obs", "clip_obs", "loop_config", "obs_size",
            "step_reward", "reward_weights", "fill_info", "info_dict", "INFO_KEYS", "INFO_FLOAT_KEYS", "N_INFO", "extra_entries",
            "design1_law", "design2_law", "control_command", "residual_space_code",
            "RESIDUAL_SPACES", "N_CTRL", "N_CSTATE", "N_CFG", "N_ROW"]
@@ -491,6 +491,29 @@ def step_rows_serial(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndar
         refill += _drive_row(i, S, P, R, NOISE, NIDX, A, PN, C, CS, CFG, OBS, SSE, LOG, LOGROW, j0, ACC, k_start,
                              ACTIVE, W, PREV, STEPS, REW, TRUNC, DIV, INFO, OBSPREV, nolog)
     return refill
+
+
+@njit(cache=True, error_model="numpy")
+def reset_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, CS: np.ndarray,
+                CFG: np.ndarray, OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray,
+                IDX: np.ndarray, INFO: np.ndarray) -> None:
+    """Set the initial state, first sample and observation of rows ``IDX`` (as env.reset).
+
+    Row i reads its first noise sample from ``NOISE[i, 0]``; the loop then reads from row 1
+    (``CFG[i, G_K0] = 1``); ``PREV`` and ``STEPS`` are zeroed; ``INFO`` (N_INFO, N), if not
+    empty, gets the first ``info`` values.  The batch reset of every batch of rows (the vector
+    env, the benchmark).
+    """
+    for j in range(IDX.shape[0]):
+        i = IDX[j]
+        reset_row(S[i], P[i], R[i], NOISE[i, 0], CS[i])
+        CFG[i, G_K0] = 1.0
+        PREV[i] = 0.0
+        STEPS[i] = 0
+        fill_obs(S[i], P[i], R[i], CFG[i], 0.0, OBS[i])
+        if INFO.shape[0] > 0:
+            fill_info(S[i], P[i], INFO[:, i])
+
 
 
 #: the empty arrays of the optional parts of :func:`step_rows` (never written)

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from . import closed_loop as CL
+from .closed_loop import reset_rows  # noqa: F401  (the one batch reset, next to the one batch loop)
 
 __all__ = ["prepare_actions", "reset_rows", "batched_dict"]
 
@@ -48,22 +48,6 @@ def prepare_actions(raw: np.ndarray, skip: np.ndarray, a: np.ndarray, clipped: n
             a[i] = x
             clipped[i] = False
     return bad
-
-
-@njit(cache=True, error_model="numpy")
-def reset_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NOISE: np.ndarray, CS: np.ndarray,
-                CFG: np.ndarray, OBS: np.ndarray, PREV: np.ndarray, STEPS: np.ndarray,
-                IDX: np.ndarray, INFO: np.ndarray) -> None:
-    """Set the initial state, first sample and observation of rows ``IDX`` (as env.reset)."""
-    for j in range(IDX.shape[0]):
-        i = IDX[j]
-        CL.reset_row(S[i], P[i], R[i], NOISE[i, 0], CS[i])
-        CFG[i, CL.G_K0] = 1.0
-        PREV[i] = 0.0
-        STEPS[i] = 0
-        CL.fill_obs(S[i], P[i], R[i], CFG[i], 0.0, OBS[i])
-        if INFO.shape[0] > 0:
-            CL.fill_info(S[i], P[i], INFO[:, i])
 
 
 # ------------------------------------------------------------------------------------------

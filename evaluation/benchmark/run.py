@@ -27,7 +27,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numba import njit, prange
 from tqdm.auto import tqdm
 
 from agents.evaluate import policy_logs
@@ -61,13 +60,6 @@ N_ACC = CL.N_ACC
 accumulate = CL.accumulate
 #: the jitted loop :func:`run_classical` runs (its numba dispatcher: compile and cache statistics)
 BATCH_LOOP = CL.step_rows
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def reset_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NZ0: np.ndarray, PIDX: np.ndarray,
-                CS: np.ndarray) -> None:
-    for i in prange(S.shape[0]):
-        CL.reset_row(S[i], P[i], R[i], NZ0[PIDX[i]], CS[i])
 
 
 def advance_rows(S: np.ndarray, P: np.ndarray, R: np.ndarray, NZ: np.ndarray, PIDX: np.ndarray,
@@ -214,8 +206,10 @@ def run_classical(controllers: dict[str, Any], scenarios: Sequence[Scenario], pl
     LOG = np.zeros((len(keys), n, CL.N_LOG))
     rngs = [np.random.default_rng(int(sd)) for sd in seeds]
     nz0 = np.stack([g.standard_normal((1, 3))[0] for g in rngs])
-    reset_rows(S, P, R, nz0, PIDX, CS)
     OBS = np.zeros((rows, _N_OBS), dtype=np.float32)  # written by the loop, not read
+    # the one batch reset (closed_loop.reset_rows): row i's first sample from its plant's stream
+    CL.reset_rows(S, P, R, np.ascontiguousarray(nz0[PIDX][:, None, :]), CS, CFG, OBS, np.zeros(rows),
+                  np.zeros(rows, dtype=np.int64), np.arange(rows, dtype=np.int64), CL.NO_INFO)
     bar = progress_bar(n, f"{bar_label(ids)}: {rows} rollouts in parallel", progress, "s simulated", dt)
     k0 = 0
     with bar:
