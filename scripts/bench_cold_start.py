@@ -8,6 +8,9 @@ folder and runs, each as a fresh process the way a user types it
 * **warm**: again, the cache now filled;
 * **cli edit**: after appending a comment to the copy's ``pneumatic_env/cli.py`` and
   ``pneumatic_env/plotting.py`` (no jitted module imports either: nothing may recompile);
+* **vector env after it**: a fresh process on the cache the cold benchmark filled builds the
+  vector env and the residual vector env (16 sub-envs each) and steps them: what they compile
+  on top of the benchmark's kernels (they share the one batch loop, so nothing of the loop);
 * **kernel edit** (``--kernel-edit``): after appending a comment to ``pneumatic_env/kernel.py``
   (the kernel and every module importing it recompile).
 
@@ -66,6 +69,27 @@ def _run(src: Path, cache: Path, out: Path, extra: list[str]) -> dict[str, float
     return {"wall": wall, "cpu": cpu, "compiled": compiled}
 
 
+#: the vector env row: both vector envs built and stepped (a fresh process, the cache as left)
+VECTOR_CODE = ("import numpy as np; from pneumatic_env.vector import PneumaticForceVectorEnv; "
+               "from pneumatic_env.residual import ResidualForceVectorEnv\n"
+               "for cls in (PneumaticForceVectorEnv, ResidualForceVectorEnv):\n"
+               "    v = cls(num_envs=16); v.reset(seed=0); [v.step(np.zeros((16, 1))) for _ in range(3)]")
+
+
+def _run_code(src: Path, cache: Path, code: str) -> dict[str, float]:
+    """One fresh process running ``code``; wall s, CPU s, functions compiled (as :func:`_run`)."""
+    env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(cache), NUMBA_DEBUG_CACHE="1")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-c", code], env=env, cwd=src, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        sys.exit(f"bench_cold_start: the vector env run failed:\n{proc.stderr[-3000:]}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"wall": wall, "cpu": cpu, "compiled": len(re.findall(r"\[cache\] data saved", proc.stdout))}
+
+
 def _append(path: Path) -> None:
     with open(path, "a") as f:
         f.write("\n# an edit (bench_cold_start)\n")
@@ -87,6 +111,8 @@ def main(argv: list[str] | None = None) -> int:
             _copy(src)
             rows.setdefault("cold (empty cache)", []).append(_run(src, cache, Path(tmp) / "o1", args.extra))
             rows.setdefault("warm (cache filled)", []).append(_run(src, cache, Path(tmp) / "o2", args.extra))
+            rows.setdefault("then the vector envs (same cache, fresh process)", []).append(
+                _run_code(src, cache, VECTOR_CODE))
             _append(src / "pneumatic_env" / "cli.py")
             _append(src / "pneumatic_env" / "plotting.py")
             rows.setdefault("after a cli.py + plotting.py edit", []).append(
