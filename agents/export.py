@@ -27,7 +27,7 @@ import numpy as np
 import torch.nn as nn
 from stable_baselines3 import PPO, SAC
 
-from agents.policy import LoadedPolicy, estimate_entries, feature_map
+from agents.policy import LoadedPolicy, feature_map, policy_layout
 from pneumatic_env.exceptions import PolicyLoadError
 
 __all__ = ["export_sb3", "export_saved"]
@@ -67,7 +67,8 @@ def export_sb3(model: Any, vecnormalize: Any, env_kwargs: Mapping[str, Any],
     if env_kwargs.get("task") == "position":  # no preview samples: the identity
         fmap = np.eye(n_obs)
     else:
-        fmap = feature_map(n_obs, int(env_kwargs.get("preview_steps", 0)), estimate_entries(env_kwargs), increments)
+        layout = policy_layout(env_kwargs)
+        fmap = feature_map(n_obs, layout.n_preview, layout.n_extra, increments)
     if vecnormalize is not None and getattr(vecnormalize, "norm_obs", False):
         mean = np.asarray(vecnormalize.obs_rms.mean, dtype=np.float64)
         var = np.asarray(vecnormalize.obs_rms.var, dtype=np.float64)

@@ -59,12 +59,12 @@ import numpy as np
 from agents.checkpoints import atomic_write
 from agents.gate import Gate
 from agents.history import History, check_history
-from pneumatic_env import closed_loop as CL
 from pneumatic_env.exceptions import ConfigError, PolicyLoadError
 from pneumatic_env.outdir import check_name
 from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv
 from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv, agent_period_of
+from pneumatic_env.signals import OBS_BASE, OBS_FORCE_REF, OBSERVATION_FIELDS, ObservationLayout
 
 __all__ = [
     "FORMAT",
@@ -74,6 +74,7 @@ __all__ = [
     "export_fix",
     "save_policy",
     "feature_map",
+    "policy_layout",
     "FeatureObservation",
     "make_residual_env",
     "config_block",
@@ -87,24 +88,25 @@ _ACTIVATIONS = {
     "elu": lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0.0))),
     "identity": lambda x: x,
 }
-#: index of the reference F_d in the residual env's observation
-OBS_REF = 1
-#: index of the first preview sample (10 base observations + the base command)
-OBS_PREVIEW0 = 11
+#: index of the reference F_d in the residual env's observation (pneumatic_env.signals)
+OBS_REF = OBS_FORCE_REF
+#: index of the residual env's first preview sample: right after its base slot
+OBS_PREVIEW0 = OBS_BASE + 1
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # SAC's clamp of its log_std head
 
 
 def feature_map(n_obs: int, preview_steps: int, extra: int = 0, increments: bool = False) -> np.ndarray:
     """Return the fixed linear feature map (n_obs, n_obs) applied to a residual env observation.
 
-    The identity, except rows ``11 .. 11 + preview_steps - 1``: preview sample minus the
+    The identity, except the preview rows ``OBS_PREVIEW0 ..`` (the residual layout of
+    :func:`pneumatic_env.signals.observation_layout`): preview sample minus the
     current reference (both / force_scale), so a reference about to change (a tooth drop, a
     triangle's turn) shows as a clear signal instead of a small difference of two large
     numbers.  ``increments`` (the training config's ``policy.preview_features: increments``):
     preview sample k minus sample k - 1 instead (the first one minus the current reference),
     so that a jump of the reference is one large entry at its time slot and a smooth
-    reference gives small ones.  ``extra``: entries after the preview (1 with
-    ``env.beta_estimate``), passed as they are.
+    reference gives small ones.  ``extra``: entries after the preview
+    (:attr:`~pneumatic_env.signals.ObservationLayout.n_extra`), passed as they are.
     """
     if n_obs != OBS_PREVIEW0 + preview_steps + extra:
         raise PolicyLoadError(
@@ -117,18 +119,13 @@ def feature_map(n_obs: int, preview_steps: int, extra: int = 0, increments: bool
     return a
 
 
-def estimate_entries(env_kwargs: Mapping[str, Any]) -> int:
-    """Entries a policy's env (``env_kwargs``) appends after the preview: 1 for the online
-    beta estimate, 2 for the rate limits (``pneumatic_env.closed_loop.extra_entries``).
-    """
-    block = env_kwargs.get("config")
-    env = (block.get("env") if isinstance(block, Mapping) else None) or {}
-
-    def flag(name: str) -> bool:
-        return bool(env_kwargs[name]) if env_kwargs.get(name) is not None else bool(env.get(name, False))
-
-    jp = env_kwargs["jump_preview"] if env_kwargs.get("jump_preview") is not None else env.get("jump_preview", 0.0)
-    return (1 if flag("beta_estimate") else 0) + (2 if flag("rate_limits") else 0) + (2 if float(jp) > 0 else 0)
+def policy_layout(env_kwargs: Mapping[str, Any]) -> ObservationLayout:
+    """The observation layout of a policy's residual env (``env_kwargs``), as the env builds it."""
+    env = make_residual_env(env_kwargs)
+    try:
+        return env.unwrapped.observation_layout
+    finally:
+        env.close()
 
 
 def config_block(cfg: Any) -> dict[str, Any]:
@@ -157,8 +154,8 @@ class FeatureObservation(gym.ObservationWrapper):
     def __init__(self, env: gym.Env, preview_steps: int, increments: bool = False) -> None:
         super().__init__(env)
         n = int(env.observation_space.shape[0])
-        cfg = getattr(env.unwrapped, "config", None)
-        extra = CL.extra_entries(cfg) if cfg is not None else 0
+        layout = getattr(env.unwrapped, "observation_layout", None)
+        extra = layout.n_extra if layout is not None else 0
         self.matrix = feature_map(n, preview_steps, extra, increments).astype(np.float32)
         bound = float(np.abs(self.matrix).sum(axis=1).max() * np.max(env.observation_space.high))
         self.observation_space = gym.spaces.Box(-bound, bound, (n,), np.float32)
@@ -367,10 +364,6 @@ class LoadedPolicy:
         """
         return ResidualForceVectorEnv(num_envs, nominal=nominal, **{**self.env_kwargs, **kwargs})
 
-    #: EnvConfig fields that shape the observation the policy reads (scales, clip, preview)
-    _OBS_FIELDS = ("base_obs", "beta_estimate", "rate_limits", "jump_preview", "jump_min", "preview_steps", "preview_dt", "force_scale", "force_rate_scale", "integral_scale",
-                   "pressure_scale", "velocity_scale", "obs_clip")
-
     def hardware_env_kwargs(self, config: Any = None) -> dict[str, Any]:
         """Keyword arguments of ``PneumaticForceHardware-v0`` that run the policy as trained.
 
@@ -391,7 +384,7 @@ class LoadedPolicy:
         out: dict[str, Any] = {"base": kw.get("base", "design1"), "residual_scale": float(kw["residual_scale"]),
                                "residual_space": kw.get("residual_space", "spool")}
         env_block = dict((kw.get("config") or {}).get("env") or {}) if isinstance(kw.get("config"), dict) else {}
-        for name in self._OBS_FIELDS:
+        for name in OBSERVATION_FIELDS:  # what shapes the observation the policy reads
             if name in kw:
                 out[name] = kw[name]
             elif name in env_block:

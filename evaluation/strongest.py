@@ -24,6 +24,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
+from pneumatic_env.signals import sees_ahead
+
 __all__ = ["NO_PREVIEW_ROWS", "PREVIEW_ROWS", "BASE_ID", "observation_has_preview", "policy_has_preview",
            "candidate_rows", "default_rows", "strongest_row"]
 
@@ -36,19 +38,17 @@ BASE_ID = "policy_base"
 
 
 def observation_has_preview(names: Iterable[str]) -> bool:
-    """True if an observation with these entry names shows the reference ahead of now."""
-    return any(n.startswith("force_ref_preview_") or n in ("next_jump", "next_jump_time") for n in names)
+    """True if an observation with these entry names shows the reference ahead of now
+    (:func:`pneumatic_env.signals.sees_ahead`: a preview sample or the next jump).
+    """
+    return sees_ahead(names)
 
 
 def policy_has_preview(policy: Any) -> bool:
     """Whether a loaded policy's observation shows the reference ahead (its residual env's names)."""
-    from agents.policy import make_residual_env
+    from agents.policy import policy_layout
 
-    env = make_residual_env(policy.env_kwargs)
-    try:
-        return observation_has_preview(env.unwrapped.observation_names)
-    finally:
-        env.close()
+    return policy_layout(policy.env_kwargs).sees_ahead
 
 
 def candidate_rows(preview: bool) -> tuple[str, ...]:

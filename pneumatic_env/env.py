@@ -16,21 +16,13 @@ bool, str or complex action raises :class:`~pneumatic_env.exceptions.ActionError
 ``ValueError``) and leaves the state untouched.
 
 ## Observation Space
-``Box(-10, 10, (10 + preview_steps,), float32)``, every entry clipped to +-10:
+``Box(-10, 10, (n,), float32)``, every entry clipped to +-10 (``env.obs_clip``): the ten signals,
+then (residual envs) the base slot, the reference preview and the optional entries, in this order.
+The layout is defined once, :data:`pneumatic_env.signals.OBSERVATION_SLOTS`;
+``env.unwrapped.observation_layout`` gives a config's names, size and indices, and this
+table is rendered from it (so is ``docs/model.md``'s):
 
-| idx | name | unit | scaling |
-|---|---|---|---|
-| 0 | measured force F | N | / force_scale (250 N) |
-| 1 | reference F_d | N | / force_scale |
-| 2 | reference derivative dF_d/dt | N/s | / force_rate_scale (2000 N/s) |
-| 3 | force error F - F_d | N | / force_scale |
-| 4 | integral of the force error | N s | / integral_scale (10 N s) |
-| 5 | measured left pressure P_l (absolute) | Pa | / pressure_scale (600 kPa) |
-| 6 | measured right pressure P_r (absolute) | Pa | / pressure_scale |
-| 7 | measured position x | m | 2 x / L - 1 (in [-1, 1]) |
-| 8 | filtered velocity | m/s | / velocity_scale (1 m/s) |
-| 9 | previous action | - | as applied (after clipping) |
-| 10.. | preview F_d(t + k preview_dt), k = 1..preview_steps | N | / force_scale |
+{observation_table}
 
 All forces are from the *measured* pressures, as on the rig.
 
@@ -90,7 +82,10 @@ from .exceptions import ActionError, ConfigError, DivergenceError
 from .params import PlantParams
 from .references import Reference, random_reference
 from .rows import noise_rows, refill_noise, reset_arrays
-from .signals import NamedSignals
+from .signals import NamedSignals, observation_table
+
+if __doc__ is not None:  # the observation table, rendered from its one definition (not under python -OO)
+    __doc__ = __doc__.replace("{observation_table}", observation_table())
 
 INFO_KEYS = CL.INFO_KEYS  # re-exported: the info layout is defined with its builder, closed_loop.fill_info
 
@@ -318,7 +313,7 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
             raise ConfigError(f"render_mode={render_mode!r}: must be None or 'rgb_array'")
         self.render_mode = render_mode
         cfg = self.config
-        n_obs = CL.obs_size(cfg, bool(self._base_kind))
+        n_obs = self.observation_layout.size
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.observation_space = spaces.Box(-cfg.obs_clip, cfg.obs_clip, (n_obs,), np.float32)
         self._s = np.zeros(CL.N_ROW)

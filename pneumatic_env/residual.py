@@ -18,11 +18,11 @@ one of three residual spaces (``residual_space``):
   on a plant whose beta is beta_n / kg (``agents.distill`` trains it from that teacher).
 
 The observation is
-PneumaticForce-v0's with the base command ``u_base / u_max`` inserted at index 10 (the value of
-the last control period of the step; with ``env.base_obs = "model_rate"`` Design 1's model
-force rate of the applied command instead, and with ``env.beta_estimate`` the loop's online
-log10(beta / beta_n) estimate appended after the preview); ``info`` carries ``u_base``, ``u_residual`` and
-``u_applied`` [m].  A zero residual reproduces the base controller exactly.
+PneumaticForce-v0's with the base slot (:data:`pneumatic_env.signals.OBS_BASE`) after the ten
+signals: the base command ``u_base / u_max`` (the value of the last control period of the
+step; with ``env.base_obs = "model_rate"`` Design 1's model force rate of the applied command
+instead); the optional entries follow the preview (:func:`pneumatic_env.signals.observation_layout`).
+``info`` carries ``u_base``, ``u_residual`` and ``u_applied`` [m].  A zero residual reproduces the base controller exactly.
 
 Registered as ``PneumaticForceResidual-v0`` (``max_episode_steps=2000``: 2 s at 1 ms).
 
@@ -59,6 +59,7 @@ from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 from pneumatic_env.rows import RowBatch
+from pneumatic_env.signals import observation_layout
 from pneumatic_env.vector import PneumaticForceVectorEnv
 
 __all__ = ["AGENT_PERIOD", "ResidualForceEnv", "ResidualForceVectorEnv", "agent_period_of", "make_base_controller",
@@ -155,7 +156,7 @@ def residual_rows(plants: Sequence[PlantParams], references: Sequence[Reference]
     cfg = residual_setup(holder, config, base, residual_scale, agent_period, residual_space, nominal, overrides)
     cfg_row = CL.loop_config(cfg, holder._base_kind, residual_scale=holder.residual_scale,
                              residual_space=holder._space)
-    return RowBatch.build(cfg, cfg_row, holder.base_controller.arrays(), CL.obs_size(cfg, True), plants,
+    return RowBatch.build(cfg, cfg_row, holder.base_controller.arrays(), observation_layout(cfg, True).size, plants,
                           references, noise_seeds, follow)
 
 

@@ -103,7 +103,7 @@ class PneumaticForceHardwareEnv(NamedSignals, gym.Env):
         cfg = self.hw.env
         self.config = cfg
         self._base_obs = base is not None  # residual layout (observation_names)
-        n_obs = CL.obs_size(cfg, base is not None)
+        n_obs = self.observation_layout.size
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.observation_space = spaces.Box(-cfg.obs_clip, cfg.obs_clip, (n_obs,), np.float32)
         self.plant = self.hw.plant
