@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from pneumatic_env.outdir import add_output_arguments
+
 __all__ = ["add_arguments", "main", "DEFAULT_OUT"]
 
 #: the default output folder
@@ -23,11 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "env.residual_space 'gain' (teachers beta, exact) or 'v' (teacher anticipate); its "
                              "policy block gives the network and the history (default residual_anticipate, the "
                              "shipped policy's recipe)")
-    parser.add_argument("-o", "--output", "--out", dest="out", default=DEFAULT_OUT,
-                        help="output folder of the policy (must be new or empty, or --overwrite; default "
-                             "runs/residual_distill, or a fresh runs/residual_distill_2 ... when it holds results)")
-    parser.add_argument("--overwrite", action="store_true",
-                        help="replace this command's files in a non-empty --output (other files are kept)")
+    add_output_arguments(parser, "output folder of the policy (must be new or empty, or --overwrite; default "
+                         "runs/residual_distill, or a fresh runs/residual_distill_2 ... when it holds results)",
+                         default=DEFAULT_OUT)
     parser.add_argument("--rounds", type=int, default=4, help="DAgger rounds after the teacher's (default 4)")
     parser.add_argument("--episodes", type=int, default=3, help="episodes per round (default 3)")
     parser.add_argument("--n-envs", type=int, default=64, help="plants simulated side by side (default 64)")

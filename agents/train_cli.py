@@ -16,6 +16,7 @@ from typing import Any
 from agents.checkpoints import RESUME_HELP
 from pneumatic_env.engines import add_engine_arguments
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import add_output_arguments
 from pneumatic_env.threads import omp_passive_default
 
 __all__ = ["add_arguments", "main"]
@@ -25,12 +26,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``pneumatic-force train``."""
     parser.add_argument("--config", required=True,
                         help="training config: a YAML path or a name in configs/train/ (residual_ppo)")
-    parser.add_argument("-o", "--output", "--out", dest="output", default=None,
-                        help="run folder (default: output_dir of the config, else runs/<name>)")
+    add_output_arguments(parser, "run folder (default: output_dir of the config, else runs/<name>)", dest="output",
+                         overwrite_help="replace the run in --output (removes only the files training writes); "
+                                        "without it a folder holding a run is refused")
     parser.add_argument("--resume", default=None, metavar="CHECKPOINT", help=RESUME_HELP)
-    parser.add_argument("--overwrite", action="store_true",
-                        help="replace the run in --output (removes only the files training writes); "
-                             "without it a folder holding a run is refused")
     parser.add_argument("--total-timesteps", type=int, default=None, help="override total_timesteps")
     parser.add_argument("--seed", type=int, default=None, help="override seed")
     parser.add_argument("--init-from", default=None, metavar="POLICY",

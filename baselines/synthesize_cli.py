@@ -32,7 +32,7 @@ from typing import Any
 from baselines.linear_control import margins_report
 from pneumatic_env.config import load_config
 from pneumatic_env.exceptions import ConfigError
-from pneumatic_env.outdir import prepare_output_dir, write_json
+from pneumatic_env.outdir import add_output_arguments, prepare_output_dir, write_json
 
 __all__ = ["add_arguments", "main", "OBJECTIVES", "build_region"]
 
@@ -50,14 +50,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="env preset name (configs/<C>.yaml) or path to a YAML file; the plant of its "
              "'default' block is the nominal plant (default: paper_rig; --config is the old spelling)",
     )
-    parser.add_argument(
-        "-o", "--output", "--out", dest="out", default="synthesis", metavar="DIR",
-        help="directory for dregion_design1.png, dregion_design2.png and synthesis.json "
-             "(created if missing; default: ./synthesis, or a fresh ./synthesis_2 ... when it holds results; "
-             "--out is the old spelling)",
-    )
-    parser.add_argument("--overwrite", action="store_true",
-                        help="replace this command's files in a non-empty --output (other files are kept)")
+    add_output_arguments(parser, "directory for dregion_design1.png, dregion_design2.png and synthesis.json "
+                         "(created if missing; default: ./synthesis, or a fresh ./synthesis_2 ... when it holds "
+                         "results; --out is the old spelling)", default="synthesis", metavar="DIR")
     parser.add_argument(
         "--objective", default="feasibility", choices=OBJECTIVES,
         help="feasibility: a gain deep inside the LMI set (largest common slack); "

@@ -42,7 +42,13 @@ from pneumatic_env.controllers.design2 import Design2
 from pneumatic_env.controllers.factory import make_controller
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.linearization import linear_model, require_control
-from pneumatic_env.outdir import prepare_output_dir, save_figure, write_csv, write_json
+from pneumatic_env.outdir import (
+    add_output_arguments,
+    prepare_output_dir,
+    save_figure,
+    write_csv,
+    write_json,
+)
 from pneumatic_env.params import PlantParams
 from pneumatic_env.references import Reference
 from pneumatic_env.residual import agent_period_of
@@ -188,11 +194,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--linear", action="store_true",
                         help="overlay the linearized closed loop's step (design1/design2; needs python-control)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("--output", "-o", "--out", dest="output", default="step", metavar="DIR",
-                        help="folder for step.png, step.csv, step.json (default: ./step, or a fresh ./step_2 "
-                             "... when it holds results)")
-    parser.add_argument("--overwrite", action="store_true",
-                        help="replace this command's files in a non-empty --output (other files are kept)")
+    add_output_arguments(parser, "folder for step.png, step.csv, step.json (default: ./step, or a fresh ./step_2 "
+                         "... when it holds results)", default="step", dest="output", metavar="DIR")
 
 
 def _linear_step(name: str, ctrl: Any, plant: PlantParams, offset: float, amplitude: float,

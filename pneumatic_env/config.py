@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,7 +33,7 @@ from .textfile import read_yaml
 
 __all__ = [
     "EnvConfig", "ReferenceSpec", "load_config", "config_from_dict", "CONFIG_DIR", "preset_path",
-    "read_block",
+    "read_block", "resolve_config", "split_overrides",
 ]
 
 #: the presets folder: the repository's ``configs/`` or its copy inside an installed wheel
@@ -390,6 +391,32 @@ def read_block(path: Path, block: str = "default", with_nominal: bool = False) -
         raise ConfigError(f"{path}: {misplaced} at the top level of the file, outside every block: indent "
                           f"under {block!r} (mis-indented YAML); top-level keys are blocks such as 'default:'")
     return (data[block], data.get("nominal")) if with_nominal else data[block]
+
+
+def resolve_config(config: Any, cls: type, default: str, from_dict: Callable[[dict], Any],
+                   load: Callable[[Any], Any]) -> Any:
+    """A config in any form a command or an env accepts: an instance of ``cls`` as it is, a
+    dict block read by ``from_dict``, a preset name or YAML path read by ``load``, or ``None``
+    for the ``default`` preset.
+    """
+    if isinstance(config, cls):
+        return config
+    if isinstance(config, dict):
+        return from_dict(config)
+    return load(default if config is None else config)
+
+
+def split_overrides(overrides: Mapping[str, Any], groups: Mapping[str, Collection[str]],
+                    unknown: str) -> dict[str, dict[str, Any]]:
+    """Sort keyword overrides into ``groups`` (group -> the names it takes; a name may be in several).
+
+    A name in none is refused: ``unknown`` is the error's text, ``{names}`` the sorted names.
+    """
+    out = {g: {k: v for k, v in overrides.items() if k in names} for g, names in groups.items()}
+    left = set(overrides).difference(*out.values())
+    if left:
+        raise ConfigError(unknown.format(names=sorted(left)))
+    return out
 
 
 _SECTION_NAMES = {"plant", "randomize", "reference", "env", "ni", "calibration", "safety", "emulator", "driver",

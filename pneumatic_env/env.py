@@ -76,6 +76,8 @@ from .config import (
     config_from_dict,
     follow_indices,
     load_config,
+    resolve_config,
+    split_overrides,
 )
 from .constraints import Constraints, make_constraints
 from .exceptions import ActionError, ConfigError, DivergenceError
@@ -100,21 +102,12 @@ _ENV_NAMES = {f.name for f in dataclasses.fields(EnvConfig)} - {"plant", "random
 
 def make_config(config: str | EnvConfig | dict | None = None, **overrides: Any) -> EnvConfig:
     """Resolve ``config`` (preset name, path, dict block or EnvConfig) and apply overrides."""
-    if config is None:
-        cfg = load_config("paper_rig")
-    elif isinstance(config, EnvConfig):
-        cfg = config
-    elif isinstance(config, dict):
-        cfg = config_from_dict(config)
-    else:
-        cfg = load_config(config)
+    cfg = resolve_config(config, EnvConfig, "paper_rig", config_from_dict, load_config)
     if not overrides:
         return cfg
-    plant_kw = {k: v for k, v in overrides.items() if k in _PLANT_NAMES}
-    env_kw = {k: v for k, v in overrides.items() if k in _ENV_NAMES or k in ("randomize", "reference")}
-    unknown = set(overrides) - set(plant_kw) - set(env_kw)
-    if unknown:
-        raise ConfigError(f"unknown argument(s) {sorted(unknown)}: not an env or plant parameter")
+    kw = split_overrides(overrides, {"plant": _PLANT_NAMES, "env": _ENV_NAMES | {"randomize", "reference"}},
+                         "unknown argument(s) {names}: not an env or plant parameter")
+    plant_kw, env_kw = kw["plant"], kw["env"]
     if "reference" in env_kw and isinstance(env_kw["reference"], dict):
         env_kw["reference"] = _reference_spec(env_kw["reference"])
     plant = cfg.plant.replace(**plant_kw) if plant_kw else cfg.plant

@@ -26,6 +26,9 @@ Every results file (JSON, CSV, YAML, Markdown, figures) is written by :func:`ato
 the target.  A kill or a full disk leaves the previous file intact; the failure is an
 :class:`~pneumatic_env.exceptions.OutputError` naming the file ("no space left on device").
 
+The commands name their output and its ``--overwrite`` with one helper,
+:func:`add_output_arguments` (``-o``/``--output``, its older spelling, ``--overwrite``).
+
 Paths chosen by a file's content (a training config's ``name``, a sweep's trial names, a
 policy's env preset) are checked by :func:`check_name` (a name: no separator, no ``..``) and
 :func:`check_relative_path` (below the working directory): only the command line may name
@@ -56,7 +59,7 @@ except ImportError:  # pragma: no cover (Windows)
 __all__ = ["LOCK_NAME", "prepare_output_dir", "prepare_output_file", "release_output_dirs", "atomic_write",
            "write_text", "write_json", "write_csv", "save_figure", "check_name", "check_relative_path",
            "output_error", "set_aside_outputs",
-           "commit_outputs", "rollback_outputs", "PREVIOUS"]
+           "commit_outputs", "rollback_outputs", "PREVIOUS", "add_output_arguments", "OVERWRITE_HELP"]
 
 #: the lock file inside a locked output folder (never counted as content)
 LOCK_NAME = ".pneumatic-force.lock"
@@ -68,6 +71,20 @@ _ASIDE: dict[str, Path] = {}
 _OURS = re.compile(r"^(\.pneumatic-force\.lock|\.pneumatic-force-previous|\.write-test-.*|\..+\.tmp)$")
 #: resolved folder -> the open lock file (kept open: the flock lives as long as the fd)
 _HELD: dict[str, int] = {}
+#: what ``--overwrite`` does for a command whose outputs :func:`prepare_output_dir` guards
+OVERWRITE_HELP = "replace this command's files in a non-empty --output (other files are kept)"
+
+
+def add_output_arguments(parser: Any, help: str, *, default: Any = None, dest: str = "out", old: str | None = "--out",
+                         overwrite_help: str = OVERWRITE_HELP, **kwargs: Any) -> None:
+    """Add ``-o``/``--output`` (and the older spelling ``old``) and ``--overwrite`` to an argparse parser.
+
+    ``help``, ``default``, ``dest`` and further ``add_argument`` keywords (``metavar``, ``type``,
+    ``required``) are the output's; ``overwrite_help`` says what ``--overwrite`` replaces.
+    """
+    names = ["-o", "--output", *([old] if old else [])]
+    parser.add_argument(*names, dest=dest, default=default, help=help, **kwargs)
+    parser.add_argument("--overwrite", action="store_true", help=overwrite_help)
 
 
 # ---- names and paths chosen by a file ------------------------------------------------------

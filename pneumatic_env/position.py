@@ -96,6 +96,8 @@ from .config import (
     load_config,
     preset_path,
     read_block,
+    resolve_config,
+    split_overrides,
 )
 from .controllers.nominal import nominal_model
 from .env import _PLANT_NAMES, check_action, reset_options, sample_plant
@@ -217,21 +219,12 @@ def load_position_config(name_or_path: str | Path = "position") -> PositionConfi
 
 def make_position_config(config: str | PositionConfig | dict | None = None, **overrides: Any) -> PositionConfig:
     """Resolve ``config`` (preset name, path, dict block or PositionConfig) and apply overrides."""
-    if config is None:
-        cfg = load_position_config("position")
-    elif isinstance(config, PositionConfig):
-        cfg = config
-    elif isinstance(config, dict):
-        cfg = position_config_from_dict(config)
-    else:
-        cfg = load_position_config(config)
+    cfg = resolve_config(config, PositionConfig, "position", position_config_from_dict, load_position_config)
     if not overrides:
         return cfg
-    plant_kw = {k: v for k, v in overrides.items() if k in _PLANT_NAMES}
-    env_kw = {k: v for k, v in overrides.items() if k in _ENV_FIELDS}
-    unknown = set(overrides) - set(plant_kw) - set(env_kw)
-    if unknown:
-        raise ConfigError(f"unknown argument(s) {sorted(unknown)}: not a position-env or plant parameter")
+    kw = split_overrides(overrides, {"plant": _PLANT_NAMES, "env": _ENV_FIELDS},
+                         "unknown argument(s) {names}: not a position-env or plant parameter")
+    plant_kw, env_kw = kw["plant"], kw["env"]
     base = dataclasses.replace(cfg.base, plant=cfg.base.plant.replace(**plant_kw)) if plant_kw else cfg.base
     return dataclasses.replace(cfg, base=base, **env_kw)
 

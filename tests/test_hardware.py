@@ -21,6 +21,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
+from recording_rig import RECORDING_RIG, assert_opened_then_neutral, run_rig
 
 import pneumatic_env  # noqa: F401 - registers the ids
 from pneumatic_env import closed_loop as CL
@@ -939,40 +940,11 @@ def test_emulator_exits_when_its_parent_is_killed() -> None:
             proc.wait()
 
 
-_RECORDING_RIG = """
-    import os, signal, sys, time
-    import numpy as np
-    from pneumatic_env.hardware.config import make_hardware_config
-    from pneumatic_env.hardware.driver import BaseDriver
-    from pneumatic_env.hardware.env import PneumaticForceHardwareEnv
-
-    class Recorder(BaseDriver):
-        def __init__(self, hw, path):
-            super().__init__(hw.calibration, hw.control_period)
-            self.f = open(path, "a", buffering=1)
-        def _open(self): pass
-        def _close(self): self.f.write("closed\\n")
-        def _write_raw(self, v): self.f.write(f"{v}\\n")
-        def _read_raw(self): return (2.5, 2.5, 5.0), None
-
-    hw = make_hardware_config("emulated", safety={"watchdog_timeout": 30.0})
-    env = PneumaticForceHardwareEnv(hw, driver=Recorder(hw, sys.argv[1]))
-    env.reset(seed=0)
-    env.step(np.array([1.0], np.float32))
-"""
-
-
 @pytest.mark.parametrize("ending", ["sigterm", "exit"])
 def test_neutral_on_sigterm_and_at_exit(tmp_path: Path, ending: str) -> None:
-    log = tmp_path / "writes.txt"
     end = "os.kill(os.getpid(), signal.SIGTERM)\ntime.sleep(5)\n" if ending == "sigterm" else "print('bye')\n"
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(ROOT)
-    proc = subprocess.run([sys.executable, "-c", textwrap.dedent(_RECORDING_RIG) + end, str(log)],
-                          env=env, capture_output=True, text=True, timeout=120)
-    lines = log.read_text().split()
-    assert "10.0" in lines, proc.stderr  # the full-open command reached the valve...
-    assert lines[-2:] == ["5.0", "closed"], lines  # ...and neutral was the last word
+    proc, lines = run_rig(tmp_path, RECORDING_RIG + end)
+    assert_opened_then_neutral(proc, lines)
     if ending == "sigterm":
         assert proc.returncode == -signal.SIGTERM
     else:

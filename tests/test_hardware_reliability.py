@@ -8,17 +8,21 @@ from __future__ import annotations
 import os
 import re
 import signal
-import subprocess
-import sys
-import textwrap
 import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from recording_rig import (
+    IMPORTS,
+    OPEN_FULLY,
+    RECORDER,
+    assert_opened_then_neutral,
+    in_function,
+    run_rig,
+)
 from test_hardware import (
-    _RECORDING_RIG,
     NEUTRAL,
     FakeTask,
     FakeWatchdogTask,
@@ -107,82 +111,43 @@ def test_the_emulated_rig_has_its_own_watchdog_timer() -> None:
 
 
 # ---- item 2: signals ------------------------------------------------------------------------
-def _run_rig(tmp_path: Path, body: str, tail: str) -> tuple[subprocess.CompletedProcess, list[str]]:
-    log = tmp_path / "writes.txt"
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(ROOT)
-    code = textwrap.dedent(_RECORDING_RIG) if not body else body
-    proc = subprocess.run([sys.executable, "-c", code + textwrap.dedent(tail), str(log)], env=env,
-                          capture_output=True, text=True, timeout=180)
-    return proc, log.read_text().split()
-
-
 def test_a_rig_built_in_a_worker_thread_goes_neutral_on_sighup(tmp_path: Path) -> None:
     """SIGHUP (a closed terminal) is handled like SIGTERM, also for a rig built in a worker thread."""
-    body = textwrap.dedent(_RECORDING_RIG).replace(
-        "env = PneumaticForceHardwareEnv(hw, driver=Recorder(hw, sys.argv[1]))\n"
-        "env.reset(seed=0)\nenv.step(np.array([1.0], np.float32))\n", "")
-    assert "env.step" not in body
-    tail = """
-        import threading
-        def work():
-            global env
-            env = PneumaticForceHardwareEnv(hw, driver=Recorder(hw, sys.argv[1]))
-            env.reset(seed=0)
-            env.step(np.array([1.0], np.float32))
-        t = threading.Thread(target=work)
-        t.start(); t.join()
-        os.kill(os.getpid(), signal.SIGHUP)
-        time.sleep(5)
-    """
-    proc, lines = _run_rig(tmp_path, body, tail)
-    assert "10.0" in lines and lines[-2:] == ["5.0", "closed"], (lines, proc.stderr)
+    code = IMPORTS + RECORDER + "import threading\ndef work():\n    global env\n" + in_function(OPEN_FULLY) + (
+        "t = threading.Thread(target=work)\nt.start(); t.join()\nos.kill(os.getpid(), signal.SIGHUP)\ntime.sleep(5)\n")
+    proc, lines = run_rig(tmp_path, code)
+    assert_opened_then_neutral(proc, lines)
     assert proc.returncode == -signal.SIGHUP
 
 
-_WORKER_THREAD_RIG = """
-    import os, signal, sys, threading, time
-    import numpy as np
-    import gymnasium as gym
-    import pneumatic_env  # a plain import, in the main thread: nothing of the hardware package yet
+#: a plain ``import pneumatic_env`` in the main thread, the rig made by gym.make in a worker
+#: thread, then the signal of the second argument
+_WORKER_THREAD_RIG = """\
+import os, signal, sys, threading, time
+import numpy as np
+import gymnasium as gym
+import pneumatic_env  # a plain import, in the main thread: nothing of the hardware package yet
 
-    assert "pneumatic_env.hardware" not in sys.modules
+assert "pneumatic_env.hardware" not in sys.modules
 
-    def work():
-        global env
-        from pneumatic_env.hardware.config import make_hardware_config
-        from pneumatic_env.hardware.driver import BaseDriver
-
-        class Recorder(BaseDriver):
-            def __init__(self, hw, path):
-                super().__init__(hw.calibration, hw.control_period)
-                self.f = open(path, "a", buffering=1)
-            def _open(self): pass
-            def _close(self): self.f.write("closed\\n")
-            def _write_raw(self, v): self.f.write(f"{v}\\n")
-            def _read_raw(self): return (2.5, 2.5, 5.0), None
-
-        hw = make_hardware_config("emulated", safety={"watchdog_timeout": 30.0})
-        env = gym.make("PneumaticForceHardware-v0", config=hw, driver=Recorder(hw, sys.argv[1]))
-        env.reset(seed=0)
-        env.step(np.array([1.0], np.float32))
-
-    t = threading.Thread(target=work)
-    t.start(); t.join()
-    os.kill(os.getpid(), getattr(signal, sys.argv[2]))
-    time.sleep(5)
+def work():
+    global env
+    from pneumatic_env.hardware.config import make_hardware_config
+    from pneumatic_env.hardware.driver import BaseDriver
+""" + in_function(RECORDER + OPEN_FULLY.replace(
+    "PneumaticForceHardwareEnv(hw, ", 'gym.make("PneumaticForceHardware-v0", config=hw, ')) + """
+t = threading.Thread(target=work)
+t.start(); t.join()
+os.kill(os.getpid(), getattr(signal, sys.argv[2]))
+time.sleep(5)
 """
 
 
 @pytest.mark.parametrize("sig", ["SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1"])
 def test_a_gym_made_rig_in_a_worker_thread_goes_neutral_on_terminating_signals(tmp_path: Path, sig: str) -> None:
     """After a plain ``import pneumatic_env``, a rig made in a worker thread goes neutral on each signal."""
-    log = tmp_path / "writes.txt"
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.run([sys.executable, "-c", textwrap.dedent(_WORKER_THREAD_RIG), str(log), sig], env=env,
-                          capture_output=True, text=True, timeout=180, cwd=tmp_path)
-    lines = log.read_text().split()
-    assert "10.0" in lines and lines[-2:] == ["5.0", "closed"], (lines, proc.stderr)
+    proc, lines = run_rig(tmp_path, _WORKER_THREAD_RIG, sig, cwd=tmp_path)
+    assert_opened_then_neutral(proc, lines)
     assert proc.returncode == -getattr(signal, sig), proc.stderr
     assert "RuntimeWarning" not in proc.stderr
 

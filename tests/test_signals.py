@@ -120,7 +120,8 @@ def test_the_residual_env_fills_every_entry_where_the_layout_says(options) -> No
 @pytest.mark.parametrize("options", _OPTIONS, ids=["plain", "preview", "model-rate", "all-extras"])
 def test_the_loops_size_agrees_with_the_layout(options) -> None:
     """closed_loop's obs_size / extra_entries (still read by the vector env, training and
-    distillation) give the layout's size and its entries after the preview."""
+    distillation) give the layout's size and its entries after the preview.
+    """
     import dataclasses
 
     from pneumatic_env import closed_loop as CL
@@ -147,7 +148,8 @@ def test_the_policy_feature_map_reads_the_residual_layout() -> None:
 
 def test_the_layout_reads_only_the_observation_fields() -> None:
     """Every EnvConfig field the layout reads is in OBSERVATION_FIELDS (what a policy's
-    hardware env copies), and every name there is an EnvConfig field."""
+    hardware env copies), and every name there is an EnvConfig field.
+    """
     import dataclasses
 
     from pneumatic_env.config import EnvConfig

@@ -12,6 +12,7 @@ are meant for the paper_rig preset.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,6 +55,38 @@ def _series(rows: list[dict[str, Any]], controller: str, table: str, key: str, s
     return pts if len(pts) == len(want) else None
 
 
+#: the band of a Table 3/4 row per design: (the rule on sim / paper, its words)
+_BANDS: dict[str, tuple[Callable[[float], bool], str]] = {
+    "design2": (lambda ratio: abs(ratio - 1.0) <= D2_BAND, f"within +-{D2_BAND:.0%}"),
+    "design1": (lambda ratio: 1.0 / D1_FACTOR <= ratio <= D1_FACTOR, f"within a factor {D1_FACTOR:g}"),
+}
+
+
+def _degrades(pts: list[tuple[float, float]]) -> tuple[bool, str]:
+    """Design 2's trend rule over (frequency, value) points: a rise of D2_RISE in >= D2_STEPS steps."""
+    v = [b for _, b in pts]
+    rise = v[-1] / v[0]
+    steps = sum(1 for a, b in zip(v, v[1:], strict=False) if b > a)
+    return rise >= D2_RISE and steps >= D2_STEPS, (
+        f"{v[-1]:.2f} N at {pts[-1][0]:g} Hz / {v[0]:.2f} N at {pts[0][0]:g} Hz = {rise:.2f} (needs >= "
+        f"{D2_RISE:g}); rises in {steps} of {len(v) - 1} steps (needs >= {D2_STEPS})")
+
+
+def _flat(pts: list[tuple[float, float]]) -> tuple[bool, str]:
+    """Design 1's trend rule: max / min over the frequencies at most D1_FLAT."""
+    v = [b for _, b in pts]
+    spread = max(v) / min(v) if min(v) > 0 else math.inf
+    return spread <= D1_FLAT, (f"max/min over {len(v)} frequencies = {spread:.2f} (needs <= {D1_FLAT:g}); "
+                               f"range {min(v):.2f}-{max(v):.2f} N")
+
+
+#: the frequency-trend checks over Table 4: (controller, what it must do, its rule)
+_TRENDS: tuple[tuple[str, str, Callable[[list[tuple[float, float]]], tuple[bool, str]]], ...] = (
+    ("design2", "degrades as the frequency rises", _degrades),
+    ("design1", "roughly flat over frequency", _flat),
+)
+
+
 def calibration_checks(rows: list[dict[str, Any]]) -> list[Check]:
     """Band checks per Table 3/4 row and the frequency-trend checks, from ``rows``' means.
 
@@ -63,44 +96,25 @@ def calibration_checks(rows: list[dict[str, Any]]) -> list[Check]:
     checks: list[Check] = []
     seen: set[str] = set()
     for r in rows:
-        if r["controller"] not in ("design1", "design2") or r.get("paper_peak") is None:
+        if r["controller"] not in _BANDS or r.get("paper_peak") is None:
             continue
         if r["scenario"] + r["controller"] in seen:
             continue
         seen.add(r["scenario"] + r["controller"])
+        rule, band = _BANDS[r["controller"]]
         for stat in ("peak", "rms"):
             sim, pap = r[f"{stat}_mean"], r[f"paper_{stat}"]
             ratio = sim / pap
-            if r["controller"] == "design2":
-                ok = abs(ratio - 1.0) <= D2_BAND
-                band = f"within +-{D2_BAND:.0%}"
-            else:
-                ok = 1.0 / D1_FACTOR <= ratio <= D1_FACTOR
-                band = f"within a factor {D1_FACTOR:g}"
             checks.append(Check(
-                f"{r['controller']} {stat} {r['scenario']} {band} of the paper", bool(ok),
+                f"{r['controller']} {stat} {r['scenario']} {band} of the paper", bool(rule(ratio)),
                 f"sim {sim:.2f} N vs paper {pap:.2f} N (ratio {ratio:.2f})"))
     for stat in ("peak", "rms"):
-        s2 = _series(rows, "design2", "4", "frequency_Hz", f"{stat}_mean")
-        name = f"design2 {stat} degrades as the frequency rises (Table 4)"
-        if s2 is None:
-            checks.append(Check(name, None, "Table 4 rows of design2 not in this run"))
-        else:
-            v = [b for _, b in s2]
-            rise = v[-1] / v[0]
-            steps = sum(1 for a, b in zip(v, v[1:], strict=False) if b > a)
-            ok = rise >= D2_RISE and steps >= D2_STEPS
-            checks.append(Check(name, bool(ok), f"{v[-1]:.2f} N at {s2[-1][0]:g} Hz / {v[0]:.2f} N at "
-                                f"{s2[0][0]:g} Hz = {rise:.2f} (needs >= {D2_RISE:g}); rises in {steps} of "
-                                f"{len(v) - 1} steps (needs >= {D2_STEPS})"))
-        s1 = _series(rows, "design1", "4", "frequency_Hz", f"{stat}_mean")
-        name = f"design1 {stat} roughly flat over frequency (Table 4)"
-        if s1 is None:
-            checks.append(Check(name, None, "Table 4 rows of design1 not in this run"))
-        else:
-            v = [b for _, b in s1]
-            spread = max(v) / min(v) if min(v) > 0 else math.inf
-            checks.append(Check(name, bool(spread <= D1_FLAT), f"max/min over {len(v)} frequencies = "
-                                f"{spread:.2f} (needs <= {D1_FLAT:g}); range {min(v):.2f}-{max(v):.2f} N"))
+        for controller, does, rule in _TRENDS:
+            name = f"{controller} {stat} {does} (Table 4)"
+            pts = _series(rows, controller, "4", "frequency_Hz", f"{stat}_mean")
+            if pts is None:
+                checks.append(Check(name, None, f"Table 4 rows of {controller} not in this run"))
+            else:
+                ok, detail = rule(pts)
+                checks.append(Check(name, bool(ok), detail))
     return checks
-

@@ -26,6 +26,7 @@ from evaluation.position_benchmark import main as position_main
 from evaluation.verdict import format_verdict
 from pneumatic_env.engines import add_engine_arguments
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.outdir import add_output_arguments
 from pneumatic_env.terminal import fit_width
 
 __all__ = ["add_arguments", "main"]
@@ -59,12 +60,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"simulated time per scenario [s] (default {DEFAULT_DURATION:g})")
     parser.add_argument("--window-start", type=float, default=DEFAULT_WINDOW_START,
                         help=f"metrics over t >= this [s] (default {DEFAULT_WINDOW_START:g})")
-    parser.add_argument("-o", "--output", "--out", dest="out", default=DEFAULT_OUT,
-                        help="output directory (default out/benchmark; --out is the old spelling)")
-    parser.add_argument("--overwrite", action="store_true",
-                        help="replace the results in a non-empty output folder (only the files the benchmark "
-                             "writes); without it a non-empty folder is refused before any compute (the "
-                             "default folder moves on to out/benchmark_2, ...)")
+    add_output_arguments(parser, "output directory (default out/benchmark; --out is the old spelling)", default=DEFAULT_OUT,
+                         overwrite_help="replace the results in a non-empty output folder (only the files the "
+                                        "benchmark writes); without it a non-empty folder is refused before any "
+                                        "compute (the default folder moves on to out/benchmark_2, ...)")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--task", choices=("force", "position"), default="force",

@@ -32,6 +32,7 @@ from pneumatic_env.controllers.factory import controller_state, make_controller
 from pneumatic_env.references import Reference
 
 from ..exceptions import ConfigError
+from ..outdir import add_output_arguments
 from .env import PneumaticForceHardwareEnv
 
 __all__ = ["add_arguments", "main"]
@@ -63,9 +64,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run: on the emulated rig, enforce the config's timing limits (emulator.mode, "
                              "max_overruns, watchdog) as on a real rig; default: a lock-step dry run that "
                              "reports the timing without ending the run")
-    parser.add_argument("-o", "--output", "--csv", dest="csv", default=None,
-                        help="run: write the trace (SI units) to this CSV file (--csv is the old spelling); "
-                             "excite: the folder of the segment logs and their manifest")
+    add_output_arguments(parser, "run: write the trace (SI units) to this CSV file (--csv is the old spelling); "
+                         "excite: the folder of the segment logs and their manifest", dest="csv", old="--csv",
+                         overwrite_help="excite: replace the logs of an earlier run in --output")
     parser.add_argument("--unpaced", action="store_true",
                         help="excite, emulated rig only: no wall-clock pacing (the lock-step plant gives the "
                              "same logs, faster)")
@@ -73,8 +74,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="excite, emulated rig only: run the emulated plant in this process (same protocol, no "
                              "child process; implies --unpaced)")
     parser.add_argument("--seed", type=int, default=None, help="excite, emulated rig: sensor-noise seed")
-    parser.add_argument("--overwrite", action="store_true",
-                        help="excite: replace the logs of an earlier run in --output")
 
 
 def _read(env: object, seconds: float) -> int:

@@ -33,7 +33,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..config import CONFIG_DIR, EnvConfig, config_from_dict, preset_path, read_block
+from ..config import (
+    CONFIG_DIR,
+    EnvConfig,
+    config_from_dict,
+    preset_path,
+    read_block,
+    resolve_config,
+    split_overrides,
+)
 from ..exceptions import ConfigError
 from ..params import PlantParams
 from .driver import Calibration
@@ -318,22 +326,13 @@ def make_hardware_config(config: str | Path | HardwareConfig | dict | None = Non
     sections as dicts (``safety={...}``, ``emulator={...}``, ``calibration={...}``), which
     are merged key by key into the loaded ones.
     """
-    if config is None:
-        config = "emulated"
-    if isinstance(config, HardwareConfig):
-        base = config
-    elif isinstance(config, dict):
-        base = hardware_config_from_dict(config)
-    else:
-        base = load_hardware_config(config)
+    base = resolve_config(config, HardwareConfig, "emulated", hardware_config_from_dict, load_hardware_config)
     if not overrides:
         return base
-    hw = {k: v for k, v in overrides.items() if k in _HW_FIELDS}
-    env_kw = {k: v for k, v in overrides.items() if k in _ENV_FIELDS}
-    sections = {k: v for k, v in overrides.items() if k in ("safety", "emulator", "ni", "calibration")}
-    unknown = set(overrides) - set(hw) - set(env_kw) - set(sections)
-    if unknown:
-        raise ConfigError(f"unknown hardware env argument(s) {sorted(unknown)}")
+    groups = split_overrides(overrides, {"hw": _HW_FIELDS, "env": _ENV_FIELDS,
+                                         "sections": ("safety", "emulator", "ni", "calibration")},
+                             "unknown hardware env argument(s) {names}")
+    hw, env_kw, sections = groups["hw"], groups["env"], groups["sections"]
     kw: dict[str, Any] = dict(hw)
     if env_kw:
         kw["env"] = dataclasses.replace(base.env, **env_kw)
