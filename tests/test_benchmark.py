@@ -63,9 +63,10 @@ def random_preset(tmp_path: Path) -> str:
     return str(path)
 
 
-def _run(tmp_path: Path, *extra: str, name: str = "out") -> dict:
+def _run(tmp_path: Path, *extra: str, name: str = "out", short: tuple[str, ...] | list[str] = tuple(SHORT)) -> dict:
+    """``pneumatic-force benchmark`` into ``tmp_path / name`` with the ``short`` settings; its results.json."""
     out = tmp_path / name
-    assert cli.main(["benchmark", "--out", str(out), *SHORT, *extra]) == 0
+    assert cli.main(["benchmark", "--out", str(out), *short, *extra]) == 0
     return json.loads((out / "results.json").read_text())
 
 

@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from test_benchmark import _row
+from test_benchmark import _run as _benchmark
 
 from evaluation import benchmark as B
 from evaluation import tuning as T
@@ -37,6 +39,12 @@ from pneumatic_env.rollout import force_metrics, simulate
 SHORT = ["--duration", "0.3", "--window-start", "0.1", "--no-progress", "--no-figures"]
 ROOT = Path(__file__).resolve().parent.parent
 
+
+def _run(tmp_path: Path, *extra: str, name: str = "out") -> dict:
+    """The benchmark (test_benchmark's runner) with this file's SHORT settings: no figures."""
+    return _benchmark(tmp_path, *extra, name=name, short=SHORT)
+
+
 #: The documented ids (docs/benchmark.md); an id never changes meaning, so this list only grows.
 ROBUSTNESS_IDS = [
     "sine_90N_4Hz", "sine_90N_5Hz", "sine_20N_1Hz", "sine_50N_2Hz", "sine_150N_1Hz", "chirp_90N_0.5to5Hz",
@@ -47,17 +55,6 @@ ROBUSTNESS_IDS = [
     "spring_10kNpm_sine_90N_2Hz", "contact_20kNpm_sine_40N_off60N_1Hz", "contact_200kNpm_sine_40N_off60N_2Hz",
     "motion_50mm_0.5Hz_sine_90N_1Hz", "motion_20mm_2Hz_sine_90N_1Hz",
 ]
-
-
-def _run(tmp_path: Path, *extra: str, name: str = "out") -> dict:
-    out = tmp_path / name
-    assert cli.main(["benchmark", "--out", str(out), *SHORT, *extra]) == 0
-    return json.loads((out / "results.json").read_text())
-
-
-def _row(res: dict, scenario: str, controller: str) -> dict:
-    (row,) = [r for r in res["rows"] if r["scenario"] == scenario and r["controller"] == controller]
-    return row
 
 
 def _zero_policy(tmp_path: Path, train_cfg: str = "paper_rig") -> Path:

@@ -46,50 +46,12 @@ Every public name is importable from ``baselines.lmi`` itself.
 
 from __future__ import annotations
 
-from baselines.lmi.envelope import Design2Envelope, design2_envelope, input_gain_h
-from baselines.lmi.plot import plot_dregion
-from baselines.lmi.region import (
-    BETA_NOMINAL,
-    BETA_RANGE,
-    BETA_TILDE_RANGE,
-    PAPER_K_DESIGN1,
-    PAPER_KI_DESIGN2,
-    PAPER_KP_DESIGN2,
-    DRegion,
-    closed_loop_poles,
-    d_stability_margin,
-    dstable_interval,
-)
-from baselines.lmi.report import DESIGN2_FALLBACK, compare_design2, run_synthesize
-from baselines.lmi.synthesis import (
-    LmiResult,
-    Objective,
-    max_uncertainty_ratio,
-    synthesize_design2,
-    synthesize_gains,
-)
+from baselines.lmi import envelope, plot, region, report, synthesis
+from baselines.lmi.envelope import *  # noqa: F403
+from baselines.lmi.plot import *  # noqa: F403
+from baselines.lmi.region import *  # noqa: F403
+from baselines.lmi.report import *  # noqa: F403
+from baselines.lmi.synthesis import *  # noqa: F403
 
-__all__ = [
-    "BETA_RANGE",
-    "BETA_NOMINAL",
-    "BETA_TILDE_RANGE",
-    "PAPER_K_DESIGN1",
-    "PAPER_KP_DESIGN2",
-    "PAPER_KI_DESIGN2",
-    "Objective",
-    "DESIGN2_FALLBACK",
-    "DRegion",
-    "LmiResult",
-    "Design2Envelope",
-    "synthesize_gains",
-    "synthesize_design2",
-    "design2_envelope",
-    "input_gain_h",
-    "compare_design2",
-    "closed_loop_poles",
-    "d_stability_margin",
-    "dstable_interval",
-    "max_uncertainty_ratio",
-    "plot_dregion",
-    "run_synthesize",
-]
+#: every public name of the five modules: each module's own ``__all__``
+__all__ = [*region.__all__, *synthesis.__all__, *report.__all__, *envelope.__all__, *plot.__all__]
