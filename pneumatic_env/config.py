@@ -268,6 +268,9 @@ class EnvConfig:
                 checked[key] = choices
             elif key in ("valve_order", "substeps"):
                 raise ConfigError(f"randomize.{key}: integer parameters cannot be randomized")
+            elif key == "valve_characteristic":
+                raise ConfigError("randomize.valve_characteristic: a choice of model, not randomized (randomize "
+                                  "its numbers valve_overlap, valve_leakage_area, valve_area_half)")
             else:
                 checked[key] = _range(f"randomize.{key}", val)
         # the corners of the box must be physically possible plants

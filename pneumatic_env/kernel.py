@@ -8,7 +8,8 @@ Everything is plain float64 arrays and scalars (SI units):
 * noise comes in as standard-normal samples drawn by the caller (the env's ``np_random``).
 
 Model (docs/model.md secs. 2-4): two chambers with volume variation, the choked/subsonic valve
-flow function with flow reversal, polytropic ``alpha(t)`` and lumped ``beta(t)``; LuGre
+flow function with flow reversal (the paper's linear orifice area, or an optional piecewise
+characteristic with overlap and leakage), polytropic ``alpha(t)`` and lumped ``beta(t)``; LuGre
 friction with a Stribeck curve; end stops as one-sided spring-dampers; load motion cases;
 spool dynamics (0th, 1st or 2nd order) with a hard spool stop at +-u_max; sensors with
 noise, DAQ quantization and a filtered differentiated position.  Integration: classic RK4,
@@ -29,6 +30,8 @@ __all__ = [
     "N_CONT",
     "flow",
     "fbar",
+    "edge_area",
+    "valve_terms",
     "derivatives",
     "valve_rates",
     "rk4_period",
@@ -61,6 +64,10 @@ P_W = _I["port_width"]
 P_VORD = _I["valve_order"]
 P_VF = _I["valve_frequency"]
 P_VZ = _I["valve_damping"]
+P_VCHAR = _I["valve_characteristic"]
+P_VOVL = _I["valve_overlap"]
+P_VLEAK = _I["valve_leakage_area"]
+P_VHALF = _I["valve_area_half"]
 P_M = _I["mass"]
 P_FS = _I["static_friction"]
 P_FC = _I["coulomb_friction"]
@@ -195,6 +202,56 @@ def chamber_flows(pl: float, pr: float, direction: float, p: np.ndarray) -> tupl
 
 
 @njit(cache=True, error_model="numpy")
+def edge_area(opening: float, p: np.ndarray) -> float:
+    """Effective orifice area [m^2] of one metering edge of the piecewise characteristic.
+
+    ``opening`` [m] is how far the spool has moved past the edge's overlap (<= 0: closed).
+    Closed, the edge leaks through ``valve_leakage_area``; it then grows linearly to
+    ``valve_area_half * W u_max`` at half of its opening stroke ``s_f = u_max - valve_overlap``
+    and linearly again to the full area ``W u_max`` at ``s_f`` (the spool at its stop), so the
+    full-stroke area is the linear valve's (docs/model.md sec. 2).
+    """
+    a_leak = p[P_VLEAK]
+    if opening <= 0.0:
+        return a_leak
+    a_full = p[P_W] * p[P_UMAX]
+    s_full = p[P_UMAX] - p[P_VOVL]
+    if opening >= s_full:
+        return a_full
+    s_half = 0.5 * s_full
+    a_half = p[P_VHALF] * a_full
+    if opening <= s_half:
+        return a_leak + (a_half - a_leak) * (opening / s_half)
+    return a_half + (a_full - a_half) * ((opening - s_half) / (s_full - s_half))
+
+
+@njit(cache=True, error_model="numpy")
+def valve_terms(pl: float, pr: float, spool: float, beta: float, p: np.ndarray) -> tuple[float, float]:
+    """The valve's terms of the pressure equations, beta sqrt(R T_a) sum_e A_e f_e [Pa m^3/s]
+    into the left and right chambers (divide by the chamber volume for dP/dt).
+
+    ``linear`` (the paper's valve): one open edge per chamber, area W |u_s|, the port chosen
+    by the spool's direction (:func:`chamber_flows`).  ``piecewise``: every chamber has a
+    supply edge and an exhaust edge, each of area :func:`edge_area` of its own opening: for
+    the left chamber u_s - overlap (supply) and -u_s - overlap (exhaust), mirrored for the
+    right one; with an underlap (or leakage) both edges of a chamber pass air near centre.
+    """
+    if int(p[P_VCHAR]) == 0:
+        fl, fr = chamber_flows(pl, pr, spool, p)
+        k = beta * p[P_SQRT_RT] * p[P_W] * abs(spool)
+        return k * fl, k * fr
+    ovl = p[P_VOVL]
+    a_plus = edge_area(spool - ovl, p)    # left to supply, right to exhaust
+    a_minus = edge_area(-spool - ovl, p)  # left to exhaust, right to supply
+    ps = p[P_PS]
+    pe = p[P_PE]
+    k = beta * p[P_SQRT_RT]
+    ql = a_plus * flow(pl, ps, p) + a_minus * flow(pl, pe, p)
+    qr = a_minus * flow(pr, ps, p) + a_plus * flow(pr, pe, p)
+    return k * ql, k * qr
+
+
+@njit(cache=True, error_model="numpy")
 def force_h(pl: float, pr: float, x: float, direction: float, p: np.ndarray) -> float:
     """h of eq. 10 [N/(s m)] for the given spool direction, so that dF/dt = -alpha g + beta h u."""
     vl, vr = volumes(x, p)
@@ -294,10 +351,9 @@ def _rhs(x: float, v: float, pl: float, pr: float, z: float, sp: float, spr: flo
     # pressures
     alpha, beta = alpha_beta(t, p)
     vl, vr = volumes(x, p)
-    fl, fr = chamber_flows(pl, pr, spool, p)
-    k = beta * p[P_SQRT_RT] * p[P_W] * abs(spool)
-    dpl = -alpha * pl * p[P_SL] * v / vl + k * fl / vl
-    dpr = alpha * pr * p[P_SR] * v / vr + k * fr / vr
+    tl, tr = valve_terms(pl, pr, spool, beta, p)
+    dpl = -alpha * pl * p[P_SL] * v / vl + tl / vl
+    dpr = alpha * pr * p[P_SR] * v / vr + tr / vr
     return dx, dv, dpl, dpr, dz, dsp, dspr
 
 
@@ -443,9 +499,14 @@ def mass_flows(s: np.ndarray, p: np.ndarray) -> tuple[float, float]:
     spool = s[S_SP] if int(p[P_VORD]) > 0 else s[S_UCMD]
     umax = p[P_UMAX]
     spool = min(max(spool, -umax), umax)
-    fl, fr = chamber_flows(s[S_PL], s[S_PR], spool, p)
     # mdot = C_d W |u| P fbar / sqrt(R T); with beta = alpha C_d sqrt(tau) that is
     # beta / alpha * W |u| f / sqrt(R T_a)
     alpha, beta = alpha_beta(s[S_T], p)
-    k = beta / alpha * p[P_W] * abs(spool) / p[P_SQRT_RT]
-    return k * fl, k * fr
+    if int(p[P_VCHAR]) == 0:
+        fl, fr = chamber_flows(s[S_PL], s[S_PR], spool, p)
+        k = beta / alpha * p[P_W] * abs(spool) / p[P_SQRT_RT]
+        return k * fl, k * fr
+    # the piecewise valve: the pressure terms / (alpha R T_a) (dP/dt = alpha R T_a mdot / V)
+    tl, tr = valve_terms(s[S_PL], s[S_PR], spool, beta, p)
+    d = alpha * p[P_SQRT_RT] * p[P_SQRT_RT]
+    return tl / d, tr / d

@@ -22,6 +22,7 @@ from .stability import check_stability
 __all__ = [
     "PlantParams",
     "LOAD_MODES",
+    "VALVE_CHARACTERISTICS",
     "PARAM_FIELDS",
     "describe",
     "flow_constants",
@@ -29,6 +30,12 @@ __all__ = [
 
 #: Load-motion cases, by name -> integer code used in the kernel.
 LOAD_MODES: dict[str, int] = {"free": 0, "force": 1, "spring": 2, "contact": 3, "motion": 4}
+#: Valve flow-gain characteristics, by name -> integer code used in the kernel (docs/model.md
+#: sec. 2): ``linear`` the paper's orifice area W |u|; ``piecewise`` four metering edges, each
+#: with an overlap (or underlap), a leakage area and a piecewise-linear area curve.
+VALVE_CHARACTERISTICS: dict[str, int] = {"linear": 0, "piecewise": 1}
+#: the string-valued fields and their name -> code maps
+_CODED = {"load_mode": LOAD_MODES, "valve_characteristic": VALVE_CHARACTERISTICS}
 
 
 def _f(default: Any, unit: str, doc: str, source: str = "paper Table 2") -> Any:
@@ -74,6 +81,14 @@ class PlantParams:
     valve_order: int = _f(2, "-", "spool dynamics: 0 ideal, 1 first-order lag, 2 second-order lag", _A)
     valve_frequency: float = _f(100.0, "Hz", "spool natural (or corner) frequency", _A)
     valve_damping: float = _f(0.7, "-", "spool damping ratio (order 2)", _A)
+    valve_characteristic: str = _f("linear", "-", "flow-gain characteristic: linear (area W |u|) | piecewise "
+                                   "(the four valve_* fields below)", "project option")
+    valve_overlap: float = _f(0.0, "m", "spool overlap of each metering edge (> 0: closed centre dead band; "
+                              "< 0: underlap); piecewise only", "project option")
+    valve_leakage_area: float = _f(0.0, "m^2", "orifice area of a closed metering edge (centre leakage); "
+                                   "piecewise only", "project option")
+    valve_area_half: float = _f(0.5, "-", "edge area at half its opening stroke / full area W u_max (0.5: "
+                                "linear; > 0.5: the gain falls as it opens); piecewise only", "project option")
     # --- mechanics ------------------------------------------------------------------------
     mass: float = _f(0.326, "kg", "moving mass m (piston + carriage + load)")
     static_friction: float = _f(60.0, "N", "static (stiction) friction f_s")
@@ -117,9 +132,9 @@ class PlantParams:
         """Refuse physically impossible values; the error names the field and the rule."""
         for f in dataclasses.fields(self):
             val = getattr(self, f.name)
-            if f.name == "load_mode":
-                if not isinstance(val, str) or val not in LOAD_MODES:
-                    raise ConfigError(f"load_mode={val!r}: must be one of {sorted(LOAD_MODES)}")
+            if f.name in _CODED:
+                if not isinstance(val, str) or val not in _CODED[f.name]:
+                    raise ConfigError(f"{f.name}={val!r}: must be one of {sorted(_CODED[f.name])}")
                 continue
             if f.name in ("valve_order", "substeps"):
                 if isinstance(val, bool) or not isinstance(val, int | np.integer):
@@ -166,6 +181,7 @@ class PlantParams:
             )
         if self.valve_order not in (0, 1, 2):
             raise ConfigError(f"valve_order={self.valve_order}: must be 0, 1 or 2")
+        self._validate_characteristic()
         if self.substeps < 1:
             raise ConfigError(f"substeps={self.substeps}: must be >= 1")
         if not 0.0 <= self.initial_position <= self.stroke:
@@ -187,6 +203,26 @@ class PlantParams:
         reason = check_stability(self.to_dict())  # the RK4 step must be stable on every stiff mode
         if reason is not None:
             raise ConfigError(reason)
+
+    def _validate_characteristic(self) -> None:
+        """Physical ranges of the piecewise valve characteristic (docs/model.md sec. 2)."""
+        full = self.port_width * self.spool_max
+        if not -0.5 * self.spool_max <= self.valve_overlap <= 0.5 * self.spool_max:
+            raise ConfigError(
+                f"valve_overlap={self.valve_overlap!r} m: must lie within +-spool_max/2 = +-{0.5 * self.spool_max:g} m "
+                "(a spool that overlaps half its stroke is not a proportional valve)"
+            )
+        if not 0.0 <= self.valve_leakage_area <= 0.1 * full:
+            raise ConfigError(
+                f"valve_leakage_area={self.valve_leakage_area!r} m^2: must lie in [0, 10 % of the full orifice "
+                f"area port_width * spool_max = {full:g} m^2]"
+            )
+        lo = self.valve_leakage_area / full
+        if not lo < self.valve_area_half < 1.0:
+            raise ConfigError(
+                f"valve_area_half={self.valve_area_half!r}: the edge area at half opening over the full area must "
+                f"lie in (leakage/full = {lo:.3g}, 1) (the area grows as the edge opens)"
+            )
 
     # ------------------------------------------------------------------------------------
     @classmethod
@@ -215,7 +251,7 @@ class PlantParams:
         """Write the packed parameters into ``out`` (a row of a batch, say)."""
         for i, name in enumerate(PARAM_FIELDS):
             val = getattr(self, name)
-            out[i] = LOAD_MODES[val] if name == "load_mode" else float(val)
+            out[i] = _CODED[name][val] if name in _CODED else float(val)
         c1, c2, pcr = flow_constants(self.zeta)
         out[P_C1], out[P_C2], out[P_PCR] = c1, c2, pcr
         out[P_SQRT_RT] = math.sqrt(self.gas_constant * self.ambient_temperature)

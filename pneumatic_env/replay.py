@@ -417,7 +417,7 @@ def parse_overrides(items: list[str]) -> dict[str, object]:
             raise ConfigError(f"--set {item!r}: expected NAME=VALUE")
         if name not in fields:
             raise ConfigError(f"--set {name}: unknown plant parameter")
-        if name == "load_mode":
+        if name in ("load_mode", "valve_characteristic"):
             out[name] = text
             continue
         try:

@@ -11,6 +11,7 @@ import decimal
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -600,3 +601,143 @@ def test_jit_matches_pure_python() -> None:
     np.testing.assert_allclose(np.array(jit["rewards"]), np.array(pure["rewards"]), rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(np.array(jit["obs"]), np.array(pure["obs"]), rtol=1e-6, atol=1e-6)
     assert np.ptp(np.array(jit["states"])[:, 0]) > 1e3  # the episode did something (Pa)
+
+
+# ---------------------------------------------------------------------------------------
+# the optional piecewise valve characteristic (docs/model.md sec. 2)
+
+OVL = 2e-4  # overlap [m], 10 % of u_max
+LEAK = 5e-9  # leakage area [m^2], 0.05 % of W u_max
+
+
+def test_characteristic_is_off_by_default() -> None:
+    pp = PlantParams()
+    assert pp.valve_characteristic == "linear"
+    assert pp.to_array()[K.P_VCHAR] == 0.0
+
+
+def test_spool_inside_the_overlap_holds_pressure() -> None:
+    """A spool resting inside the overlap (and no leakage) passes no air: a closed valve."""
+    _, p = blocked(valve_order=0, valve_characteristic="piecewise", valve_overlap=OVL,
+                   initial_pressure_left=450e3, initial_pressure_right=180e3)
+    hist = run(p, np.full(5_000, 0.9 * OVL))
+    assert np.all(hist[:, K.S_PL] == 450e3) and np.all(hist[:, K.S_PR] == 180e3)
+    # just past the overlap the edges open: the left chamber fills, the right one vents
+    hist = run(p, np.full(500, 1.2 * OVL))
+    assert hist[-1, K.S_PL] > 450e3 + 1e3 and hist[-1, K.S_PR] < 180e3 - 1e3
+
+
+@pytest.mark.parametrize("pl", [101e3, 300e3, 550e3])
+def test_leakage_at_centre_gives_the_hand_computed_rate(pl: float) -> None:
+    """Valve centred inside its overlap: each chamber leaks from the supply and to the exhaust
+    through A_leak: dP/dt = beta sqrt(R T_a) A_leak (P_s fbar(P/P_s) - P fbar(P_e/P)) / V."""
+    pp, p = blocked(valve_order=0, valve_characteristic="piecewise", valve_overlap=OVL, valve_leakage_area=LEAK)
+    s = start(p)
+    s[K.S_PL], s[K.S_PR] = pl, 200e3
+    dy = np.zeros(K.N_CONT)
+    K.derivatives(s[: K.N_CONT], 0.0, 0.0, p, dy)
+    beta, rt, ps, pe = 0.7023, math.sqrt(287.0 * 295.0), 608e3, 101e3
+    v = 1.5e-5 + 4.9e-4 * 0.25
+
+    def f(pi: float, po: float) -> float:  # signed flow function, positive into the chamber
+        return po * hand_fbar(pi / po, 1.3997) if pi <= po else -pi * hand_fbar(po / pi, 1.3997)
+
+    for col, pi in ((K.S_PL, pl), (K.S_PR, 200e3)):
+        rate = beta * rt * LEAK * (f(pi, ps) + f(pi, pe)) / v
+        assert dy[col] == pytest.approx(rate, rel=1e-9, abs=1e-9)
+    if pl == 101e3:  # at the exhaust pressure only the choked inflow from the supply remains
+        assert dy[K.S_PL] == pytest.approx(beta * rt * LEAK * ps * hand_constants(1.3997)[0] / v, rel=1e-12)
+
+
+def test_edge_area_is_the_piecewise_line() -> None:
+    pp, p = plant(valve_characteristic="piecewise", valve_overlap=OVL, valve_leakage_area=LEAK,
+                  valve_area_half=0.7)
+    full = 0.005 * UMAX
+    sf = UMAX - OVL
+    assert K.edge_area(-1e-3, p) == LEAK and K.edge_area(0.0, p) == LEAK
+    assert K.edge_area(0.25 * sf, p) == pytest.approx(LEAK + 0.5 * (0.7 * full - LEAK), rel=1e-12)
+    assert K.edge_area(0.5 * sf, p) == pytest.approx(0.7 * full, rel=1e-12)
+    assert K.edge_area(0.75 * sf, p) == pytest.approx(0.85 * full, rel=1e-12)
+    assert K.edge_area(sf, p) == full and K.edge_area(2 * sf, p) == full
+
+
+@settings(max_examples=50, deadline=None)
+@given(pl=st.floats(101e3, 700e3), pr=st.floats(101e3, 700e3), u=st.floats(-UMAX, UMAX))
+def test_characteristic_configured_linear_equals_the_linear_valve(pl: float, pr: float, u: float) -> None:
+    _, pa = plant()
+    _, pb = plant(valve_characteristic="piecewise", valve_overlap=0.0, valve_leakage_area=0.0, valve_area_half=0.5)
+    a = K.valve_terms(pl, pr, u, 0.7, pa)
+    b = K.valve_terms(pl, pr, u, 0.7, pb)
+    for x, y in zip(a, b, strict=True):
+        assert y == pytest.approx(x, rel=1e-12, abs=1e-9)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_characteristic_at_full_opening_equals_the_linear_valve(sign: float) -> None:
+    """At the spool stop the open edges have the linear valve's area W u_max whatever the
+    overlap and the area curve; the closed edges add their leakage."""
+    pl, pr = 250e3, 420e3
+    _, pa = plant()
+    _, pb = plant(valve_characteristic="piecewise", valve_overlap=OVL, valve_leakage_area=LEAK, valve_area_half=0.8)
+    lin = K.valve_terms(pl, pr, sign * UMAX, 0.7, pa)
+    pie = K.valve_terms(pl, pr, sign * UMAX, 0.7, pb)
+    k = 0.7 * math.sqrt(287.0 * 295.0) * LEAK
+    # the closed edges: left to the exhaust and right to the supply (sign > 0), mirrored
+    leak_l = k * K.flow(pl, 101e3 if sign > 0 else 608e3, pb)
+    leak_r = k * K.flow(pr, 608e3 if sign > 0 else 101e3, pb)
+    assert pie[0] == pytest.approx(lin[0] + leak_l, rel=1e-12)
+    assert pie[1] == pytest.approx(lin[1] + leak_r, rel=1e-12)
+
+
+def test_characteristic_mass_flow_matches_the_pressure_rate() -> None:
+    """dP/dt = alpha R T_a mdot / V at rest holds for the piecewise valve too."""
+    pp, p = blocked(valve_order=0, valve_characteristic="piecewise", valve_overlap=-1e-4, valve_leakage_area=LEAK,
+                    valve_area_half=0.6, initial_pressure_left=200e3, initial_pressure_right=400e3)
+    hist = run(p, np.full(1, 3e-4))
+    s = hist[0].copy()
+    s[K.S_UCMD] = 3e-4
+    dy = np.zeros(K.N_CONT)
+    K.derivatives(s[: K.N_CONT], 0.0, 3e-4, p, dy)
+    v = 1.5e-5 + 4.9e-4 * 0.25
+    md = K.mass_flows(s, p)
+    assert pp.alpha * 287.0 * 295.0 * md[0] / v == pytest.approx(dy[K.S_PL], rel=1e-9)
+    assert pp.alpha * 287.0 * 295.0 * md[1] / v == pytest.approx(dy[K.S_PR], rel=1e-9)
+
+
+def test_underlap_connects_both_ports_at_centre() -> None:
+    """With an underlap a centred spool passes air through both edges of each chamber: a chamber at
+    the exhaust pressure fills (choked from the supply), one at the supply pressure vents."""
+    _, p = blocked(valve_order=0, valve_characteristic="piecewise", valve_overlap=-1e-4,
+                   initial_pressure_left=101e3, initial_pressure_right=608e3)
+    hist = run(p, np.zeros(200))
+    assert hist[-1, K.S_PL] > 101e3 + 1e3 and hist[-1, K.S_PR] < 608e3 - 1e3
+
+
+@pytest.mark.parametrize("kw, words", [
+    ({"valve_characteristic": "cubic"}, "valve_characteristic='cubic'"),
+    ({"valve_overlap": 1.5e-3}, "valve_overlap=0.0015"),
+    ({"valve_leakage_area": 2e-6}, "valve_leakage_area=2e-06"),
+    ({"valve_leakage_area": -1e-9}, "valve_leakage_area=-1e-09"),
+    ({"valve_area_half": 1.0}, "valve_area_half=1.0"),
+    ({"valve_area_half": 0.0}, "valve_area_half=0.0"),
+])
+def test_characteristic_out_of_range_is_refused_naming_it(kw: dict, words: str) -> None:
+    from pneumatic_env.exceptions import ConfigError
+
+    with pytest.raises(ConfigError, match=re.escape(words)):
+        PlantParams(**kw)
+
+
+def test_characteristic_in_a_preset_is_validated_on_load(tmp_path: Path) -> None:
+    from pneumatic_env.config import load_config
+    from pneumatic_env.exceptions import ConfigError
+
+    good = tmp_path / "good.yaml"
+    good.write_text("default:\n  plant:\n    valve_characteristic: piecewise\n    valve_overlap: 1.0e-4\n"
+                    "    valve_leakage_area: 1.0e-9\n    valve_area_half: 0.6\n")
+    cfg = load_config(good)
+    assert cfg.plant.valve_characteristic == "piecewise" and cfg.plant.valve_overlap == 1e-4
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("default:\n  plant:\n    valve_characteristic: piecewise\n    valve_area_half: 1.7\n")
+    with pytest.raises(ConfigError, match=r"valve_area_half=1\.7"):
+        load_config(bad)

@@ -6,7 +6,7 @@ in one jitted call, rows in parallel (``prange``):
 
 * :func:`pressure_replay`: the chamber pressures and the valve spool under the logged command,
   with the piston's *measured* motion imposed (paper eqs. 1-7 through the kernel's own
-  :func:`~pneumatic_env.kernel.volumes`, :func:`~pneumatic_env.kernel.chamber_flows`,
+  :func:`~pneumatic_env.kernel.volumes`, :func:`~pneumatic_env.kernel.valve_terms`,
   :func:`~pneumatic_env.kernel.valve_rates` and :func:`~pneumatic_env.kernel.alpha_beta`):
   what the valve and thermodynamics stage fits, free of the friction still unknown then;
 * :func:`window_replay`: the whole plant (:func:`~pneumatic_env.kernel.rk4_period`, the
@@ -46,10 +46,9 @@ def _prhs(pl: float, pr: float, sp: float, spr: float, x: float, v: float, uc: f
         spool = -umax
     alpha, beta = K.alpha_beta(0.0, p)
     vl, vr = K.volumes(x, p)
-    fl, fr = K.chamber_flows(pl, pr, spool, p)
-    k = beta * p[K.P_SQRT_RT] * p[K.P_W] * abs(spool)
-    dpl = -alpha * pl * p[K.P_SL] * v / vl + k * fl / vl
-    dpr = alpha * pr * p[K.P_SR] * v / vr + k * fr / vr
+    tl, tr = K.valve_terms(pl, pr, spool, beta, p)
+    dpl = -alpha * pl * p[K.P_SL] * v / vl + tl / vl
+    dpr = alpha * pr * p[K.P_SR] * v / vr + tr / vr
     return dpl, dpr, dsp, dspr
 
 
