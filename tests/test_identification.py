@@ -212,3 +212,28 @@ def test_identify_writes_a_loadable_preset_or_nothing(logs_dir: Path, tmp_path: 
         icli.main(_args(logs_dir, out2))
     assert not any(p.name in iout.OUTPUTS for p in out2.iterdir())
     assert not math.isnan(rec["residuals"]["heldout_pressure_ratio"])
+
+
+#: a valve with a closed-centre overlap of 5 % of u_max and a centre leak of 0.1 % of its full area
+CHARACTERISTIC = {"valve_characteristic": "piecewise", "valve_overlap": 1e-4, "valve_leakage_area": 1e-8}
+
+
+def test_identify_recovers_the_valve_characteristic(tmp_path: Path, nominal) -> None:
+    """Known truth: the overlap and the leakage of a piecewise valve, fitted when the spec asks
+    (the rig's preset knows only the linear valve); the linear part (beta, alpha) stays right."""
+    d = tmp_path / "logs"
+    _excite(d, 10.0, {**TRUTH, **CHARACTERISTIC})
+    logs = load_logs(d, nominal)
+    assert nominal.valve_characteristic == "linear"
+    spec = FitSpec.from_dict({"fit": ["beta", "alpha", "dead_volume_left", "dead_volume_right", "valve_null_offset",
+                                      "valve_overlap", "valve_leakage_area", "pressure_noise"]})
+    res = identify_logs(logs, nominal, spec, n_boot=20, max_nfev=20, progress=False)
+    assert res.plant.valve_characteristic == "piecewise"
+    ov, leak = res.params["valve_overlap"], res.params["valve_leakage_area"]
+    assert abs(ov.value / CHARACTERISTIC["valve_overlap"] - 1) < 0.05, ov.value
+    assert ov.ci[0] <= CHARACTERISTIC["valve_overlap"] <= ov.ci[1]
+    assert abs(leak.value / CHARACTERISTIC["valve_leakage_area"] - 1) < 0.5, leak.value
+    assert leak.ci[0] <= CHARACTERISTIC["valve_leakage_area"] <= leak.ci[1] and leak.determined
+    for n in ("beta", "alpha"):
+        assert abs(res.params[n].value / TRUTH[n] - 1) < 0.03, (n, res.params[n].value)
+    assert res.validation["summary"]["heldout_pressure_ratio"] < 1.3

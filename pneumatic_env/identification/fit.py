@@ -50,12 +50,17 @@ __all__ = [
     "identify_logs",
     "estimate_noise",
     "CORRELATION_WARN",
+    "CHARACTERISTIC",
 ]
 
 #: stage 1: valve and thermodynamics (``valve_null_offset`` [m] is the spool position at a
 #: centred command; not a PlantParams field: a correction of the valve calibration's neutral)
 STAGE1: tuple[str, ...] = ("beta", "alpha", "dead_volume_left", "dead_volume_right", "valve_frequency",
-                           "valve_damping", "valve_null_offset")
+                           "valve_damping", "valve_null_offset", "valve_overlap", "valve_leakage_area",
+                           "valve_area_half")
+#: the optional valve characteristic (docs/model.md sec. 2): fitted only when named in the
+#: spec, which then makes the plant's ``valve_characteristic`` ``piecewise``
+CHARACTERISTIC: tuple[str, ...] = ("valve_overlap", "valve_leakage_area", "valve_area_half")
 #: stage 2: friction and, when asked, the moving mass
 STAGE2: tuple[str, ...] = ("static_friction", "coulomb_friction", "viscous_friction", "stribeck_velocity",
                            "lugre_stiffness", "lugre_damping", "mass")
@@ -77,7 +82,13 @@ _BOUNDS: dict[str, tuple[float, float]] = {
     "valve_null_offset": (-1.0, 1.0), "static_friction": (0.0, 1000.0), "coulomb_friction": (0.1, 1000.0),
     "viscous_friction": (0.0, 1e4), "stribeck_velocity": (1e-4, 1.0), "lugre_stiffness": (1e3, 1e8),
     "lugre_damping": (0.0, 1e5), "mass": (0.01, 100.0),
+    # the characteristic's bounds are those PlantParams accepts: overlap in +-u_max / 2 (as a
+    # fraction of u_max here), leakage in [0, 10 %] of W u_max (fraction), area at half opening
+    "valve_overlap": (-0.5, 0.5), "valve_leakage_area": (0.0, 0.1), "valve_area_half": (0.15, 0.95),
 }
+#: bounds given as fractions of u_max (``valve_*`` offsets) or of the full area W u_max
+_REL_UMAX = ("valve_null_offset", "valve_overlap")
+_REL_AREA = ("valve_leakage_area",)
 _UNITS = {"valve_null_offset": "m"}
 
 
@@ -172,6 +183,8 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
     """Fit ``spec`` to ``logs``, starting from the rig's nominal ``plant`` (module docstring)."""
     spec = spec or FitSpec()
     plant = plant.replace(**spec.fixed) if spec.fixed else plant
+    if any(n in spec.fit for n in CHARACTERISTIC) and plant.valve_characteristic != "piecewise":
+        plant = plant.replace(valve_characteristic="piecewise")
     period = logs.period
     plant = _fit_grid(plant, period)
     umax = plant.spool_max
@@ -231,11 +244,14 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
             return ((out - meas[None]) / sig_p).reshape(P.shape[0], -1)
 
         theta0 = np.array([offset if n == "valve_null_offset" else float(getattr(cur, n)) for n in names1])
-        lo = np.array([_BOUNDS[n][0] * (umax if n == "valve_null_offset" else 1.0) for n in names1])
-        hi = np.array([_BOUNDS[n][1] * (umax if n == "valve_null_offset" else 1.0) for n in names1])
+        if "valve_leakage_area" in names1 and theta0[names1.index("valve_leakage_area")] <= 0.0:
+            # off its lower bound, where the solver's first step could not tell a leak from none
+            theta0[names1.index("valve_leakage_area")] = 1e-4 * plant.port_width * umax
+        lo = np.array([_BOUNDS[n][0] * _bound_unit(n, plant) for n in names1])
+        hi = np.array([_BOUNDS[n][1] * _bound_unit(n, plant) for n in names1])
         if "alpha" in names1:
             hi[names1.index("alpha")] = plant.zeta
-        sc = np.array([scale_of(n, v, umax) for n, v in zip(names1, theta0, strict=True)])
+        sc = np.array([scale_of(n, v, umax, plant.port_width) for n, v in zip(names1, theta0, strict=True)])
         bar = make_bar("identify stage 1 (valve, thermodynamics)", max_nfev * 2)
         prob = Problem(names1, base, offset, theta0, sc, run1, bar)
         sol = solve(prob, np.zeros(len(names1)), (lo - theta0) / sc, (hi - theta0) / sc, max_nfev)
@@ -349,6 +365,15 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
                      traces={"noise": noise, "held": traces})
 
 
+def _bound_unit(name: str, plant: PlantParams) -> float:
+    """The unit of ``_BOUNDS[name]``: u_max, the full orifice area W u_max, or 1."""
+    if name in _REL_UMAX:
+        return plant.spool_max
+    if name in _REL_AREA:
+        return plant.spool_max * plant.port_width
+    return 1.0
+
+
 def _fit_grid(plant: PlantParams, period: float) -> PlantParams:
     """The plant on the logs' period with RK4 steps of about ``FIT_STEP`` (finer if the stability
     check asks for it): the replays' integration grid.
@@ -369,13 +394,14 @@ def _flag(params: dict[str, ParamResult], names: list[str], coln: np.ndarray, co
     for i, n in enumerate(names):
         pr = params[n]
         lo, hi = pr.ci
-        scale = abs(pr.value) if n != "valve_null_offset" else 0.0
+        signed = n in ("valve_null_offset", "valve_overlap")  # a shift about zero: no relative width
+        scale = abs(pr.value) if not signed else 0.0
         if coln[i] <= 1e-9 * max(top, 1e-300):
             pr.determined = False
             pr.note = "the logs do not depend on it"
             warns.append(f"{n}: not determined by the logs (the replayed signals do not change with it); "
                          f"kept at {pr.value:.4g}")
-        elif n != "valve_null_offset" and (not math.isfinite(hi - lo) or (hi - lo) / 2 > UNDETERMINED * scale):
+        elif not signed and (not math.isfinite(hi - lo) or (hi - lo) / 2 > UNDETERMINED * scale):
             pr.determined = False
             pr.note = "95 % interval wider than half its value"
             warns.append(f"{n}: not determined by the logs (95 % interval {lo:.4g} .. {hi:.4g} around {pr.value:.4g})")

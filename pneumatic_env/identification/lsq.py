@@ -77,10 +77,17 @@ class Problem:
 INDEX = {n: i for n, i in K._I.items()}
 
 
-def scale_of(name: str, value: float, umax: float) -> float:
-    """Scale of a parameter in the solver's units (10 % of its start; 1 % of u_max for the null)."""
-    if name == "valve_null_offset":
+def scale_of(name: str, value: float, umax: float, width: float = 0.0) -> float:
+    """Scale of a parameter in the solver's units: 10 % of its start; 1 % of u_max for the null
+    offset and the overlap; 0.1 % of the full orifice area W u_max for the leakage; 0.05 for the
+    area fraction at half opening.
+    """
+    if name in ("valve_null_offset", "valve_overlap"):
         return 0.01 * umax
+    if name == "valve_leakage_area":
+        return 1e-3 * umax * (width if width > 0 else 1.0)
+    if name == "valve_area_half":
+        return 0.05
     return 0.1 * abs(value) if value != 0 else 1.0
 
 
