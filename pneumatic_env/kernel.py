@@ -14,6 +14,9 @@ friction with a Stribeck curve; end stops as one-sided spring-dampers; load moti
 spool dynamics (0th, 1st or 2nd order) with a hard spool stop at +-u_max; sensors with
 noise, DAQ quantization and a filtered differentiated position.  Integration: classic RK4,
 ``substeps`` per control period, command held (zero-order hold) over the period.
+
+size: about 510 lines, not split: the state layout, the flow function, friction, end stops,
+spool and sensors are the one plant the RK4 integrates, and numba inlines them best in one module.
 """
 
 from __future__ import annotations
