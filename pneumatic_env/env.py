@@ -87,7 +87,7 @@ from .rows import noise_rows, refill_noise, reset_arrays
 from .signals import NamedSignals, observation_table
 
 if __doc__ is not None:  # the observation table, rendered from its one definition (not under python -OO)
-    __doc__ = __doc__.replace("{observation_table}", observation_table())
+    __doc__ = __doc__.replace("{observation_table}", observation_table(EnvConfig()))
 
 INFO_KEYS = CL.INFO_KEYS  # re-exported: the info layout is defined with its builder, closed_loop.fill_info
 

@@ -239,14 +239,26 @@ def sees_ahead(names: Iterable[str]) -> bool:
     return any(any(n.startswith(a) for a in ahead) for n in names)
 
 
-def observation_table() -> str:
-    """The markdown table of :data:`OBSERVATION_SLOTS` that ``docs/model.md`` carries."""
-    scaling = {"half_stroke": "2 x / L - 1", "spool_max": "/ u_max", "1": "as is"}
+def observation_table(defaults: Any = None) -> str:
+    """The markdown table of :data:`OBSERVATION_SLOTS` that ``docs/model.md`` carries.
+
+    ``defaults`` (an EnvConfig, e.g. ``EnvConfig()``): show each scale's default value too
+    (where it is not 0, i.e. off).
+    """
+    def scaling(slot: ObsSlot) -> str:
+        if slot.scale == "half_stroke":
+            return "2 x / L - 1"
+        if slot.scale == "1":
+            return "as is"
+        name = "u_max" if slot.scale == "spool_max" else f"env.{slot.scale}"
+        value = _scale(slot, defaults)[0] if defaults is not None else 0.0
+        return f"/ {name} ({value:g} {slot.unit})" if value else f"/ {name}"
+
     lines = ["| entry | unit | scaling | present | meaning |", "|---|---|---|---|---|"]
     for s in OBSERVATION_SLOTS:
         meaning = s.meaning.format(k="k", preview_dt="env.preview_dt [s]", jump_preview="env.jump_preview [s]")
-        how = scaling.get(s.scale, f"/ env.{s.scale}")
-        lines.append(f"| `{s.name.format(k='k')}` | {s.unit} | {how} | {_RULE.get(s.name, _RULE.get(s.group))} | {meaning} |")
+        lines.append(f"| `{s.name.format(k='k')}` | {s.unit} | {scaling(s)} | {_RULE.get(s.name, _RULE.get(s.group))} "
+                     f"| {meaning} |")
     return "\n".join(lines)
 
 

@@ -172,9 +172,11 @@ def test_the_layout_reads_only_the_observation_fields() -> None:
 
 def test_docs_carry_the_observation_table() -> None:
     from pneumatic_env import env as E
+    from pneumatic_env.config import EnvConfig
     from pneumatic_env.signals import observation_table
 
     text = (ROOT / "docs" / "model.md").read_text()
-    assert observation_table() in text, ("regenerate: python -c 'from pneumatic_env.signals import "
-                                         "observation_table; print(observation_table())'")
-    assert E.__doc__ is None or observation_table() in E.__doc__
+    table = observation_table(EnvConfig())
+    assert table in text, ("regenerate: python -c 'from pneumatic_env.config import EnvConfig; from "
+                           "pneumatic_env.signals import observation_table; print(observation_table(EnvConfig()))'")
+    assert E.__doc__ is None or table in E.__doc__
