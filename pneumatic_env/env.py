@@ -285,7 +285,42 @@ def reset_options(options: dict[str, Any] | None, *, num_envs: int | None = None
     return out
 
 
-class PneumaticForceEnv(NamedSignals, gym.Env):
+class TraceLogging:
+    """``set_trace_logging`` / ``trace_log``: a record of every 100 us control period.
+
+    For an env whose step has its loop log each control period into ``self._steplog``
+    (``_n_log`` columns: the loop's ``LOG_COLUMNS``, SI units) and appends a copy to
+    ``self._tracelog`` while recording; the force envs and the position env share it.
+    """
+
+    #: columns of the loop's log (closed_loop.LOG_COLUMNS; position_loop's for the position env)
+    _n_log: int = CL.N_LOG
+    _steplog: np.ndarray
+    _tracelog: list[np.ndarray] | None
+    config: Any
+
+    def set_trace_logging(self, enabled: bool = True) -> None:
+        """Record every 100 us control period (columns ``LOG_COLUMNS`` of the env's loop, SI units).
+
+        Costs a copy per step; :meth:`trace_log` returns the record since the last reset.
+        """
+        if enabled:
+            self._steplog = np.zeros((self.config.frame_skip, self._n_log))
+            self._tracelog = []
+        else:
+            self._steplog = np.empty((0, self._n_log))
+            self._tracelog = None
+
+    def trace_log(self) -> np.ndarray:
+        """The recorded control periods since the last reset, shape (n, len(LOG_COLUMNS))."""
+        if self._tracelog is None:
+            raise RuntimeError("trace logging is off: call set_trace_logging(True) before reset()")
+        if not self._tracelog:
+            return np.zeros((0, self._n_log))
+        return np.concatenate(self._tracelog)
+
+
+class PneumaticForceEnv(TraceLogging, NamedSignals, gym.Env):
     """Force tracking with a pneumatic servo actuator (see the module docstring).
 
     ``observation_names``, ``observation_units``, ``observation_spec`` and ``dt`` (the agent
@@ -441,26 +476,6 @@ class PneumaticForceEnv(NamedSignals, gym.Env):
 
     def _info(self, clipped: bool) -> dict[str, Any]:
         return CL.info_dict(self._s, self._p, clipped, self._infobuf)
-
-    def set_trace_logging(self, enabled: bool = True) -> None:
-        """Record every 100 us control period (columns ``closed_loop.LOG_COLUMNS``, SI units).
-
-        Costs a copy per step; :meth:`trace_log` returns the record since the last reset.
-        """
-        if enabled:
-            self._steplog = np.zeros((self.config.frame_skip, CL.N_LOG))
-            self._tracelog = []
-        else:
-            self._steplog = np.empty((0, CL.N_LOG))
-            self._tracelog = None
-
-    def trace_log(self) -> np.ndarray:
-        """The recorded control periods, shape (n, len(LOG_COLUMNS))."""
-        if self._tracelog is None:
-            raise RuntimeError("trace logging is off: call set_trace_logging(True) before reset()")
-        if not self._tracelog:
-            return np.zeros((0, CL.N_LOG))
-        return np.concatenate(self._tracelog)
 
     # ------------------------------------------------------------------------------------
     def render(self) -> np.ndarray | None:

@@ -100,7 +100,7 @@ from .config import (
     split_overrides,
 )
 from .controllers.nominal import nominal_model
-from .env import _PLANT_NAMES, check_action, reset_options, sample_plant
+from .env import _PLANT_NAMES, TraceLogging, check_action, reset_options, sample_plant
 from .exceptions import ConfigError, DivergenceError
 from .params import PlantParams
 from .position_refs import PositionReference, PositionTaskSpec, sample_position_reference
@@ -250,8 +250,10 @@ def position_divergence_reward(cfg: PositionConfig) -> float:
     return -((cfg.obs_clip * cfg.error_scale / cfg.reward_position_scale) ** 2)
 
 
-class PneumaticPositionEnv(gym.Env):
+class PneumaticPositionEnv(TraceLogging, gym.Env):
     """Position tracking with the pneumatic servo actuator (see the module docstring)."""
+
+    _n_log = PL.N_LOG  # its loop's log columns (position_loop.LOG_COLUMNS), for TraceLogging
 
     metadata = {"render_modes": [], "render_fps": 30}
 
@@ -292,7 +294,7 @@ class PneumaticPositionEnv(gym.Env):
         self._cs = np.zeros(CL.N_CSTATE)
         self._pcs = np.zeros(PL.N_PCS)
         self._obs = np.zeros(n_obs, dtype=np.float32)
-        self._log = np.empty((0, PL.N_LOG))
+        self._steplog = np.empty((0, PL.N_LOG))
         self._tracelog: list[np.ndarray] | None = None
         self._prev_action = 0.0
         self._inv_n = 1.0 / cfg.frame_skip
@@ -406,7 +408,7 @@ class PneumaticPositionEnv(gym.Env):
         if self._cfg[PL.Q_K0] + self._cfg[PL.Q_N] > self._noise_rows:
             self._refill_noise()
         sse = PL.step_row(self._s, self._p, self._r, self._noise, a, self._pn, self._c, self._cs, self._pc,
-                          self._pcs, self._cfg, self._obs, self._log)
+                          self._pcs, self._cfg, self._obs, self._steplog)
         if not (math.isfinite(sse) and row_finite(self._s)):
             return self._diverge(clipped)
         self._last_obs = self._obs.copy()
@@ -414,7 +416,7 @@ class PneumaticPositionEnv(gym.Env):
         reward = -sse * self._inv_n * self._rw - self.config.action_rate_penalty * da * da
         self._prev_action = a
         if self._tracelog is not None:
-            self._tracelog.append(self._log.copy())
+            self._tracelog.append(self._steplog.copy())
         return self._obs.copy(), float(reward), False, False, self._info(clipped)
 
     def _diverge(self, clipped: bool) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -425,23 +427,6 @@ class PneumaticPositionEnv(gym.Env):
         info["diverged"] = True
         info["plant"] = self.plant.to_dict()
         return self._last_obs.copy(), position_divergence_reward(self.config), True, False, info
-
-    def set_trace_logging(self, enabled: bool = True) -> None:
-        """Record every 100 us control period (columns ``position_loop.LOG_COLUMNS``, SI units)."""
-        if enabled:
-            self._log = np.zeros((self.config.frame_skip, PL.N_LOG))
-            self._tracelog = []
-        else:
-            self._log = np.empty((0, PL.N_LOG))
-            self._tracelog = None
-
-    def trace_log(self) -> np.ndarray:
-        """The recorded control periods since the last reset, shape (n, len(LOG_COLUMNS))."""
-        if self._tracelog is None:
-            raise RuntimeError("trace logging is off: call set_trace_logging(True) before reset()")
-        if not self._tracelog:
-            return np.zeros((0, PL.N_LOG))
-        return np.concatenate(self._tracelog)
 
     def _info(self, clipped: bool) -> dict[str, Any]:
         s = self._s
