@@ -479,3 +479,23 @@ def test_render_without_mode_warns_and_returns_none() -> None:
     env.reset(seed=0)
     with pytest.warns(UserWarning, match="render_mode"):
         assert env.render() is None
+
+
+def test_trace_log_records_every_control_period() -> None:
+    """set_trace_logging (shared with the position env): frame_skip rows per step, times 100 us apart."""
+    from pneumatic_env import closed_loop as CL
+
+    env = gym.make("PneumaticForce-v0", frame_skip=5).unwrapped
+    with pytest.raises(RuntimeError, match="trace logging is off"):
+        env.trace_log()
+    env.set_trace_logging(True)
+    env.reset(seed=0)
+    assert env.trace_log().shape == (0, CL.N_LOG)
+    for _ in range(3):
+        env.step(np.full(1, 0.1, np.float32))
+    log = env.trace_log()
+    assert log.shape == (15, len(CL.LOG_COLUMNS))
+    np.testing.assert_allclose(np.diff(log[:, 0]), env.plant.control_period, rtol=1e-9)
+    env.reset(seed=1)
+    assert env.trace_log().shape == (0, CL.N_LOG)  # a reset starts a new record
+    env.close()
