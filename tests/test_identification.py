@@ -237,3 +237,73 @@ def test_identify_recovers_the_valve_characteristic(tmp_path: Path, nominal) -> 
     for n in ("beta", "alpha"):
         assert abs(res.params[n].value / TRUTH[n] - 1) < 0.03, (n, res.params[n].value)
     assert res.validation["summary"]["heldout_pressure_ratio"] < 1.3
+
+
+def test_every_segment_starts_with_the_piston_at_rest(logs_dir: Path) -> None:
+    """The excitation settles the piston (valve neutral, unlogged) before each segment's log."""
+    from pneumatic_env.hardware.excite import SETTLE_MAX
+
+    man = json.loads((logs_dir / MANIFEST).read_text())
+    for e in man["segments"][1:]:
+        assert 0.0 < e["settle_s"] <= SETTLE_MAX
+        x = np.loadtxt(logs_dir / e["file"], delimiter=",", skiprows=1, usecols=5)[: e["neutral_rows"]]
+        h = len(x) // 2
+        assert abs(x[h:].mean() - x[:h].mean()) < 1e-4, e["name"]  # under ~2 mm/s over the neutral start
+
+
+def test_cluster_covariance_of_a_mean_by_hand() -> None:
+    """Estimating a mean (J = ones): the cluster-robust variance is CR1 sum_c (sum_i r_ci)^2 / n^2;
+    residuals equal inside each block make it the block count's variance, not the sample's."""
+    from pneumatic_env.identification.lsq import cluster_covariance, intervals
+
+    rng = np.random.default_rng(1)
+    g, m = 40, 50
+    r = np.repeat(rng.standard_normal(g), m)  # perfectly correlated inside each block of 50
+    n = g * m
+    J = np.ones((n, 1))
+    cl = np.repeat(np.arange(g), m)
+    cov = cluster_covariance(J, r, cl, np.linalg.pinv(J.T @ J))
+    sums = r.reshape(g, m).sum(axis=1)
+    hand = g / (g - 1) * (n - 1) / (n - 1) * float(sums @ sums) / n**2
+    assert cov[0, 0] == pytest.approx(hand, rel=1e-12)
+    white = float(r @ r) / (n - 1) / n
+    assert cov[0, 0] > 20 * white  # 50 correlated samples count as one
+    ci_j, _, _, _ = intervals(J, r, cl, np.zeros(1), 0, rng, clusters=cl)
+    from scipy.stats import t as student_t
+
+    assert ci_j[0, 1] == pytest.approx(student_t.ppf(0.975, g - 1) * math.sqrt(hand), rel=1e-12)  # 40 clusters: t(39)
+
+
+def test_intervals_are_clipped_to_the_physical_bounds() -> None:
+    from pneumatic_env.identification.fit import _clip
+
+    ci = np.array([[1.35, 1.45], [-3.0, 12.0], [np.nan, np.nan]])
+    out = _clip(ci, np.array([1.0, 0.0, 0.0]), np.array([1.3997, 1000.0, 1.0]))
+    assert out[0].tolist() == [1.35, 1.3997] and out[1].tolist() == [0.0, 12.0] and np.isnan(out[2]).all()
+
+
+def test_randomize_follows_the_interval_asymmetric() -> None:
+    from types import SimpleNamespace
+
+    from pneumatic_env.identification.fit import ParamResult
+    from pneumatic_env.params import PlantParams
+
+    pr = {"alpha": ParamResult("alpha", 1.39, 1.2, "s1", (1.37, 1.3997), (1.38, 1.3997)),
+          "beta": ParamResult("beta", 0.80, 0.7, "s1", (0.79, 0.83), (0.78, 0.82)),
+          "valve_null_offset": ParamResult("valve_null_offset", 0.0, 0.0, "s1", (-1e-6, 1e-6))}
+    out = iout._randomize(SimpleNamespace(plant=PlantParams(alpha=1.39, beta=0.8), params=pr))
+    assert out["alpha"] == [1.37, 1.3997]  # the interval's own sides, not +-the larger half-width
+    assert out["beta"] == [0.78, 0.83]
+    assert "valve_null_offset" not in out
+
+
+def test_a_bad_number_in_a_hardware_preset_is_named(tmp_path: Path, logs_dir: Path) -> None:
+    from pneumatic_env.hardware.config import HARDWARE_CONFIG_DIR
+
+    text = (HARDWARE_CONFIG_DIR / "emulated.yaml").read_text()
+    bad = tmp_path / "rig.yaml"
+    bad.write_text(text.replace("  plant: {}", "  plant: {beta: -0.5}", 1))
+    with pytest.raises(icli.ConfigError, match=r"beta=-0\.5: must be > 0") as ei:
+        icli.main(_args(logs_dir, tmp_path / "out", preset=bad))
+    assert "unknown section" not in str(ei.value)
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())

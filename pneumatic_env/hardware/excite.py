@@ -5,6 +5,10 @@ plant parameters visible in the logged pressures and position, run on a rig thro
 driver protocol (:class:`~pneumatic_env.hardware.driver.RigDriver`: the emulated rig and the
 NI-DAQmx card alike).  Every segment starts with the valve at neutral (``PRE_NEUTRAL`` seconds,
 logged: the segment's initial state at rest), and the valve goes back to neutral when it ends.
+Between segments the valve stays at neutral, unlogged, until the piston has come to rest
+(``SETTLE_*``; at most ``SETTLE_MAX`` seconds, the time taken is ``settle_s`` in the manifest):
+a segment whose log starts with the piston still coasting from the previous one would give
+the identifier no sealed chamber at rest to take its initial pressures from.
 
 ==============  =========================================================  ====================================
 kind            what the rig does                                          what it shows
@@ -74,6 +78,7 @@ __all__ = [
     "SEGMENT_COLUMNS",
     "MANIFEST",
     "PRE_NEUTRAL",
+    "SETTLE_MAX",
     "FORMAT_VERSION",
 ]
 
@@ -84,6 +89,13 @@ MANIFEST = "manifest.json"
 FORMAT_VERSION = 1
 #: seconds of neutral valve logged at the start of every segment
 PRE_NEUTRAL = 0.1
+#: before a segment's logged neutral start, the valve stays at neutral (unlogged) until the piston
+#: is at rest: the mean position of the last ``SETTLE_WINDOW`` seconds' halves differs by less
+#: than ``SETTLE_DX`` metres (about 2 mm/s; a mean over 25 samples sees through the sensor's
+#: noise where the differentiated velocity cannot), for at most ``SETTLE_MAX`` seconds
+SETTLE_WINDOW = 0.05
+SETTLE_DX = 5e-5
+SETTLE_MAX = 1.0
 #: metres kept inside the safety stroke margin by every position reference
 GUARD = 0.02
 #: fraction of ``safety.force_max`` above which the added excitation is dropped for the period
@@ -313,6 +325,9 @@ def run_recipe(driver: RigDriver, hw: HardwareConfig, segments: list[Segment], o
         x_last = math.nan
         v_f = 0.0
         for seg in segments:
+            settle = _settle(driver, monitor, watchdog, valve, period, seg.name) if done else 0.0
+            x_last = math.nan
+            v_f = 0.0
             n_pre = int(round(PRE_NEUTRAL / period))
             n = n_pre + int(round(seg.duration / period))
             rows = np.empty((n, len(SEGMENT_COLUMNS)))
@@ -347,7 +362,7 @@ def run_recipe(driver: RigDriver, hw: HardwareConfig, segments: list[Segment], o
                 watchdog.kick(False)
             sha = _write_csv_atomic(out / f"{len(done):02d}_{seg.name}.csv", rows, SEGMENT_COLUMNS)
             entry = {**asdict(seg), "x": seg.x if math.isfinite(seg.x) else None, "informs": list(seg.informs), "file": f"{len(done):02d}_{seg.name}.csv",
-                     "rows": int(n), "neutral_rows": int(n_pre), "sha256": sha,
+                     "rows": int(n), "neutral_rows": int(n_pre), "settle_s": settle, "sha256": sha,
                      "x_range_m": [float(rows[:, 5].min()), float(rows[:, 5].max())],
                      "max_abs_force_N": float(np.max(np.abs(plant.area_left * rows[:, 3]
                                                              - plant.area_right * rows[:, 4])))}
@@ -384,6 +399,39 @@ def run_recipe(driver: RigDriver, hw: HardwareConfig, segments: list[Segment], o
     return manifest
 
 
+def _settle(driver: RigDriver, monitor: SafetyMonitor, watchdog: Watchdog, valve: Any, period: float,
+            name: str) -> float:
+    """Hold the valve at neutral until the piston is at rest (``SETTLE_*``); the seconds it took.
+
+    A piston still coasting from the previous segment would start the next one's log moving,
+    and the identifier could then not take its initial pressures from a sealed chamber at rest.
+    The safety monitor checks every sample (velocity from the position difference of the window).
+    """
+    m = max(4, int(round(SETTLE_WINDOW / period)))
+    h = m // 2
+    xs: list[float] = []
+    n_max = int(round(SETTLE_MAX / period))
+    for k in range(n_max):
+        driver.wait_period()
+        smp = driver.read()
+        xs.append(smp.x)
+        rest = math.inf
+        v = 0.0
+        if len(xs) >= m:
+            w = xs[-m:]
+            rest = abs(sum(w[h:]) / (m - h) - sum(w[:h]) / h)  # [m] between the window's halves
+            v = rest / (h * period)
+        reason = monitor.check(smp, v)
+        if reason is not None:
+            driver.neutral()
+            raise SafetyFault(f"safety limit while settling before segment {name!r}: {reason}; valve at neutral")
+        driver.write_volts(valve.v_neutral)
+        watchdog.kick(False)
+        if rest < SETTLE_DX:
+            return (k + 1) * period
+    return n_max * period
+
+
 def excite(preset: str | Path | HardwareConfig, out: str | Path, seconds: float | None = None,
            unpaced: bool = False, seed: int | None = None, overwrite: bool = False,
            in_process: bool = False, echo: Any = print) -> dict[str, Any]:
@@ -414,7 +462,8 @@ def excite(preset: str | Path | HardwareConfig, out: str | Path, seconds: float 
     if unpaced and not in_process:
         driver.timer = FreeRunTimer(hw.control_period)  # type: ignore[attr-defined]
     total = sum(s.duration + PRE_NEUTRAL for s in segs)
-    echo(f"excite: {len(segs)} segments, {total:.1f} s of rig time on the {hw.driver} rig "
+    echo(f"excite: {len(segs)} segments, {total:.1f} s of rig time (plus up to {SETTLE_MAX:g} s of settling before "
+         f"each segment) on the {hw.driver} rig "
          f"({hw.control_period * 1e3:g} ms period) -> {outp}")
     t_wall = time.perf_counter()
     man = run_recipe(driver, hw, segs, outp, echo=echo)

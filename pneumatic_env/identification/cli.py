@@ -64,12 +64,16 @@ def rig_preset(name: str | Path) -> tuple[PlantParams, dict[str, Any] | None, di
     from ..hardware.config import HARDWARE_CONFIG_DIR, make_hardware_config
 
     try:
-        path = preset_path(name, HARDWARE_CONFIG_DIR, "hardware preset")
-        hw = make_hardware_config(path)
-        block = read_block(path)
-        return hw.plant, block.get("reference"), block.get("env"), str(name)
+        hw_path: Path | None = preset_path(name, HARDWARE_CONFIG_DIR, "hardware preset")
     except ConfigError:
-        pass
+        hw_path = None  # not a hardware preset's name: a simulation preset's (below)
+    if hw_path is not None:
+        block = read_block(hw_path)
+        if isinstance(block, dict) and "driver" in block:
+            # a hardware preset: its own errors (a bad number names its key and value) are the answer,
+            # not a retry as a simulation preset that would only complain about its sections
+            hw = make_hardware_config(hw_path)
+            return hw.plant, block.get("reference"), block.get("env"), str(name)
     path = preset_path(name, CONFIG_DIR, "preset")
     cfg = load_config(path)
     block = read_block(path)

@@ -66,12 +66,14 @@ def prepare(segs: list[SegmentLog], period: float, with_windows: bool) -> _Prepa
         x.append(s.x)
         plsm.append(_smooth(s.pl, 7, 2))
         prsm.append(_smooth(s.pr, 7, 2))
-        # initial pressures: the mean of the neutral start if the piston rested there (sealed
-        # chambers, constant pressures), else a local quadratic fit at the first row
+        # initial pressures: a straight line through the neutral start, at its first row, if the
+        # piston rested there (sealed chambers: constant; a leaking valve: a slow drift, which a
+        # mean would put mid-way), else a local quadratic fit at the first row
         m = s.neutral_rows if s.neutral_rows >= 5 else 0
         if m and float(np.ptp(xsm[:m])) < 1e-4:
-            pl0.append(float(np.mean(s.pl[:m])))
-            pr0.append(float(np.mean(s.pr[:m])))
+            tn = np.arange(m)
+            pl0.append(float(np.polyval(np.polyfit(tn, s.pl[:m], 1), 0.0)))
+            pr0.append(float(np.polyval(np.polyfit(tn, s.pr[:m], 1), 0.0)))
         else:
             t = np.arange(min(15, s.n))
             pl0.append(float(np.polyval(np.polyfit(t, s.pl[:len(t)], min(2, len(t) - 1)), 0.0)))

@@ -15,10 +15,15 @@ The sensor noise comes from the ``hold`` segments (valve centred, piston at rest
 deviation of the pressures and the position about a straight line, less the DAQ quantization's
 share (q^2 / 12).
 
-Intervals (95 %): from the Jacobian, ``1.96 sqrt(diag(s^2 (J^T J)^-1))`` inflated for the
-residuals' lag-1 correlation rho by (1 + rho) / (1 - rho); and by bootstrap over segments
-(segments drawn with replacement, one Gauss-Newton step from the fit on each draw).  The
-reported interval is the union of the two.  A parameter whose interval is wider than its value,
+Intervals (95 %): from the Jacobian, ``1.96 sd`` with the variance the larger of the
+white-residual ``s^2 (J^T J)^-1`` and the cluster-robust (sandwich) covariance over clusters
+inside which the residuals may be correlated in any way: the segments (in stage 1 each is one
+replay from one initial state; in stage 2 the windows of one segment share its speed,
+position and friction level), with Student's t quantile for the number of segments; and by bootstrap
+over segments (segments drawn with replacement, one Gauss-Newton step from the fit on each
+draw).  The reported interval is the union of the two, clipped to the fit's physical bounds
+(alpha in [1, zeta], frictions and areas >= 0, ...; a clip, not a transform: the estimate
+itself never leaves them).  A parameter whose interval is wider than its value,
 or whose column of the Jacobian is zero (the logs do not move the residuals when it changes),
 is named in a warning; so are pairs correlated beyond ``CORRELATION_WARN``.
 """
@@ -261,7 +266,9 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
         r = prob.fun(sol.x)
         J = prob.jac(sol.x) / sc[None, :]
         groups = np.repeat(seg_of_row, 2)
-        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng)
+        # clusters of the robust covariance: the segments (each is one replay from one initial
+        # state, so an error of that state or of the model runs through all its residuals)
+        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng, clusters=groups)
         for i, n in enumerate(names1):
             params[n] = ParamResult(n, float(th[i]), float(theta0[i]), "valve/thermodynamics",
                                     (float(ci_j[i, 0]), float(ci_j[i, 1])), (float(ci_b[i, 0]), float(ci_b[i, 1])))
@@ -273,7 +280,8 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
                 offset = float(th[i])
             else:
                 base[INDEX[n]] = th[i]
-        _flag(params, names1, coln, corr, warns)
+        _flag(params, names1, coln, corr, warns)  # on the unclipped intervals: a clip hides no ignorance
+        _clip_params(params, names1, lo, hi)
         resid_info["stage1_pressure_rms_Pa"] = float(np.sqrt(np.mean(r * r))) * sig_p
 
     # --- stage 2: friction on position and pressures, whole kernel over windows ----------
@@ -318,7 +326,9 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
         J = prob.jac(sol.x) / sc[None, :]
         wrow = np.repeat(np.arange(len(win)), np.diff(win, axis=1).ravel())
         groups = np.repeat(prep.win_seg[wrow], 3)
-        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng)
+        # clusters: the segments, as in stage 1 (the windows of one ramp share its speed, position
+        # and friction level: their residuals are not independent of each other)
+        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng, clusters=groups)
         for i, n in enumerate(names2):
             params[n] = ParamResult(n, float(th[i]), float(theta0[i]), "friction",
                                     (float(ci_j[i, 0]), float(ci_j[i, 1])), (float(ci_b[i, 0]), float(ci_b[i, 1])))
@@ -328,6 +338,7 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
                             "message": str(sol.message), "rms_weighted": float(np.sqrt(np.mean(r * r))),
                             "windows": int(len(win)), "window_s": WINDOW}
         _flag(params, names2, coln, corr, warns)
+        _clip_params(params, names2, lo, hi)
 
     # --- noise ---------------------------------------------------------------------------
     for n in NOISE:
@@ -363,6 +374,27 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
     return FitResult(plant=fitted, params=params, offset=offset, correlations=correlations, warnings=warns,
                      residuals=resid_info, stages=stages, validation=validation,
                      traces={"noise": noise, "held": traces})
+
+
+def _clip(ci: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """An interval (p, 2) clipped to the fit's physical bounds (alpha in [1, zeta], a friction
+    >= 0, ...): the estimate lies inside them, and so does the truth; a Gaussian interval's tail
+    past a bound (an alpha above zeta, a negative f_s) is not a possible plant.  NaN stays NaN.
+    """
+    out = ci.copy()
+    ok = np.isfinite(out)
+    out[ok] = np.clip(out, lo[:, None], hi[:, None])[ok]
+    return out
+
+
+def _clip_params(params: dict[str, ParamResult], names: list[str], lo: np.ndarray, hi: np.ndarray) -> None:
+    """Clip the stored intervals of ``names`` to the fit's bounds (:func:`_clip`)."""
+    for i, n in enumerate(names):
+        pr = params[n]
+        cj = _clip(np.array([pr.ci_jacobian]), lo[i:i + 1], hi[i:i + 1])[0]
+        cb = _clip(np.array([pr.ci_bootstrap]), lo[i:i + 1], hi[i:i + 1])[0]
+        pr.ci_jacobian = (float(cj[0]), float(cj[1]))
+        pr.ci_bootstrap = (float(cb[0]), float(cb[1]))
 
 
 def _bound_unit(name: str, plant: PlantParams) -> float:

@@ -8,10 +8,11 @@ from typing import Any
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.stats import t as student_t
 
 from .. import kernel as K
 
-__all__ = ["Problem", "solve", "intervals", "scale_of", "INDEX"]
+__all__ = ["Problem", "solve", "intervals", "cluster_covariance", "scale_of", "INDEX"]
 
 
 class Problem:
@@ -106,24 +107,62 @@ def _lag1(r: np.ndarray) -> float:
     return float(a @ b) / den if den > 0 else 0.0
 
 
+def cluster_covariance(J: np.ndarray, r: np.ndarray, clusters: np.ndarray, JTJ_inv: np.ndarray) -> np.ndarray:
+    """Cluster-robust (sandwich) covariance of the least-squares estimate [theta units^2].
+
+    ``(J^T J)^-1 (sum_c J_c^T r_c r_c^T J_c) (J^T J)^-1`` with the CR1 small-sample factor
+    ``G / (G - 1) (n - 1) / (n - p)``: residuals may be correlated in any way inside a cluster
+    (a replay window, a 0.2 s block of a segment) and are independent across clusters.  Unlike
+    ``s^2 (J^T J)^-1`` it does not assume white residuals, and unlike an AR(1) inflation it does
+    not assume their correlation's shape.
+    """
+    n, p = J.shape
+    uniq, inv = np.unique(clusters, return_inverse=True)
+    g = len(uniq)
+    scores = np.zeros((g, p))
+    np.add.at(scores, inv, J * r[:, None])
+    meat = scores.T @ scores
+    factor = g / max(g - 1, 1) * (n - 1) / max(n - p, 1)
+    return factor * (JTJ_inv @ meat @ JTJ_inv)
+
+
 def intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarray, n_boot: int,
-               rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(Jacobian CI (p, 2), bootstrap CI (p, 2), correlation (p, p), column norms (p,)) in theta units."""
+              rng: np.random.Generator, clusters: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(Jacobian CI (p, 2), bootstrap CI (p, 2), correlation (p, p), column norms (p,)) in theta units.
+
+    Jacobian CI: ``theta +- t sd`` with the variance the larger of the white-residual
+    ``s^2 (J^T J)^-1`` and the cluster-robust :func:`cluster_covariance` over ``clusters``, and
+    t the 97.5 % quantile of Student's t with G - 1 degrees of freedom (G clusters; 1.96 for
+    many) (without clusters: 1.96 and the white one inflated for the residuals' lag-1 correlation rho by
+    (1 + rho) / (1 - rho)).  Bootstrap CI: segments (``groups``) drawn with replacement, one
+    Gauss-Newton step from the fit on each draw, the 2.5 and 97.5 percentiles.
+    """
     n, p = J.shape
     colnorm = np.linalg.norm(J, axis=0)
     JTJ = J.T @ J
     s2 = float(r @ r) / max(n - p, 1)
-    rho = min(max(_lag1(r), 0.0), 0.99)
-    infl = (1 + rho) / (1 - rho)
     try:
-        cov = np.linalg.pinv(JTJ, rcond=1e-13) * s2 * infl
+        inv = np.linalg.pinv(JTJ, rcond=1e-13)
     except np.linalg.LinAlgError:
-        cov = np.full((p, p), np.nan)
-    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        inv = np.full((p, p), np.nan)
+    z = 1.96
+    if clusters is not None and len(np.unique(clusters)) >= 2:
+        cov_w = inv * s2
+        cov = cluster_covariance(J, r, clusters, inv)
+        var = np.maximum(np.diag(cov), np.diag(cov_w))
+        # few clusters: Student's t with G - 1 degrees of freedom, the usual small-G correction
+        z = float(student_t.ppf(0.975, len(np.unique(clusters)) - 1))
+    else:
+        rho = min(max(_lag1(r), 0.0), 0.99)
+        cov = inv * s2 * (1 + rho) / (1 - rho)
+        var = np.diag(cov)
+    sd = np.sqrt(np.maximum(var, 0.0))
     sd[colnorm <= 1e-12 * max(colnorm.max(), 1e-300)] = np.inf
-    ci_j = np.stack([theta - 1.96 * sd, theta + 1.96 * sd], axis=1)
+    ci_j = np.stack([theta - z * sd, theta + z * sd], axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        corr = cov / np.outer(sd, sd)
+        dsd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        corr = cov / np.outer(dsd, dsd)
     uniq = np.unique(groups)
     if len(uniq) >= 2 and n_boot > 0:
         blocks = {g: np.flatnonzero(groups == g) for g in uniq}
@@ -139,5 +178,4 @@ def intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarra
     else:
         ci_b = np.full((p, 2), np.nan)
     return ci_j, ci_b, corr, colnorm
-
 

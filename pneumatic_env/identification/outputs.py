@@ -2,8 +2,8 @@
 
 * ``identified.yaml``: a simulation preset (``configs/*.yaml`` format).  ``default.plant`` is
   the fitted plant (the rig preset's geometry and supply, the fitted values, the simulation's
-  own integration grid); ``default.randomize`` is centred on the fit, each fitted parameter
-  drawn over its 95 % interval; the top-level ``nominal:`` block is what Design 1 should use
+  own integration grid); ``default.randomize`` draws each determined fitted parameter over its
+  95 % interval (asymmetric where the interval is); the top-level ``nominal:`` block is what Design 1 should use
   (the fitted beta, alpha and dead volumes); the ``identification:`` block names what was fitted
   and what was fixed, and where the values came from.
 * ``identification.json``: values, intervals, correlations, residuals, warnings, the command.
@@ -55,7 +55,8 @@ def _clean(v: Any) -> Any:
 
 
 def _randomize(res: FitResult) -> dict[str, list[float]]:
-    """Ranges centred on the fit, half-width = the larger side of the 95 % interval, kept valid."""
+    """Each determined parameter drawn over its 95 % interval as reported (asymmetric where the
+    interval is: a clipped side, a bootstrap's skew), kept to plants PlantParams accepts."""
     p = res.plant
     out: dict[str, list[float]] = {}
     for n, pr in res.params.items():
@@ -64,16 +65,28 @@ def _randomize(res: FitResult) -> dict[str, list[float]]:
         lo, hi = pr.ci
         if not (math.isfinite(lo) and math.isfinite(hi)):
             continue
-        half = max(pr.value - lo, hi - pr.value, 1e-12 * abs(pr.value))
-        a, b = pr.value - half, pr.value + half
+        a, b = min(lo, pr.value), max(hi, pr.value)
+        if b - a <= 1e-12 * abs(pr.value):
+            b = a + 1e-12 * abs(pr.value)
         if n == "alpha":
             a, b = max(a, 1.0), min(b, p.zeta)
-        if n in ("pressure_noise", "position_noise", "viscous_friction", "static_friction", "valve_damping"):
+        if n in ("pressure_noise", "position_noise", "viscous_friction", "static_friction", "valve_damping",
+                 "valve_leakage_area"):
             a = max(a, 0.0)
         if n in ("beta", "dead_volume_left", "dead_volume_right", "coulomb_friction", "stribeck_velocity",
                  "valve_frequency", "mass"):
             a = max(a, 1e-3 * pr.value)
+        if n == "valve_overlap":
+            a, b = max(a, -0.5 * p.spool_max), min(b, 0.5 * p.spool_max)
+        if n == "valve_leakage_area":
+            b = min(b, 0.1 * p.port_width * p.spool_max)
+        if n == "valve_area_half":
+            a, b = max(a, p.valve_leakage_area / (p.port_width * p.spool_max) + 1e-6), min(b, 1.0 - 1e-6)
         out[n] = [float(a), float(b)]
+    if "valve_area_half" in out and "valve_leakage_area" in out:  # every corner: the area grows as it opens
+        top = out["valve_leakage_area"][1] / (p.port_width * p.spool_max) + 1e-6
+        out["valve_area_half"][0] = max(out["valve_area_half"][0], top)
+        out["valve_area_half"][1] = max(out["valve_area_half"][1], out["valve_area_half"][0])
     if "static_friction" in out and "coulomb_friction" in out:
         # every draw must keep f_s >= f_c: the static range starts at the Coulomb range's top
         fc_hi = out["coulomb_friction"][1]
@@ -119,7 +132,7 @@ def preset_block(res: FitResult, rig: PlantParams, reference: dict[str, Any] | N
 
 def _header(source: str) -> str:
     return ("# Identified by `pneumatic-force identify` from the excitation logs of " + source + ".\n"
-            "# default: the fitted plant; randomize: centred on the fit over the 95 % intervals;\n"
+            "# default: the fitted plant; randomize: each fitted parameter over its 95 % interval;\n"
             "# nominal: Design 1's model (the fit); identification: what was fitted and fixed.\n"
             "# identification.json beside this file has the intervals, residuals and warnings.\n")
 
