@@ -268,10 +268,22 @@ def test_cluster_covariance_of_a_mean_by_hand() -> None:
     assert cov[0, 0] == pytest.approx(hand, rel=1e-12)
     white = float(r @ r) / (n - 1) / n
     assert cov[0, 0] > 20 * white  # 50 correlated samples count as one
-    ci_j, _, _, _ = intervals(J, r, cl, np.zeros(1), 0, rng, clusters=cl)
     from scipy.stats import t as student_t
 
-    assert ci_j[0, 1] == pytest.approx(student_t.ppf(0.975, g - 1) * math.sqrt(hand), rel=1e-12)  # 40 clusters: t(39)
+    # the interval: the wider of the cluster-robust one (t with 39 degrees of freedom) and the
+    # AR(1)-inflated white one, here both computed by hand
+    a, b = r[:-1] - r[:-1].mean(), r[1:] - r[1:].mean()
+    rho = float(a @ b) / math.sqrt(float(a @ a) * float(b @ b))
+    ar1 = white * (1 + rho) / (1 - rho)
+    want = max(student_t.ppf(0.975, g - 1) * math.sqrt(hand), 1.96 * math.sqrt(ar1))
+    ci_j, _, _, _ = intervals(J, r, cl, np.zeros(1), 0, rng, clusters=cl)
+    assert ci_j[0, 1] == pytest.approx(want, rel=1e-12)
+    # residuals alternating in sign inside each block: no lag-1 correlation to inflate by, but the
+    # block sums still vary: the cluster-robust one is the wider
+    r2 = r * np.tile([1.0, 1.0, -1.0, -1.0, 1.0], n // 5)
+    cov2 = cluster_covariance(J, r2, cl, np.linalg.pinv(J.T @ J))
+    ci2, _, _, _ = intervals(J, r2, cl, np.zeros(1), 0, rng, clusters=cl)
+    assert ci2[0, 1] == pytest.approx(student_t.ppf(0.975, g - 1) * math.sqrt(cov2[0, 0]), rel=1e-12)
 
 
 def test_intervals_are_clipped_to_the_physical_bounds() -> None:

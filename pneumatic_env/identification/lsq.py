@@ -131,12 +131,15 @@ def intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarra
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(Jacobian CI (p, 2), bootstrap CI (p, 2), correlation (p, p), column norms (p,)) in theta units.
 
-    Jacobian CI: ``theta +- t sd`` with the variance the larger of the white-residual
-    ``s^2 (J^T J)^-1`` and the cluster-robust :func:`cluster_covariance` over ``clusters``, and
-    t the 97.5 % quantile of Student's t with G - 1 degrees of freedom (G clusters; 1.96 for
-    many) (without clusters: 1.96 and the white one inflated for the residuals' lag-1 correlation rho by
-    (1 + rho) / (1 - rho)).  Bootstrap CI: segments (``groups``) drawn with replacement, one
-    Gauss-Newton step from the fit on each draw, the 2.5 and 97.5 percentiles.
+    Jacobian CI: the wider of two half-widths, each for a different shape of the residuals'
+    correlation (a windowed replay's residuals drift like a random walk inside a window and
+    share the segment's conditions across windows; neither model fits exactly): ``1.96 sd``
+    with the white-residual ``s^2 (J^T J)^-1`` inflated for the lag-1 correlation rho by
+    (1 + rho) / (1 - rho) (an AR(1) process), and ``t sd`` with the cluster-robust
+    :func:`cluster_covariance` over ``clusters`` (any correlation inside a cluster), t the
+    97.5 % quantile of Student's t with G - 1 degrees of freedom (G clusters).  Bootstrap CI:
+    segments (``groups``) drawn with replacement, one Gauss-Newton step from the fit on each
+    draw, the 2.5 and 97.5 percentiles.
     """
     n, p = J.shape
     colnorm = np.linalg.norm(J, axis=0)
@@ -146,20 +149,18 @@ def intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarra
         inv = np.linalg.pinv(JTJ, rcond=1e-13)
     except np.linalg.LinAlgError:
         inv = np.full((p, p), np.nan)
-    z = 1.96
+    rho = min(max(_lag1(r), 0.0), 0.99)
+    cov = inv * s2 * (1 + rho) / (1 - rho)
+    half = 1.96 * np.sqrt(np.maximum(np.diag(cov), 0.0))
     if clusters is not None and len(np.unique(clusters)) >= 2:
-        cov_w = inv * s2
-        cov = cluster_covariance(J, r, clusters, inv)
-        var = np.maximum(np.diag(cov), np.diag(cov_w))
+        cov_c = cluster_covariance(J, r, clusters, inv)
         # few clusters: Student's t with G - 1 degrees of freedom, the usual small-G correction
         z = float(student_t.ppf(0.975, len(np.unique(clusters)) - 1))
-    else:
-        rho = min(max(_lag1(r), 0.0), 0.99)
-        cov = inv * s2 * (1 + rho) / (1 - rho)
-        var = np.diag(cov)
-    sd = np.sqrt(np.maximum(var, 0.0))
-    sd[colnorm <= 1e-12 * max(colnorm.max(), 1e-300)] = np.inf
-    ci_j = np.stack([theta - z * sd, theta + z * sd], axis=1)
+        half_c = z * np.sqrt(np.maximum(np.diag(cov_c), 0.0))
+        half = np.maximum(half, half_c)
+        cov = cov_c  # the correlations: from the model-free one
+    half[colnorm <= 1e-12 * max(colnorm.max(), 1e-300)] = np.inf
+    ci_j = np.stack([theta - half, theta + half], axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         dsd = np.sqrt(np.maximum(np.diag(cov), 0.0))
         corr = cov / np.outer(dsd, dsd)
