@@ -220,7 +220,8 @@ CHARACTERISTIC = {"valve_characteristic": "piecewise", "valve_overlap": 1e-4, "v
 
 def test_identify_recovers_the_valve_characteristic(tmp_path: Path, nominal) -> None:
     """Known truth: the overlap and the leakage of a piecewise valve, fitted when the spec asks
-    (the rig's preset knows only the linear valve); the linear part (beta, alpha) stays right."""
+    (the rig's preset knows only the linear valve); the linear part (beta, alpha) stays right.
+    """
     d = tmp_path / "logs"
     _excite(d, 10.0, {**TRUTH, **CHARACTERISTIC})
     logs = load_logs(d, nominal)
@@ -253,7 +254,8 @@ def test_every_segment_starts_with_the_piston_at_rest(logs_dir: Path) -> None:
 
 def test_cluster_covariance_of_a_mean_by_hand() -> None:
     """Estimating a mean (J = ones): the cluster-robust variance is CR1 sum_c (sum_i r_ci)^2 / n^2;
-    residuals equal inside each block make it the block count's variance, not the sample's."""
+    residuals equal inside each block make it the block count's variance, not the sample's.
+    """
     from pneumatic_env.identification.lsq import cluster_covariance, intervals
 
     rng = np.random.default_rng(1)

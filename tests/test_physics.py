@@ -630,7 +630,8 @@ def test_spool_inside_the_overlap_holds_pressure() -> None:
 @pytest.mark.parametrize("pl", [101e3, 300e3, 550e3])
 def test_leakage_at_centre_gives_the_hand_computed_rate(pl: float) -> None:
     """Valve centred inside its overlap: each chamber leaks from the supply and to the exhaust
-    through A_leak: dP/dt = beta sqrt(R T_a) A_leak (P_s fbar(P/P_s) - P fbar(P_e/P)) / V."""
+    through A_leak: dP/dt = beta sqrt(R T_a) A_leak (P_s fbar(P/P_s) - P fbar(P_e/P)) / V.
+    """
     pp, p = blocked(valve_order=0, valve_characteristic="piecewise", valve_overlap=OVL, valve_leakage_area=LEAK)
     s = start(p)
     s[K.S_PL], s[K.S_PR] = pl, 200e3
@@ -675,7 +676,8 @@ def test_characteristic_configured_linear_equals_the_linear_valve(pl: float, pr:
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_characteristic_at_full_opening_equals_the_linear_valve(sign: float) -> None:
     """At the spool stop the open edges have the linear valve's area W u_max whatever the
-    overlap and the area curve; the closed edges add their leakage."""
+    overlap and the area curve; the closed edges add their leakage.
+    """
     pl, pr = 250e3, 420e3
     _, pa = plant()
     _, pb = plant(valve_characteristic="piecewise", valve_overlap=OVL, valve_leakage_area=LEAK, valve_area_half=0.8)
@@ -706,7 +708,8 @@ def test_characteristic_mass_flow_matches_the_pressure_rate() -> None:
 
 def test_underlap_connects_both_ports_at_centre() -> None:
     """With an underlap a centred spool passes air through both edges of each chamber: a chamber at
-    the exhaust pressure fills (choked from the supply), one at the supply pressure vents."""
+    the exhaust pressure fills (choked from the supply), one at the supply pressure vents.
+    """
     _, p = blocked(valve_order=0, valve_characteristic="piecewise", valve_overlap=-1e-4,
                    initial_pressure_left=101e3, initial_pressure_right=608e3)
     hist = run(p, np.zeros(200))

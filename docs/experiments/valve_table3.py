@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Does a valve characteristic let the paper rig reproduce Table 3's growth of Design 2's error?
+"""The valve characteristic against Table 3's growth of Design 2's error with amplitude.
 
 Table 3 (paper): Design 2's rms force error grows x1.21 from the 75 N to the 100 N sine (1 Hz);
 the ``paper_rig`` preset with the linear valve gives x1.56.  This script sweeps the optional
@@ -48,7 +48,7 @@ def main() -> int:
     print(f"{'plant':40s} " + " ".join(f"{c + ' 75N':>11s} {c + ' 100N':>12s} {'growth':>7s}" for c in ids))
     for j, (name, _) in enumerate(cases):
         cols = []
-        for i, c in enumerate(ids):
+        for i in range(len(ids)):
             a, b = float(res.rms[i, 0, j]), float(res.rms[i, 1, j])
             cols.append(f"{a:11.2f} {b:12.2f} {b / a:7.3f}")
         print(f"{name:40s} " + " ".join(cols))

@@ -15,14 +15,14 @@ The sensor noise comes from the ``hold`` segments (valve centred, piston at rest
 deviation of the pressures and the position about a straight line, less the DAQ quantization's
 share (q^2 / 12).
 
-Intervals (95 %): from the Jacobian, ``1.96 sd`` with the variance the larger of the
-white-residual ``s^2 (J^T J)^-1`` and the cluster-robust (sandwich) covariance over clusters
-inside which the residuals may be correlated in any way: the segments (in stage 1 each is one
-replay from one initial state; in stage 2 the windows of one segment share its speed,
-position and friction level), with Student's t quantile for the number of segments; and by bootstrap
-over segments (segments drawn with replacement, one Gauss-Newton step from the fit on each
-draw).  The reported interval is the union of the two, clipped to the fit's physical bounds
-(alpha in [1, zeta], frictions and areas >= 0, ...; a clip, not a transform: the estimate
+Intervals (95 %): from the Jacobian, the wider of ``1.96 sqrt(diag(s^2 (J^T J)^-1))`` inflated
+for the residuals' lag-1 correlation rho by (1 + rho) / (1 - rho) and the cluster-robust
+(sandwich) interval over the segments with Student's t quantile for their number (in stage 1
+each segment is one replay from one initial state; in stage 2 the windows of one segment share
+its speed, position and friction level: residuals correlated in any way inside a segment);
+and by bootstrap over segments (segments drawn with replacement, one Gauss-Newton step from
+the fit on each draw).  The reported interval is the union of the two, clipped to the fit's
+physical bounds (alpha in [1, zeta], frictions and areas >= 0, ...; a clip, not a transform: the estimate
 itself never leaves them).  A parameter whose interval is wider than its value,
 or whose column of the Jacobian is zero (the logs do not move the residuals when it changes),
 is named in a warning; so are pairs correlated beyond ``CORRELATION_WARN``.

@@ -56,7 +56,8 @@ def _clean(v: Any) -> Any:
 
 def _randomize(res: FitResult) -> dict[str, list[float]]:
     """Each determined parameter drawn over its 95 % interval as reported (asymmetric where the
-    interval is: a clipped side, a bootstrap's skew), kept to plants PlantParams accepts."""
+    interval is: a clipped side, a bootstrap's skew), kept to plants PlantParams accepts.
+    """
     p = res.plant
     out: dict[str, list[float]] = {}
     for n, pr in res.params.items():
