@@ -8,10 +8,11 @@ from typing import Any
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.stats import t as student_t
 
 from .. import kernel as K
 
-__all__ = ["Problem", "solve", "intervals", "scale_of", "INDEX"]
+__all__ = ["Problem", "solve", "intervals", "cluster_covariance", "scale_of", "INDEX"]
 
 
 class Problem:
@@ -77,10 +78,17 @@ class Problem:
 INDEX = {n: i for n, i in K._I.items()}
 
 
-def scale_of(name: str, value: float, umax: float) -> float:
-    """Scale of a parameter in the solver's units (10 % of its start; 1 % of u_max for the null)."""
-    if name == "valve_null_offset":
+def scale_of(name: str, value: float, umax: float, width: float = 0.0) -> float:
+    """Scale of a parameter in the solver's units: 10 % of its start; 1 % of u_max for the null
+    offset and the overlap; 0.1 % of the full orifice area W u_max for the leakage; 0.05 for the
+    area fraction at half opening.
+    """
+    if name in ("valve_null_offset", "valve_overlap"):
         return 0.01 * umax
+    if name == "valve_leakage_area":
+        return 1e-3 * umax * (width if width > 0 else 1.0)
+    if name == "valve_area_half":
+        return 0.05
     return 0.1 * abs(value) if value != 0 else 1.0
 
 
@@ -99,24 +107,63 @@ def _lag1(r: np.ndarray) -> float:
     return float(a @ b) / den if den > 0 else 0.0
 
 
+def cluster_covariance(J: np.ndarray, r: np.ndarray, clusters: np.ndarray, JTJ_inv: np.ndarray) -> np.ndarray:
+    """Cluster-robust (sandwich) covariance of the least-squares estimate [theta units^2].
+
+    ``(J^T J)^-1 (sum_c J_c^T r_c r_c^T J_c) (J^T J)^-1`` with the CR1 small-sample factor
+    ``G / (G - 1) (n - 1) / (n - p)``: residuals may be correlated in any way inside a cluster
+    (a replay window, a 0.2 s block of a segment) and are independent across clusters.  Unlike
+    ``s^2 (J^T J)^-1`` it does not assume white residuals, and unlike an AR(1) inflation it does
+    not assume their correlation's shape.
+    """
+    n, p = J.shape
+    uniq, inv = np.unique(clusters, return_inverse=True)
+    g = len(uniq)
+    scores = np.zeros((g, p))
+    np.add.at(scores, inv, J * r[:, None])
+    meat = scores.T @ scores
+    factor = g / max(g - 1, 1) * (n - 1) / max(n - p, 1)
+    return factor * (JTJ_inv @ meat @ JTJ_inv)
+
+
 def intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarray, n_boot: int,
-               rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(Jacobian CI (p, 2), bootstrap CI (p, 2), correlation (p, p), column norms (p,)) in theta units."""
+              rng: np.random.Generator, clusters: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(Jacobian CI (p, 2), bootstrap CI (p, 2), correlation (p, p), column norms (p,)) in theta units.
+
+    Jacobian CI: the wider of two half-widths, each for a different shape of the residuals'
+    correlation (a windowed replay's residuals drift like a random walk inside a window and
+    share the segment's conditions across windows; neither model fits exactly): ``1.96 sd``
+    with the white-residual ``s^2 (J^T J)^-1`` inflated for the lag-1 correlation rho by
+    (1 + rho) / (1 - rho) (an AR(1) process), and ``t sd`` with the cluster-robust
+    :func:`cluster_covariance` over ``clusters`` (any correlation inside a cluster), t the
+    97.5 % quantile of Student's t with G - 1 degrees of freedom (G clusters).  Bootstrap CI:
+    segments (``groups``) drawn with replacement, one Gauss-Newton step from the fit on each
+    draw, the 2.5 and 97.5 percentiles.
+    """
     n, p = J.shape
     colnorm = np.linalg.norm(J, axis=0)
     JTJ = J.T @ J
     s2 = float(r @ r) / max(n - p, 1)
-    rho = min(max(_lag1(r), 0.0), 0.99)
-    infl = (1 + rho) / (1 - rho)
     try:
-        cov = np.linalg.pinv(JTJ, rcond=1e-13) * s2 * infl
+        inv = np.linalg.pinv(JTJ, rcond=1e-13)
     except np.linalg.LinAlgError:
-        cov = np.full((p, p), np.nan)
-    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    sd[colnorm <= 1e-12 * max(colnorm.max(), 1e-300)] = np.inf
-    ci_j = np.stack([theta - 1.96 * sd, theta + 1.96 * sd], axis=1)
+        inv = np.full((p, p), np.nan)
+    rho = min(max(_lag1(r), 0.0), 0.99)
+    cov = inv * s2 * (1 + rho) / (1 - rho)
+    half = 1.96 * np.sqrt(np.maximum(np.diag(cov), 0.0))
+    if clusters is not None and len(np.unique(clusters)) >= 2:
+        cov_c = cluster_covariance(J, r, clusters, inv)
+        # few clusters: Student's t with G - 1 degrees of freedom, the usual small-G correction
+        z = float(student_t.ppf(0.975, len(np.unique(clusters)) - 1))
+        half_c = z * np.sqrt(np.maximum(np.diag(cov_c), 0.0))
+        half = np.maximum(half, half_c)
+        cov = cov_c  # the correlations: from the model-free one
+    half[colnorm <= 1e-12 * max(colnorm.max(), 1e-300)] = np.inf
+    ci_j = np.stack([theta - half, theta + half], axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        corr = cov / np.outer(sd, sd)
+        dsd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        corr = cov / np.outer(dsd, dsd)
     uniq = np.unique(groups)
     if len(uniq) >= 2 and n_boot > 0:
         blocks = {g: np.flatnonzero(groups == g) for g in uniq}
@@ -132,5 +179,4 @@ def intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarra
     else:
         ci_b = np.full((p, 2), np.nan)
     return ci_j, ci_b, corr, colnorm
-
 
