@@ -44,6 +44,7 @@ import numpy as np
 
 from pneumatic_env import outdir
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.textfile import read_format_json
 
 __all__ = [
     "STATE_FORMAT",
@@ -233,12 +234,7 @@ def read_state(zip_path: str | Path) -> dict[str, Any]:
                               "Start a new run, or export its policy with agents.export.export_sb3")
         raise ConfigError(f"--resume {zp}: no run state {sj.name} beside it (an incomplete checkpoint, "
                           "e.g. a save that was killed; resume from the previous one)")
-    try:
-        state = json.loads(sj.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ConfigError(f"--resume {zp}: {sj.name} is not valid JSON: {exc}") from exc
-    if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
-        raise ConfigError(f"--resume {zp}: {sj.name} is not a {STATE_FORMAT} file")
+    state = read_format_json(sj, STATE_FORMAT, f"--resume {zp}: run state")
     if not isinstance(state.get("num_timesteps"), int) or state["num_timesteps"] < 0:
         raise ConfigError(f"--resume {zp}: {sj.name} has no valid num_timesteps")
     return state

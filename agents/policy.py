@@ -65,6 +65,7 @@ from pneumatic_env.params import PlantParams
 from pneumatic_env.position import PneumaticPositionEnv
 from pneumatic_env.residual import ResidualForceEnv, ResidualForceVectorEnv, agent_period_of
 from pneumatic_env.signals import OBS_BASE, OBS_FORCE_REF, OBSERVATION_FIELDS, ObservationLayout
+from pneumatic_env.textfile import read_format_json
 
 __all__ = [
     "FORMAT",
@@ -498,12 +499,7 @@ def load_policy(path: str | Path) -> LoadedPolicy:
     for p in (jpath, npath):
         if not p.exists():
             raise PolicyLoadError(f"{path}: missing {p.name} (a saved policy is a folder with policy.json and policy.npz)")
-    try:
-        meta = json.loads(jpath.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise PolicyLoadError(f"{jpath}: not valid JSON: {exc}") from exc
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise PolicyLoadError(f"{jpath}: not a {FORMAT} file (format={meta.get('format') if isinstance(meta, dict) else None!r})")
+    meta = read_format_json(jpath, FORMAT, "policy file", PolicyLoadError)
     version = meta.get("format_version")
     if not isinstance(version, int) or version > FORMAT_VERSION or version < 1:
         raise PolicyLoadError(f"{jpath}: format_version {version!r} is not supported (this code reads <= {FORMAT_VERSION})")

@@ -4,7 +4,8 @@ Every file the project reads as text is UTF-8 (a UTF-8 byte-order mark is accept
 is not (a gzipped, UTF-16 or binary file, or bytes that are not UTF-8) is refused with a
 :class:`~pneumatic_env.exceptions.ConfigError` naming the file and what it looks like,
 instead of a ``UnicodeDecodeError`` traceback; so is a file that cannot be read at all.
-:func:`read_json` does the same for the JSON side files (``summary.json``, ...).
+:func:`read_json` does the same for the JSON side files (``summary.json``, ...), and
+:func:`read_format_json` also checks a file's ``format`` (a policy file, a checkpoint's run state).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import yaml
 
 from .exceptions import ConfigError
 
-__all__ = ["read_text", "read_json", "read_yaml", "sniff_encoding", "BoundedLoader", "MAX_YAML_DEPTH",
+__all__ = ["read_text", "read_json", "read_format_json", "read_yaml", "sniff_encoding", "BoundedLoader", "MAX_YAML_DEPTH",
            "MAX_YAML_NODES"]
 
 
@@ -74,6 +75,24 @@ def read_json(path: str | Path, what: str = "file") -> Any:
         return json.loads(text)
     except (json.JSONDecodeError, RecursionError) as exc:
         raise ConfigError(f"{what} {str(path)!r}: not valid JSON ({exc})") from exc
+
+
+def read_format_json(path: str | Path, fmt: str, what: str = "file", error: type[Exception] = ConfigError) -> dict:
+    """The JSON mapping of ``path`` whose ``"format"`` is ``fmt`` (a file this project writes).
+
+    Raises ``error`` (a ConfigError by default) naming the file when it is not readable UTF-8
+    JSON (:func:`read_json`) or not a mapping of that format.
+    """
+    try:
+        data = read_json(path, what)
+    except ConfigError as exc:
+        if issubclass(error, ConfigError):
+            raise
+        raise error(str(exc)) from exc
+    if not isinstance(data, dict) or data.get("format") != fmt:
+        found = data.get("format") if isinstance(data, dict) else None
+        raise error(f"{what} {str(path)!r}: not a {fmt} file (format={found!r})")
+    return data
 
 
 # ---- YAML, bounded -------------------------------------------------------------------------
