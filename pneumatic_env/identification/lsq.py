@@ -143,10 +143,13 @@ def intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarra
     """
     n, p = J.shape
     colnorm = np.linalg.norm(J, axis=0)
-    JTJ = J.T @ J
     s2 = float(r @ r) / max(n - p, 1)
+    # (J^T J)^-1 on column-equilibrated J: the parameters' units differ by many orders (m^3,
+    # Hz, N), and a pseudo-inverse's cut-off in those units drops well-determined directions,
+    # which would make their variance vanish instead of grow
+    dn = np.where(colnorm > 0, colnorm, 1.0)
     try:
-        inv = np.linalg.pinv(JTJ, rcond=1e-13)
+        inv = np.linalg.pinv((J / dn).T @ (J / dn), rcond=1e-13) / np.outer(dn, dn)
     except np.linalg.LinAlgError:
         inv = np.full((p, p), np.nan)
     rho = min(max(_lag1(r), 0.0), 0.99)
@@ -172,8 +175,8 @@ def intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarra
             pick = rng.choice(uniq, size=len(uniq), replace=True)
             idx = np.concatenate([blocks[g] for g in pick])
             Jb, rb = J[idx], r[idx]
-            step, *_ = np.linalg.lstsq(Jb, -rb, rcond=1e-12)
-            draws.append(theta + step)
+            step, *_ = np.linalg.lstsq(Jb / dn, -rb, rcond=1e-12)  # equilibrated, as above
+            draws.append(theta + step / dn)
         d = np.array(draws)
         ci_b = np.stack([np.percentile(d, 2.5, axis=0), np.percentile(d, 97.5, axis=0)], axis=1)
     else:
