@@ -27,6 +27,20 @@ noise, the same floats), so over every horizon it plans the teacher scores no wo
 either (``tests/test_mpc.py``); over a whole episode it is a receding-horizon controller, so
 the gain there is measured, not guaranteed (``scripts/teacher_headroom.py``).
 
+A second, much stronger teacher searches by sampling (:class:`CemSettings`,
+:func:`cem_plan_row`): the cross-entropy method over a residual linear between knots every
+``block`` agent steps, ``samples`` x ``iterations`` rollouts per plan over ``horizon`` steps
+plus a scored ``tail`` of zero residual (the terminal cost: what the base loop makes of the
+state the plan leaves), warm-started by the previous plan shifted, with the zero residual
+and the warm start always among the candidates (so a plan is never worse than either over
+what it scores), the score the sum of squared force errors (optionally + the peak term).
+Put on ``design1_preview_ff`` as the base (``scripts/teacher_headroom.py``) its zero residual is
+the strongest classical row, and what it gains bounds from below what any residual on that
+base can gain (docs/mpc_teacher.md).  Its draws come from a counter-based generator keyed by
+the seed, the agent step, the iteration, the sample and the knot: deterministic, and a row's
+result does not depend on the batch it runs in.  (:func:`cem_plan_rows`, :func:`cem_run_rows`:
+many plants in parallel, ``prange`` over plants.)
+
 Everything runs inside numba: :func:`plan_row` for one plant, :func:`run_rows` a whole
 episode of many plants (``prange`` over plants), :func:`plan_rows` the first actions of many
 plants at their current states (the DAgger labels, :mod:`agents.distill`).  :func:`episode_logs` sets the rows up from a policy file's env as
@@ -333,7 +347,8 @@ class MpcTeacher:
     :meth:`act` returns the action of every sub-env: the current plan's next action,
     re-planned from the sub-env's present state when the plan is ``every`` steps old or when
     ``fresh`` (a DAgger label of a state the student reached).  The previous plan, shifted,
-    is the warm start.  Privileged: it reads the env's true state, base-controller state and
+    is the warm start.  ``settings``: :class:`MpcSettings` (the shooting teacher) or
+    :class:`CemSettings` (the sampling one).  Privileged: it reads the env's true state, base-controller state and
     noise block (``venv._s`` ..., as the other teachers of :mod:`agents.distill`).
     """
 
