@@ -10,7 +10,7 @@
                                           [--cem-horizon 40] [--cem-tail 20] [--cem-every 10] [--cem-block 5]
                                           [--cem-samples 32] [--cem-iterations 2] [--cem-elites 6]
                                           [--cem-sigma 0.3] [--cem-sigma-smooth 0.05] [--cem-peak-weight 0]
-                                          [--cem-rate-weight 1] [--cem-seed 0]
+                                          [--cem-rate-weight 1] [--cem-seed 0] [--cem-rule]
 
 Measured before any student is distilled: on every benchmark row (``--scenarios``) and
 ``--plants`` plants of each randomized preset (``--rig-plants`` of a fixed rig; benchmark
@@ -198,6 +198,8 @@ def main() -> int:
         if f.name != "rule":
             ap.add_argument(f"--cem-{f.name.replace('_', '-')}", type=type(getattr(c, f.name)),
                             default=getattr(c, f.name), help=f"cem: {f.name} (default {getattr(c, f.name)})")
+    ap.add_argument("--cem-rule", action="store_true",
+                    help="cem: also try the privileged anticipation rule (with a jump in sight) as a candidate and mean")
     args = ap.parse_args()
     drivers = [x for x in args.drivers.split(",") if x]
     bad = [x for x in drivers if x not in DRIVERS]
@@ -206,8 +208,7 @@ def main() -> int:
     settings = {"mpc": MpcSettings(horizon=args.horizon, every=args.every, block=args.block, delta=args.delta,
                                    delta_smooth=args.delta_smooth, rate_weight=args.rate_weight,
                                    peak_weight=args.peak_weight),
-                "cem": CemSettings(**{f.name: getattr(args, f"cem_{f.name}") for f in dataclasses.fields(CemSettings)
-                                      if f.name != "rule"})}
+                "cem": CemSettings(**{f.name: getattr(args, f"cem_{f.name}") for f in dataclasses.fields(CemSettings)})}
     pol = load_policy(args.policy)
     scenarios = resolve_scenarios(args.scenarios)
     if args.max_scenarios > 0:
