@@ -212,3 +212,112 @@ def test_identify_writes_a_loadable_preset_or_nothing(logs_dir: Path, tmp_path: 
         icli.main(_args(logs_dir, out2))
     assert not any(p.name in iout.OUTPUTS for p in out2.iterdir())
     assert not math.isnan(rec["residuals"]["heldout_pressure_ratio"])
+
+
+#: a valve with a closed-centre overlap of 5 % of u_max and a centre leak of 0.1 % of its full area
+CHARACTERISTIC = {"valve_characteristic": "piecewise", "valve_overlap": 1e-4, "valve_leakage_area": 1e-8}
+
+
+def test_identify_recovers_the_valve_characteristic(tmp_path: Path, nominal) -> None:
+    """Known truth: the overlap and the leakage of a piecewise valve, fitted when the spec asks
+    (the rig's preset knows only the linear valve); the linear part (beta, alpha) stays right.
+    """
+    d = tmp_path / "logs"
+    _excite(d, 10.0, {**TRUTH, **CHARACTERISTIC})
+    logs = load_logs(d, nominal)
+    assert nominal.valve_characteristic == "linear"
+    spec = FitSpec.from_dict({"fit": ["beta", "alpha", "dead_volume_left", "dead_volume_right", "valve_null_offset",
+                                      "valve_overlap", "valve_leakage_area", "pressure_noise"]})
+    res = identify_logs(logs, nominal, spec, n_boot=20, max_nfev=20, progress=False)
+    assert res.plant.valve_characteristic == "piecewise"
+    ov, leak = res.params["valve_overlap"], res.params["valve_leakage_area"]
+    assert abs(ov.value / CHARACTERISTIC["valve_overlap"] - 1) < 0.05, ov.value
+    assert ov.ci[0] <= CHARACTERISTIC["valve_overlap"] <= ov.ci[1]
+    assert abs(leak.value / CHARACTERISTIC["valve_leakage_area"] - 1) < 0.5, leak.value
+    assert leak.ci[0] <= CHARACTERISTIC["valve_leakage_area"] <= leak.ci[1] and leak.determined
+    for n in ("beta", "alpha"):
+        assert abs(res.params[n].value / TRUTH[n] - 1) < 0.03, (n, res.params[n].value)
+    assert res.validation["summary"]["heldout_pressure_ratio"] < 1.3
+
+
+def test_every_segment_starts_with_the_piston_at_rest(logs_dir: Path) -> None:
+    """The excitation settles the piston (valve neutral, unlogged) before each segment's log."""
+    from pneumatic_env.hardware.excite import SETTLE_MAX
+
+    man = json.loads((logs_dir / MANIFEST).read_text())
+    for e in man["segments"][1:]:
+        assert 0.0 < e["settle_s"] <= SETTLE_MAX
+        x = np.loadtxt(logs_dir / e["file"], delimiter=",", skiprows=1, usecols=5)[: e["neutral_rows"]]
+        h = len(x) // 2
+        assert abs(x[h:].mean() - x[:h].mean()) < 1e-4, e["name"]  # under ~2 mm/s over the neutral start
+
+
+def test_cluster_covariance_of_a_mean_by_hand() -> None:
+    """Estimating a mean (J = ones): the cluster-robust variance is CR1 sum_c (sum_i r_ci)^2 / n^2;
+    residuals equal inside each block make it the block count's variance, not the sample's.
+    """
+    from pneumatic_env.identification.lsq import cluster_covariance, intervals
+
+    rng = np.random.default_rng(1)
+    g, m = 40, 50
+    r = np.repeat(rng.standard_normal(g), m)  # perfectly correlated inside each block of 50
+    n = g * m
+    J = np.ones((n, 1))
+    cl = np.repeat(np.arange(g), m)
+    cov = cluster_covariance(J, r, cl, np.linalg.pinv(J.T @ J))
+    sums = r.reshape(g, m).sum(axis=1)
+    hand = g / (g - 1) * (n - 1) / (n - 1) * float(sums @ sums) / n**2
+    assert cov[0, 0] == pytest.approx(hand, rel=1e-12)
+    white = float(r @ r) / (n - 1) / n
+    assert cov[0, 0] > 20 * white  # 50 correlated samples count as one
+    from scipy.stats import t as student_t
+
+    # the interval: the wider of the cluster-robust one (t with 39 degrees of freedom) and the
+    # AR(1)-inflated white one, here both computed by hand
+    a, b = r[:-1] - r[:-1].mean(), r[1:] - r[1:].mean()
+    rho = float(a @ b) / math.sqrt(float(a @ a) * float(b @ b))
+    ar1 = white * (1 + rho) / (1 - rho)
+    want = max(student_t.ppf(0.975, g - 1) * math.sqrt(hand), 1.96 * math.sqrt(ar1))
+    ci_j, _, _, _ = intervals(J, r, cl, np.zeros(1), 0, rng, clusters=cl)
+    assert ci_j[0, 1] == pytest.approx(want, rel=1e-12)
+    # residuals alternating in sign inside each block: no lag-1 correlation to inflate by, but the
+    # block sums still vary: the cluster-robust one is the wider
+    r2 = r * np.tile([1.0, 1.0, -1.0, -1.0, 1.0], n // 5)
+    cov2 = cluster_covariance(J, r2, cl, np.linalg.pinv(J.T @ J))
+    ci2, _, _, _ = intervals(J, r2, cl, np.zeros(1), 0, rng, clusters=cl)
+    assert ci2[0, 1] == pytest.approx(student_t.ppf(0.975, g - 1) * math.sqrt(cov2[0, 0]), rel=1e-12)
+
+
+def test_intervals_are_clipped_to_the_physical_bounds() -> None:
+    from pneumatic_env.identification.fit import _clip
+
+    ci = np.array([[1.35, 1.45], [-3.0, 12.0], [np.nan, np.nan]])
+    out = _clip(ci, np.array([1.0, 0.0, 0.0]), np.array([1.3997, 1000.0, 1.0]))
+    assert out[0].tolist() == [1.35, 1.3997] and out[1].tolist() == [0.0, 12.0] and np.isnan(out[2]).all()
+
+
+def test_randomize_follows_the_interval_asymmetric() -> None:
+    from types import SimpleNamespace
+
+    from pneumatic_env.identification.fit import ParamResult
+    from pneumatic_env.params import PlantParams
+
+    pr = {"alpha": ParamResult("alpha", 1.39, 1.2, "s1", (1.37, 1.3997), (1.38, 1.3997)),
+          "beta": ParamResult("beta", 0.80, 0.7, "s1", (0.79, 0.83), (0.78, 0.82)),
+          "valve_null_offset": ParamResult("valve_null_offset", 0.0, 0.0, "s1", (-1e-6, 1e-6))}
+    out = iout._randomize(SimpleNamespace(plant=PlantParams(alpha=1.39, beta=0.8), params=pr))
+    assert out["alpha"] == [1.37, 1.3997]  # the interval's own sides, not +-the larger half-width
+    assert out["beta"] == [0.78, 0.83]
+    assert "valve_null_offset" not in out
+
+
+def test_a_bad_number_in_a_hardware_preset_is_named(tmp_path: Path, logs_dir: Path) -> None:
+    from pneumatic_env.hardware.config import HARDWARE_CONFIG_DIR
+
+    text = (HARDWARE_CONFIG_DIR / "emulated.yaml").read_text()
+    bad = tmp_path / "rig.yaml"
+    bad.write_text(text.replace("  plant: {}", "  plant: {beta: -0.5}", 1))
+    with pytest.raises(icli.ConfigError, match=r"beta=-0\.5: must be > 0") as ei:
+        icli.main(_args(logs_dir, tmp_path / "out", preset=bad))
+    assert "unknown section" not in str(ei.value)
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())

@@ -15,10 +15,15 @@ The sensor noise comes from the ``hold`` segments (valve centred, piston at rest
 deviation of the pressures and the position about a straight line, less the DAQ quantization's
 share (q^2 / 12).
 
-Intervals (95 %): from the Jacobian, ``1.96 sqrt(diag(s^2 (J^T J)^-1))`` inflated for the
-residuals' lag-1 correlation rho by (1 + rho) / (1 - rho); and by bootstrap over segments
-(segments drawn with replacement, one Gauss-Newton step from the fit on each draw).  The
-reported interval is the union of the two.  A parameter whose interval is wider than its value,
+Intervals (95 %): from the Jacobian, the wider of ``1.96 sqrt(diag(s^2 (J^T J)^-1))`` inflated
+for the residuals' lag-1 correlation rho by (1 + rho) / (1 - rho) and the cluster-robust
+(sandwich) interval over the segments with Student's t quantile for their number (in stage 1
+each segment is one replay from one initial state; in stage 2 the windows of one segment share
+its speed, position and friction level: residuals correlated in any way inside a segment);
+and by bootstrap over segments (segments drawn with replacement, one Gauss-Newton step from
+the fit on each draw).  The reported interval is the union of the two, clipped to the fit's
+physical bounds (alpha in [1, zeta], frictions and areas >= 0, ...; a clip, not a transform: the estimate
+itself never leaves them).  A parameter whose interval is wider than its value,
 or whose column of the Jacobian is zero (the logs do not move the residuals when it changes),
 is named in a warning; so are pairs correlated beyond ``CORRELATION_WARN``.
 """
@@ -50,12 +55,17 @@ __all__ = [
     "identify_logs",
     "estimate_noise",
     "CORRELATION_WARN",
+    "CHARACTERISTIC",
 ]
 
 #: stage 1: valve and thermodynamics (``valve_null_offset`` [m] is the spool position at a
 #: centred command; not a PlantParams field: a correction of the valve calibration's neutral)
 STAGE1: tuple[str, ...] = ("beta", "alpha", "dead_volume_left", "dead_volume_right", "valve_frequency",
-                           "valve_damping", "valve_null_offset")
+                           "valve_damping", "valve_null_offset", "valve_overlap", "valve_leakage_area",
+                           "valve_area_half")
+#: the optional valve characteristic (docs/model.md sec. 2): fitted only when named in the
+#: spec, which then makes the plant's ``valve_characteristic`` ``piecewise``
+CHARACTERISTIC: tuple[str, ...] = ("valve_overlap", "valve_leakage_area", "valve_area_half")
 #: stage 2: friction and, when asked, the moving mass
 STAGE2: tuple[str, ...] = ("static_friction", "coulomb_friction", "viscous_friction", "stribeck_velocity",
                            "lugre_stiffness", "lugre_damping", "mass")
@@ -77,7 +87,13 @@ _BOUNDS: dict[str, tuple[float, float]] = {
     "valve_null_offset": (-1.0, 1.0), "static_friction": (0.0, 1000.0), "coulomb_friction": (0.1, 1000.0),
     "viscous_friction": (0.0, 1e4), "stribeck_velocity": (1e-4, 1.0), "lugre_stiffness": (1e3, 1e8),
     "lugre_damping": (0.0, 1e5), "mass": (0.01, 100.0),
+    # the characteristic's bounds are those PlantParams accepts: overlap in +-u_max / 2 (as a
+    # fraction of u_max here), leakage in [0, 10 %] of W u_max (fraction), area at half opening
+    "valve_overlap": (-0.5, 0.5), "valve_leakage_area": (0.0, 0.1), "valve_area_half": (0.15, 0.95),
 }
+#: bounds given as fractions of u_max (``valve_*`` offsets) or of the full area W u_max
+_REL_UMAX = ("valve_null_offset", "valve_overlap")
+_REL_AREA = ("valve_leakage_area",)
 _UNITS = {"valve_null_offset": "m"}
 
 
@@ -172,6 +188,8 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
     """Fit ``spec`` to ``logs``, starting from the rig's nominal ``plant`` (module docstring)."""
     spec = spec or FitSpec()
     plant = plant.replace(**spec.fixed) if spec.fixed else plant
+    if any(n in spec.fit for n in CHARACTERISTIC) and plant.valve_characteristic != "piecewise":
+        plant = plant.replace(valve_characteristic="piecewise")
     period = logs.period
     plant = _fit_grid(plant, period)
     umax = plant.spool_max
@@ -231,11 +249,14 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
             return ((out - meas[None]) / sig_p).reshape(P.shape[0], -1)
 
         theta0 = np.array([offset if n == "valve_null_offset" else float(getattr(cur, n)) for n in names1])
-        lo = np.array([_BOUNDS[n][0] * (umax if n == "valve_null_offset" else 1.0) for n in names1])
-        hi = np.array([_BOUNDS[n][1] * (umax if n == "valve_null_offset" else 1.0) for n in names1])
+        if "valve_leakage_area" in names1 and theta0[names1.index("valve_leakage_area")] <= 0.0:
+            # off its lower bound, where the solver's first step could not tell a leak from none
+            theta0[names1.index("valve_leakage_area")] = 1e-4 * plant.port_width * umax
+        lo = np.array([_BOUNDS[n][0] * _bound_unit(n, plant) for n in names1])
+        hi = np.array([_BOUNDS[n][1] * _bound_unit(n, plant) for n in names1])
         if "alpha" in names1:
             hi[names1.index("alpha")] = plant.zeta
-        sc = np.array([scale_of(n, v, umax) for n, v in zip(names1, theta0, strict=True)])
+        sc = np.array([scale_of(n, v, umax, plant.port_width) for n, v in zip(names1, theta0, strict=True)])
         bar = make_bar("identify stage 1 (valve, thermodynamics)", max_nfev * 2)
         prob = Problem(names1, base, offset, theta0, sc, run1, bar)
         sol = solve(prob, np.zeros(len(names1)), (lo - theta0) / sc, (hi - theta0) / sc, max_nfev)
@@ -245,7 +266,9 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
         r = prob.fun(sol.x)
         J = prob.jac(sol.x) / sc[None, :]
         groups = np.repeat(seg_of_row, 2)
-        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng)
+        # clusters of the robust covariance: the segments (each is one replay from one initial
+        # state, so an error of that state or of the model runs through all its residuals)
+        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng, clusters=groups)
         for i, n in enumerate(names1):
             params[n] = ParamResult(n, float(th[i]), float(theta0[i]), "valve/thermodynamics",
                                     (float(ci_j[i, 0]), float(ci_j[i, 1])), (float(ci_b[i, 0]), float(ci_b[i, 1])))
@@ -257,7 +280,8 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
                 offset = float(th[i])
             else:
                 base[INDEX[n]] = th[i]
-        _flag(params, names1, coln, corr, warns)
+        _flag(params, names1, coln, corr, warns)  # on the unclipped intervals: a clip hides no ignorance
+        _clip_params(params, names1, lo, hi)
         resid_info["stage1_pressure_rms_Pa"] = float(np.sqrt(np.mean(r * r))) * sig_p
 
     # --- stage 2: friction on position and pressures, whole kernel over windows ----------
@@ -302,7 +326,9 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
         J = prob.jac(sol.x) / sc[None, :]
         wrow = np.repeat(np.arange(len(win)), np.diff(win, axis=1).ravel())
         groups = np.repeat(prep.win_seg[wrow], 3)
-        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng)
+        # clusters: the segments, as in stage 1 (the windows of one ramp share its speed, position
+        # and friction level: their residuals are not independent of each other)
+        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng, clusters=groups)
         for i, n in enumerate(names2):
             params[n] = ParamResult(n, float(th[i]), float(theta0[i]), "friction",
                                     (float(ci_j[i, 0]), float(ci_j[i, 1])), (float(ci_b[i, 0]), float(ci_b[i, 1])))
@@ -312,6 +338,7 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
                             "message": str(sol.message), "rms_weighted": float(np.sqrt(np.mean(r * r))),
                             "windows": int(len(win)), "window_s": WINDOW}
         _flag(params, names2, coln, corr, warns)
+        _clip_params(params, names2, lo, hi)
 
     # --- noise ---------------------------------------------------------------------------
     for n in NOISE:
@@ -349,6 +376,36 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
                      traces={"noise": noise, "held": traces})
 
 
+def _clip(ci: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """An interval (p, 2) clipped to the fit's physical bounds (alpha in [1, zeta], a friction
+    >= 0, ...): the estimate lies inside them, and so does the truth; a Gaussian interval's tail
+    past a bound (an alpha above zeta, a negative f_s) is not a possible plant.  NaN stays NaN.
+    """
+    out = ci.copy()
+    ok = np.isfinite(out)
+    out[ok] = np.clip(out, lo[:, None], hi[:, None])[ok]
+    return out
+
+
+def _clip_params(params: dict[str, ParamResult], names: list[str], lo: np.ndarray, hi: np.ndarray) -> None:
+    """Clip the stored intervals of ``names`` to the fit's bounds (:func:`_clip`)."""
+    for i, n in enumerate(names):
+        pr = params[n]
+        cj = _clip(np.array([pr.ci_jacobian]), lo[i:i + 1], hi[i:i + 1])[0]
+        cb = _clip(np.array([pr.ci_bootstrap]), lo[i:i + 1], hi[i:i + 1])[0]
+        pr.ci_jacobian = (float(cj[0]), float(cj[1]))
+        pr.ci_bootstrap = (float(cb[0]), float(cb[1]))
+
+
+def _bound_unit(name: str, plant: PlantParams) -> float:
+    """The unit of ``_BOUNDS[name]``: u_max, the full orifice area W u_max, or 1."""
+    if name in _REL_UMAX:
+        return plant.spool_max
+    if name in _REL_AREA:
+        return plant.spool_max * plant.port_width
+    return 1.0
+
+
 def _fit_grid(plant: PlantParams, period: float) -> PlantParams:
     """The plant on the logs' period with RK4 steps of about ``FIT_STEP`` (finer if the stability
     check asks for it): the replays' integration grid.
@@ -369,13 +426,14 @@ def _flag(params: dict[str, ParamResult], names: list[str], coln: np.ndarray, co
     for i, n in enumerate(names):
         pr = params[n]
         lo, hi = pr.ci
-        scale = abs(pr.value) if n != "valve_null_offset" else 0.0
+        signed = n in ("valve_null_offset", "valve_overlap")  # a shift about zero: no relative width
+        scale = abs(pr.value) if not signed else 0.0
         if coln[i] <= 1e-9 * max(top, 1e-300):
             pr.determined = False
             pr.note = "the logs do not depend on it"
             warns.append(f"{n}: not determined by the logs (the replayed signals do not change with it); "
                          f"kept at {pr.value:.4g}")
-        elif n != "valve_null_offset" and (not math.isfinite(hi - lo) or (hi - lo) / 2 > UNDETERMINED * scale):
+        elif not signed and (not math.isfinite(hi - lo) or (hi - lo) / 2 > UNDETERMINED * scale):
             pr.determined = False
             pr.note = "95 % interval wider than half its value"
             warns.append(f"{n}: not determined by the logs (95 % interval {lo:.4g} .. {hi:.4g} around {pr.value:.4g})")
