@@ -57,7 +57,7 @@ import torch
 from numba import njit
 from tqdm.auto import tqdm
 
-from agents.anticipation import _anticipate, anticipate_row  # noqa: F401  (their old home)
+from agents.anticipation import N_SCAN, _anticipate, _anticipate_scanned, anticipate_row  # noqa: F401
 from agents.config import base_record, env_kwargs_of, load_train_config
 from agents.gate import DEFAULT_MARGIN, DEFAULT_QUANTILE, Gate, gate_from_samples
 from agents.history import History
@@ -92,6 +92,7 @@ class DistillSettings:
     gate_quantile: float | None = DEFAULT_QUANTILE  # the gate's dead zone (agents.gate); None: no gate
     mpc_horizon: int = 30  # the mpc teacher's horizon and planning interval [agent steps] (agents.mpc.MpcSettings)
     mpc_every: int = 5
+    fit_passes: str = "round"  # "round": epochs x the newest round's samples per fit; "aggregate": epochs x all
 
     def __post_init__(self) -> None:
         for name in ("rounds", "episodes", "n_envs", "epochs", "batch_size", "keep_every"):
@@ -110,6 +111,8 @@ class DistillSettings:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"distill --seed={self.seed!r}: must be an integer >= 0 (plants seed + i are drawn "
                               "from numpy's SeedSequence, which takes no negative seed)")
+        if self.fit_passes not in FIT_PASSES:
+            raise ConfigError(f"distill fit_passes={self.fit_passes!r}: must be one of {list(FIT_PASSES)}")
         if self.teacher not in TEACHERS:
             raise ConfigError(f"distill teacher={self.teacher!r}: must be one of {list(TEACHERS)}")
         for name in ("mpc_horizon", "mpc_every"):  # the rest is checked by agents.mpc.MpcSettings
@@ -129,6 +132,9 @@ class DistillSettings:
 
 #: the teachers (module docstring) and the residual space each one acts in
 TEACHERS = {"beta": "gain", "exact": "gain", "anticipate": "v", "mpc": "v"}
+#: how many samples one round's fit passes over (:func:`fit`'s ``passes``): ``epochs`` times the newest
+#: round's sample count (drawn from the whole aggregate), or ``epochs`` times the aggregate's
+FIT_PASSES = ("round", "aggregate")
 #: what ``distill`` writes into its folder (``--overwrite`` removes these, nothing else)
 DISTILL_OUTPUTS = ("policy.json", "policy.npz", "distill.json")
 
@@ -151,11 +157,14 @@ def _exact_gain(S: np.ndarray, P: np.ndarray, C: np.ndarray, CS: np.ndarray, out
 
 
 
-def teacher_action(venv: Any, teacher: str = "beta") -> np.ndarray:
+def teacher_action(venv: Any, teacher: str = "beta", scan: np.ndarray | None = None) -> np.ndarray:
     """a* of every sub-env of a residual vector env, shape (N,), in [-1, 1].
 
     ``"anticipate"`` (v space): :func:`_anticipate` over the env's ``jump_preview`` horizon
     (if set, else its reference preview's), so the student can see every jump it acts on.
+    With ``scan`` (an (N, :data:`agents.anticipation.N_SCAN`) array, zeros after each reset of
+    the env, then passed at every step) the same rule finds the next jump incrementally
+    (:func:`agents.anticipation._anticipate_scanned`), which :func:`collect` does.
     ``"mpc"`` (v space): the first action of :mod:`agents.mpc`'s plan from each sub-env's
     present state, with the default settings and no warm start (:func:`collect` keeps an
     :class:`agents.mpc.MpcTeacher` with its plans instead).
@@ -173,7 +182,10 @@ def teacher_action(venv: Any, teacher: str = "beta") -> np.ndarray:
         out = np.empty(venv.num_envs)
         cfg = venv.config
         horizon = cfg.jump_preview if cfg.jump_preview > 0 else cfg.preview_steps * cfg.preview_dt
-        _anticipate(venv._s, venv._p, venv._r, horizon, float(venv.agent_period), out, cfg.jump_min)
+        if scan is None:
+            _anticipate(venv._s, venv._p, venv._r, horizon, float(venv.agent_period), out, cfg.jump_min)
+        else:
+            _anticipate_scanned(venv._s, venv._p, venv._r, horizon, float(venv.agent_period), out, cfg.jump_min, scan)
         return out
     if teacher == "exact":
         lg = np.empty(venv.num_envs)
@@ -217,7 +229,7 @@ class _Student:
         return np.clip((x - self.mean) / np.sqrt(self.var + self.eps), -self.clip, self.clip).astype(np.float32)
 
     def predict(self, x: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
+        with torch.inference_mode():
             out = self.net(torch.from_numpy(self.normalise(x))).numpy()[:, 0]
         return np.clip(out.astype(np.float64), -1.0, 1.0)
 
@@ -246,11 +258,12 @@ def collect(venv: Any, fmap: np.ndarray, frames: int, stride: int, steps: int, e
     se = cnt = dev = dcnt = 0.0
     for _ in range(episodes):
         obs, _ = venv.reset()
+        scan = np.zeros((n, N_SCAN)) if teacher == "anticipate" else None  # the teacher's jump scan, per episode
         x = hist.reset(obs.astype(np.float64) @ fmap.T)
         for k in range(steps):
             keep = k % keep_every == 0
             if mpc is None:
-                target = teacher_action(venv, teacher)
+                target = teacher_action(venv, teacher, scan)
             elif student is None or keep:
                 target = mpc.act(venv, fresh=student is not None or k == 0)
             else:
@@ -283,8 +296,16 @@ def collect(venv: Any, fmap: np.ndarray, frames: int, stride: int, steps: int, e
 
 
 def fit(student: _Student, x: np.ndarray, y: np.ndarray, epochs: int, batch_size: int, lr: float,
-        rng: np.random.Generator) -> float:
+        rng: np.random.Generator, passes: int | None = None) -> float:
     """Fit the student to (x, y) by mean squared error; set its normalisation from x; return the last epoch's loss.
+
+    ``passes``: how many samples the fit draws in all, as ``epochs`` passes over that many
+    (default ``len(y)``: ``epochs`` epochs of the whole data).  The minibatches are drawn
+    without replacement from successive random permutations of all of (x, y); the returned
+    loss is the mean over the last ``len(y)`` samples drawn (the last epoch's worth).
+    :func:`distill` passes the newest round's sample count (``fit_passes="round"``): the
+    student starts each round from the last one's weights, so it need not relearn the
+    aggregate from the start.
 
     Every feature is standardised by its own mean and variance over the data, except the
     reference preview's: those are centred on 0 and scaled by the spread of the reference
@@ -303,23 +324,29 @@ def fit(student: _Student, x: np.ndarray, y: np.ndarray, epochs: int, batch_size
     student.var[student.unit_scaled] = 1.0
     xn = torch.from_numpy(student.normalise(x))
     yt = torch.from_numpy(y.astype(np.float32))[:, None]
+    n = len(y)
+    m = n if passes is None else max(1, min(int(passes), n))
+    n_batches = epochs * math.ceil(m / batch_size)
     opt = torch.optim.Adam(student.net.parameters(), lr=lr)
-    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, epochs * math.ceil(len(y) / batch_size)))
-    loss_val = float("nan")
-    for _ in range(epochs):
-        perm = torch.from_numpy(rng.permutation(len(y)))
-        tot = 0.0
-        for i in range(0, len(y), batch_size):
-            idx = perm[i:i + batch_size]
-            pred = torch.clamp(student.net(xn[idx]), -1.0, 1.0)
-            loss = torch.mean((pred - yt[idx]) ** 2)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            sched.step()
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, n_batches))
+    last = math.ceil(n / batch_size)  # the minibatches of the last epoch's worth of samples
+    tot = cnt = 0.0
+    perm, pos = torch.from_numpy(rng.permutation(n)), 0
+    for b in range(n_batches):
+        if pos >= n:
+            perm, pos = torch.from_numpy(rng.permutation(n)), 0
+        idx = perm[pos:pos + batch_size]
+        pos += batch_size
+        pred = torch.clamp(student.net(xn[idx]), -1.0, 1.0)
+        loss = torch.mean((pred - yt[idx]) ** 2)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        sched.step()
+        if b >= n_batches - last:
             tot += float(loss.detach()) * len(idx)
-        loss_val = tot / len(y)
-    return loss_val
+            cnt += len(idx)
+    return tot / cnt
 
 
 def _export(student: _Student, fmap: np.ndarray, env_kwargs: dict[str, Any], frames: int, stride: int,
@@ -374,6 +401,8 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     if jump:
         student.unit_scaled = np.array([f * n_feat + n_feat - 1 for f in range(frames)])
     rng = np.random.default_rng(s.seed)
+    torch_threads = torch.get_num_threads()
+    torch.set_num_threads(cfg.torch_threads)  # the config's (one: small batches, the kernel on the cores)
     mpc = None
     if s.teacher == "mpc":
         from agents.mpc import MpcTeacher
@@ -391,11 +420,13 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
             xs.append(x)
             ys.append(y)
             X, Y = np.concatenate(xs), np.concatenate(ys)
-            loss = fit(student, X, Y, s.epochs, s.batch_size, s.learning_rate, rng)
+            loss = fit(student, X, Y, s.epochs, s.batch_size, s.learning_rate, rng,
+                       passes=len(y) if s.fit_passes == "round" else None)
             rounds.append({"round": r, "driver": "teacher" if r == 0 else "student", "samples": int(len(Y)),
                            "fit_mse": loss, "fit_rms_a": math.sqrt(loss), **stats})
             bar.set_postfix_str(f"round {r}: fit rms(a) {math.sqrt(loss):.3f}")
     venv.close()
+    torch.set_num_threads(torch_threads)
     wall = time.time() - t0
     name = Path(str(config))
     meta = {"algo": "distill", "trained_by": f"agents.distill (DAgger from the {s.teacher} teacher)",

@@ -53,6 +53,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--keep-every", type=int, default=2,
                         help="record every k-th agent step (default 2; the mpc teacher plans at each of them when "
                              "the student drives, so a larger k is cheaper)")
+    parser.add_argument("--fit-passes", choices=["round", "aggregate"], default="round",
+                        help="samples each round's fit passes over --epochs times: 'round', as many as the newest "
+                             "round recorded, drawn from all the data so far (the student starts from the last "
+                             "round's weights; default); 'aggregate', all the data so far (3x the work over 5 rounds)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -63,6 +67,7 @@ def main(args: argparse.Namespace) -> int:
     settings = DistillSettings(rounds=args.rounds, episodes=args.episodes, n_envs=args.n_envs, epochs=args.epochs,
                                noise=args.noise, seed=args.seed, steps=args.steps, teacher=args.teacher,
                                mpc_horizon=args.mpc_horizon, mpc_every=args.mpc_every, keep_every=args.keep_every,
+                               fit_passes=args.fit_passes,
                                **({} if args.gate_quantile is None else {"gate_quantile": args.gate_quantile}))
     summary = distill(args.config, args.out, settings, progress=not args.no_progress,
                       overwrite=getattr(args, "overwrite", False), auto_fresh=args.out == DEFAULT_OUT)

@@ -47,14 +47,14 @@ STAGES = ["env stepping", "SB3 adapter", "feature map, reward, history", "normal
 class Timers:
     """Exclusive CPU and wall time per stage (a stack: a stage's callees are subtracted)."""
 
-    def __init__(self) -> None:
-        self.cpu = dict.fromkeys(STAGES, 0.0)
-        self.wall = dict.fromkeys(STAGES, 0.0)
-        self.calls = dict.fromkeys(STAGES, 0)
+    def __init__(self, stages: list[str] = STAGES) -> None:
+        self.cpu = dict.fromkeys(stages, 0.0)
+        self.wall = dict.fromkeys(stages, 0.0)
+        self.calls = dict.fromkeys(stages, 0)
         self.stack: list[list] = []
 
-    def wrap(self, owner: type, name: str, stage: str) -> None:
-        """Time ``owner.name`` as ``stage``."""
+    def wrap(self, owner: object, name: str, stage: str) -> None:
+        """Time ``owner.name`` (a class's method or a module's function) as ``stage``."""
         fn = getattr(owner, name)
 
         @functools.wraps(fn)
