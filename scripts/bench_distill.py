@@ -62,7 +62,7 @@ print("BENCH" + json.dumps({"cpu_s": time.process_time() - c0, "wall_s": s["wall
 
 def _settings(args: argparse.Namespace) -> dict:
     return {"config": args.config, "teacher": "anticipate", "noise": 0.03, "seed": args.seed,
-            "rounds": args.rounds, "episodes": args.episodes, "steps": args.steps}
+            "rounds": args.rounds, "episodes": args.episodes, "steps": args.steps or None}
 
 
 def profile(args: argparse.Namespace) -> int:
@@ -182,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="a further side: this checkout with these environment variables (repeatable)")
     ap.add_argument("--rounds", type=int, default=1)
     ap.add_argument("--episodes", type=int, default=1)
-    ap.add_argument("--steps", type=int, default=1000, help="agent steps per episode (None: the config's)")
+    ap.add_argument("--steps", type=int, default=1000, help="agent steps per episode (0: the config's env.max_episode_steps)")
     ap.add_argument("--seed", type=int, default=100, help="first plant seed (the shipped policy's: 100)")
     args = ap.parse_args(argv)
     return profile(args) if args.profile else compare(args)
