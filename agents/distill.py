@@ -70,6 +70,7 @@ from pneumatic_env.outdir import prepare_output_dir, write_json
 from pneumatic_env.preview import push_toward_jump, valve_lag  # noqa: F401  (the rule's home; re-exported)
 from pneumatic_env.residual import ResidualForceVectorEnv
 from pneumatic_env.seeds import TRAINING_SEED_LIMIT
+from pneumatic_env.threads import workqueue_default
 
 __all__ = ["DistillSettings", "teacher_action", "collect", "fit", "distill", "calibrate_gate"]
 
@@ -385,6 +386,7 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
         raise ConfigError(f"distill seed {s.seed} + n_envs {s.n_envs} must stay below the training-seed limit "
                           f"{TRAINING_SEED_LIMIT} (pneumatic_env.seeds)")
     out = prepare_output_dir(output, overwrite, DISTILL_OUTPUTS, auto_fresh=auto_fresh)
+    workqueue_default()  # numba's own thread pool: torch and the env kernels alternate (pneumatic_env.threads)
     kw = env_kwargs_of(cfg)
     steps = int(cfg.env.max_episode_steps) if s.steps is None else s.steps
     frames, stride = cfg.policy.history_frames, cfg.policy.history_stride

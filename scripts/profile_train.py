@@ -132,8 +132,11 @@ def main(argv: list[str] | None = None) -> int:
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
     steps = summary["timesteps"]
     staged_c = sum(t.cpu.values())
+    import numba
+
     print(f"config {args.config} {' '.join(args.set)}: {steps} agent steps, n_envs {cfg.n_envs}, "
-          f"torch threads {cfg.torch_threads}; load average {os.getloadavg()[0]:.1f}")
+          f"torch threads {cfg.torch_threads}, numba threading layer {numba.threading_layer()}; "
+          f"load average {os.getloadavg()[0]:.1f}")
     print(f"train(): wall {wall:.1f} s, CPU {cpu:.1f} s; summary steps/s {summary['steps_per_s']:.0f} "
           f"(learn() only, wall)\n")
     print("| stage | CPU us per agent step | share of CPU | wall us per agent step | calls |")
