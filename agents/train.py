@@ -115,7 +115,6 @@ from agents.sb3_vec import make_sb3_vec_env
 from pneumatic_env import closed_loop as CL
 from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError
-from pneumatic_env.threads import workqueue_default
 from pneumatic_env.outdir import save_figure
 from pneumatic_env.references import Reference
 from pneumatic_env.residual import ResidualForceVectorEnv
@@ -329,7 +328,6 @@ def train(cfg: TrainConfig, output_dir: str | Path | None = None, resume: str | 
     the config the checkpoint was trained with (network, env, normalisation).
     """
     torch.set_num_threads(cfg.torch_threads)
-    workqueue_default()  # numba's own thread pool: torch and the env kernels alternate (pneumatic_env.threads)
     out = Path(output_dir or cfg.output_dir or Path("runs") / cfg.name)
     state = None
     if resume is not None:
