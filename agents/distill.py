@@ -70,7 +70,6 @@ from pneumatic_env.outdir import prepare_output_dir, write_json
 from pneumatic_env.preview import push_toward_jump, valve_lag  # noqa: F401  (the rule's home; re-exported)
 from pneumatic_env.residual import ResidualForceVectorEnv
 from pneumatic_env.seeds import TRAINING_SEED_LIMIT
-from pneumatic_env.threads import workqueue_default
 
 __all__ = ["DistillSettings", "teacher_action", "collect", "fit", "distill", "calibrate_gate"]
 
@@ -93,7 +92,7 @@ class DistillSettings:
     gate_quantile: float | None = DEFAULT_QUANTILE  # the gate's dead zone (agents.gate); None: no gate
     mpc_horizon: int = 30  # the mpc teacher's horizon and planning interval [agent steps] (agents.mpc.MpcSettings)
     mpc_every: int = 5
-    fit_passes: str = "round"  # "round": epochs x the newest round's samples per fit; "aggregate": epochs x all
+    fit_passes: str = "aggregate"  # "aggregate": epochs x all the data so far per fit; "round": x the newest round's
 
     def __post_init__(self) -> None:
         for name in ("rounds", "episodes", "n_envs", "epochs", "batch_size", "keep_every"):
@@ -304,9 +303,9 @@ def fit(student: _Student, x: np.ndarray, y: np.ndarray, epochs: int, batch_size
     (default ``len(y)``: ``epochs`` epochs of the whole data).  The minibatches are drawn
     without replacement from successive random permutations of all of (x, y); the returned
     loss is the mean over the last ``len(y)`` samples drawn (the last epoch's worth).
-    :func:`distill` passes the newest round's sample count (``fit_passes="round"``): the
-    student starts each round from the last one's weights, so it need not relearn the
-    aggregate from the start.
+    :func:`distill` passes the newest round's sample count with ``fit_passes="round"`` (a
+    third of the fitting over the recipe's 5 rounds, but a worse student: fit and behaviour
+    errors in ``docs/research/performance.md``); the default ``"aggregate"`` passes none.
 
     Every feature is standardised by its own mean and variance over the data, except the
     reference preview's: those are centred on 0 and scaled by the spread of the reference
@@ -386,7 +385,6 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
         raise ConfigError(f"distill seed {s.seed} + n_envs {s.n_envs} must stay below the training-seed limit "
                           f"{TRAINING_SEED_LIMIT} (pneumatic_env.seeds)")
     out = prepare_output_dir(output, overwrite, DISTILL_OUTPUTS, auto_fresh=auto_fresh)
-    workqueue_default()  # numba's own thread pool: torch and the env kernels alternate (pneumatic_env.threads)
     kw = env_kwargs_of(cfg)
     steps = int(cfg.env.max_episode_steps) if s.steps is None else s.steps
     frames, stride = cfg.policy.history_frames, cfg.policy.history_stride

@@ -53,10 +53,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--keep-every", type=int, default=2,
                         help="record every k-th agent step (default 2; the mpc teacher plans at each of them when "
                              "the student drives, so a larger k is cheaper)")
-    parser.add_argument("--fit-passes", choices=["round", "aggregate"], default="round",
-                        help="samples each round's fit passes over --epochs times: 'round', as many as the newest "
-                             "round recorded, drawn from all the data so far (the student starts from the last "
-                             "round's weights; default); 'aggregate', all the data so far (3x the work over 5 rounds)")
+    parser.add_argument("--fit-passes", choices=["aggregate", "round"], default="aggregate",
+                        help="samples each round's fit passes over --epochs times: 'aggregate', all the data so far "
+                             "(default); 'round', as many as the newest round recorded, drawn from all of it (a third "
+                             "of the fitting over 5 rounds, but a worse student: docs/research/performance.md)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

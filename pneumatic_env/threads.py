@@ -19,7 +19,7 @@ from __future__ import annotations
 import os
 import sys
 
-__all__ = ["set_threads", "omp_passive_default", "workqueue_default"]
+__all__ = ["set_threads", "omp_passive_default"]
 
 
 def omp_passive_default() -> bool:
@@ -57,28 +57,3 @@ def set_threads(n: int = 1) -> dict[str, object]:
     else:
         done["torch_threads"] = n  # OMP_NUM_THREADS sizes torch's pool when it loads
     return done
-
-
-def workqueue_default() -> bool:
-    """Run numba's parallel loops on its own ``workqueue`` layer in this process, if it can still act.
-
-    For a process that steps the vector envs and runs torch in turn from one Python thread
-    (``pneumatic-force train`` and ``distill``): with numba's OpenMP layer, torch and numba
-    share the system's OpenMP runtime, and on the 2 shared cores both the env's steps and the
-    network's calls became several times dearer in CPU time when they alternate
-    (``docs/performance.md``, "Training and distillation: numba's workqueue layer").  The
-    numbers do not change (each row of a parallel loop is independent).  The layer is chosen
-    at the first parallel launch, so this acts only before it and only if
-    ``NUMBA_THREADING_LAYER`` is not set (your setting wins); returns whether it acted.
-    Workqueue aborts the process if two Python threads launch parallel kernels at once, so
-    it is not for multi-threaded programs (the hardware env's threads).
-    """
-    if os.environ.get("NUMBA_THREADING_LAYER"):
-        return False
-    import numba
-    from numba.np.ufunc import parallel
-
-    if parallel._is_initialized:
-        return False
-    numba.config.THREADING_LAYER = "workqueue"
-    return True
