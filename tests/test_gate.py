@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.gate import Gate, gate_from_samples
+from agents.gate import DEFAULT_RAMP, Gate, gate_from_samples
 from agents.policy import LoadedPolicy, save_policy
 from pneumatic_env.exceptions import PolicyLoadError
 
@@ -26,13 +26,30 @@ def _policy(gate: Gate | None = None, bias: float = 0.0) -> LoadedPolicy:
                                               (rng.normal(0, 0.2, (1, 8)), np.array([bias]))], gate=gate)
 
 
-def test_dead_zone_is_exactly_zero_below_and_continuous_above() -> None:
-    g = Gate(dead_zone=0.2)
-    a = np.array([[0.0], [0.1], [-0.2], [0.2000001], [0.6], [-1.0], [1.0]])
-    out, info = g.apply(a, np.zeros((7, 3)))
-    assert np.all(out[:3] == 0.0) and np.all(info["gated"][:3]) and not info["gated"][4]
-    np.testing.assert_allclose(out[3:, 0], [1.25e-7, 0.5, -1.0, 1.0], atol=1e-9)  # continuous; a full push kept
+def test_dead_zone_is_exactly_zero_below_and_identity_above_the_blend() -> None:
+    g = Gate(dead_zone=0.2, ramp=0.05)
+    a = np.array([[0.0], [0.1], [-0.2], [0.2000001], [0.225], [0.25], [0.6], [-0.4], [-1.0], [1.0]])
+    out, info = g.apply(a, np.zeros((10, 3)))
+    assert np.all(out[:3] == 0.0) and np.all(info["gated"][:3]) and not info["gated"][3:].any()
+    # the blend: 0 at a0, identity at a0 + w, linear in between (continuous at both ends)
+    np.testing.assert_allclose(out[3:6, 0], [0.25 * 1e-7 / 0.05, 0.125, 0.25], rtol=1e-6)
+    # above the band a partial push is the network's own, not shrunk
+    assert out[6:, 0].tolist() == [0.6, -0.4, -1.0, 1.0]
     assert not info["ood"].any()
+    fine = np.linspace(-1, 1, 20001)[:, None]
+    assert np.max(np.abs(np.diff(g.shape(fine)[:, 0]))) < 0.01  # no jump anywhere
+    hard = Gate(dead_zone=0.2, ramp=0.0).shape(a)[:, 0]
+    assert hard[:3].tolist() == [0.0, 0.0, 0.0] and hard[3:].tolist() == a[3:, 0].tolist()
+
+
+def test_files_without_a_ramp_keep_the_shrink() -> None:
+    """A policy file written before the blend (no ``ramp``) keeps the rule it was measured with."""
+    g = Gate.from_meta({"dead_zone": 0.2}, {})
+    assert g.ramp is None
+    out = g.shape(np.array([[0.1], [0.6], [-1.0]]))[:, 0]
+    np.testing.assert_allclose(out, [0.0, 0.5, -1.0])  # (|a| - a0) / (1 - a0): a partial push shrunk
+    assert Gate.from_meta(g.to_meta(), {}).ramp is None
+    assert Gate.from_meta(Gate(dead_zone=0.2, ramp=0.05).to_meta(), {}).ramp == 0.05
 
 
 def test_out_of_distribution_rows_are_zero_and_flagged() -> None:
@@ -49,6 +66,7 @@ def test_gate_from_samples_uses_the_teacher_zero_samples() -> None:
     a = np.where(teacher == 0, rng.uniform(-0.05, 0.05, teacher.size), 0.9)
     g = gate_from_samples(rng.normal(size=(10_000, 4)), a, teacher, quantile=0.99)
     assert 0.045 < g.dead_zone < 0.05 and g.info["teacher_zero_samples"] == int((teacher == 0).sum())
+    assert g.ramp == DEFAULT_RAMP  # a new gate blends; it never shrinks
     assert gate_from_samples(np.zeros((5, 2)), np.ones(5), None).dead_zone == 0.0
 
 
@@ -85,6 +103,8 @@ def test_gate_round_trips_through_the_policy_file_and_flags_in_predict(tmp_path:
     ({"dead_zone": 1.5}, {}, "dead_zone"),
     ({"dead_zone": 0.1, "box": True}, {}, "gate_low"),
     ({"dead_zone": 0.1, "margin": -1}, {}, "margin"),
+    ({"dead_zone": 0.9, "ramp": 0.2}, {}, "ramp"),
+    ({"dead_zone": 0.1, "ramp": -0.01}, {}, "ramp"),
     ({"box": True}, {"gate_low": np.array([1.0]), "gate_high": np.array([0.0])}, "low <= high"),
     ("x", {}, "mapping"),
 ])
@@ -118,6 +138,7 @@ def test_the_shipped_gate_keeps_a_smooth_reference_on_an_unseen_rig_at_its_base(
         cfg, nom = load_config(path), nominal_model(path)
     pol = load_policy("policies/residual_anticipate")
     assert pol.gate is not None and 0 < pol.gate.dead_zone < 0.5
+    assert pol.gate.ramp is not None and pol.gate.shape(np.array([0.5, -0.7])).tolist() == [0.5, -0.7]  # no shrink
     scen = resolve_scenarios("sine_90N_4Hz,tooth_90N_1Hz")
     plants, seeds = draw_plants(cfg, 1, 0), noise_seeds(0, 1)
     rms = {name: run_policy(policy_on_nominal(p, nom), scen, plants, seeds).rms[0, :, 0]
