@@ -111,6 +111,8 @@ def main() -> int:
     args = ap.parse_args()
     groups: dict[tuple, list[tuple[str, dict]]] = {}
     for f in args.results:
+        if not Path(f).is_file():
+            raise SystemExit(f"{f}: no such results file (a benchmark run's results.json)")
         res = json.loads(Path(f).read_text())
         if not any(r["controller"] == "policy" for r in res["rows"]):
             raise SystemExit(f"{f}: no policy rows (run the benchmark with --policy)")

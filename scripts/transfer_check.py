@@ -108,6 +108,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--policy", default="residual_anticipate", help="the shipped policy (default residual_anticipate)")
     ap.add_argument("--seconds", type=float, default=None, help="excitation length [s] (default: the full recipe)")
     ap.add_argument("--max-nfev", type=int, default=40, help="identify: evaluations per stage (default 40)")
+    ap.add_argument("--bootstrap", type=int, default=200, help="identify: bootstrap draws over segments (default 200)")
+    ap.add_argument("--allow-misfit", action="store_true",
+                    help="identify: keep a fit that does not replay its held-out logs (a shortened quick look)")
     ap.add_argument("--tune-scenarios", default="paper", help="tune: the rows the gains are tuned on (default paper)")
     ap.add_argument("--rounds", type=int, default=2, help="distill: DAgger rounds (default 2)")
     ap.add_argument("--episodes", type=int, default=2, help="distill: episodes per round (default 2)")
@@ -129,7 +132,8 @@ def main(argv: list[str] | None = None) -> int:
                    "--overwrite", *(["--seconds", str(args.seconds)] if args.seconds else [])], work / "excite.log")
     if not ident.exists():
         run(cli + ["identify", "--logs", str(logs), "--preset", str(rig), "--output", str(ident.parent), "--no-progress",
-                   "--no-figures", "--overwrite", "--max-nfev", str(args.max_nfev)], work / "identify.log")
+                   "--no-figures", "--overwrite", "--max-nfev", str(args.max_nfev), "--bootstrap", str(args.bootstrap),
+                   *(["--allow-misfit"] if args.allow_misfit else [])], work / "identify.log")
     from pneumatic_env.controllers.tuned import tuned_path
 
     if not tuned_path(ident, adaptive=True).exists():
@@ -184,7 +188,7 @@ def evaluate(args: argparse.Namespace, rig: Path, ident: Path, redistilled: Path
     jump = np.array([s.kind in JUMPS for s in scen])
     ref = "design1_preview_ff"
     print(f"\n{args.rig}: TRUE plant, {len(scen)} rows x {n} noise stream(s); gains and nominal model: "
-          f"the identified preset's ({ident})")
+          f"the identified preset's ({ident.relative_to(REPO) if ident.is_relative_to(REPO) else ident})")
     print("| controller | all [N] | jump rows [N] | smooth rows [N] | mean peak [N] | vs design1_preview_ff | "
           "vs own base | rows > base +1 % rms / +5 % peak |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|")

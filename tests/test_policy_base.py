@@ -40,8 +40,9 @@ def test_tuned_base_gains_come_from_the_training_presets_file() -> None:
 def test_a_policy_whose_base_follows_the_preset_runs_on_its_tuned_gains() -> None:
     pol = load_policy("policies/residual_anticipate")
     nom = nominal_model("second_rig")
+    pol.meta["base"] = {"controller": "design1_adaptive", "gains": pol.env_kwargs["base"], "follows_preset": False}
     own, _ = preset_base(pol, preset_path("second_rig"), nom)
-    assert list(own.K) == pol.env_kwargs["base"]["K"]  # the shipped file: its training gains
+    assert list(own.K) == pol.env_kwargs["base"]["K"]  # a file that does not follow: its training gains
     pol.meta["base"] = {"controller": "design1_adaptive", "gains": pol.env_kwargs["base"], "follows_preset": True}
     follow, file = preset_base(pol, preset_path("second_rig"), nom)
     want = _tuned_gains("second_rig")
@@ -60,8 +61,8 @@ def test_a_policy_whose_base_follows_the_preset_runs_on_its_tuned_gains() -> Non
 
 
 def test_benchmark_policy_base_flag(tmp_path) -> None:
-    """``benchmark --policy-base preset`` makes the shipped policy follow the preset (the file says
-    it does not); ``trained`` keeps its training gains; the default keeps the file's choice.
+    """The shipped policy's file says its base follows the preset, so the default runs it on the
+    preset's tuned gains; ``--policy-base trained`` keeps its training gains; ``preset`` follows.
     """
     import argparse
 
@@ -75,9 +76,28 @@ def test_benchmark_policy_base_flag(tmp_path) -> None:
         return prepare(p.parse_args(["--preset", "second_rig", "--policy", "residual_anticipate", "--controllers",
                                      "design1", "-o", str(out), *extra]))
 
-    assert plan().policy.meta["base"]["follows_preset"] is False
+    default = plan()
+    assert default.policy.meta["base"]["follows_preset"] is True
+    base, file = preset_base(default.policy, default.preset_path, default.nominal)
+    assert file == "design1_adaptive_second_rig.yaml" and list(base.K) == list(_tuned_gains("second_rig")["K"])
+    trained = plan("--policy-base", "trained")
+    base, file = preset_base(trained.policy, trained.preset_path, trained.nominal)
+    assert file is None and list(base.K) == trained.policy.env_kwargs["base"]["K"]
     follow = plan("--policy-base", "preset")
     assert follow.policy.meta["base"]["follows_preset"] is True
     base, file = preset_base(follow.policy, follow.preset_path, follow.nominal)
     assert file == "design1_adaptive_second_rig.yaml"
     assert plan("--policy-base", "trained").policy.meta["base"]["follows_preset"] is False
+
+
+def test_the_shipped_policy_records_its_training_base_and_follows_the_preset() -> None:
+    """The shipped file names the base it was trained on (design1_adaptive, the wide_geometry
+    tuned gains) and runs, on any preset with tuned gains, on that preset's own."""
+    pol = load_policy("policies/residual_anticipate")
+    rec = pol.meta["base"]
+    assert rec["controller"] == "design1_adaptive" and rec["preset"] == "wide_geometry"
+    assert rec["gains"]["K"] == _tuned_gains("wide_geometry")["K"] == pol.env_kwargs["base"]["K"]
+    assert rec["follows_preset"] is True
+    for preset in ("paper_rig", "second_rig", "wide_full"):
+        base, file = preset_base(pol, preset_path(preset), nominal_model(preset))
+        assert file == f"design1_adaptive_{preset}.yaml" and list(base.K) == list(_tuned_gains(preset)["K"])
