@@ -9,7 +9,8 @@ draws of any policy): ``big_bore`` (paper_rig with a 40 mm bore, 0.3 m stroke, 4
 supply), ``slow_valve`` (second_rig with a 40 Hz valve), ``small_dead`` (paper_rig with a third
 of its dead volumes and a 150 Hz valve).  Every row of the benchmark's ``all`` suite runs on
 each rig's plant (one plant, the benchmark's noise seed), the base on the rig's nominal model
-(as ``pneumatic-force benchmark --policy`` runs it).  Smooth rows: references without a jump
+(as ``pneumatic-force benchmark --policy`` runs it: with the rig's own tuned gains when the
+policy file's base follows the preset and the rig has them, else the training gains).  Smooth rows: references without a jump
 (sine, triangle, chirp, random multi-sine), every load case included.
 
 ``--ramp`` compares dead-zone shapes of the same gate (``agents.gate``): ``file`` (the policy
@@ -69,7 +70,7 @@ def main() -> None:
             seeds = noise_seeds(args.seed, 1)
             rms, peak, ood = {}, {}, {}
             for name, p in variants.items():
-                q = policy_on_nominal(p, nom)
+                q = policy_on_nominal(p, nom, path)  # its base: the rig's tuned gains if the file follows the preset
                 count = [0, 0]
                 if q.gate is not None:
                     real = q.predict

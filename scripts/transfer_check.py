@@ -110,8 +110,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-nfev", type=int, default=40, help="identify: evaluations per stage (default 40)")
     ap.add_argument("--bootstrap", type=int, default=200, help="identify: bootstrap draws over segments (default 200)")
     ap.add_argument("--allow-misfit", action="store_true",
-                    help="identify: keep a fit that does not replay its held-out logs (a shortened quick look)")
+                    help="identify: keep a fit that does not replay its held-out logs (implied by a shortened fit, "
+                         "--max-nfev below 40 or --seconds below the full recipe: a quick look, not a result)")
     ap.add_argument("--tune-scenarios", default="paper", help="tune: the rows the gains are tuned on (default paper)")
+    ap.add_argument("--tune-max-scenarios", type=int, default=0, help="tune: keep only the first N of those rows (0: all)")
     ap.add_argument("--rounds", type=int, default=2, help="distill: DAgger rounds (default 2)")
     ap.add_argument("--episodes", type=int, default=2, help="distill: episodes per round (default 2)")
     ap.add_argument("--n-envs", type=int, default=32, help="distill: plants side by side (default 32)")
@@ -130,14 +132,23 @@ def main(argv: list[str] | None = None) -> int:
     if not (logs / "manifest.json").exists():
         run(cli + ["hardware", "excite", "--preset", str(rig), "--output", str(logs), "--in-process", "--unpaced",
                    "--overwrite", *(["--seconds", str(args.seconds)] if args.seconds else [])], work / "excite.log")
+    misfit_ok = args.allow_misfit or args.max_nfev < 40 or args.seconds is not None
+    if misfit_ok and not args.allow_misfit:
+        print("a shortened identification (--max-nfev < 40 or --seconds): its fit is kept even if it does not replay "
+              "the held-out logs; the table is a quick look, not a result", flush=True)
     if not ident.exists():
         run(cli + ["identify", "--logs", str(logs), "--preset", str(rig), "--output", str(ident.parent), "--no-progress",
                    "--no-figures", "--overwrite", "--max-nfev", str(args.max_nfev), "--bootstrap", str(args.bootstrap),
-                   *(["--allow-misfit"] if args.allow_misfit else [])], work / "identify.log")
+                   *(["--allow-misfit"] if misfit_ok else [])], work / "identify.log")
     from pneumatic_env.controllers.tuned import tuned_path
 
     if not tuned_path(ident, adaptive=True).exists():
-        run(cli + ["tune", "--preset", str(ident), "--plants", "1", "--scenarios", args.tune_scenarios, "--adaptive",
+        from evaluation.benchmark.suite import resolve_scenarios
+
+        tune_rows = [s.id for s in resolve_scenarios(args.tune_scenarios)]
+        if args.tune_max_scenarios:
+            tune_rows = tune_rows[: args.tune_max_scenarios]
+        run(cli + ["tune", "--preset", str(ident), "--plants", "1", "--scenarios", ",".join(tune_rows), "--adaptive",
                    "--no-progress"], work / "tune.log")
     redistilled = work / "redistilled"
     if not (redistilled / "policy.json").exists():
