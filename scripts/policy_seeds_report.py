@@ -17,31 +17,26 @@ interval of the all-rows mean
 then the policy's change against the strongest classical row with its information (the
 verdict's, ``results.json["verdict"]["information"]``) and against its own base, paired per
 plant (95 % interval), and per seed the rows whose mean rms is more than 1 % above the base's or
-whose mean peak is more than 5 % above it (the never-worse rule).
+whose mean peak is more than 5 % above it (the never-worse rule).  (``policy_seeds_table.py``
+summarises seeds against design1 and design1_tuned, the older acceptance rules; this one
+against the strongest classical row and the policy's own base.)
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from preview_report import _t_interval as t_interval  # noqa: E402  (the same 95 % Student t interval)
 
 JUMPS = ("tooth", "step", "square")
 ORDER = ("design1", "design1_tuned", "design1_adaptive", "design1_preview", "design1_preview_ff", "policy_base",
          "policy")
-
-
-def t_interval(x: np.ndarray) -> tuple[float, float]:
-    """(mean, half-width of the 95 % Student t interval) of the samples ``x`` (nan for one sample)."""
-    x = np.asarray(x, dtype=float)
-    n = len(x)
-    half = float(stats.t.ppf(0.975, n - 1) * x.std(ddof=1) / math.sqrt(n)) if n > 1 else float("nan")
-    return float(x.mean()), half
 
 
 def rows_of(res: dict) -> dict[str, dict[str, dict]]:
