@@ -45,6 +45,9 @@ Everything runs inside numba: :func:`plan_row` for one plant, :func:`run_rows` a
 episode of many plants (``prange`` over plants), :func:`plan_rows` the first actions of many
 plants at their current states (the DAgger labels, :mod:`agents.distill`).  :func:`episode_logs` sets the rows up from a policy file's env as
 :func:`agents.evaluate.policy_logs` does.  The jitted part is framework free.
+
+size: about 650 lines, not split: the shooting and the sampling teachers share the packed
+settings, the rollout of a candidate and the episode driver; numba inlines them best together.
 """
 
 from __future__ import annotations
