@@ -76,7 +76,8 @@ def run(cmd: list[str], log: Path) -> None:
 
 def write_rig(name: str, path: Path) -> None:
     """The emulated hardware preset of rig ``name`` (configs/hardware/emulated_rig_b.yaml's
-    loop, safety and emulator settings, this rig's datasheet and truth)."""
+    loop, safety and emulator settings, this rig's datasheet and truth).
+    """
     from pneumatic_env.params import PlantParams
 
     sheet, truth = RIGS[name]

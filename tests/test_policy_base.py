@@ -92,7 +92,8 @@ def test_benchmark_policy_base_flag(tmp_path) -> None:
 
 def test_the_shipped_policy_records_its_training_base_and_follows_the_preset() -> None:
     """The shipped file names the base it was trained on (design1_adaptive, the wide_geometry
-    tuned gains) and runs, on any preset with tuned gains, on that preset's own."""
+    tuned gains) and runs, on any preset with tuned gains, on that preset's own.
+    """
     pol = load_policy("policies/residual_anticipate")
     rec = pol.meta["base"]
     assert rec["controller"] == "design1_adaptive" and rec["preset"] == "wide_geometry"
