@@ -75,8 +75,8 @@ def _anticipate_scanned(S: np.ndarray, P: np.ndarray, R: np.ndarray, horizon: fl
     (``horizon / JUMP_DT`` samples per row: 400 for 40 ms).  Here each row keeps an incremental
     scan (:func:`pneumatic_env.preview.next_jump_cached`, state ``scan[i]``, :data:`N_SCAN`
     zeros at an episode start: reset a row's whenever its plant or reference is reset; one call
-    per agent step at non-decreasing times) over the horizon and two samples either side.  It samples the
-    grid t_0 + k JUMP_DT of its first call, so it only says *where* a jump may be: without
+    per agent step at non-decreasing times) over the horizon and two samples either side.  It
+    samples the grid t_0 + k JUMP_DT of its first call, so it only says *where* a jump may be: without
     one the action is 0; with one, :func:`pneumatic_env.references.next_jump`'s own scan (on
     the grid t + j JUMP_DT) is run from three samples before it, so jump, time to go and
     action are those of :func:`_anticipate` (a jump the coarse scan found on its grid but
