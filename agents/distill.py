@@ -70,6 +70,7 @@ from pneumatic_env.outdir import prepare_output_dir, write_json
 from pneumatic_env.preview import push_toward_jump, valve_lag  # noqa: F401  (the rule's home; re-exported)
 from pneumatic_env.residual import ResidualForceVectorEnv
 from pneumatic_env.seeds import TRAINING_SEED_LIMIT
+from pneumatic_env.signals import observation_layout
 
 __all__ = ["DistillSettings", "teacher_action", "collect", "fit", "distill", "calibrate_gate"]
 
@@ -391,7 +392,7 @@ def distill(config: str | Path, output: str | Path, settings: DistillSettings = 
     venv = ResidualForceVectorEnv(num_envs=s.n_envs, max_episode_steps=None, **kw)
     venv.reset(seed=[s.seed + i for i in range(s.n_envs)])
     fmap = feature_map(int(venv.single_observation_space.shape[0]), int(kw.get("preview_steps", 0)),
-                       CL.extra_entries(venv.config), cfg.policy.preview_features == "increments")
+                       observation_layout(venv.config, True).n_extra, cfg.policy.preview_features == "increments")
     student = _Student(fmap.shape[0] * frames, list(cfg.policy.net_arch), cfg.policy.activation, s.seed)
     n_feat, n_prev = fmap.shape[0], int(kw.get("preview_steps", 0))
     jump = venv.config.jump_preview > 0  # the last two entries: the next jump J / force_scale, its time / horizon

@@ -112,12 +112,12 @@ from agents.finetune import check_init_policy, freeze_obs_stats, init_model, loa
 from agents.history import History
 from agents.policy import feature_map, make_residual_env, save_policy
 from agents.sb3_vec import make_sb3_vec_env
-from pneumatic_env import closed_loop as CL
 from pneumatic_env.env import draw_plants
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.outdir import save_figure
 from pneumatic_env.references import Reference
 from pneumatic_env.residual import ResidualForceVectorEnv
+from pneumatic_env.signals import OBS_FORCE_ERROR, OBS_PREV_ACTION, observation_layout
 
 __all__ = [
     "TrainConfig",
@@ -161,7 +161,7 @@ def _make_vec_env(cfg: TrainConfig, env_kwargs: dict[str, Any]) -> Any:
     shadow = _raw_vec_env(cfg, env_kwargs, monitor=False) if cfg.reward.kind == "vs_base" else None
     probe = make_residual_env(env_kwargs).unwrapped.config
     return _TrainingWrapper(raw, int(env_kwargs.get("preview_steps", 0)), cfg.reward, float(probe.force_scale),
-                            (cfg.policy.history_frames, cfg.policy.history_stride), CL.extra_entries(probe),
+                            (cfg.policy.history_frames, cfg.policy.history_stride), observation_layout(probe, True).n_extra,
                             cfg.policy.preview_features == "increments", shadow)
 
 
@@ -214,7 +214,7 @@ class _TrainingWrapper(VecEnvWrapper):
         obs = self.venv.reset()
         if self.shadow is not None:
             self.shadow.reset()
-        self._prev_a = obs[:, 9].astype(np.float64)
+        self._prev_a = obs[:, OBS_PREV_ACTION].astype(np.float64)
         return self.history.reset(obs @ self.matrix.T).astype(np.float32)
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -225,7 +225,7 @@ class _TrainingWrapper(VecEnvWrapper):
 
     def _abs_error(self, obs: np.ndarray, done: np.ndarray, infos: Any) -> np.ndarray:
         """|e| [N] at the end of the step (a finished episode's from its terminal observation)."""
-        e = np.abs(obs[:, 3].astype(np.float64)) * self.force_scale
+        e = np.abs(obs[:, OBS_FORCE_ERROR].astype(np.float64)) * self.force_scale
         for i, info in enumerate(infos):
             if done[i] and "terminal_observation" in info:
                 e[i] = abs(float(info["terminal_observation"][3])) * self.force_scale

@@ -33,12 +33,9 @@ import gymnasium as gym
 import numpy as np
 
 from pneumatic_env.exceptions import ConfigError
+from pneumatic_env.signals import OBS_FORCE_ERROR, OBS_PREV_ACTION
 
 __all__ = ["TrainingReward", "make_training_env", "training_env_kwargs"]
-
-#: indices in the residual env's raw observation (see ``help(pneumatic_env.env)``)
-OBS_FORCE_ERROR = 3
-OBS_PREV_ACTION = 9
 
 
 class TrainingReward(gym.Wrapper):
