@@ -5,7 +5,8 @@ builds :class:`PneumaticForceVectorEnv`.  Each sub-env ``i`` is, step for step a
 bit, the single env ``gymnasium.make("PneumaticForce-v0")`` (with its ``TimeLimit``) that a
 :class:`gymnasium.vector.SyncVectorEnv` would hold: its own plant and reference drawn at
 every reset from the config's ranges, its own sensor-noise stream, the same observation,
-reward, truncation and ``info``.  The work per step is one call of a jitted kernel that runs
+reward, truncation and ``info``.  The work per step is one call of the one batch loop,
+:func:`pneumatic_env.closed_loop.step_rows`, that runs
 :func:`pneumatic_env.closed_loop.step_row` for every plant (``prange``: parallel over cores),
 computes the rewards, counts the steps for truncation and fills the ``info`` arrays; Python
 only draws random numbers (the plant/reference draws at a reset, a block of sensor noise
