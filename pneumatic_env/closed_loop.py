@@ -83,8 +83,8 @@ from .laws import (  # noqa: F401  (re-exported: the laws' home is pneumatic_env
 from .references import next_jump, ref_eval
 from .stability import row_finite
 
-__all__ = ["step_row", "step_rows", "step_rows_serial", "reset_rows", "step_batch", "accumulate", "N_ACC", "step_row_checked", "reset_row", "fill_obs", "clip_obs", "loop_config", "obs_size",
-           "step_reward", "reward_weights", "fill_info", "info_dict", "INFO_KEYS", "INFO_FLOAT_KEYS", "N_INFO", "extra_entries",
+__all__ = ["step_row", "step_rows", "step_rows_serial", "reset_rows", "step_batch", "accumulate", "N_ACC", "step_row_checked", "reset_row", "fill_obs", "clip_obs", "loop_config",
+           "step_reward", "reward_weights", "fill_info", "info_dict", "INFO_KEYS", "INFO_FLOAT_KEYS", "N_INFO",
            "design1_law", "design2_law", "control_command", "residual_space_code",
            "RESIDUAL_SPACES", "N_CTRL", "N_CSTATE", "N_CFG", "N_ROW"]
 
@@ -161,18 +161,6 @@ def loop_config(cfg: EnvConfig, kind: int = 0, *, residual_scale: float = 0.0, r
     v[G_JUMPH] = cfg.jump_preview
     v[G_JUMPMIN] = cfg.jump_min
     return v
-
-
-def obs_size(cfg: EnvConfig, base_obs: bool) -> int:
-    """Length of the observation of an env with ``cfg``: 10 signals, the base slot of a
-    residual env (``base_obs``), the preview samples, then :func:`extra_entries`.
-    """
-    return 10 + (1 if base_obs else 0) + cfg.preview_steps + extra_entries(cfg)
-
-
-def extra_entries(cfg: EnvConfig) -> int:
-    """Entries after the preview: 1 for the online beta estimate, 2 for the rate limits, 2 for the next jump."""
-    return (1 if cfg.beta_estimate else 0) + (2 if cfg.rate_limits else 0) + (2 if cfg.jump_preview > 0 else 0)
 
 
 def reward_weights(cfg: EnvConfig) -> tuple[float, float, float]:

@@ -94,7 +94,7 @@ from .exceptions import ActionError, ConfigError
 from .params import N_PARAMS, PlantParams
 from .references import N_REF, Reference
 from .rows import noise_rows
-from .signals import NamedSignals
+from .signals import NamedSignals, observation_layout
 from .vector_kernels import batched_dict, prepare_actions, reset_rows
 
 __all__ = ["PneumaticForceVectorEnv", "INFO_FLOAT_KEYS", "PARALLEL_MIN_ENVS"]
@@ -182,7 +182,7 @@ class PneumaticForceVectorEnv(NamedSignals, VectorEnv):
         self._parallel = (n >= PARALLEL_MIN_ENVS) if parallel is None else bool(parallel)
         self._kernel = CL.step_rows if self._parallel else CL.step_rows_serial
 
-        n_obs = CL.obs_size(cfg, bool(self._base_kind))
+        n_obs = observation_layout(cfg, bool(self._base_kind)).size
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.single_observation_space = spaces.Box(-cfg.obs_clip, cfg.obs_clip, (n_obs,), np.float32)
         self.action_space = batch_space(self.single_action_space, n)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import gymnasium as gym
@@ -118,21 +119,18 @@ def test_the_residual_env_fills_every_entry_where_the_layout_says(options) -> No
 
 
 @pytest.mark.parametrize("options", _OPTIONS, ids=["plain", "preview", "model-rate", "all-extras"])
-def test_the_loops_size_agrees_with_the_layout(options) -> None:
-    """closed_loop's obs_size / extra_entries (still read by the vector env, training and
-    distillation) give the layout's size and its entries after the preview.
-    """
-    import dataclasses
-
-    from pneumatic_env import closed_loop as CL
+def test_the_vector_envs_observation_space_is_the_layouts(options) -> None:
+    """The force and residual vector envs size their observation space from the layout."""
     from pneumatic_env.env import make_config
+    from pneumatic_env.residual import ResidualForceVectorEnv
     from pneumatic_env.signals import observation_layout
+    from pneumatic_env.vector import PneumaticForceVectorEnv
 
     cfg = dataclasses.replace(make_config(None), **options)
-    for base in (False, True):
-        lay = observation_layout(cfg, base)
-        assert CL.obs_size(cfg, base) == lay.size
-        assert CL.extra_entries(cfg) == lay.n_extra
+    for cls, base in ((PneumaticForceVectorEnv, False), (ResidualForceVectorEnv, True)):
+        venv = cls(num_envs=2, **options)
+        assert venv.single_observation_space.shape == (observation_layout(cfg, base).size,)
+        venv.close()
 
 
 def test_the_policy_feature_map_reads_the_residual_layout() -> None:
