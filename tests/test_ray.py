@@ -31,6 +31,7 @@ from pneumatic_env.env import draw_plants  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "configs" / "train" / "tiny.yaml"
 POLICY = ROOT / "history" / "policies" / "residual_ppo"
+SHIPPED = ROOT / "policies" / "residual_anticipate"
 
 
 @pytest.fixture(scope="module")
@@ -94,6 +95,26 @@ def test_ray_policy_rows_run_on_the_scenarios_plant_overrides(ray_cluster: objec
     free = B.run_policy(policy_on_nominal(plan.policy, plan.nominal), B.resolve_scenarios("sine_90N_1Hz"),
                         plants, seeds, plan.duration, plan.window_start)
     assert not np.array_equal(free.rms, local.rms)  # the load case changes the rows
+
+
+def test_ray_runs_a_policy_whose_base_follows_the_preset(ray_cluster: object, tmp_path: Path) -> None:
+    """The shipped policy (base.follows_preset) on Ray: the preset's tuned base, as locally, bit for bit."""
+    p = argparse.ArgumentParser()
+    B.add_arguments(p)
+    plan = B.prepare(p.parse_args(["--preset", "paper_rig", "--plants", "2", "--seed", "5", "--duration", "0.5",
+                                   "--window-start", "0.1", "--scenarios", "step_up_60N_1.5s",
+                                   "--policy", str(SHIPPED), "--out", str(tmp_path), "--no-progress",
+                                   "--engine", "ray"]))
+    plants = draw_plants(plan.config, plan.n_plants, plan.seed)
+    seeds = B.noise_seeds(plan.seed, plan.n_plants)
+    local = B.run_policy(policy_on_nominal(plan.policy, plan.nominal, plan.preset_path), plan.scenarios, plants,
+                         seeds, plan.duration, plan.window_start)
+    trained = B.run_policy(policy_on_nominal(plan.policy, plan.nominal), plan.scenarios, plants, seeds,
+                           plan.duration, plan.window_start)
+    assert not np.array_equal(local.rms, trained.rms)  # the preset's gains are not the training gains
+    res, _ = run_suite_ray(plan, plants, seeds, [], chunk_plants=1)
+    pol = res.controllers.index("policy")
+    assert np.array_equal(res.rms[pol:pol + 1], local.rms) and np.array_equal(res.peak[pol:pol + 1], local.peak)
 
 
 def test_benchmark_cli_with_engine_ray(ray_cluster: object, tmp_path: Path) -> None:

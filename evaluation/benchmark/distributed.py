@@ -51,7 +51,7 @@ from evaluation.benchmark.run import (
     run_classical,
 )
 from evaluation.benchmark.suite import POLICY_ID
-from pneumatic_env.controllers.nominal import policy_on_nominal
+from pneumatic_env.controllers.nominal import policy_on_nominal, preset_base
 from pneumatic_env.engines import TASK_RETRIES, gather, ray_session, unpack_folder, worker_threads
 from pneumatic_env.exceptions import PolicyLoadError
 
@@ -117,15 +117,17 @@ def _classical_task(ids: list[str], nominal: Any, preset: str, scenarios: list[A
             "diag": _diagnostics(BATCH_LOOP, before)}
 
 
-def _policy_task(data: bytes, nominal: Any, jobs: list[tuple[int, int]], scenarios: list[Any],
+def _policy_task(data: bytes, nominal: Any, base: Any, jobs: list[tuple[int, int]], scenarios: list[Any],
                  plants: list[Any], seeds: list[int], duration: float, t_start: float, trace: list[str],
                  chunk_rows: int, num_cpus: float) -> dict[str, Any]:
     """Policy rows ``jobs`` [(scenario, plant)], in the local engine's batches of ``chunk_rows``;
-    the policy's base controller runs on the preset's ``nominal`` model, as in the local engine.
+    the policy's base controller is ``base``, resolved by the driver as the local engine does
+    (the preset's tuned gains when the policy's base follows the preset, or ``--policy-base``
+    says so; else the policy's own gains), on the preset's ``nominal`` model.
     """
     worker_threads(num_cpus)
     before = len(accumulate.overloads) > 0
-    policy = policy_on_nominal(_policy_from_bytes(data), nominal)
+    policy = policy_on_nominal(_policy_from_bytes(data), nominal, base=base)
     acc = np.zeros((len(jobs), N_ACC))
     traces: dict[tuple[str, str], np.ndarray] = {}
     policy_rows(policy, jobs, scenarios, plants, seeds, duration, t_start, chunk_rows, acc, traces, trace)
@@ -175,11 +177,13 @@ def run_suite_ray(plan: Any, plants: Sequence[Any], seeds: Sequence[int], traced
                 kinds[ref] = ("classical", a, b)
         if plan.policy is not None:
             data_ref = ray.put(policy_bytes(plan.policy_path))
+            # the base as the local engine resolves it (plan.policy carries --policy-base's choice)
+            base = preset_base(plan.policy, plan.preset_path, nominal)[0]
             jobs = [(s, p) for s in range(ns) for p in range(npl)]
             per_task = POLICY_CHUNK * max(1, math.ceil(chunk * ns / POLICY_CHUNK))
             for j0 in range(0, len(jobs), per_task):
                 part = jobs[j0:j0 + per_task]
-                ref = remote_p.remote(data_ref, nominal, part, scen, list(plants), list(seeds), plan.duration,
+                ref = remote_p.remote(data_ref, nominal, base, part, scen, list(plants), list(seeds), plan.duration,
                                       plan.window_start, list(traced), POLICY_CHUNK, cpus_per_task)
                 refs.append(ref)
                 sizes[ref] = len(part)

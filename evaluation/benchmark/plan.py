@@ -26,7 +26,6 @@ from pneumatic_env.controllers.factory import TUNED_IDS
 from pneumatic_env.controllers.nominal import (
     base_controller_id,
     nominal_model,
-    policy_base_follows_preset,
 )
 from pneumatic_env.controllers.tuned import tuned_design1, tuned_path
 from pneumatic_env.engines import check_engine
@@ -109,9 +108,6 @@ def prepare(args: argparse.Namespace) -> BenchmarkPlan:
         raise ConfigError(f"--engine ray: preset {args.preset!r} has env.nominal_follows "
                           f"{list(cfg.nominal_follows)} (the controllers' model follows each plant); "
                           "run it with the local engine")
-    if getattr(args, "engine", "local") == "ray" and policy is not None and policy_base_follows_preset(policy):
-        raise ConfigError("--engine ray: the policy's base follows the preset (its file's base.follows_preset), "
-                          "which the Ray tasks do not apply yet; run it with the local engine")
     engine, address, cpus, chunk = _engine_args(args)
     # checked (writable, not holding another run's files) before any compute
     out = prepare_output_dir(args.out, getattr(args, "overwrite", False), BENCHMARK_OUTPUTS,

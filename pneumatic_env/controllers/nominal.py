@@ -234,7 +234,8 @@ def preset_base(policy: Any, preset: str | Path, nominal: NominalModel) -> tuple
     return base_on_nominal(base, nominal), None
 
 
-def policy_on_nominal(policy: Any, nominal: NominalModel, preset: str | Path | None = None) -> Any:
+def policy_on_nominal(policy: Any, nominal: NominalModel, preset: str | Path | None = None,
+                      base: Design1 | Design2 | None = None) -> Any:
     """A copy of a loaded policy whose residual env's base controller uses ``nominal``.
 
     The policy's weights, observation layout and env settings are untouched; only
@@ -242,10 +243,13 @@ def policy_on_nominal(policy: Any, nominal: NominalModel, preset: str | Path | N
     training preset's ``env.nominal_follows`` is dropped: the model is ``nominal``).
     ``preset``: the preset the policy runs on; a policy whose file says its base follows the
     preset (:func:`policy_base_follows_preset`) then gets that preset's tuned gains
-    (:func:`preset_base`).
+    (:func:`preset_base`).  ``base``: the base controller already resolved (by a driver that
+    ran :func:`preset_base`), used as given.
     """
     kw = dict(policy.env_kwargs)
-    if preset is not None:
+    if base is not None:
+        kw["base"] = base
+    elif preset is not None:
         kw["base"] = preset_base(policy, preset, nominal)[0]
     else:
         kw["base"] = base_on_nominal(kw.get("base", "design1"), nominal)
