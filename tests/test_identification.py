@@ -321,3 +321,24 @@ def test_a_bad_number_in_a_hardware_preset_is_named(tmp_path: Path, logs_dir: Pa
         icli.main(_args(logs_dir, tmp_path / "out", preset=bad))
     assert "unknown section" not in str(ei.value)
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_intervals_of_parameters_in_very_different_units() -> None:
+    """Two independent parameters whose Jacobian columns differ by 1e18 (m^3 against Hz, say):
+    each interval is its own 1.96 sqrt(s^2 infl / |J_i|^2), none cut off by the other's scale.
+    """
+    from pneumatic_env.identification.lsq import _lag1, intervals
+
+    rng = np.random.default_rng(2)
+    n = 400
+    x1 = rng.standard_normal(n)
+    x2 = rng.standard_normal(n)
+    x2 -= x1 * (x1 @ x2) / (x1 @ x1)  # orthogonal columns
+    J = np.stack([1e-9 * x1, 1e9 * x2], axis=1)
+    r = rng.standard_normal(n)
+    ci, _, _, _ = intervals(J, r, np.zeros(n), np.zeros(2), 0, rng, scale=np.array([1e9, 1e-9]))
+    s2 = float(r @ r) / (n - 2)
+    rho = min(max(_lag1(r), 0.0), 0.99)
+    for i in range(2):
+        want = 1.96 * math.sqrt(s2 * (1 + rho) / (1 - rho) / float(J[:, i] @ J[:, i]))
+        assert ci[i, 1] == pytest.approx(want, rel=1e-9)

@@ -268,7 +268,7 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
         groups = np.repeat(seg_of_row, 2)
         # clusters of the robust covariance: the segments (each is one replay from one initial
         # state, so an error of that state or of the model runs through all its residuals)
-        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng, clusters=groups)
+        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng, clusters=groups, scale=sc)
         for i, n in enumerate(names1):
             params[n] = ParamResult(n, float(th[i]), float(theta0[i]), "valve/thermodynamics",
                                     (float(ci_j[i, 0]), float(ci_j[i, 1])), (float(ci_b[i, 0]), float(ci_b[i, 1])))
@@ -328,7 +328,7 @@ def identify_logs(logs: LogSet, plant: PlantParams, spec: FitSpec | None = None,
         groups = np.repeat(prep.win_seg[wrow], 3)
         # clusters: the segments, as in stage 1 (the windows of one ramp share its speed, position
         # and friction level: their residuals are not independent of each other)
-        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng, clusters=groups)
+        ci_j, ci_b, corr, coln = intervals(J, r, groups, th, n_boot, rng, clusters=groups, scale=sc)
         for i, n in enumerate(names2):
             params[n] = ParamResult(n, float(th[i]), float(theta0[i]), "friction",
                                     (float(ci_j[i, 0]), float(ci_j[i, 1])), (float(ci_b[i, 0]), float(ci_b[i, 1])))

@@ -127,9 +127,13 @@ def cluster_covariance(J: np.ndarray, r: np.ndarray, clusters: np.ndarray, JTJ_i
 
 
 def intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarray, n_boot: int,
-              rng: np.random.Generator, clusters: np.ndarray | None = None
+              rng: np.random.Generator, clusters: np.ndarray | None = None, scale: np.ndarray | None = None
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(Jacobian CI (p, 2), bootstrap CI (p, 2), correlation (p, p), column norms (p,)) in theta units.
+    """(Jacobian CI (p, 2), bootstrap CI (p, 2), correlation (p, p), scaled column norms (p,)).
+
+    Intervals in theta units; ``scale`` (p,): each parameter's typical size (the solver's
+    scale), so that the column norms (the residuals' change for a change of that size) compare
+    across units; a column zero on that scale marks a parameter the logs do not depend on.
 
     Jacobian CI: the wider of two half-widths, each for a different shape of the residuals'
     correlation (a windowed replay's residuals drift like a random walk inside a window and
@@ -162,7 +166,8 @@ def intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarra
         half_c = z * np.sqrt(np.maximum(np.diag(cov_c), 0.0))
         half = np.maximum(half, half_c)
         cov = cov_c  # the correlations: from the model-free one
-    half[colnorm <= 1e-12 * max(colnorm.max(), 1e-300)] = np.inf
+    sn = colnorm * (np.ones(p) if scale is None else np.abs(scale))
+    half[sn <= 1e-12 * max(sn.max(), 1e-300)] = np.inf
     ci_j = np.stack([theta - half, theta + half], axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         dsd = np.sqrt(np.maximum(np.diag(cov), 0.0))
@@ -181,5 +186,5 @@ def intervals(J: np.ndarray, r: np.ndarray, groups: np.ndarray, theta: np.ndarra
         ci_b = np.stack([np.percentile(d, 2.5, axis=0), np.percentile(d, 97.5, axis=0)], axis=1)
     else:
         ci_b = np.full((p, 2), np.nan)
-    return ci_j, ci_b, corr, colnorm
+    return ci_j, ci_b, corr, sn
 
