@@ -180,6 +180,21 @@ def test_a_log_without_excitation_names_the_undetermined_parameters(tmp_path: Pa
     assert res.params["pressure_noise"].determined
 
 
+def test_identify_refuses_a_log_that_does_not_determine_beta_and_alpha(tmp_path: Path) -> None:
+    """Holds only (valve centred): beta and alpha are not determined, so no preset is written
+    (it would carry values the fit left at its bounds); --allow-misfit writes it, flagged.
+    """
+    d = tmp_path / "holds"
+    _excite(d, 14.0, TRUTH, kinds=("hold",))
+    out = tmp_path / "out"
+    with pytest.raises(LogError, match="do not determine beta, alpha"):
+        icli.main(_args(d, out))
+    assert not (out / "identified.yaml").exists() and not (out / "identification.json").exists()
+    assert icli.main(_args(d, tmp_path / "forced", **{"allow-misfit": True})) == 0
+    rec = json.loads((tmp_path / "forced" / "identification.json").read_text())
+    assert not rec["parameters"]["beta"]["determined"]
+
+
 def _args(logs: Path, out: Path, **kw) -> argparse.Namespace:
     p = argparse.ArgumentParser()
     icli.add_arguments(p)

@@ -34,6 +34,9 @@ __all__ = ["add_arguments", "main", "rig_preset", "MAX_HELDOUT_RATIO"]
 #: replay the logs within a few noise levels is not a simulation of the rig (gauge instead of
 #: absolute pressures, another rig's preset, a leak the model lacks).  A good fit reads 1.0-1.3.
 MAX_HELDOUT_RATIO = 3.0
+#: parameters without which no preset is written: the chambers' flow and thermodynamics that
+#: every controller's model and every replay rest on (refused when fitted and not determined)
+CORE = ("beta", "alpha")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -107,12 +110,19 @@ def main(args: argparse.Namespace) -> int:
           f"{', '.join(spec.fit)}", file=sys.stderr)
     res = identify_logs(logs, plant, spec, n_boot=args.bootstrap, max_nfev=args.max_nfev,
                         progress=not args.no_progress)
+    core = [n for n in CORE if n in res.params and not res.params[n].determined]
+    if core and not args.allow_misfit:
+        raise LogError(f"the logs do not determine {', '.join(core)} (no segment excites the valve and the "
+                       f"chambers: the recipe's spool steps and chirps at the stops); a preset from them would "
+                       f"hold values the fit left at its bounds, so nothing was written (--allow-misfit writes "
+                       f"anyway)")
     ratio = float(res.validation["summary"]["heldout_pressure_ratio"])
     if not (ratio <= MAX_HELDOUT_RATIO) and not args.allow_misfit:
         raise LogError(f"the fitted model replays the held-out segments at {ratio:.3g} x the sensor noise (a good "
                        f"fit: 1.0-1.3; refused above {MAX_HELDOUT_RATIO:g}): these logs are not reproduced by this "
                        f"rig's model. Check that pressures are absolute Pa (not gauge), that --preset is this "
-                       f"rig's datasheet, and the rig for leaks; nothing was written (--allow-misfit writes anyway)")
+                       f"rig's datasheet, and the rig for leaks (a valve with an overlap or leakage: fit the valve "
+                       f"characteristic, docs/identification.md); nothing was written (--allow-misfit writes anyway)")
     wall = time.perf_counter() - t0
     cpu = time.process_time() - c0  # every thread of this process (numba's workers included)
     command = "pneumatic-force identify " + " ".join(shlex.quote(a) for a in sys.argv[2:]) \
