@@ -75,8 +75,12 @@ ADAPTIVE = "design1_adaptive"
 
 def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), policy: str = "policy",
                    design1: str = "design1", tuned: str = "design1_tuned", strongest: str | None = None,
-                   base: str | None = None) -> dict[str, Any]:
+                   base: str | None = None, missing: Sequence[str] = ()) -> dict[str, Any]:
     """The verdict dict (stored as ``results.json["verdict"]``); see the module docstring.
+
+    ``missing``: candidate rows of the policy's information that the preset could build but the
+    run left out; rule 6 then fails, naming them (the strongest row is measured among the rows
+    run, so a run without a stronger candidate would be judged against a weaker one).
 
     Keys: ``rules`` (the thresholds), ``passed`` (True/False, or None if nothing could be
     evaluated), ``checks`` (list of ``{name, passed, detail}``), ``overall`` (mean over rows of
@@ -114,7 +118,7 @@ def policy_verdict(rows: Sequence[dict[str, Any]], rules: Rules = Rules(), polic
                        strongest if has_strong else None, base if has_base else None)
     n = len(use)
     checks = (_design1_checks(rules, overall, bad, n, policy, design1, tuned, has_tuned)
-              + _strongest_checks(rules, overall, policy, strongest, has_strong)
+              + _strongest_checks(rules, overall, policy, strongest, has_strong, missing)
               + _base_checks(rules, bad, n, base, has_base))
     evaluated = [c["passed"] for c in checks if c["passed"] is not None]
     out.update(passed=all(evaluated) if evaluated else None, checks=checks, overall=overall, rows=per_row,
@@ -241,12 +245,17 @@ def _design1_checks(rules: Rules, overall: dict[str, Any], bad: dict[str, list[s
 
 
 def _strongest_checks(rules: Rules, overall: dict[str, Any], policy: str, strongest: str | None,
-                      has_strong: bool) -> list[dict[str, Any]]:
+                      has_strong: bool, missing: Sequence[str] = ()) -> list[dict[str, Any]]:
     """Rule 6, the comparison with the strongest classical row (empty when no ``strongest`` is named)."""
     if strongest is None or rules.rms_vs_strongest is None:
         return []
     name = (f"mean rms >= {rules.rms_vs_strongest:.0%} below the strongest classical row with the "
             f"policy's information ({strongest})")
+    if missing:
+        return [{"name": name, "passed": False,
+                 "detail": f"not judged: the run left out {', '.join(missing)}, candidates with the policy's "
+                           f"information that this preset can build (add them to --controllers, or leave "
+                           f"--controllers at its default)"}]
     if not has_strong:
         return [{"name": name, "passed": None, "detail": f"not evaluated: no {strongest} rows on every scenario"}]
     ch = overall["rms_change_vs_strongest"]

@@ -58,6 +58,22 @@ def test_a_policy_whose_base_follows_the_preset_runs_on_its_tuned_gains() -> Non
     # a preset without a tuned file keeps the policy's gains, and says so
     base, file = preset_base(pol, preset_path("wide"), nominal_model("wide"))
     assert file is None and list(base.K) == list(own.K)
+    info = _policy_base_info(pol, SimpleNamespace(preset_path=preset_path("wide"), nominal=nominal_model("wide")))
+    assert "follows the preset, but the preset has no tuned gains file" in info["gains_from"]
+
+
+def test_gains_from_names_the_file_read_for_a_users_preset(tmp_path) -> None:
+    """A preset outside the package reads ``<its folder>/tuned/``: results name that file."""
+    import shutil
+
+    pol = load_policy("policies/residual_anticipate")
+    own = tmp_path / "my_rig.yaml"
+    shutil.copy(preset_path("second_rig"), own)
+    (tmp_path / "tuned").mkdir()
+    shutil.copy(preset_path("second_rig").parent / "tuned" / "design1_adaptive_second_rig.yaml",
+                tmp_path / "tuned" / "design1_adaptive_my_rig.yaml")
+    info = _policy_base_info(pol, SimpleNamespace(preset_path=own, nominal=nominal_model(own)))
+    assert info["gains_from"] == str(tmp_path / "tuned" / "design1_adaptive_my_rig.yaml")
 
 
 def test_benchmark_policy_base_flag(tmp_path) -> None:

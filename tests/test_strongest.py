@@ -110,6 +110,19 @@ def test_verdict_against_the_strongest_row_and_the_base() -> None:
     assert "policy_base" in text and "d rms vs base" in text
 
 
+def test_verdict_fails_rule_6_when_the_run_left_out_a_candidate() -> None:
+    """The strongest row is measured among the rows run: a run without a buildable candidate
+    (here design1_preview_ff) is not judged against a weaker one.
+    """
+    spec = {"a": {"policy": (0.85, 5.0, 6.0), "design1": (2.0, 10.0, 11.0), "design1_preview": (1.0, 6.0, 7.0),
+                  BASE_ID: (1.5, 8.0, 9.0)}}
+    name = "mean rms >= 10% below the strongest classical row with the policy's information (design1_preview)"
+    assert _checks(policy_verdict(_rows(spec), strongest="design1_preview", base=BASE_ID))[name] is True
+    v = policy_verdict(_rows(spec), strongest="design1_preview", base=BASE_ID, missing=["design1_preview_ff"])
+    c = next(x for x in v["checks"] if x["name"] == name)
+    assert c["passed"] is False and "design1_preview_ff" in c["detail"] and v["passed"] is False
+
+
 def test_verdict_never_worse_than_the_base_row_by_row() -> None:
     d1 = (2.0, 10.0, 11.0)
     rms_name = "no row with a mean rms > 1% above the policy's own base (policy_base)"
@@ -149,6 +162,7 @@ def test_benchmark_policy_runs_its_base_and_names_the_strongest(tmp_path: Path) 
     assert ctrl["policy"]["rms_mean"] == pytest.approx(ctrl[BASE_ID]["rms_mean"], rel=1e-12)
     v = res["verdict"]
     best = min(NO_PREVIEW_ROWS, key=lambda c: ctrl[c]["rms_mean"])
-    assert v["information"] == {"preview": False, "candidates": list(NO_PREVIEW_ROWS), "strongest": best}
+    assert v["information"] == {"preview": False, "candidates": list(NO_PREVIEW_ROWS), "strongest": best,
+                                "missing": []}
     assert v["controllers"]["strongest"] == best and v["controllers"]["base"] == BASE_ID
     assert "description" in res["controllers"][BASE_ID]

@@ -21,9 +21,11 @@ from evaluation.benchmark.report import report_markdown
 from evaluation.benchmark.run import SuiteResult, make_controllers, run_classical, run_policy
 from evaluation.benchmark.schema import build_rows, results_dict, write_results
 from evaluation.benchmark.suite import POLICY_ID, noise_seeds
-from evaluation.strongest import BASE_ID, candidate_rows, strongest_row
+from evaluation.strongest import BASE_ID, candidate_rows, default_rows, strongest_row
 from evaluation.verdict import Rules, policy_verdict
+from pneumatic_env.controllers.factory import TUNED_IDS
 from pneumatic_env.controllers.nominal import nominal_model, policy_on_nominal, preset_base
+from pneumatic_env.controllers.tuned import tuned_path
 from pneumatic_env.env import draw_plants
 from pneumatic_env.outdir import write_text
 
@@ -72,9 +74,14 @@ def run(plan: BenchmarkPlan) -> dict[str, Any]:
         rules = Rules() if cfg.randomize else Rules.for_rig()
         candidates = candidate_rows(bool(plan.policy_preview))
         strongest = strongest_row(rows, candidates)
-        verdict = policy_verdict(rows, rules, strongest=strongest, base=BASE_ID)
+        # the candidates this preset can build that the run left out: the strongest row is
+        # measured among the rows run, so a run without them is not judged against them
+        have = [c for c, a in TUNED_IDS.items() if tuned_path(plan.preset_path, a).exists()]
+        missing = [c for c in default_rows(bool(plan.policy_preview), have)
+                   if c in candidates and c not in plan.controller_ids]
+        verdict = policy_verdict(rows, rules, strongest=strongest, base=BASE_ID, missing=missing)
         verdict["information"] = {"preview": bool(plan.policy_preview), "candidates": list(candidates),
-                                  "strongest": strongest}
+                                  "strongest": strongest, "missing": missing}
         verdict["rule_set"] = ("held-out plants (randomized preset): rules 1-7 (docs/benchmark.md)" if cfg.randomize else
                                "one rig (no randomize block): no row worse than design1, 10 % below the strongest "
                                "classical row, never worse than its base; reduction reported")

@@ -27,9 +27,13 @@ from evaluation.benchmark.plan import BenchmarkPlan
 from evaluation.benchmark.run import SuiteResult
 from evaluation.benchmark.suite import POLICY_ID
 from evaluation.strongest import BASE_ID
-from pneumatic_env.config import EnvConfig, config_from_dict
+from pneumatic_env.config import CONFIG_DIR, EnvConfig, config_from_dict
 from pneumatic_env.controllers.factory import TUNED_IDS
-from pneumatic_env.controllers.nominal import nominal_from_config, preset_base
+from pneumatic_env.controllers.nominal import (
+    nominal_from_config,
+    policy_base_follows_preset,
+    preset_base,
+)
 from pneumatic_env.controllers.tuned import load_tuned, tuned_path
 from pneumatic_env.exceptions import ConfigError
 from pneumatic_env.jsonable import jsonable
@@ -172,6 +176,14 @@ def _controller_info(cid: str, obj: Any, plan: BenchmarkPlan) -> dict[str, Any]:
     return info
 
 
+def _shown(path: Path) -> str:
+    """A tuned-gains file as a user reads it: ``configs/...`` for the package's presets, else the path given."""
+    try:
+        return str(Path("configs") / Path(path).resolve().relative_to(CONFIG_DIR.resolve()))
+    except ValueError:
+        return str(path)
+
+
 def _policy_base_info(policy: Any, plan: BenchmarkPlan) -> dict[str, Any]:
     """What the policy's base controller ran on: the preset's nominal model, and how the policy's
     training rig's nominal model differs from it (never used here).
@@ -182,7 +194,11 @@ def _policy_base_info(policy: Any, plan: BenchmarkPlan) -> dict[str, Any]:
         "params": {f.name: jsonable(getattr(base, f.name)) for f in dataclasses.fields(base) if f.name != "nominal"},
         "nominal": plan.nominal.to_json(),
         # what it runs on here: the preset's tuned gains (file named) or the policy's own
-        "gains_from": f"configs/tuned/{tuned_file}" if tuned_file else "the policy file (its training base's gains)",
+        "gains_from": (_shown(tuned_path(plan.preset_path, True).parent / tuned_file) if tuned_file else
+                       "the policy file (its training base's gains)" + (
+                           ": the policy's base follows the preset, but the preset has no tuned gains file "
+                           f"({_shown(tuned_path(plan.preset_path, True))})" if policy_base_follows_preset(policy)
+                           else "")),
         # what the policy file says it was trained on (controller, gains, tuned file, preset)
         "trained_on": jsonable((getattr(policy, "meta", None) or {}).get("base")
                                 or {"gains": jsonable(policy.env_kwargs.get("base", "design1")),
