@@ -138,6 +138,28 @@ def rollout(s0: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, pn:
     applied before.  The actions taken are written to ``rec``.  A rollout that diverges costs
     +inf.
     """
+    n = int(cfg0[CL.G_N])
+    log = np.empty((n if SET[_PEAK] > 0.0 else 0, CL.N_LOG))  # the trace, for the largest error
+    return score_steps(s0, p, r, noise, pn, c, cs0, cfg0, seq, int(SET[_H]), int(SET[_H]) if closed else 0, a_prev,
+                       SET[_JH], SET[_PERIOD], SET[_JMIN], SET[_RATE], SET[_PEAK], s, cs, cfg, obs, log, rec)
+
+
+@njit(cache=True, error_model="numpy")
+def score_steps(s0: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, pn: np.ndarray, c: np.ndarray,
+                cs0: np.ndarray, cfg0: np.ndarray, seq: np.ndarray, n_steps: int, n_closed: int, a_prev: float,
+                jump_h: float, period: float, jump_min: float, rate_w: float, peak_w: float,
+                s: np.ndarray, cs: np.ndarray, cfg: np.ndarray, obs: np.ndarray, log: np.ndarray,
+                rec: np.ndarray) -> float:
+    """The cost [N^2] of ``n_steps`` agent steps from state ``s0``: both teachers' rollout.
+
+    The first ``n_closed`` steps take the anticipation rule (``jump_h``, ``period``,
+    ``jump_min``), the rest ``seq`` clipped to [-1, 1]; the actions taken go to ``rec``.  The
+    cost: the squared force errors, ``rate_w`` n (a - a_prev)^2 per step, and ``peak_w`` times
+    the largest squared error over ``log``'s rows (``log``: (n, N_LOG) if ``peak_w`` > 0).
+    ``s0``, ``cs0``, ``cfg0`` are left unchanged (``s``, ``cs``, ``cfg``, ``obs`` are scratch
+    copies); a rollout past the noise block's end reads it again from the start; one that
+    diverges costs +inf.
+    """
     s[:] = s0
     cs[:] = cs0
     cfg[:] = cfg0
@@ -147,25 +169,24 @@ def rollout(s0: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray, pn:
     cfg[CL.G_JUMPH] = 0.0
     cfg[CL.G_RLIMOBS] = 0.0
     n = int(cfg[CL.G_N])
-    peak_w = SET[_PEAK]
-    log = np.empty((n if peak_w > 0.0 else 0, CL.N_LOG))  # the trace, for the largest error
-    w = SET[_RATE] * n
+    w = rate_w * n
     cost = 0.0
     peak = 0.0
     prev = a_prev
-    for k in range(int(SET[_H])):
-        if closed:
-            a = anticipate_row(s, p, r, SET[_JH], SET[_PERIOD], SET[_JMIN])
+    for k in range(n_steps):
+        if k < n_closed:
+            a = anticipate_row(s, p, r, jump_h, period, jump_min)
         else:
             a = min(1.0, max(-1.0, seq[k]))
         rec[k] = a
         if cfg[CL.G_K0] + n > noise.shape[0]:
             cfg[CL.G_K0] = 0
         cost += CL.step_row(s, p, r, noise, a, pn, c, cs, cfg, obs, log) + w * (a - prev) ** 2
-        for q in range(log.shape[0]):
-            e2 = (log[q, 1] - log[q, 2]) ** 2
-            if e2 > peak:
-                peak = e2
+        if peak_w > 0.0:
+            for q in range(log.shape[0]):
+                e2 = (log[q, 1] - log[q, 2]) ** 2
+                if e2 > peak:
+                    peak = e2
         prev = a
     cost += peak_w * peak
     if not math.isfinite(cost):
@@ -491,37 +512,8 @@ def cem_rollout(s0: np.ndarray, p: np.ndarray, r: np.ndarray, noise: np.ndarray,
     Its first ``n_closed`` steps take the anticipation rule instead of ``seq``.  The actions
     taken (clipped to [-1, 1]) go to ``rec``; a rollout that diverges costs +inf.
     """
-    s[:] = s0
-    cs[:] = cs0
-    cfg[:] = cfg0
-    cfg[CL.G_NPREV] = 0.0
-    cfg[CL.G_JUMPH] = 0.0
-    cfg[CL.G_RLIMOBS] = 0.0
-    n = int(cfg[CL.G_N])
-    peak_w = SET[_C_PEAK]
-    w = SET[_C_RATE] * n
-    cost = 0.0
-    peak = 0.0
-    prev = a_prev
-    for k in range(seq.shape[0]):
-        if k < n_closed:
-            a = anticipate_row(s, p, r, SET[_C_JH], SET[_C_PERIOD], SET[_C_JMIN])
-        else:
-            a = min(1.0, max(-1.0, seq[k]))
-        rec[k] = a
-        if cfg[CL.G_K0] + n > noise.shape[0]:
-            cfg[CL.G_K0] = 0
-        cost += CL.step_row(s, p, r, noise, a, pn, c, cs, cfg, obs, log) + w * (a - prev) ** 2
-        if peak_w > 0.0:
-            for q in range(n):
-                e2 = (log[q, 1] - log[q, 2]) ** 2
-                if e2 > peak:
-                    peak = e2
-        prev = a
-    cost += peak_w * peak
-    if not math.isfinite(cost):
-        return math.inf
-    return cost
+    return score_steps(s0, p, r, noise, pn, c, cs0, cfg0, seq, seq.shape[0], n_closed, a_prev, SET[_C_JH],
+                       SET[_C_PERIOD], SET[_C_JMIN], SET[_C_RATE], SET[_C_PEAK], s, cs, cfg, obs, log, rec)
 
 
 @njit(cache=True, error_model="numpy")
