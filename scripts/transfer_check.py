@@ -16,8 +16,9 @@ The recipe, each step a documented command (docs/identification.md), run in ``--
    the rig's strongest classical row (``design1_preview_ff``) and both policies' bases run on;
 4. ``pneumatic-force distill`` with the shipped recipe (``configs/train/residual_anticipate.yaml``)
    whose ``env.config`` is the identified preset and whose base is that preset's tuned
-   ``design1_adaptive`` (``base_gains: tuned_adaptive``, ``base_follows_preset: true``), short
-   (``--rounds``, ``--episodes``, ``--n-envs``): the residual re-distilled on the identified draws;
+   ``design1_adaptive`` (``base_gains: tuned_adaptive``, ``base_follows_preset: true``), by
+   the recipe's 4 DAgger rounds of 3 episodes on 64 draws (``--rounds``, ``--episodes``,
+   ``--n-envs``): the residual re-distilled on the identified draws;
 5. every row of ``--scenarios`` on the TRUE plant (the hardware preset's emulated plant, the
    benchmark's control period), ``--noise-seeds`` sensor-noise streams, every controller on the
    identified nominal model with the identified preset's tuned gains: ``design1_adaptive``,
@@ -29,7 +30,7 @@ peak, each row against ``design1_preview_ff`` and its own base, and the rows abo
 more than 1 % rms or 5 % peak.  Steps whose outputs exist in ``--work`` are not re-run (delete
 them, or pass a new ``--work``, to start over).
 
-    python scripts/transfer_check.py --work runs/transfer            # about 30 min on 2 shared cores
+    python scripts/transfer_check.py --work runs/transfer            # about 20-30 min on 2 cores
 """
 
 from __future__ import annotations
@@ -115,9 +116,9 @@ def main(argv: list[str] | None = None) -> int:
                          "--max-nfev below 40 or --seconds below the full recipe: a quick look, not a result)")
     ap.add_argument("--tune-scenarios", default="paper", help="tune: the rows the gains are tuned on (default paper)")
     ap.add_argument("--tune-max-scenarios", type=int, default=0, help="tune: keep only the first N of those rows (0: all)")
-    ap.add_argument("--rounds", type=int, default=2, help="distill: DAgger rounds (default 2)")
-    ap.add_argument("--episodes", type=int, default=2, help="distill: episodes per round (default 2)")
-    ap.add_argument("--n-envs", type=int, default=32, help="distill: plants side by side (default 32)")
+    ap.add_argument("--rounds", type=int, default=4, help="distill: DAgger rounds (default 4: the shipped recipe's)")
+    ap.add_argument("--episodes", type=int, default=3, help="distill: episodes per round (default 3)")
+    ap.add_argument("--n-envs", type=int, default=64, help="distill: plants side by side (default 64)")
     ap.add_argument("--steps", type=int, default=3000, help="distill: agent steps per episode (default 3000)")
     ap.add_argument("--scenarios", default="all", help="evaluation rows (default all: the benchmark's 37)")
     ap.add_argument("--max-scenarios", type=int, default=0, help="keep only the first N rows (0: all)")
