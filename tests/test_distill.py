@@ -236,6 +236,7 @@ def test_tiny_anticipation_distillation_writes_a_v_policy_with_its_features(tmp_
     assert pol.gate is not None and pol.gate.low is not None and pol.gate.low.shape == pol.obs_mean.shape
     assert 0.0 <= pol.gate.dead_zone < 1.0 and pol.gate.info["teacher_zero_samples"] > 0
     assert pol.meta["base"]["controller"] == "design1_adaptive" and pol.meta["base"]["preset"] == "wide_geometry"
+    assert pol.meta["base"]["follows_preset"] is True  # the recipe says so, as the shipped file does
     n = pol.feature_matrix.shape[0]
     extra = 5 if variant == "shipped" else 3              # estimate + 2 rate limits (+ 2 jump entries)
     np.testing.assert_array_equal(pol.feature_matrix, feature_map(n, n_prev, extra, increments=n_prev > 0))

@@ -18,6 +18,7 @@ env:
   config: wide_geometry       # wide_full on rigs of other sizes (the base model follows the datasheet)
   base: design1
   base_gains: {K: [497.84, 74.9], kappa_rel: 0.5, adaptive: true}   # design1_adaptive, wide_geometry gains
+  base_follows_preset: true   # on another preset it runs on that preset's own tuned design1_adaptive gains
   residual_space: v
   residual_scale: 30000.0     # N/s: a = +-1 saturates the spool against Design 1's PI at a 90 N error
   agent_period: 0.001         # s
