@@ -312,7 +312,33 @@ def test_the_strict_dry_run_ends_on_overruns_as_the_rig_would(monkeypatch: pytes
                                                               capsys: pytest.CaptureFixture[str]) -> None:
     _overrunning(monkeypatch)
     assert _cli_run("--strict-timing", "--seconds", "0.4") == 1
-    assert "loop overruns (> max_overruns = 200)" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    # the rig's limits end it: the overrun count, or on a PC that stalls for 50 ms the watchdog
+    # (latched between two steps, reported as the run's end, not raised)
+    assert "loop overruns (> max_overruns = 200)" in out or "watchdog: no new valve command" in out, out
+    assert "episode terminated" in out
+
+
+def test_a_fault_latched_between_steps_ends_the_run_with_its_reason(monkeypatch: pytest.MonkeyPatch,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    """A fault latched while the agent was not stepping (the watchdog of a stalled PC) makes the
+    next step() raise SafetyFault: `hardware run` reports it as the run's end (exit 1), no traceback.
+    """
+    from pneumatic_env.exceptions import SafetyFault
+    from pneumatic_env.hardware.env import PneumaticForceHardwareEnv as Env
+
+    orig, calls = Env.step, []
+
+    def step(self, action):
+        calls.append(1)
+        if len(calls) == 5:
+            raise SafetyFault("step() refused: safety fault latched (watchdog: no new valve command for 50 ms)")
+        return orig(self, action)
+
+    monkeypatch.setattr(Env, "step", step)
+    assert _cli_run() == 1
+    out = capsys.readouterr().out
+    assert "episode terminated: step() refused: safety fault latched (watchdog" in out
 
 
 # ---- a residual that falls back to its base controller on the rig -------------------------------

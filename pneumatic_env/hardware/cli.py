@@ -31,7 +31,7 @@ import numpy as np
 from pneumatic_env.controllers.factory import controller_state, make_controller
 from pneumatic_env.references import Reference
 
-from ..exceptions import ConfigError
+from ..exceptions import ConfigError, SafetyFault
 from ..outdir import add_output_arguments
 from .env import PneumaticForceHardwareEnv
 
@@ -123,9 +123,13 @@ def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
     ctrl.reset()
     n = int(round(seconds / (env.hw.control_period * cfg.frame_skip)))  # type: ignore[attr-defined]
     trace, periods, jitter = [], [], []
-    term = False
+    term, fault = False, None
     for _ in range(n):
-        _, _, term, _, info = env.step(ctrl.action(info))  # type: ignore[attr-defined]
+        try:
+            _, _, term, _, info = env.step(ctrl.action(info))  # type: ignore[attr-defined]
+        except SafetyFault as exc:  # latched between steps (e.g. the watchdog while the PC stalled)
+            term, fault = True, str(exc)
+            break
         trace.append((info["time"], info["force_measured"], info["force_ref"], info["u_applied"],
                       info["valve_volts"], info["p_left_measured"], info["p_right_measured"],
                       info["x_measured"]))
@@ -134,6 +138,9 @@ def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
         if term:
             break
     env.loop.neutral()  # type: ignore[attr-defined]
+    if not trace:
+        print(f"episode terminated before its first period: {fault}")
+        return 1
     tr = np.array(trace)
     sel = tr[:, 0] >= args.t_start
     print(f"{args.controller}: sine {amp:g} N, {freq:g} Hz, {tr[-1, 0]:.2f} s")
@@ -155,7 +162,7 @@ def _run(env: object, args: argparse.Namespace, seconds: float) -> int:
         np.savetxt(args.csv, tr, delimiter=",", header=header, comments="", fmt="%.9g")
         print(f"trace written to {args.csv}")
     if term:
-        print(f"episode terminated: {info['fault']}")
+        print(f"episode terminated: {fault or info['fault']}")
         return 1
     return 0
 
